@@ -1,0 +1,689 @@
+//! The CPU reference integrator (SPEC section 3): f64, fixed-step RK4 inside
+//! each mode, switching and break-away events located inside the step, exact
+//! stick, steps aligned so that every Poincaré instant kT is a step boundary,
+//! time kept as (period index, step index, offset in the step).
+//!
+//! The GPU kernel (`shaders/lane.wgsl`) runs the same algorithm; its
+//! functions carry the names used here.
+
+mod events;
+
+pub use events::{find_root, RootBracket};
+
+use crate::model::{self, Mode, Params};
+use serde::{Deserialize, Serialize};
+
+/// Largest |x| or |x'| a lane may reach before it is reported `diverged`.
+pub const DIVERGENCE_BOUND: f64 = 1.0e6;
+
+/// At most this many mode switches are located inside one step; past it the
+/// rest of the step is taken in the current mode (a chattering guard, reached
+/// only when mu_s == mu_k makes break-away and return coincide).
+pub const MAX_EVENTS_PER_STEP: u32 = 8;
+
+/// How a lane ended, per lane: numbers are only reported for `Ok` lanes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[repr(u32)]
+pub enum Status {
+    /// Integrated to the end inside the model's domain.
+    Ok = 0,
+    /// fn(x) <= 0: the mass left the belt, the model no longer holds.
+    LostContact = 1,
+    /// A NaN or a state beyond [`DIVERGENCE_BOUND`].
+    Diverged = 2,
+}
+
+impl Status {
+    /// The name written in CSV.
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::LostContact => "lost_contact",
+            Status::Diverged => "diverged",
+        }
+    }
+
+    /// Decodes the lane-state flag of the GPU kernel.
+    pub fn from_u32(v: u32) -> Option<Status> {
+        match v {
+            0 => Some(Status::Ok),
+            1 => Some(Status::LostContact),
+            2 => Some(Status::Diverged),
+            _ => None,
+        }
+    }
+}
+
+impl std::fmt::Display for Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// When a lane samples and for how long it runs.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Schedule {
+    /// The stroboscopic period the user gave (--period); used only when
+    /// w = 0, where the forcing defines none. With w > 0, T = 2 pi / w.
+    pub user_period: Option<f64>,
+    /// RK4 steps per period; dt = T / steps_per_period.
+    pub steps_per_period: u32,
+    /// Periods integrated before sampling starts.
+    pub transient: u32,
+    /// Periods sampled; one Poincaré sample at the end of each.
+    pub samples: u32,
+}
+
+/// A schedule that cannot be run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ScheduleError {
+    /// w = 0 and no --period.
+    #[error("--w = 0 defines no sampling period: give --period T (T > 0, finite)")]
+    NoPeriod,
+    /// A bad --period.
+    #[error("--period = {0} is out of range; allowed: a finite T > 0")]
+    BadPeriod(f64),
+    /// Too few steps per period to resolve an orbit or locate events.
+    #[error("--steps-per-period = {0} is out of range; allowed: 16 ..= 1000000")]
+    BadSteps(u32),
+}
+
+/// Smallest steps per period accepted: the forcing's sub-step rotation
+/// (a Taylor series on the GPU) is exact to f64 for angles up to 2 pi / 16.
+pub const MIN_STEPS_PER_PERIOD: u32 = 16;
+
+impl Schedule {
+    /// A schedule sampling at the forcing period.
+    pub fn new(steps_per_period: u32, transient: u32, samples: u32) -> Self {
+        Schedule {
+            user_period: None,
+            steps_per_period,
+            transient,
+            samples,
+        }
+    }
+
+    /// The sampling period T of a lane with parameters `p`.
+    pub fn period(&self, p: &Params) -> f64 {
+        match p.forcing_period() {
+            Some(t) => t,
+            None => self.user_period.unwrap_or(f64::NAN),
+        }
+    }
+
+    /// The fixed step dt = T / steps_per_period of a lane with parameters `p`.
+    pub fn dt(&self, p: &Params) -> f64 {
+        self.period(p) / f64::from(self.steps_per_period)
+    }
+
+    /// Checks that lanes with parameters `p` can run on this schedule.
+    pub fn validate(&self, p: &Params) -> Result<(), ScheduleError> {
+        if !(MIN_STEPS_PER_PERIOD..=1_000_000).contains(&self.steps_per_period) {
+            return Err(ScheduleError::BadSteps(self.steps_per_period));
+        }
+        if let Some(t) = self.user_period {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(ScheduleError::BadPeriod(t));
+            }
+        }
+        if p.w == 0.0 && self.user_period.is_none() {
+            return Err(ScheduleError::NoPeriod);
+        }
+        Ok(())
+    }
+
+    /// Total periods integrated.
+    pub fn total_periods(&self) -> u64 {
+        u64::from(self.transient) + u64::from(self.samples)
+    }
+
+    /// Aligned steps a lane takes when it runs to the end.
+    pub fn total_steps(&self) -> u64 {
+        self.total_periods() * u64::from(self.steps_per_period)
+    }
+}
+
+/// The state of one lane between steps. Time is (period, step, offset 0):
+/// between steps a lane always sits on an aligned step boundary.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LaneState {
+    /// Position x.
+    pub x: f64,
+    /// Velocity x'; equals v0 bit for bit while `mode` is `Stick`.
+    pub y: f64,
+    /// Which vector field the lane follows.
+    pub mode: Mode,
+    /// Period index k: the lane is at t = k T + step dt.
+    pub period: u64,
+    /// Step index inside the period, in [0, steps_per_period).
+    pub step: u32,
+    /// Whether the lane is still inside the model's domain.
+    pub status: Status,
+}
+
+impl LaneState {
+    /// A lane at rest in time (t = 0) at (x0, y0), its mode read from the
+    /// relative velocity; on the switching surface the stick rule decides.
+    pub fn start(p: &Params, x0: f64, y0: f64) -> Self {
+        let mode = if y0 == p.v0 {
+            model::mode_on_switching_surface(p, x0, model::forcing(p, 0.0))
+        } else {
+            Mode::of_velocity(y0, p.v0)
+        };
+        LaneState {
+            x: x0,
+            y: y0,
+            mode,
+            period: 0,
+            step: 0,
+            status: Status::Ok,
+        }
+    }
+}
+
+/// What changed a lane's mode inside a step (diffsol-style explicit reasons).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Transition {
+    /// Reached x' = v0 from a slip mode with |F| <= mu_s fn: the mass sticks.
+    Stuck { from: Mode },
+    /// Reached x' = v0 with |F| > mu_s fn: crossed into the other slip mode.
+    Crossed { from: Mode, to: Mode },
+    /// |F| grew to mu_s fn while stuck: the mass breaks away.
+    BrokeAway { to: Mode },
+    /// Grazed x' = v0 and went back into the same slip mode.
+    Grazed { mode: Mode },
+}
+
+impl Transition {
+    /// The mode after the transition.
+    pub fn new_mode(self) -> Mode {
+        match self {
+            Transition::Stuck { .. } => Mode::Stick,
+            Transition::Crossed { to, .. } | Transition::BrokeAway { to } => to,
+            Transition::Grazed { mode } => mode,
+        }
+    }
+}
+
+/// Time spent in each mode during one step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepTimes {
+    /// Time stuck.
+    pub stick: f64,
+    /// Time in slip+ (x' > v0).
+    pub above: f64,
+    /// Entries into stick.
+    pub stick_entries: u32,
+}
+
+/// The forcing f cos(w t) at the aligned half steps of one period, read from
+/// a table (the GPU kernel takes the same table), and by `cos` off the grid.
+#[derive(Clone, Debug)]
+pub struct Forcing {
+    f: f64,
+    w: f64,
+    dt: f64,
+    /// f cos(w i dt / 2), i = 0 ..= 2 steps_per_period.
+    half_steps: Vec<f64>,
+}
+
+impl Forcing {
+    /// The table for one period of `sched`.
+    pub fn new(p: &Params, sched: &Schedule) -> Self {
+        let dt = sched.dt(p);
+        let n = 2 * sched.steps_per_period as usize;
+        let half_steps = (0..=n)
+            .map(|i| model::forcing(p, i as f64 * 0.5 * dt))
+            .collect();
+        Forcing {
+            f: p.f,
+            w: p.w,
+            dt,
+            half_steps,
+        }
+    }
+
+    /// f cos(w t) at phase `t` in [0, T].
+    #[inline]
+    pub fn at(&self, t: f64) -> f64 {
+        self.f * (self.w * t).cos()
+    }
+
+    /// f cos(w (j + i/2) dt) for i = 0, 1, 2.
+    #[inline]
+    fn aligned(&self, step: u32, i: usize) -> f64 {
+        self.half_steps[2 * step as usize + i]
+    }
+}
+
+/// One RK4 step of size h in slip mode with friction sign `sign`, from phase
+/// t, with the forcing at t, t + h/2, t + h given (`q`).
+#[inline]
+fn rk4_slip(p: &Params, sign: f64, x: f64, y: f64, h: f64, q: [f64; 3]) -> (f64, f64) {
+    let a1 = model::slip_acceleration(p, x, y, q[0], sign);
+    let x2 = x + 0.5 * h * y;
+    let y2 = y + 0.5 * h * a1;
+    let a2 = model::slip_acceleration(p, x2, y2, q[1], sign);
+    let x3 = x + 0.5 * h * y2;
+    let y3 = y + 0.5 * h * a2;
+    let a3 = model::slip_acceleration(p, x3, y3, q[1], sign);
+    let x4 = x + h * y3;
+    let y4 = y + h * a3;
+    let a4 = model::slip_acceleration(p, x4, y4, q[2], sign);
+    (
+        x + h / 6.0 * (y + 2.0 * y2 + 2.0 * y3 + y4),
+        y + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
+    )
+}
+
+/// The event-driven stepper of one parameter set: takes aligned steps of
+/// dt = T / steps_per_period, splitting them at mode switches.
+#[derive(Clone, Debug)]
+pub struct Stepper {
+    p: Params,
+    sched: Schedule,
+    period: f64,
+    dt: f64,
+    forcing: Forcing,
+}
+
+/// One point of a dense trajectory.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrajectoryPoint {
+    /// Absolute time k T + phase.
+    pub t: f64,
+    /// Position.
+    pub x: f64,
+    /// Velocity.
+    pub y: f64,
+    /// Mode from this point on.
+    pub mode: Mode,
+}
+
+impl Stepper {
+    /// A stepper for `p` on `sched`.
+    pub fn new(p: &Params, sched: &Schedule) -> Self {
+        Stepper {
+            p: *p,
+            sched: *sched,
+            period: sched.period(p),
+            dt: sched.dt(p),
+            forcing: Forcing::new(p, sched),
+        }
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &Params {
+        &self.p
+    }
+
+    /// The schedule.
+    pub fn schedule(&self) -> &Schedule {
+        &self.sched
+    }
+
+    /// Takes one aligned step from `s` (which must be `Ok`), locating every
+    /// mode switch inside it. Calls `on_event(offset, state, transition)` at
+    /// each switch (offset from the step start). Returns the time spent in
+    /// each mode; the state ends on the next step boundary.
+    pub fn step(
+        &self,
+        s: &mut LaneState,
+        mut on_event: impl FnMut(f64, &LaneState, Transition),
+    ) -> StepTimes {
+        let dt = self.dt;
+        let t0 = f64::from(s.step) * dt;
+        let mut times = StepTimes::default();
+        let mut offset = 0.0; // time already taken inside this step
+        let mut events = 0;
+        loop {
+            let h = dt - offset;
+            if h <= 0.0 {
+                break;
+            }
+            let whole = offset == 0.0;
+            // Forcing at the start, middle and end of the remaining step.
+            let q = if whole {
+                [
+                    self.forcing.aligned(s.step, 0),
+                    self.forcing.aligned(s.step, 1),
+                    self.forcing.aligned(s.step, 2),
+                ]
+            } else {
+                [
+                    self.forcing.at(t0 + offset),
+                    self.forcing.at(t0 + offset + 0.5 * h),
+                    self.forcing.aligned(s.step, 2),
+                ]
+            };
+            let detect = events < MAX_EVENTS_PER_STEP;
+            let event = match s.mode {
+                Mode::Stick => self.stick_substep(s, t0 + offset, h, q[2], detect),
+                slip => self.slip_substep(s, slip, t0 + offset, h, q, detect),
+            };
+            match event {
+                None => {
+                    match s.mode {
+                        Mode::Stick => times.stick += h,
+                        Mode::SlipPlus => times.above += h,
+                        Mode::SlipMinus => {}
+                    }
+                    break;
+                }
+                Some((theta, transition)) => {
+                    match s.mode {
+                        Mode::Stick => times.stick += theta,
+                        Mode::SlipPlus => times.above += theta,
+                        Mode::SlipMinus => {}
+                    }
+                    s.mode = transition.new_mode();
+                    if s.mode == Mode::Stick {
+                        times.stick_entries += 1;
+                    }
+                    offset += theta;
+                    events += 1;
+                    on_event(offset, s, transition);
+                }
+            }
+            if let Some(status) = self.domain_check(s) {
+                s.status = status;
+                return times;
+            }
+        }
+        s.step += 1;
+        if s.step == self.sched.steps_per_period {
+            s.step = 0;
+            s.period += 1;
+        }
+        if let Some(status) = self.domain_check(s) {
+            s.status = status;
+        }
+        times
+    }
+
+    /// The status a lane at `s` must take, if it left the domain.
+    fn domain_check(&self, s: &LaneState) -> Option<Status> {
+        if !(s.x.abs() <= DIVERGENCE_BOUND && s.y.abs() <= DIVERGENCE_BOUND) {
+            Some(Status::Diverged)
+        } else if model::normal_force(&self.p, s.x) <= 0.0 {
+            Some(Status::LostContact)
+        } else {
+            None
+        }
+    }
+
+    /// Stuck for up to h from phase t: x moves with the belt; y is not touched
+    /// (it stays v0 to the bit). Returns the break-away time if |F| reaches
+    /// mu_s fn inside.
+    fn stick_substep(
+        &self,
+        s: &mut LaneState,
+        t: f64,
+        h: f64,
+        q_end: f64,
+        detect: bool,
+    ) -> Option<(f64, Transition)> {
+        let p = &self.p;
+        let x_start = s.x;
+        let x_end = x_start + p.v0 * h;
+        if !detect || model::break_away_margin(p, x_end, q_end) <= 0.0 {
+            s.x = x_end;
+            return None;
+        }
+        let margin = |theta: f64| {
+            let q = if theta == h {
+                q_end
+            } else {
+                self.forcing.at(t + theta)
+            };
+            model::break_away_margin(p, x_start + p.v0 * theta, q)
+        };
+        let theta = find_root(
+            margin,
+            RootBracket {
+                lo: 0.0,
+                hi: h,
+                f_lo: margin(0.0).min(0.0),
+                f_hi: margin(h),
+            },
+        );
+        s.x = x_start + p.v0 * theta;
+        let q = self.forcing.at(t + theta);
+        let to = if model::static_force(p, s.x, q) > 0.0 {
+            Mode::SlipPlus
+        } else {
+            Mode::SlipMinus
+        };
+        Some((theta, Transition::BrokeAway { to }))
+    }
+
+    /// Slipping for up to h from phase t. Returns the time x' reaches v0, if
+    /// it does inside, with the state put on the switching surface (y = v0
+    /// exactly) and the transition the stick rule gives there.
+    fn slip_substep(
+        &self,
+        s: &mut LaneState,
+        mode: Mode,
+        t: f64,
+        h: f64,
+        q: [f64; 3],
+        detect: bool,
+    ) -> Option<(f64, Transition)> {
+        let p = &self.p;
+        let sign = mode.slip_sign();
+        let (x_end, y_end) = rk4_slip(p, sign, s.x, s.y, h, q);
+        // Relative velocity, signed so that it is > 0 on this mode's side.
+        let side = |y: f64| sign * (y - p.v0);
+        if !detect || side(y_end) > 0.0 {
+            s.x = x_end;
+            s.y = y_end;
+            return None;
+        }
+        let (x0, y0) = (s.x, s.y);
+        let substep = |theta: f64| {
+            if theta == h {
+                (x_end, y_end)
+            } else {
+                let qm = self.forcing.at(t + 0.5 * theta);
+                let qe = self.forcing.at(t + theta);
+                rk4_slip(p, sign, x0, y0, theta, [q[0], qm, qe])
+            }
+        };
+        let g = |theta: f64| side(substep(theta).1);
+        // Right after a break-away or a graze the lane starts on the surface
+        // (g(0) = 0): move the lower end into the open side first.
+        let mut lo = 0.0;
+        let mut g_lo = g(0.0);
+        if g_lo <= 0.0 {
+            let mut trial = h;
+            for _ in 0..60 {
+                trial *= 0.5;
+                let gt = g(trial);
+                if gt > 0.0 {
+                    lo = trial;
+                    g_lo = gt;
+                    break;
+                }
+            }
+        }
+        let theta = if g_lo > 0.0 {
+            find_root(
+                g,
+                RootBracket {
+                    lo,
+                    hi: h,
+                    f_lo: g_lo,
+                    f_hi: side(y_end),
+                },
+            )
+        } else {
+            // It never left the surface: the switch is at the start.
+            0.0
+        };
+        let (x_e, _) = if theta == 0.0 { (x0, y0) } else { substep(theta) };
+        s.x = x_e;
+        s.y = p.v0;
+        let q_e = if theta == h {
+            q[2]
+        } else {
+            self.forcing.at(t + theta)
+        };
+        let transition = match model::mode_on_switching_surface(p, x_e, q_e) {
+            Mode::Stick => Transition::Stuck { from: mode },
+            to if to != mode => Transition::Crossed { from: mode, to },
+            _ => Transition::Grazed { mode },
+        };
+        Some((theta, transition))
+    }
+}
+
+/// A Poincaré sample: the state at t = k T.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Sample {
+    /// Period index k.
+    pub k: u64,
+    /// x(kT).
+    pub x: f64,
+    /// x'(kT).
+    pub y: f64,
+    /// Mode at kT.
+    pub mode: Mode,
+}
+
+/// Time shares and stick episodes over the sampled periods.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct LaneStats {
+    /// Time stuck in the sampled window.
+    pub stick_time: f64,
+    /// Time with x' > v0 in the sampled window.
+    pub above_time: f64,
+    /// Length of the sampled window actually integrated.
+    pub sampled_time: f64,
+    /// Entries into stick in the sampled window.
+    pub stick_episodes: u64,
+}
+
+impl LaneStats {
+    /// Time stuck over time sampled.
+    pub fn stick_fraction(&self) -> f64 {
+        ratio(self.stick_time, self.sampled_time)
+    }
+
+    /// Time above the belt speed over time sampled.
+    pub fn above_fraction(&self) -> f64 {
+        ratio(self.above_time, self.sampled_time)
+    }
+
+    fn add(&mut self, t: &StepTimes, dt: f64) {
+        self.stick_time += t.stick;
+        self.above_time += t.above;
+        self.sampled_time += dt;
+        self.stick_episodes += u64::from(t.stick_entries);
+    }
+}
+
+fn ratio(a: f64, b: f64) -> f64 {
+    if b > 0.0 {
+        a / b
+    } else {
+        0.0
+    }
+}
+
+/// Everything one lane produced.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LaneResult {
+    /// Poincaré samples, one per sampled period (fewer if the lane stopped).
+    pub samples: Vec<Sample>,
+    /// Time shares over the sampled window.
+    pub stats: LaneStats,
+    /// The state where the lane stopped.
+    pub final_state: LaneState,
+    /// The dense trajectory, when asked for.
+    pub trajectory: Option<Vec<TrajectoryPoint>>,
+}
+
+impl LaneResult {
+    /// How the lane ended.
+    pub fn status(&self) -> Status {
+        self.final_state.status
+    }
+}
+
+/// Runs one lane from `start` for the whole schedule: `transient` periods,
+/// then `samples` sampled periods. With `trajectory` the dense path (every
+/// step boundary and every event) is kept too.
+pub fn run_lane(p: &Params, sched: &Schedule, start: LaneState, trajectory: bool) -> LaneResult {
+    Stepper::new(p, sched).run(start, trajectory)
+}
+
+impl Stepper {
+    /// [`run_lane`] with this stepper.
+    pub fn run(&self, start: LaneState, keep_trajectory: bool) -> LaneResult {
+        let sched = &self.sched;
+        let mut s = start;
+        let mut samples = Vec::with_capacity(sched.samples as usize);
+        let mut stats = LaneStats::default();
+        let mut trajectory = keep_trajectory.then(Vec::new);
+        let first_period = s.period;
+        let end_period = first_period + sched.total_periods();
+        let sample_from = first_period + u64::from(sched.transient);
+        let period = self.period;
+        let dt = self.dt;
+        let abs_time = |s: &LaneState, offset: f64| {
+            s.period as f64 * period + f64::from(s.step) * dt + offset
+        };
+        if let Some(tr) = trajectory.as_mut() {
+            tr.push(TrajectoryPoint {
+                t: abs_time(&s, 0.0),
+                x: s.x,
+                y: s.y,
+                mode: s.mode,
+            });
+        }
+        while s.status == Status::Ok && s.period < end_period {
+            let sampling = s.period >= sample_from;
+            let (period_before, step_before) = (s.period, s.step);
+            let times = match trajectory.as_mut() {
+                Some(tr) => self.step(&mut s, |offset, st, _| {
+                    tr.push(TrajectoryPoint {
+                        t: period_before as f64 * period + f64::from(step_before) * dt + offset,
+                        x: st.x,
+                        y: st.y,
+                        mode: st.mode,
+                    })
+                }),
+                None => self.step(&mut s, |_, _, _| {}),
+            };
+            if s.status != Status::Ok {
+                break;
+            }
+            if sampling {
+                stats.add(&times, dt);
+            }
+            if let Some(tr) = trajectory.as_mut() {
+                tr.push(TrajectoryPoint {
+                    t: abs_time(&s, 0.0),
+                    x: s.x,
+                    y: s.y,
+                    mode: s.mode,
+                });
+            }
+            if s.step == 0 && s.period > sample_from {
+                samples.push(Sample {
+                    k: s.period,
+                    x: s.x,
+                    y: s.y,
+                    mode: s.mode,
+                });
+            }
+        }
+        LaneResult {
+            samples,
+            stats,
+            final_state: s,
+            trajectory,
+        }
+    }
+}

@@ -1,0 +1,241 @@
+//! Sweeps: which lanes exist (a descriptor, not per-lane copies), and the
+//! engines that run them: the GPU lanes (`crate::gpu`) and the native CPU
+//! path here, both producing the same [`LaneResult`]s.
+
+use crate::integrate::{LaneResult, LaneState, Schedule, ScheduleError, Stepper};
+use crate::model::{Param, ParamError, Params};
+use serde::{Deserialize, Serialize};
+use std::ops::Range;
+
+/// What one sweep axis varies: a parameter of eq. 34 or a start coordinate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Axis {
+    /// A parameter.
+    Param(Param),
+    /// The start position x0.
+    X0,
+    /// The start velocity y0.
+    Y0,
+}
+
+impl Axis {
+    /// The GPU kernel's code for the axis: 0..=7 a parameter in field order,
+    /// 8 = x0, 9 = y0.
+    pub fn code(self) -> u32 {
+        match self {
+            Axis::Param(p) => p as u32,
+            Axis::X0 => 8,
+            Axis::Y0 => 9,
+        }
+    }
+
+    /// The CSV column name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Axis::Param(p) => p.name(),
+            Axis::X0 => "x0",
+            Axis::Y0 => "y0",
+        }
+    }
+}
+
+/// One axis and its values.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AxisValues {
+    /// What varies.
+    pub axis: Axis,
+    /// The values, in lane order.
+    pub values: Vec<f64>,
+}
+
+/// A sweep: base parameters and start, up to two axes whose cartesian
+/// product gives the lanes (lane = i0 + n0 i1), and the schedule.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepSpec {
+    /// Parameters of every lane, before the axes override them.
+    pub base: Params,
+    /// Start (x0, y0) of every lane, before the axes override it.
+    pub start: (f64, f64),
+    /// Zero, one or two axes.
+    pub axes: Vec<AxisValues>,
+    /// Sampling schedule.
+    pub schedule: Schedule,
+}
+
+/// Float width of the lanes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Precision {
+    /// f32 lanes.
+    F32,
+    /// f64 lanes.
+    F64,
+}
+
+impl Precision {
+    /// `f32` or `f64`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Precision::F32 => "f32",
+            Precision::F64 => "f64",
+        }
+    }
+}
+
+/// A sweep that cannot run: names the lane and why.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SweepError {
+    /// A lane's parameters or start are invalid.
+    #[error("lane {lane} ({coords}): {source}")]
+    Lane {
+        lane: usize,
+        coords: String,
+        source: ParamError,
+    },
+    /// The schedule cannot run a lane.
+    #[error("lane {lane}: {source}")]
+    Schedule { lane: usize, source: ScheduleError },
+    /// More than two axes or an empty one.
+    #[error("{0}")]
+    Shape(String),
+}
+
+impl SweepSpec {
+    /// A sweep of one parameter over `values` from the common start.
+    pub fn one_param(base: Params, start: (f64, f64), param: Param, values: Vec<f64>, schedule: Schedule) -> Self {
+        SweepSpec {
+            base,
+            start,
+            axes: vec![AxisValues {
+                axis: Axis::Param(param),
+                values,
+            }],
+            schedule,
+        }
+    }
+
+    /// Number of lanes: the product of the axis lengths.
+    pub fn lanes(&self) -> usize {
+        self.axes.iter().map(|a| a.values.len()).product()
+    }
+
+    /// The axis indices of a lane.
+    pub fn lane_index(&self, lane: usize) -> [usize; 2] {
+        let n0 = self.axes.first().map_or(1, |a| a.values.len());
+        [lane % n0, lane / n0]
+    }
+
+    /// Parameters and start of one lane.
+    pub fn lane(&self, lane: usize) -> (Params, f64, f64) {
+        let mut p = self.base;
+        let (mut x0, mut y0) = self.start;
+        let idx = self.lane_index(lane);
+        for (a, &i) in self.axes.iter().zip(idx.iter()) {
+            let v = a.values[i];
+            match a.axis {
+                Axis::Param(q) => p.set(q, v),
+                Axis::X0 => x0 = v,
+                Axis::Y0 => y0 = v,
+            }
+        }
+        (p, x0, y0)
+    }
+
+    /// The axis values of one lane, in axis order.
+    pub fn lane_coords(&self, lane: usize) -> Vec<f64> {
+        let idx = self.lane_index(lane);
+        self.axes
+            .iter()
+            .zip(idx.iter())
+            .map(|(a, &i)| a.values[i])
+            .collect()
+    }
+
+    /// Checks the shape and every lane: parameters, start and schedule. The
+    /// first bad lane is named with its coordinates.
+    pub fn validate(&self) -> Result<(), SweepError> {
+        if self.axes.len() > 2 {
+            return Err(SweepError::Shape(format!(
+                "{} sweep axes given; allowed: at most 2",
+                self.axes.len()
+            )));
+        }
+        if let Some(a) = self.axes.iter().find(|a| a.values.is_empty()) {
+            return Err(SweepError::Shape(format!(
+                "sweep axis {} has no values; allowed: N >= 1",
+                a.axis.name()
+            )));
+        }
+        for lane in 0..self.lanes() {
+            let (p, x0, y0) = self.lane(lane);
+            p.validate_start(x0, y0).map_err(|source| SweepError::Lane {
+                lane,
+                coords: self.describe_lane(lane),
+                source,
+            })?;
+            self.schedule
+                .validate(&p)
+                .map_err(|source| SweepError::Schedule { lane, source })?;
+        }
+        Ok(())
+    }
+
+    /// `f = 0.35` style description of a lane.
+    pub fn describe_lane(&self, lane: usize) -> String {
+        self.axes
+            .iter()
+            .zip(self.lane_coords(lane))
+            .map(|(a, v)| format!("{} = {v}", a.axis.name()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    /// Lane-steps of the whole sweep.
+    pub fn lane_steps(&self) -> u64 {
+        self.lanes() as u64 * self.schedule.total_steps()
+    }
+}
+
+/// Something that runs lanes of a sweep: the GPU or the CPU.
+pub trait LaneEngine {
+    /// What runs the lanes (`cpu (rayon, 2 threads)`, an adapter's name).
+    fn describe(&self) -> String;
+
+    /// Runs lanes `range` of `spec` to the end of the schedule, in order.
+    fn run(&self, spec: &SweepSpec, range: Range<usize>, precision: Precision) -> Result<Vec<LaneResult>, EngineError>;
+}
+
+/// A failure of an engine while running lanes.
+#[derive(Debug, thiserror::Error)]
+pub enum EngineError {
+    /// The precision is not available on this engine.
+    #[error("precision {0} is not available on {1}")]
+    Precision(&'static str, String),
+    /// The GPU failed.
+    #[error("GPU: {0}")]
+    Gpu(String),
+}
+
+/// The native CPU path: the f64 reference integrator, one lane per rayon
+/// task. f32 lanes on the CPU run the same f64 code (the reference has one
+/// precision; f32 is a GPU storage choice).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CpuEngine;
+
+impl LaneEngine for CpuEngine {
+    fn describe(&self) -> String {
+        format!("cpu (f64 reference, {} threads)", rayon::current_num_threads())
+    }
+
+    fn run(&self, spec: &SweepSpec, range: Range<usize>, _precision: Precision) -> Result<Vec<LaneResult>, EngineError> {
+        use rayon::prelude::*;
+        Ok(range
+            .into_par_iter()
+            .map(|lane| {
+                let (p, x0, y0) = spec.lane(lane);
+                Stepper::new(&p, &spec.schedule).run(LaneState::start(&p, x0, y0), false)
+            })
+            .collect())
+    }
+}
