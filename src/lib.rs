@@ -5,7 +5,10 @@
 
 pub mod analysis;
 pub mod classify;
+// pub mod cli; (re-enabled once crate::gpu lands)
+pub mod gpu;
 pub mod integrate;
 pub mod model;
 pub mod output;
+pub mod progress;
 pub mod sweep;

@@ -268,17 +268,16 @@ pub fn stick_slip_orbits(p: &Params) -> Result<Vec<StickSlipOrbit>, AnalysisErro
     let v = |x: f64| hamiltonian(p, x, 0.0) - h0;
     let s = quartic_roots(p, p.mu_s);
     let mut out = Vec::new();
-    if let Some(&xr) = s.last() {
-        if let Some((o, true)) = orbit_from(p, &v, x0, xr, Well::Right) {
-            out.push(o);
-        }
+    if let Some(&xr) = s.last()
+        && let Some((o, true)) = orbit_from(p, &v, x0, xr, Well::Right)
+    {
+        out.push(o);
     }
-    if s.len() == 3 {
-        if let Some((o, true)) = orbit_from(p, &v, x0, s[0], Well::Left) {
-            if o.x_slip_max < x0 {
-                out.push(o);
-            }
-        }
+    if s.len() == 3
+        && let Some((o, true)) = orbit_from(p, &v, x0, s[0], Well::Left)
+        && o.x_slip_max < x0
+    {
+        out.push(o);
     }
     Ok(out)
 }

@@ -332,4 +332,20 @@ mod tests {
             assert!((l2 - want).abs() < 1e-12);
         }
     }
+
+    #[test]
+    fn printed_x_l2_sign_pairing_is_not_a_root_and_the_x1_pairing_is() {
+        // After eq. 31 the paper pairs -sqrt(Upsilon_1 + Delta) with
+        // +Upsilon_2; the left-well root pairs it with -Upsilon_2 (x_1 of eq. 10).
+        let p = Params::default();
+        let mu = p.mu_s;
+        let c = closed_form_candidates(&p, mu);
+        let base = 0.5 * mu * (p.g1 - p.alpha);
+        let half_s1 = base - 0.5 * (c[0] + c[1]).re;
+        let half_inner_plus = 0.5 * (c[2] - c[3]).re;
+        let printed = base - half_s1 - half_inner_plus;
+        assert!(balance(&p, mu, printed).abs() > 0.1, "{printed}");
+        assert!(balance(&p, mu, c[1].re).abs() < 1e-12);
+        assert!((c[1].re - -0.6311024101674022).abs() < 1e-12);
+    }
 }

@@ -8,6 +8,9 @@
 //! Everything here reads [`crate::model`] for the forces; nothing
 //! re-implements them.
 
+// Negated comparisons (`!(a < b)`) are deliberate here: a NaN must fail them.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod energy;
 pub mod equilibria;
 pub mod fold;

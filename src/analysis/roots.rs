@@ -97,10 +97,11 @@ pub(crate) fn scan_roots(
             if out.last().is_none_or(|&l: &f64| (l - xa).abs() > xtol) {
                 out.push(xa);
             }
-        } else if fa.signum() != fb.signum() && fb != 0.0 {
-            if let Some(r) = brent(f, xa, xb, xtol) {
-                out.push(r);
-            }
+        } else if fa.signum() != fb.signum()
+            && fb != 0.0
+            && let Some(r) = brent(f, xa, xb, xtol)
+        {
+            out.push(r);
         }
         xa = xb;
         fa = fb;

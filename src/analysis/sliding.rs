@@ -19,7 +19,7 @@ use serde::Serialize;
 use super::AnalysisError;
 use super::equilibria::{balance, balance_slope};
 use super::roots::{brent, scan_roots};
-use crate::model::{Params, break_away_margin, forcing, static_force};
+use crate::model::{Params, break_away_margin, forcing, normal_force, static_force};
 
 /// Whether (x, t) on y = v0 is in the sliding region Sigma_s (eq. 41):
 /// |f cos(w t) - c v0 - x (1 - 1/r)| < mu_s fn(x).
@@ -31,8 +31,8 @@ pub fn in_sliding_region(p: &Params, x: f64, t: f64) -> bool {
 /// F = mu_s fn) and L2 (eq. 46, F = -mu_s fn) at time t, each ascending.
 pub fn sliding_boundaries(p: &Params, t: f64, x_range: (f64, f64)) -> (Vec<f64>, Vec<f64>) {
     let q = forcing(p, t);
-    let l1 = |x: f64| static_force(p, x, q) - p.mu_s * crate::model::normal_force(p, x);
-    let l2 = |x: f64| static_force(p, x, q) + p.mu_s * crate::model::normal_force(p, x);
+    let l1 = |x: f64| static_force(p, x, q) - p.mu_s * normal_force(p, x);
+    let l2 = |x: f64| static_force(p, x, q) + p.mu_s * normal_force(p, x);
     let n = (((x_range.1 - x_range.0) / 1e-3).ceil() as usize).clamp(100, 1_000_000);
     (
         scan_roots(&l1, x_range.0, x_range.1, n, 1e-14),
@@ -382,10 +382,6 @@ mod tests {
         assert_eq!(l2.len(), 3, "{l2:?}");
         let mut all: Vec<f64> = l1.iter().chain(&l2).copied().collect();
         all.sort_by(|a, b| a.total_cmp(b));
-        for w in all.windows(2) {
-            let mid = 0.5 * (w[0] + w[1]);
-            let _ = in_sliding_region(&p, mid, 0.0);
-        }
         // Inside each strip between consecutive boundary roots.
         assert!(in_sliding_region(&p, 0.5 * (all[0] + all[1]), 0.0));
         assert!(!in_sliding_region(&p, 0.5 * (all[1] + all[2]), 0.0));

@@ -18,8 +18,9 @@ pub struct RootBracket {
 const MAX_ITERATIONS: u32 = 80;
 
 /// The Illinois variant of regula falsi: superlinear like the secant, never
-/// leaves the bracket. Returns the smallest bracket end at which f has
-/// reached the sign of f(hi): the event time, to about one ulp of hi.
+/// leaves the bracket. Returns an exact zero of f if it meets one, else the
+/// smallest bracket end at which f has reached the sign of f(hi): the event
+/// time, to about one ulp of hi.
 pub fn find_root(f: impl Fn(f64) -> f64, b: RootBracket) -> f64 {
     let RootBracket {
         mut lo,
@@ -40,6 +41,9 @@ pub fn find_root(f: impl Fn(f64) -> f64, b: RootBracket) -> f64 {
             m = 0.5 * (lo + hi);
         }
         let fm = f(m);
+        if fm == 0.0 {
+            return m;
+        }
         if reached(fm, target) {
             hi = m;
             f_hi = fm;
@@ -54,9 +58,6 @@ pub fn find_root(f: impl Fn(f64) -> f64, b: RootBracket) -> f64 {
                 f_hi *= 0.5;
             }
             side = 1;
-        }
-        if fm == 0.0 {
-            break;
         }
     }
     hi

@@ -223,7 +223,6 @@ pub struct StepTimes {
 pub struct Forcing {
     f: f64,
     w: f64,
-    dt: f64,
     /// f cos(w i dt / 2), i = 0 ..= 2 steps_per_period.
     half_steps: Vec<f64>,
 }
@@ -239,7 +238,6 @@ impl Forcing {
         Forcing {
             f: p.f,
             w: p.w,
-            dt,
             half_steps,
         }
     }

@@ -1,0 +1,164 @@
+//! `sdsweep bench`: lane-steps per second of every backend and precision on
+//! the SPEC's Fig. 12 workload, all measured in one run so ratios are fair.
+
+use super::report::{render, Format};
+use super::{BenchArgs, CliError};
+use crate::integrate::{LaneState, Stepper};
+use crate::model::{Param, Params};
+use crate::sweep::{CpuEngine, LaneEngine, Precision, SweepSpec};
+use crate::integrate::Schedule;
+use serde::Serialize;
+use std::time::Instant;
+
+/// One measured configuration.
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchRow {
+    /// What ran the lanes.
+    pub backend: String,
+    /// Lane float width.
+    pub precision: &'static str,
+    /// Whether events (switching, stick, break-away) were located.
+    pub events: bool,
+    /// Lanes run.
+    pub lanes: usize,
+    /// Wall time in seconds.
+    pub seconds: f64,
+    /// Aligned lane-steps per second.
+    pub lane_steps_per_s: f64,
+    /// Rate over the single-thread CPU reference's rate.
+    pub speedup_vs_cpu_1_thread: f64,
+}
+
+/// The whole report.
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchReport {
+    /// The CPU this ran on (from /proc/cpuinfo) and its core count.
+    pub machine: String,
+    /// Steps per period, transient and sampled periods of the workload.
+    pub workload: String,
+    /// The measurements.
+    pub rows: Vec<BenchRow>,
+}
+
+/// The SPEC section 7 workload: Fig. 12 parameters, f evenly in [0.3, 0.5].
+pub fn workload(lanes: usize, steps_per_period: u32, transient: u32, samples: u32) -> SweepSpec {
+    let values = (0..lanes)
+        .map(|i| 0.3 + 0.2 * i as f64 / (lanes.max(2) - 1) as f64)
+        .collect();
+    SweepSpec::one_param(
+        Params::fig12(0.0),
+        (0.12, 0.01),
+        Param::F,
+        values,
+        Schedule::new(steps_per_period, transient, samples),
+    )
+}
+
+fn machine() -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| std::env::consts::ARCH.to_string());
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    format!("{cpu}, {cores} cores")
+}
+
+/// Runs the benchmark and prints it.
+pub fn bench(a: &BenchArgs) -> Result<(), CliError> {
+    if a.gpu_lanes == 0 || a.cpu_lanes == 0 || a.samples == 0 {
+        return Err(CliError::Input("--gpu-lanes, --cpu-lanes and --samples must be >= 1".into()));
+    }
+    let mut rows = Vec::new();
+    let cpu_spec = workload(a.cpu_lanes, a.steps_per_period, a.transient, a.samples);
+    cpu_spec.validate().map_err(CliError::input)?;
+
+    // The reference, one core, lanes one after another.
+    let t = Instant::now();
+    let mut checksum = 0.0;
+    for lane in 0..cpu_spec.lanes() {
+        let (p, x0, y0) = cpu_spec.lane(lane);
+        let r = Stepper::new(&p, &cpu_spec.schedule).run(LaneState::start(&p, x0, y0), false);
+        checksum += r.final_state.x;
+    }
+    std::hint::black_box(checksum);
+    let ref_rate = rate_row(&mut rows, "cpu reference (1 thread)".into(), Precision::F64, true, &cpu_spec, t.elapsed().as_secs_f64(), None);
+
+    let t = Instant::now();
+    CpuEngine.run(&cpu_spec, 0..cpu_spec.lanes(), Precision::F64).map_err(CliError::runtime)?;
+    rate_row(&mut rows, CpuEngine.describe(), Precision::F64, true, &cpu_spec, t.elapsed().as_secs_f64(), Some(ref_rate));
+
+    if !a.cpu_only {
+        gpu_rows(a, &mut rows, ref_rate)?;
+    }
+    let report = BenchReport {
+        machine: machine(),
+        workload: format!(
+            "Fig. 12 parameters, f evenly in [0.3, 0.5], {} steps/period, {} transient + {} sampled periods, start (0.12, 0.01)",
+            a.steps_per_period, a.transient, a.samples
+        ),
+        rows,
+    };
+    let text = if a.json {
+        render(&report, Format::Json).map_err(CliError::runtime)?
+    } else {
+        let mut s = format!("machine: {}\nworkload: {}\n", report.machine, report.workload);
+        s.push_str(&render(&report.rows, Format::Table).map_err(CliError::runtime)?);
+        s
+    };
+    print!("{text}");
+    Ok(())
+}
+
+fn rate_row(
+    rows: &mut Vec<BenchRow>,
+    backend: String,
+    precision: Precision,
+    events: bool,
+    spec: &SweepSpec,
+    seconds: f64,
+    reference: Option<f64>,
+) -> f64 {
+    let rate = spec.lane_steps() as f64 / seconds.max(1e-12);
+    rows.push(BenchRow {
+        backend,
+        precision: precision.name(),
+        events,
+        lanes: spec.lanes(),
+        seconds,
+        lane_steps_per_s: rate,
+        speedup_vs_cpu_1_thread: reference.map_or(1.0, |r| rate / r),
+    });
+    rate
+}
+
+fn gpu_rows(a: &BenchArgs, rows: &mut Vec<BenchRow>, ref_rate: f64) -> Result<(), CliError> {
+    let gpu = match crate::gpu::GpuEngine::new(a.adapter.as_deref()) {
+        Ok(g) => g,
+        Err(e) => {
+            eprintln!("sdsweep bench: no GPU adapter ({e}); GPU rows skipped");
+            return Ok(());
+        }
+    };
+    let spec = workload(a.gpu_lanes, a.steps_per_period, a.transient, a.samples);
+    let mut precisions = vec![Precision::F32];
+    if gpu.supports_f64() {
+        precisions.push(Precision::F64);
+    }
+    for precision in precisions {
+        for events in [true, false] {
+            // One small warm-up run compiles the pipeline outside the timing.
+            gpu.run_with(&spec, 0..spec.lanes().min(64), precision, crate::gpu::RunOptions { events })
+                .map_err(CliError::runtime)?;
+            let t = Instant::now();
+            gpu.run_with(&spec, 0..spec.lanes(), precision, crate::gpu::RunOptions { events })
+                .map_err(CliError::runtime)?;
+            rate_row(rows, gpu.describe(), precision, events, &spec, t.elapsed().as_secs_f64(), Some(ref_rate));
+        }
+    }
+    Ok(())
+}

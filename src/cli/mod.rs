@@ -1,0 +1,353 @@
+//! The command line: clap structs (raw flags), their validation into run
+//! specs, and one function per subcommand.
+
+mod bench;
+mod commands;
+pub mod report;
+
+use crate::model::{Param, Params};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+
+pub use commands::run;
+
+/// A failure, sorted by exit code: bad input (2) or a runtime failure (1).
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// Bad input: one line naming the flag and what is allowed.
+    #[error("{0}")]
+    Input(String),
+    /// Something failed while running.
+    #[error("{0}")]
+    Runtime(String),
+}
+
+impl CliError {
+    /// The process exit code: 2 for bad input, 1 otherwise.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            CliError::Input(_) => 2,
+            CliError::Runtime(_) => 1,
+        }
+    }
+
+    /// Wraps any displayable error as bad input.
+    pub fn input(e: impl std::fmt::Display) -> Self {
+        CliError::Input(e.to_string())
+    }
+
+    /// Wraps any displayable error as a runtime failure.
+    pub fn runtime(e: impl std::fmt::Display) -> Self {
+        CliError::Runtime(e.to_string())
+    }
+}
+
+/// sdsweep: GPU-parallel sweeps of the self-excited SD oscillator with
+/// Coulomb friction (stick-slip), every result checkable against an f64 CPU
+/// reference.
+#[derive(Debug, Parser)]
+#[command(name = "sdsweep", version, about, long_about = None)]
+pub struct Cli {
+    /// The subcommand.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands of SPEC section 4.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// List GPU adapters: name, backend, type, f64 support.
+    Devices,
+    /// Equilibria of eq. 8 (closed form of eq. 10, checked by the quartic eq. 9) and their type.
+    Equilibria(AnalysisArgs),
+    /// The centre-saddle point alpha* (for mu_k) or mu_k* (for alpha).
+    Fold(FoldArgs),
+    /// h0, E_b, E_s, x_r1, x_r2, x_l1, x_l2, v0*, v0** of the unforced undamped system.
+    Energies(AnalysisArgs),
+    /// One trajectory, densely: every step and every mode switch, CSV t,x,y,mode.
+    Orbit(OrbitArgs),
+    /// A one-parameter sweep: Poincaré samples and per-lane summaries.
+    Bifurcation(BifurcationArgs),
+    /// Lane-steps per second per backend and precision on the Fig. 12 sweep.
+    Bench(BenchArgs),
+}
+
+/// The parameters of eq. 34, defaulting to the paper's Fig. 12 case.
+#[derive(Debug, Clone, Args)]
+pub struct ParamArgs {
+    /// H/L, spring anchor height.
+    #[arg(long, default_value_t = 0.4, allow_negative_numbers = true)]
+    pub alpha: f64,
+    /// g/(L w0^2).
+    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
+    pub g1: f64,
+    /// Static friction coefficient.
+    #[arg(long = "mu-s", default_value_t = 0.1, allow_negative_numbers = true)]
+    pub mu_s: f64,
+    /// Kinetic friction coefficient.
+    #[arg(long = "mu-k", default_value_t = 0.05, allow_negative_numbers = true)]
+    pub mu_k: f64,
+    /// Belt speed.
+    #[arg(long, default_value_t = 0.2, allow_negative_numbers = true)]
+    pub v0: f64,
+    /// Viscous damping.
+    #[arg(long, default_value_t = 0.048, allow_negative_numbers = true)]
+    pub c: f64,
+    /// Forcing amplitude.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub f: f64,
+    /// Forcing frequency omega.
+    #[arg(long, default_value_t = 1.08, allow_negative_numbers = true)]
+    pub w: f64,
+}
+
+impl ParamArgs {
+    /// The parameter struct, unvalidated.
+    pub fn params(&self) -> Params {
+        Params {
+            alpha: self.alpha,
+            g1: self.g1,
+            mu_s: self.mu_s,
+            mu_k: self.mu_k,
+            v0: self.v0,
+            c: self.c,
+            f: self.f,
+            w: self.w,
+        }
+    }
+}
+
+/// Start of a simulation, the paper's (0.12, 0.01) by default.
+#[derive(Debug, Clone, Args)]
+pub struct StartArgs {
+    /// Initial position x(0).
+    #[arg(long, default_value_t = 0.12, allow_negative_numbers = true)]
+    pub x0: f64,
+    /// Initial velocity x'(0).
+    #[arg(long, default_value_t = 0.01, allow_negative_numbers = true)]
+    pub y0: f64,
+}
+
+/// Time stepping shared by simulations.
+#[derive(Debug, Clone, Args)]
+pub struct StepArgs {
+    /// RK4 steps per sampling period (dt = T / N), 16 ..= 1000000.
+    #[arg(long = "steps-per-period", default_value_t = 500)]
+    pub steps_per_period: u32,
+    /// Sampling period T when w = 0 (with w > 0, T = 2 pi / w).
+    #[arg(long, allow_negative_numbers = true)]
+    pub period: Option<f64>,
+}
+
+/// Where lanes run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum BackendChoice {
+    /// A GPU adapter if one is found, else the native CPU path.
+    Auto,
+    /// A GPU adapter (the software adapter counts); fail if none.
+    Gpu,
+    /// The native CPU path (the f64 reference integrator on every core).
+    Cpu,
+}
+
+/// Float width of GPU lanes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PrecisionChoice {
+    /// f64 where the adapter has SHADER_F64, else f32.
+    Auto,
+    /// f32 lanes.
+    F32,
+    /// f64 lanes (needs SHADER_F64 on a GPU).
+    F64,
+}
+
+/// Engine selection shared by sweeps.
+#[derive(Debug, Clone, Args)]
+pub struct EngineArgs {
+    /// Where the lanes run.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    pub backend: BackendChoice,
+    /// Float width of the lanes.
+    #[arg(long, value_enum, default_value_t = PrecisionChoice::Auto)]
+    pub precision: PrecisionChoice,
+    /// Use the first adapter whose name contains this (case-insensitive).
+    #[arg(long)]
+    pub adapter: Option<String>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Flags of the analytic subcommands.
+#[derive(Debug, Clone, Args)]
+pub struct AnalysisArgs {
+    #[command(flatten)]
+    pub params: ParamArgs,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = report::Format::Table)]
+    pub format: report::Format,
+}
+
+/// Which parameter the fold varies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FoldVary {
+    /// alpha* for the given mu_k and g1.
+    Alpha,
+    /// mu_k* for the given alpha and g1.
+    #[value(name = "mu-k", alias = "mu_k")]
+    MuK,
+}
+
+/// Flags of `fold`.
+#[derive(Debug, Clone, Args)]
+pub struct FoldArgs {
+    /// The parameter solved for.
+    #[arg(long, value_enum)]
+    pub vary: FoldVary,
+    #[command(flatten)]
+    pub analysis: AnalysisArgs,
+}
+
+/// Flags of `orbit`.
+#[derive(Debug, Clone, Args)]
+pub struct OrbitArgs {
+    #[command(flatten)]
+    pub params: ParamArgs,
+    #[command(flatten)]
+    pub start: StartArgs,
+    #[command(flatten)]
+    pub steps: StepArgs,
+    /// Periods to integrate.
+    #[arg(long, default_value_t = 20)]
+    pub periods: u32,
+    /// Periods integrated before the written part starts.
+    #[arg(long, default_value_t = 0)]
+    pub transient: u32,
+    /// Output CSV (t,x,y,mode).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Flags of `bifurcation`.
+#[derive(Debug, Clone, Args)]
+pub struct BifurcationArgs {
+    /// The parameter swept (alpha, g1, mu-s, mu-k, v0, c, f, w).
+    #[arg(long)]
+    pub vary: String,
+    /// First value of an evenly spaced range.
+    #[arg(long, allow_negative_numbers = true, requires_all = ["to", "lanes"], conflicts_with = "values")]
+    pub from: Option<f64>,
+    /// Last value of the range (inclusive).
+    #[arg(long, allow_negative_numbers = true, requires = "from")]
+    pub to: Option<f64>,
+    /// Number of values (lanes) in the range.
+    #[arg(long, requires = "from")]
+    pub lanes: Option<usize>,
+    /// An explicit list of values: a,b,c.
+    #[arg(long, allow_hyphen_values = true, value_delimiter = ',')]
+    pub values: Option<Vec<f64>>,
+    /// Periods integrated before sampling.
+    #[arg(long, default_value_t = 200)]
+    pub transient: u32,
+    /// Periods sampled (one Poincaré sample each).
+    #[arg(long, default_value_t = 100)]
+    pub samples: u32,
+    /// Samples CSV: <param>,lane,k,x,y,mode.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Summary CSV: <param>,lane,period,stick_fraction,above_fraction,stick_episodes,status.
+    #[arg(long)]
+    pub summary: Option<PathBuf>,
+    /// Largest period searched.
+    #[arg(long = "p-max", default_value_t = crate::classify::DEFAULT_P_MAX)]
+    pub p_max: u32,
+    #[command(flatten)]
+    pub params: ParamArgs,
+    #[command(flatten)]
+    pub start: StartArgs,
+    #[command(flatten)]
+    pub steps: StepArgs,
+    #[command(flatten)]
+    pub engine: EngineArgs,
+}
+
+impl BifurcationArgs {
+    /// The swept parameter and its values, validated.
+    pub fn sweep_values(&self) -> Result<(Param, Vec<f64>), CliError> {
+        let param = Param::parse(&self.vary).ok_or_else(|| {
+            CliError::Input(format!(
+                "--vary {}: unknown parameter; allowed: alpha, g1, mu-s, mu-k, v0, c, f, w",
+                self.vary
+            ))
+        })?;
+        let values = match (&self.values, self.from, self.to, self.lanes) {
+            (Some(v), None, None, None) => {
+                if v.is_empty() {
+                    return Err(CliError::Input("--values is empty; allowed: one or more numbers a,b,c".into()));
+                }
+                v.clone()
+            }
+            (None, Some(a), Some(b), Some(n)) => linspace("--from/--to/--lanes", a, b, n)?,
+            _ => {
+                return Err(CliError::Input(
+                    "give either --from A --to B --lanes N or --values a,b,c".into(),
+                ))
+            }
+        };
+        if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+            return Err(CliError::Input(format!("--values contains {v}; allowed: finite numbers")));
+        }
+        Ok((param, values))
+    }
+}
+
+/// `n` evenly spaced values from `a` to `b` inclusive (the SPEC's A:B:N).
+pub fn linspace(flag: &str, a: f64, b: f64, n: usize) -> Result<Vec<f64>, CliError> {
+    if !a.is_finite() || !b.is_finite() {
+        return Err(CliError::Input(format!("{flag}: {a}..{b} is not finite; allowed: finite numbers")));
+    }
+    if n == 0 {
+        return Err(CliError::Input(format!("{flag}: N = 0; allowed: N >= 1")));
+    }
+    if n == 1 {
+        return Ok(vec![a]);
+    }
+    if a == b {
+        return Err(CliError::Input(format!(
+            "{flag}: empty range {a}..{b} with N = {n}; allowed: A != B when N > 1"
+        )));
+    }
+    let step = (b - a) / (n - 1) as f64;
+    Ok((0..n)
+        .map(|i| if i == n - 1 { b } else { a + step * i as f64 })
+        .collect())
+}
+
+/// Flags of `bench`.
+#[derive(Debug, Clone, Args)]
+pub struct BenchArgs {
+    /// Lanes on the GPU (f evenly in [0.3, 0.5]).
+    #[arg(long = "gpu-lanes", default_value_t = 8192)]
+    pub gpu_lanes: usize,
+    /// Lanes on the CPU reference.
+    #[arg(long = "cpu-lanes", default_value_t = 512)]
+    pub cpu_lanes: usize,
+    /// Periods before sampling.
+    #[arg(long, default_value_t = 50)]
+    pub transient: u32,
+    /// Periods sampled.
+    #[arg(long, default_value_t = 50)]
+    pub samples: u32,
+    /// Steps per period.
+    #[arg(long = "steps-per-period", default_value_t = 500)]
+    pub steps_per_period: u32,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Skip the GPU.
+    #[arg(long = "cpu-only")]
+    pub cpu_only: bool,
+    /// Use the first adapter whose name contains this.
+    #[arg(long)]
+    pub adapter: Option<String>,
+}

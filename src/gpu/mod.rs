@@ -1,0 +1,1 @@
+//! GPU lanes (being written).
