@@ -10,6 +10,7 @@
 
 // Negated comparisons (`!(a < b)`) are deliberate here: a NaN must fail them.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
+#![warn(missing_docs)]
 
 pub mod energy;
 pub mod equilibria;

@@ -21,6 +21,7 @@ const MAX_ITERATIONS: u32 = 80;
 /// leaves the bracket. Returns an exact zero of f if it meets one, else the
 /// smallest bracket end at which f has reached the sign of f(hi): the event
 /// time, to about one ulp of hi.
+#[inline]
 pub fn find_root(f: impl Fn(f64) -> f64, b: RootBracket) -> f64 {
     let RootBracket {
         mut lo,

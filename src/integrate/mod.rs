@@ -325,6 +325,7 @@ impl Stepper {
     /// mode switch inside it. Calls `on_event(offset, state, transition)` at
     /// each switch (offset from the step start). Returns the time spent in
     /// each mode; the state ends on the next step boundary.
+    #[inline(always)]
     pub fn step(
         &self,
         s: &mut LaneState,
@@ -401,6 +402,7 @@ impl Stepper {
     }
 
     /// The status a lane at `s` must take, if it left the domain.
+    #[inline(always)]
     fn domain_check(&self, s: &LaneState) -> Option<Status> {
         if !(s.x.abs() <= DIVERGENCE_BOUND && s.y.abs() <= DIVERGENCE_BOUND) {
             Some(Status::Diverged)
@@ -414,6 +416,7 @@ impl Stepper {
     /// Stuck for up to h from phase t: x moves with the belt; y is not touched
     /// (it stays v0 to the bit). Returns the break-away time if |F| reaches
     /// mu_s fn inside.
+    #[inline(always)]
     fn stick_substep(
         &self,
         s: &mut LaneState,
@@ -459,6 +462,7 @@ impl Stepper {
     /// Slipping for up to h from phase t. Returns the time x' reaches v0, if
     /// it does inside, with the state put on the switching surface (y = v0
     /// exactly) and the transition the stick rule gives there.
+    #[inline(always)]
     fn slip_substep(
         &self,
         s: &mut LaneState,
@@ -616,72 +620,152 @@ pub fn run_lane(p: &Params, sched: &Schedule, start: LaneState, trajectory: bool
     Stepper::new(p, sched).run(start, trajectory)
 }
 
+/// Lanes stepped in lock-step groups of this size by [`run_lanes`]: the
+/// RK4 stages of one lane form a chain of dependent sqrt and divide
+/// latencies; interleaving independent lanes lets the core overlap them.
+pub const INTERLEAVE: usize = 8;
+
+/// Runs many lanes on this thread, each with its own parameters and start,
+/// interleaving them [`INTERLEAVE`] at a time. Same results as [`run_lane`]
+/// on each, bit for bit.
+pub fn run_lanes(lanes: &[(Params, LaneState)], sched: &Schedule) -> Vec<LaneResult> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU has the features the clone is compiled for.
+            return unsafe { run_lanes_avx2(lanes, sched) };
+        }
+    }
+    run_lanes_generic(lanes, sched)
+}
+
+/// [`run_lanes_generic`] compiled for AVX2 (VEX encoding, better scheduling
+/// of the sqrt/divide chains; no FMA contraction, so results are the same
+/// bits as the generic build).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn run_lanes_avx2(lanes: &[(Params, LaneState)], sched: &Schedule) -> Vec<LaneResult> {
+    run_lanes_generic(lanes, sched)
+}
+
+#[inline(always)]
+fn run_lanes_generic(lanes: &[(Params, LaneState)], sched: &Schedule) -> Vec<LaneResult> {
+    let mut out = Vec::with_capacity(lanes.len());
+    for group in lanes.chunks(INTERLEAVE) {
+        let steppers: Vec<Stepper> = group.iter().map(|(p, _)| Stepper::new(p, sched)).collect();
+        let mut runs: Vec<LaneRun> = steppers
+            .iter()
+            .zip(group)
+            .map(|(st, (_, start))| LaneRun::new(st, *start, false))
+            .collect();
+        let mut active = true;
+        while active {
+            active = false;
+            for r in runs.iter_mut() {
+                active |= r.advance();
+            }
+        }
+        out.extend(runs.into_iter().map(LaneRun::finish));
+    }
+    out
+}
+
+/// One lane being run: its state, samples, statistics, trajectory.
+struct LaneRun<'a> {
+    stepper: &'a Stepper,
+    s: LaneState,
+    samples: Vec<Sample>,
+    stats: LaneStats,
+    trajectory: Option<Vec<TrajectoryPoint>>,
+    end_period: u64,
+    sample_from: u64,
+}
+
+impl<'a> LaneRun<'a> {
+    fn new(stepper: &'a Stepper, start: LaneState, keep_trajectory: bool) -> Self {
+        let sched = &stepper.sched;
+        let mut run = LaneRun {
+            stepper,
+            s: start,
+            samples: Vec::with_capacity(sched.samples as usize),
+            stats: LaneStats::default(),
+            trajectory: keep_trajectory.then(Vec::new),
+            end_period: start.period + sched.total_periods(),
+            sample_from: start.period + u64::from(sched.transient),
+        };
+        run.record_point(0.0);
+        run
+    }
+
+    fn abs_time(&self, period: u64, step: u32, offset: f64) -> f64 {
+        period as f64 * self.stepper.period + f64::from(step) * self.stepper.dt + offset
+    }
+
+    fn record_point(&mut self, offset: f64) {
+        let t = self.abs_time(self.s.period, self.s.step, offset);
+        if let Some(tr) = self.trajectory.as_mut() {
+            tr.push(TrajectoryPoint {
+                t,
+                x: self.s.x,
+                y: self.s.y,
+                mode: self.s.mode,
+            });
+        }
+    }
+
+    /// Takes one step; false once the lane has finished or stopped.
+    #[inline(always)]
+    fn advance(&mut self) -> bool {
+        if self.s.status != Status::Ok || self.s.period >= self.end_period {
+            return false;
+        }
+        let sampling = self.s.period >= self.sample_from;
+        let (period, step) = (self.s.period, self.s.step);
+        let t_step = self.abs_time(period, step, 0.0);
+        let times = match self.trajectory.as_mut() {
+            Some(tr) => self.stepper.step(&mut self.s, |offset, st, _| {
+                tr.push(TrajectoryPoint {
+                    t: t_step + offset,
+                    x: st.x,
+                    y: st.y,
+                    mode: st.mode,
+                })
+            }),
+            None => self.stepper.step(&mut self.s, |_, _, _| {}),
+        };
+        if self.s.status != Status::Ok {
+            return false;
+        }
+        if sampling {
+            self.stats.add(&times, self.stepper.dt);
+        }
+        self.record_point(0.0);
+        if self.s.step == 0 && self.s.period > self.sample_from {
+            self.samples.push(Sample {
+                k: self.s.period,
+                x: self.s.x,
+                y: self.s.y,
+                mode: self.s.mode,
+            });
+        }
+        true
+    }
+
+    fn finish(self) -> LaneResult {
+        LaneResult {
+            samples: self.samples,
+            stats: self.stats,
+            final_state: self.s,
+            trajectory: self.trajectory,
+        }
+    }
+}
+
 impl Stepper {
     /// [`run_lane`] with this stepper.
     pub fn run(&self, start: LaneState, keep_trajectory: bool) -> LaneResult {
-        let sched = &self.sched;
-        let mut s = start;
-        let mut samples = Vec::with_capacity(sched.samples as usize);
-        let mut stats = LaneStats::default();
-        let mut trajectory = keep_trajectory.then(Vec::new);
-        let first_period = s.period;
-        let end_period = first_period + sched.total_periods();
-        let sample_from = first_period + u64::from(sched.transient);
-        let period = self.period;
-        let dt = self.dt;
-        let abs_time = |s: &LaneState, offset: f64| {
-            s.period as f64 * period + f64::from(s.step) * dt + offset
-        };
-        if let Some(tr) = trajectory.as_mut() {
-            tr.push(TrajectoryPoint {
-                t: abs_time(&s, 0.0),
-                x: s.x,
-                y: s.y,
-                mode: s.mode,
-            });
-        }
-        while s.status == Status::Ok && s.period < end_period {
-            let sampling = s.period >= sample_from;
-            let (period_before, step_before) = (s.period, s.step);
-            let times = match trajectory.as_mut() {
-                Some(tr) => self.step(&mut s, |offset, st, _| {
-                    tr.push(TrajectoryPoint {
-                        t: period_before as f64 * period + f64::from(step_before) * dt + offset,
-                        x: st.x,
-                        y: st.y,
-                        mode: st.mode,
-                    })
-                }),
-                None => self.step(&mut s, |_, _, _| {}),
-            };
-            if s.status != Status::Ok {
-                break;
-            }
-            if sampling {
-                stats.add(&times, dt);
-            }
-            if let Some(tr) = trajectory.as_mut() {
-                tr.push(TrajectoryPoint {
-                    t: abs_time(&s, 0.0),
-                    x: s.x,
-                    y: s.y,
-                    mode: s.mode,
-                });
-            }
-            if s.step == 0 && s.period > sample_from {
-                samples.push(Sample {
-                    k: s.period,
-                    x: s.x,
-                    y: s.y,
-                    mode: s.mode,
-                });
-            }
-        }
-        LaneResult {
-            samples,
-            stats,
-            final_state: s,
-            trajectory,
-        }
+        let mut run = LaneRun::new(self, start, keep_trajectory);
+        while run.advance() {}
+        run.finish()
     }
 }

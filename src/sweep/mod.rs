@@ -2,7 +2,7 @@
 //! engines that run them: the GPU lanes (`crate::gpu`) and the native CPU
 //! path here, both producing the same [`LaneResult`]s.
 
-use crate::integrate::{LaneResult, LaneState, Schedule, ScheduleError, Stepper};
+use crate::integrate::{run_lanes, LaneResult, LaneState, Schedule, ScheduleError};
 use crate::model::{Param, ParamError, Params};
 use serde::{Deserialize, Serialize};
 use std::ops::Range;
@@ -230,12 +230,16 @@ impl LaneEngine for CpuEngine {
 
     fn run(&self, spec: &SweepSpec, range: Range<usize>, _precision: Precision) -> Result<Vec<LaneResult>, EngineError> {
         use rayon::prelude::*;
-        Ok(range
-            .into_par_iter()
+        let lanes: Vec<(Params, LaneState)> = range
             .map(|lane| {
                 let (p, x0, y0) = spec.lane(lane);
-                Stepper::new(&p, &spec.schedule).run(LaneState::start(&p, x0, y0), false)
+                (p, LaneState::start(&p, x0, y0))
             })
+            .collect();
+        // Groups of lanes per task: enough to interleave, small enough to balance.
+        Ok(lanes
+            .par_chunks(4 * crate::integrate::INTERLEAVE)
+            .flat_map_iter(|group| run_lanes(group, &spec.schedule))
             .collect())
     }
 }
