@@ -301,8 +301,8 @@ fn event_value(p: Params, e: Event, theta: Real) -> Real {
     return e.sign * (slip_to(p, e, theta).y - p.v0);
 }
 
-fn reached(v: Real, target: Real) -> bool {
-    return (v <= 0.0) == (target <= 0.0);
+fn reached(v: Real, goal: Real) -> bool {
+    return (v <= 0.0) == (goal <= 0.0);
 }
 
 // mirror of integrate::events::find_root (Illinois regula falsi); the
@@ -312,7 +312,7 @@ fn find_root(p: Params, e: Event, lo_in: Real, hi_in: Real, f_lo_in: Real, f_hi_
     var hi = hi_in;
     var f_lo = f_lo_in;
     var f_hi = f_hi_in;
-    let target = f_hi;
+    let goal = f_hi;
     let tol = 2.0 * REAL_EPS * max(abs(hi), REAL_MIN_POSITIVE);
     var side = 0;
     for (var it = 0u; it < MAX_ITERATIONS; it++) {
@@ -324,7 +324,7 @@ fn find_root(p: Params, e: Event, lo_in: Real, hi_in: Real, f_lo_in: Real, f_hi_
             m = 0.5 * (lo + hi);
         }
         let fm = event_value(p, e, m);
-        if reached(fm, target) {
+        if reached(fm, goal) {
             hi = m;
             f_hi = fm;
             if side == -1 {

@@ -5,7 +5,7 @@
 
 pub mod analysis;
 pub mod classify;
-// pub mod cli; (re-enabled once crate::gpu lands)
+pub mod cli;
 pub mod gpu;
 pub mod integrate;
 pub mod model;

@@ -137,7 +137,7 @@ fn rate_row(
 }
 
 fn gpu_rows(a: &BenchArgs, rows: &mut Vec<BenchRow>, ref_rate: f64) -> Result<(), CliError> {
-    let gpu = match crate::gpu::GpuEngine::new(a.adapter.as_deref()) {
+    let gpu = match super::commands::gpu_engine(a.adapter.as_deref()) {
         Ok(g) => g,
         Err(e) => {
             eprintln!("sdsweep bench: no GPU adapter ({e}); GPU rows skipped");
@@ -146,7 +146,7 @@ fn gpu_rows(a: &BenchArgs, rows: &mut Vec<BenchRow>, ref_rate: f64) -> Result<()
     };
     let spec = workload(a.gpu_lanes, a.steps_per_period, a.transient, a.samples);
     let mut precisions = vec![Precision::F32];
-    if gpu.supports_f64() {
+    if gpu.context().supports_f64() {
         precisions.push(Precision::F64);
     }
     for precision in precisions {

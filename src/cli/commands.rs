@@ -43,12 +43,36 @@ fn valid_params(a: &ParamArgs) -> Result<Params, CliError> {
     Ok(p)
 }
 
+/// One adapter as `devices` prints it.
+#[derive(Serialize)]
+struct DeviceRow {
+    name: String,
+    backend: String,
+    device_type: String,
+    f64: bool,
+}
+
 fn devices() -> Result<(), CliError> {
-    let rows = crate::gpu::list_adapters();
+    let rows: Vec<DeviceRow> = crate::gpu::list_adapters()
+        .into_iter()
+        .map(|a| DeviceRow {
+            name: a.name,
+            backend: a.backend,
+            device_type: a.device_type,
+            f64: a.f64,
+        })
+        .collect();
     if rows.is_empty() {
         eprintln!("sdsweep: no GPU adapter found; sweeps will run on the native CPU path (--backend cpu)");
+        return Ok(());
     }
     emit(&rows, Format::Table)
+}
+
+/// The GPU engine on the adapter `filter` picks (or the best one).
+pub(super) fn gpu_engine(filter: Option<&str>) -> Result<crate::gpu::GpuEngine, crate::gpu::GpuError> {
+    let ctx = crate::gpu::GpuContext::new(filter)?;
+    Ok(crate::gpu::GpuEngine::new(std::sync::Arc::new(ctx)))
 }
 
 /// One equilibrium as `equilibria` prints it: the quartic's root, the
@@ -172,18 +196,18 @@ fn check_csv(path: &std::path::Path, flag: &str) -> Result<(), CliError> {
 pub(super) fn select_engine(e: &EngineArgs) -> Result<(Box<dyn LaneEngine>, Precision), CliError> {
     let want_gpu = e.backend != BackendChoice::Cpu;
     if want_gpu {
-        match crate::gpu::GpuEngine::new(e.adapter.as_deref()) {
+        match gpu_engine(e.adapter.as_deref()) {
             Ok(gpu) => {
                 let precision = match e.precision {
                     PrecisionChoice::F32 => Precision::F32,
-                    PrecisionChoice::F64 if !gpu.supports_f64() => {
+                    PrecisionChoice::F64 if !gpu.context().supports_f64() => {
                         return Err(CliError::Input(format!(
                             "--precision f64: adapter {} has no SHADER_F64; allowed: f32 or auto here",
                             gpu.describe()
                         )))
                     }
                     PrecisionChoice::F64 => Precision::F64,
-                    PrecisionChoice::Auto if gpu.supports_f64() => Precision::F64,
+                    PrecisionChoice::Auto if gpu.context().supports_f64() => Precision::F64,
                     PrecisionChoice::Auto => Precision::F32,
                 };
                 eprintln!("sdsweep: running on {} ({})", gpu.describe(), precision.name());

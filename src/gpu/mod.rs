@@ -1,1 +1,22 @@
-//! GPU lanes (being written).
+//! The GPU engine: the CPU reference algorithm (`crate::integrate`) run per
+//! lane in WGSL (`shaders/lane.wgsl`), in f32 everywhere and in f64 where
+//! the adapter has SHADER_F64.
+//!
+//! - [`GpuContext`]: adapter choice, device, limits, cached pipelines; built
+//!   once ([`GpuContext::shared`] or [`GpuContext::new`]) and reused.
+//! - [`GpuEngine`]: a [`crate::sweep::LaneEngine`] that uploads the sweep
+//!   descriptor, runs lanes in chunks that fit the adapter's buffer limits,
+//!   and returns the same [`crate::integrate::LaneResult`]s as the CPU.
+//! - [`list_adapters`] for `sdsweep devices`; [`require_gpu`] for tests.
+
+mod context;
+pub mod naga_check;
+mod pipeline;
+mod runner;
+
+pub use context::{list_adapters, require_gpu, AdapterRow, GpuContext, GpuError};
+pub use pipeline::{
+    shader_header, shader_source, PipelineKey, Uniforms, ENTRY_ADVANCE, ENTRY_INIT, LANE_WGSL,
+    STATE_REALS, STATE_WORDS, UNIFORMS_SIZE, WORKGROUP_SIZE,
+};
+pub use runner::{GpuEngine, RunOptions};

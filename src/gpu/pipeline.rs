@@ -1,0 +1,180 @@
+//! The WGSL source (one file over `alias Real`), its generated header, the
+//! uniform block shared with the kernel, and the compiled pipelines.
+
+use super::context::GpuError;
+use crate::sweep::Precision;
+use bytemuck::{Pod, Zeroable};
+
+/// The kernel, written once over `Real` (shaders/lane.wgsl).
+pub const LANE_WGSL: &str = include_str!("../../shaders/lane.wgsl");
+
+/// Invocations per workgroup; written into the shader header, nowhere else.
+pub const WORKGROUP_SIZE: u32 = 64;
+
+/// The kernel's entry point that puts every lane at its start.
+pub const ENTRY_INIT: &str = "init_lanes";
+/// The kernel's entry point that advances lanes by a bounded number of steps.
+pub const ENTRY_ADVANCE: &str = "advance";
+
+/// Reals of lane state per lane (mirror of `STATE_REALS` in the kernel):
+/// x, y, folded stick and above partial times, this period's partial times.
+pub const STATE_REALS: usize = 6;
+/// u32 words of lane state per lane (mirror of `STATE_WORDS`): mode,
+/// status, period, step, whole stick steps, whole above steps, sampled
+/// steps, stick episodes, samples written.
+pub const STATE_WORDS: usize = 9;
+/// Descriptor layout: base params at [0, 8), start at 8, 9, the user period
+/// at 10, then the axis values (mirror of `DESC_*`).
+pub const DESC_AXIS_VALUES: usize = 11;
+/// Axis code for "no axis" (mirror of `AXIS_NONE`).
+pub const AXIS_NONE: u32 = u32::MAX;
+
+/// The uniform block (mirror of `struct Uniforms` in the kernel): scalar
+/// u32 fields only, explicit padding to 64 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
+pub struct Uniforms {
+    /// Global index of the chunk's first lane.
+    pub lane_offset: u32,
+    /// Lanes in this chunk.
+    pub lane_count: u32,
+    /// Invocations per row of the 2D dispatch.
+    pub row_lanes: u32,
+    /// Most aligned steps one dispatch takes per lane.
+    pub steps_per_dispatch: u32,
+    /// Schedule::steps_per_period.
+    pub steps_per_period: u32,
+    /// Schedule::transient.
+    pub transient: u32,
+    /// Schedule::samples (also the per-lane sample stride).
+    pub samples: u32,
+    /// Length of axis 0 (1 when there is none).
+    pub n0: u32,
+    /// Axis code of axis 0 (`Axis::code`), or [`AXIS_NONE`].
+    pub axis0: u32,
+    /// Axis code of axis 1, or [`AXIS_NONE`].
+    pub axis1: u32,
+    /// Index of axis 0's first value in the descriptor.
+    pub axis_values0: u32,
+    /// Index of axis 1's first value in the descriptor.
+    pub axis_values1: u32,
+    /// 1 when the schedule gives a user period.
+    pub has_user_period: u32,
+    /// Padding.
+    pub pad: [u32; 3],
+}
+
+/// Size of [`Uniforms`] as WGSL lays it out (checked by a naga test).
+pub const UNIFORMS_SIZE: usize = 64;
+const _: () = assert!(std::mem::size_of::<Uniforms>() == UNIFORMS_SIZE);
+
+/// One compiled variant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct PipelineKey {
+    /// Real = f32 or f64.
+    pub precision: Precision,
+    /// Event-driven kernel (true) or the smooth benchmark kernel.
+    pub events: bool,
+}
+
+/// The header that defines `Real` and the variant's constants.
+pub fn shader_header(precision: Precision, events: bool) -> String {
+    let (real, eps, min_pos) = match precision {
+        Precision::F32 => ("f32", "0x1p-23", "0x1p-126"),
+        Precision::F64 => ("f64", "0x1p-52", "0x1p-1022"),
+    };
+    format!(
+        "alias Real = {real};\n\
+         const REAL_EPS: Real = {eps};\n\
+         const REAL_MIN_POSITIVE: Real = {min_pos};\n\
+         const WORKGROUP_SIZE: u32 = {WORKGROUP_SIZE}u;\n\
+         const EVENTS: bool = {events};\n"
+    )
+}
+
+/// The full WGSL of one variant: header + kernel.
+pub fn shader_source(precision: Precision, events: bool) -> String {
+    format!("{}{}", shader_header(precision, events), LANE_WGSL)
+}
+
+/// The kernel's pipelines and their shared bind group layout.
+pub(crate) struct Pipelines {
+    pub(crate) layout: wgpu::BindGroupLayout,
+    pub(crate) init: wgpu::ComputePipeline,
+    pub(crate) advance: wgpu::ComputePipeline,
+}
+
+fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+impl Pipelines {
+    pub(crate) fn new(device: &wgpu::Device, key: PipelineKey) -> Result<Self, GpuError> {
+        let variant = format!(
+            "{}, events {}",
+            key.precision.name(),
+            if key.events { "on" } else { "off" }
+        );
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("sdsweep lane kernel"),
+            source: wgpu::ShaderSource::Wgsl(shader_source(key.precision, key.events).into()),
+        });
+        let mut entries = vec![wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: wgpu::BufferSize::new(UNIFORMS_SIZE as u64),
+            },
+            count: None,
+        }];
+        entries.push(storage_entry(1, true));
+        entries.push(storage_entry(2, true));
+        for b in 3..=6 {
+            entries.push(storage_entry(b, false));
+        }
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("sdsweep lanes"),
+            entries: &entries,
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("sdsweep lanes"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let make = |entry: &str| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry),
+                layout: Some(&pipeline_layout),
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: wgpu::PipelineCompilationOptions::default(),
+                cache: None,
+            })
+        };
+        let init = make(ENTRY_INIT);
+        let advance = make(ENTRY_ADVANCE);
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(GpuError::Pipeline {
+                variant,
+                reason: e.to_string(),
+            });
+        }
+        Ok(Pipelines {
+            layout,
+            init,
+            advance,
+        })
+    }
+}

@@ -1,0 +1,476 @@
+//! The chunked lane runner: uploads a sweep descriptor (not per-lane
+//! parameter copies), runs the lanes in chunks that fit the adapter's buffer
+//! limits, dispatch after dispatch until the schedule ends, and reads back
+//! state and samples per chunk.
+
+use super::context::{GpuContext, GpuError};
+use super::pipeline::{
+    Uniforms, AXIS_NONE, DESC_AXIS_VALUES, STATE_REALS, STATE_WORDS, WORKGROUP_SIZE,
+};
+use crate::integrate::{LaneResult, LaneState, LaneStats, Sample, Status};
+use crate::model::Mode;
+use crate::sweep::{EngineError, LaneEngine, Precision, SweepSpec};
+use std::ops::Range;
+use std::sync::Arc;
+use wgpu::util::DeviceExt;
+
+/// Options of one GPU run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RunOptions {
+    /// Event-driven kernel (the real algorithm). `false` runs the smooth
+    /// benchmark kernel: slip with the sign of the current side, no event
+    /// location, no stick; its numbers are not the model's.
+    pub events: bool,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions { events: true }
+    }
+}
+
+/// Lane-steps one dispatch may take (lanes x steps): bounds the time of a
+/// dispatch on slow adapters and under display watchdogs.
+const LANE_STEPS_PER_DISPATCH: u64 = 1 << 34;
+/// Lane-steps per queue submission.
+const LANE_STEPS_PER_SUBMIT: u64 = 1 << 28;
+
+/// Runs sweep lanes on a GPU adapter; implements [`LaneEngine`].
+#[derive(Clone, Debug)]
+pub struct GpuEngine {
+    ctx: Arc<GpuContext>,
+    max_chunk_lanes: Option<usize>,
+}
+
+impl GpuEngine {
+    /// An engine on `ctx`.
+    pub fn new(ctx: Arc<GpuContext>) -> Self {
+        GpuEngine {
+            ctx,
+            max_chunk_lanes: None,
+        }
+    }
+
+    /// Caps the lanes of one chunk below what the buffer limits allow (tests
+    /// force tiny chunks with it).
+    pub fn with_max_chunk_lanes(mut self, n: usize) -> Self {
+        self.max_chunk_lanes = Some(n.max(1));
+        self
+    }
+
+    /// The context.
+    pub fn context(&self) -> &Arc<GpuContext> {
+        &self.ctx
+    }
+
+    /// Lanes of one chunk for this schedule and precision: the largest count
+    /// whose buffers fit the storage binding and buffer size limits.
+    pub fn chunk_lanes(&self, samples: u32, precision: Precision) -> usize {
+        let rs = real_size(precision) as u64;
+        let limits = self.ctx.limits();
+        let cap = u64::from(limits.max_storage_buffer_binding_size).min(limits.max_buffer_size);
+        let per_lane = [
+            STATE_REALS as u64 * rs,
+            STATE_WORDS as u64 * 4,
+            2 * u64::from(samples) * rs,
+            u64::from(samples) * 4,
+        ]
+        .into_iter()
+        .max()
+        .unwrap_or(1)
+        .max(1);
+        let dim = u64::from(limits.max_compute_workgroups_per_dimension).max(1);
+        let by_dispatch = dim.saturating_mul(dim).saturating_mul(u64::from(WORKGROUP_SIZE));
+        let n = (cap / per_lane).min(by_dispatch).min(u64::from(u32::MAX / 2)).max(1) as usize;
+        self.max_chunk_lanes.map_or(n, |m| m.min(n))
+    }
+
+    /// Runs lanes `range` of `spec` with `opts`.
+    pub fn run_with(
+        &self,
+        spec: &SweepSpec,
+        range: Range<usize>,
+        precision: Precision,
+        opts: RunOptions,
+    ) -> Result<Vec<LaneResult>, EngineError> {
+        if precision == Precision::F64 && !self.ctx.supports_f64() {
+            return Err(EngineError::Precision("f64", self.ctx.describe()));
+        }
+        if spec.axes.len() > 2 {
+            return Err(EngineError::Gpu(format!(
+                "{} sweep axes; allowed: at most 2",
+                spec.axes.len()
+            )));
+        }
+        if range.end > spec.lanes() || range.start > range.end {
+            return Err(EngineError::Gpu(format!(
+                "lane range {range:?} outside the sweep's {} lanes",
+                spec.lanes()
+            )));
+        }
+        if range.is_empty() {
+            return Ok(Vec::new());
+        }
+        let sched = &spec.schedule;
+        let periods = sched.total_periods();
+        if periods >= u64::from(u32::MAX) || sched.steps_per_period == 0 {
+            return Err(EngineError::Gpu(format!(
+                "schedule of {periods} periods x {} steps does not fit the kernel's u32 counters",
+                sched.steps_per_period
+            )));
+        }
+        let pipelines = self.ctx.pipelines(precision, opts.events)?;
+        self.ctx.take_errors();
+        let shared = SharedBuffers::new(&self.ctx, spec, precision)?;
+        let chunk = self.chunk_lanes(sched.samples, precision);
+        let mut buffers: Option<ChunkBuffers> = None;
+        let mut out = Vec::with_capacity(range.len());
+        let mut start = range.start;
+        while start < range.end {
+            let count = chunk.min(range.end - start);
+            if buffers.as_ref().is_none_or(|b| b.lanes < count) {
+                buffers = Some(ChunkBuffers::new(&self.ctx, count, sched.samples, precision)?);
+            }
+            let b = buffers.as_ref().ok_or_else(|| GpuError::Runtime("no buffers".into()))?;
+            self.run_chunk(spec, &shared, b, &pipelines, start, count)?;
+            out.extend(self.read_chunk(spec, b, start, count, precision)?);
+            let errors = self.ctx.take_errors();
+            if !errors.is_empty() {
+                return Err(EngineError::Gpu(errors.join("; ")));
+            }
+            start += count;
+        }
+        Ok(out)
+    }
+
+    fn run_chunk(
+        &self,
+        spec: &SweepSpec,
+        shared: &SharedBuffers,
+        b: &ChunkBuffers,
+        pipelines: &super::pipeline::Pipelines,
+        start: usize,
+        count: usize,
+    ) -> Result<(), GpuError> {
+        let ctx = &self.ctx;
+        let sched = &spec.schedule;
+        let total_steps = sched.total_steps();
+        let steps_per_dispatch = (LANE_STEPS_PER_DISPATCH / count as u64).clamp(1, total_steps.max(1)).min(u64::from(u32::MAX));
+        let groups = (count as u64).div_ceil(u64::from(WORKGROUP_SIZE));
+        let max_dim = u64::from(ctx.limits().max_compute_workgroups_per_dimension).max(1);
+        let gx = groups.min(max_dim);
+        let gy = groups.div_ceil(gx);
+        if gy > max_dim {
+            return Err(GpuError::Runtime(format!("{count} lanes exceed the dispatch limits")));
+        }
+        let mut u = shared.uniforms;
+        u.lane_offset = u32::try_from(start).map_err(|_| GpuError::Runtime("lane index beyond u32".into()))?;
+        u.lane_count = count as u32;
+        u.row_lanes = (gx * u64::from(WORKGROUP_SIZE)) as u32;
+        u.steps_per_dispatch = steps_per_dispatch as u32;
+        ctx.queue.write_buffer(&b.uniforms, 0, bytemuck::bytes_of(&u));
+        let bind = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("sdsweep lanes"),
+            layout: &pipelines.layout,
+            entries: &[
+                entry(0, &b.uniforms),
+                entry(1, &shared.desc),
+                entry(2, &shared.table),
+                entry(3, &b.state_real),
+                entry(4, &b.state_word),
+                entry(5, &b.sample_real),
+                entry(6, &b.sample_mode),
+            ],
+        });
+        let dispatches = total_steps.div_ceil(steps_per_dispatch);
+        let per_submit = (LANE_STEPS_PER_SUBMIT / (steps_per_dispatch * count as u64)).max(1);
+        let mut done = 0u64;
+        let mut first = true;
+        while done < dispatches || first {
+            let mut enc = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sdsweep advance") });
+            {
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("sdsweep advance"),
+                    timestamp_writes: None,
+                });
+                pass.set_bind_group(0, &bind, &[]);
+                if first {
+                    pass.set_pipeline(&pipelines.init);
+                    pass.dispatch_workgroups(gx as u32, gy as u32, 1);
+                    first = false;
+                }
+                pass.set_pipeline(&pipelines.advance);
+                let n = per_submit.min(dispatches - done);
+                for _ in 0..n {
+                    pass.dispatch_workgroups(gx as u32, gy as u32, 1);
+                }
+                done += n;
+            }
+            ctx.queue.submit(Some(enc.finish()));
+            ctx.device
+                .poll(wgpu::PollType::wait_indefinitely())
+                .map_err(|e| GpuError::Runtime(format!("device poll: {e}")))?;
+        }
+        Ok(())
+    }
+
+    fn read_chunk(
+        &self,
+        spec: &SweepSpec,
+        b: &ChunkBuffers,
+        start: usize,
+        count: usize,
+        precision: Precision,
+    ) -> Result<Vec<LaneResult>, GpuError> {
+        let rs = real_size(precision);
+        let s = spec.schedule.samples as usize;
+        let reals = read_reals(&self.ctx, b, &b.state_real, count * STATE_REALS * rs, precision)?;
+        let words: Vec<u32> = bytemuck::pod_collect_to_vec(&read_bytes(&self.ctx, b, &b.state_word, count * STATE_WORDS * 4)?);
+        let sreal = read_reals(&self.ctx, b, &b.sample_real, count * s * 2 * rs, precision)?;
+        let smode: Vec<u32> = bytemuck::pod_collect_to_vec(&read_bytes(&self.ctx, b, &b.sample_mode, count * s * 4)?);
+        let transient = u64::from(spec.schedule.transient);
+        let mode_of = |v: u32| Mode::from_u32(v).ok_or_else(|| GpuError::Runtime(format!("kernel wrote mode flag {v}")));
+        (0..count)
+            .map(|i| {
+                let (p, _, _) = spec.lane(start + i);
+                let dt = spec.schedule.dt(&p);
+                let r = &reals[i * STATE_REALS..(i + 1) * STATE_REALS];
+                let w = &words[i * STATE_WORDS..(i + 1) * STATE_WORDS];
+                let n = (w[8] as usize).min(s);
+                let samples = (0..n)
+                    .map(|j| {
+                        let k = i * s + j;
+                        Ok(Sample {
+                            k: transient + 1 + j as u64,
+                            x: sreal[2 * k],
+                            y: sreal[2 * k + 1],
+                            mode: mode_of(smode[k])?,
+                        })
+                    })
+                    .collect::<Result<Vec<_>, GpuError>>()?;
+                let stats = LaneStats {
+                    stick_time: f64::from(w[4]) * dt + (r[2] + r[4]),
+                    above_time: f64::from(w[5]) * dt + (r[3] + r[5]),
+                    sampled_time: f64::from(w[6]) * dt,
+                    stick_episodes: u64::from(w[7]),
+                };
+                let status = Status::from_u32(w[1]).ok_or_else(|| GpuError::Runtime(format!("kernel wrote status flag {}", w[1])))?;
+                Ok(LaneResult {
+                    samples,
+                    stats,
+                    final_state: LaneState {
+                        x: r[0],
+                        y: r[1],
+                        mode: mode_of(w[0])?,
+                        period: u64::from(w[2]),
+                        step: w[3],
+                        status,
+                    },
+                    trajectory: None,
+                })
+            })
+            .collect()
+    }
+}
+
+impl LaneEngine for GpuEngine {
+    fn describe(&self) -> String {
+        format!("gpu {}", self.ctx.describe())
+    }
+
+    fn run(&self, spec: &SweepSpec, range: Range<usize>, precision: Precision) -> Result<Vec<LaneResult>, EngineError> {
+        self.run_with(spec, range, precision, RunOptions::default())
+    }
+}
+
+fn real_size(p: Precision) -> usize {
+    match p {
+        Precision::F32 => 4,
+        Precision::F64 => 8,
+    }
+}
+
+fn to_real_bytes(v: &[f64], p: Precision) -> Vec<u8> {
+    match p {
+        Precision::F32 => bytemuck::cast_slice(&v.iter().map(|&x| x as f32).collect::<Vec<f32>>()).to_vec(),
+        Precision::F64 => bytemuck::cast_slice(v).to_vec(),
+    }
+}
+
+fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+    wgpu::BindGroupEntry {
+        binding,
+        resource: buffer.as_entire_binding(),
+    }
+}
+
+/// Buffers every chunk of a run reads: the uniform template, the sweep
+/// descriptor and the forcing table.
+struct SharedBuffers {
+    uniforms: Uniforms,
+    desc: wgpu::Buffer,
+    table: wgpu::Buffer,
+}
+
+impl SharedBuffers {
+    fn new(ctx: &GpuContext, spec: &SweepSpec, precision: Precision) -> Result<Self, GpuError> {
+        let sched = &spec.schedule;
+        let b = &spec.base;
+        let mut desc = vec![b.alpha, b.g1, b.mu_s, b.mu_k, b.v0, b.c, b.f, b.w];
+        desc.extend([spec.start.0, spec.start.1, sched.user_period.unwrap_or(0.0)]);
+        debug_assert_eq!(desc.len(), DESC_AXIS_VALUES);
+        let mut u = Uniforms {
+            steps_per_period: sched.steps_per_period,
+            transient: sched.transient,
+            samples: sched.samples,
+            n0: 1,
+            axis0: AXIS_NONE,
+            axis1: AXIS_NONE,
+            has_user_period: u32::from(sched.user_period.is_some()),
+            ..Uniforms::default()
+        };
+        for (i, a) in spec.axes.iter().enumerate() {
+            if a.values.is_empty() {
+                return Err(GpuError::Runtime(format!("sweep axis {} has no values", a.axis.name())));
+            }
+            let offset = desc.len() as u32;
+            desc.extend(&a.values);
+            if i == 0 {
+                u.axis0 = a.axis.code();
+                u.axis_values0 = offset;
+                u.n0 = a.values.len() as u32;
+            } else {
+                u.axis1 = a.axis.code();
+                u.axis_values1 = offset;
+            }
+        }
+        // The unit forcing angle at half step i is w i dt / 2 = pi i / N for
+        // every lane (w dt = 2 pi / N): one table serves all lanes, computed
+        // here in f64 so that no transcendental runs on the device.
+        let n = f64::from(sched.steps_per_period);
+        let table: Vec<f64> = (0..=2 * sched.steps_per_period as usize)
+            .flat_map(|i| {
+                let a = std::f64::consts::PI * i as f64 / n;
+                [a.cos(), a.sin()]
+            })
+            .collect();
+        let cap = u64::from(ctx.limits().max_storage_buffer_binding_size).min(ctx.limits().max_buffer_size);
+        let rs = real_size(precision) as u64;
+        for (what, len) in [("sweep descriptor", desc.len()), ("forcing table", table.len())] {
+            if len as u64 * rs > cap {
+                return Err(GpuError::Runtime(format!(
+                    "{what} of {len} values exceeds the adapter's {cap}-byte buffer limit"
+                )));
+            }
+        }
+        let make = |label: &str, data: &[f64]| {
+            ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: &to_real_bytes(data, precision),
+                usage: wgpu::BufferUsages::STORAGE,
+            })
+        };
+        Ok(SharedBuffers {
+            uniforms: u,
+            desc: make("sdsweep descriptor", &desc),
+            table: make("sdsweep forcing table", &table),
+        })
+    }
+}
+
+/// Per-chunk buffers: lane state, samples, and one staging buffer.
+struct ChunkBuffers {
+    lanes: usize,
+    uniforms: wgpu::Buffer,
+    state_real: wgpu::Buffer,
+    state_word: wgpu::Buffer,
+    sample_real: wgpu::Buffer,
+    sample_mode: wgpu::Buffer,
+    staging: wgpu::Buffer,
+}
+
+impl ChunkBuffers {
+    fn new(ctx: &GpuContext, lanes: usize, samples: u32, precision: Precision) -> Result<Self, GpuError> {
+        let rs = real_size(precision) as u64;
+        let n = lanes as u64;
+        let s = u64::from(samples);
+        // Bindings may not be empty; sizes are kept multiples of 16.
+        let size = |bytes: u64| bytes.max(16).div_ceil(16) * 16;
+        let sizes = [
+            size(n * STATE_REALS as u64 * rs),
+            size(n * STATE_WORDS as u64 * 4),
+            size(n * s * 2 * rs),
+            size(n * s * 4),
+        ];
+        let storage = |label: &str, bytes: u64| {
+            ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: bytes,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            })
+        };
+        let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let b = ChunkBuffers {
+            lanes,
+            uniforms: ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("sdsweep uniforms"),
+                size: super::pipeline::UNIFORMS_SIZE as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            state_real: storage("sdsweep state (real)", sizes[0]),
+            state_word: storage("sdsweep state (u32)", sizes[1]),
+            sample_real: storage("sdsweep samples (x, y)", sizes[2]),
+            sample_mode: storage("sdsweep samples (mode)", sizes[3]),
+            staging: ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("sdsweep staging"),
+                size: sizes.into_iter().max().unwrap_or(16),
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+        };
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(GpuError::Runtime(format!("allocating buffers for {lanes} lanes: {e}")));
+        }
+        Ok(b)
+    }
+}
+
+/// Copies `len` bytes of `src` to the staging buffer, maps, reads, unmaps.
+fn read_bytes(ctx: &GpuContext, b: &ChunkBuffers, src: &wgpu::Buffer, len: usize) -> Result<Vec<u8>, GpuError> {
+    if len == 0 {
+        return Ok(Vec::new());
+    }
+    let len = len as u64;
+    let mut enc = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sdsweep readback") });
+    enc.copy_buffer_to_buffer(src, 0, &b.staging, 0, len);
+    ctx.queue.submit(Some(enc.finish()));
+    let (tx, rx) = std::sync::mpsc::channel();
+    b.staging.map_async(wgpu::MapMode::Read, 0..len, move |r| {
+        let _ = tx.send(r);
+    });
+    ctx.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| GpuError::Runtime(format!("device poll: {e}")))?;
+    rx.recv()
+        .map_err(|_| GpuError::Runtime("buffer map callback dropped".into()))?
+        .map_err(|e| GpuError::Runtime(format!("buffer map: {e}")))?;
+    let data = {
+        let view = b
+            .staging
+            .get_mapped_range(0..len)
+            .map_err(|e| GpuError::Runtime(format!("mapped range: {e}")))?;
+        view.to_vec()
+    };
+    b.staging.unmap();
+    Ok(data)
+}
+
+fn read_reals(ctx: &GpuContext, b: &ChunkBuffers, src: &wgpu::Buffer, len: usize, p: Precision) -> Result<Vec<f64>, GpuError> {
+    let bytes = read_bytes(ctx, b, src, len)?;
+    Ok(match p {
+        Precision::F32 => bytemuck::pod_collect_to_vec::<u8, f32>(&bytes).into_iter().map(f64::from).collect(),
+        Precision::F64 => bytemuck::pod_collect_to_vec::<u8, f64>(&bytes),
+    })
+}
