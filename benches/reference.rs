@@ -5,8 +5,8 @@
 //! `cargo bench --bench reference`; SDSWEEP_BENCH_QUICK=1 runs a small
 //! sample for CI.
 
-use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use sdsweep::integrate::{run_lanes, LaneState, Schedule};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use sdsweep::integrate::{LaneState, Schedule, run_lanes};
 use sdsweep::model::Params;
 
 fn reference(c: &mut Criterion) {

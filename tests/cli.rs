@@ -18,7 +18,11 @@ fn sdsweep(args: &[&str]) -> Output {
 
 fn json(args: &[&str]) -> serde_json::Value {
     let out = sdsweep(args);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_slice(&out.stdout).expect("JSON on stdout")
 }
 
@@ -44,8 +48,14 @@ fn assert_bad_input(args: &[&str], flag: &str, dir: &Path) {
 
 #[test]
 fn fold_prints_the_librarys_alpha_star_0_4955() {
-    let v = json(&["fold", "--vary", "alpha", "--mu-k", "0.1", "--format", "json"]);
-    let lib = analysis::fold_alpha(&Params { mu_k: 0.1, ..Params::default() }).unwrap();
+    let v = json(&[
+        "fold", "--vary", "alpha", "--mu-k", "0.1", "--format", "json",
+    ]);
+    let lib = analysis::fold_alpha(&Params {
+        mu_k: 0.1,
+        ..Params::default()
+    })
+    .unwrap();
     let printed = v["alpha_star"].as_f64().unwrap();
     assert_eq!(printed, lib.value, "one code path, every digit");
     assert!((printed - 0.4955).abs() < 5e-5, "{printed}");
@@ -53,7 +63,9 @@ fn fold_prints_the_librarys_alpha_star_0_4955() {
 
 #[test]
 fn fold_prints_the_librarys_mu_k_star_0_1331() {
-    let v = json(&["fold", "--vary", "mu-k", "--alpha", "0.4", "--format", "json"]);
+    let v = json(&[
+        "fold", "--vary", "mu-k", "--alpha", "0.4", "--format", "json",
+    ]);
     let lib = analysis::fold_mu_k(&Params::default()).unwrap();
     let printed = v["mu_k_star"].as_f64().unwrap();
     assert_eq!(printed, lib.value);
@@ -86,8 +98,13 @@ fn equilibria_csv_lists_the_three_equilibria_of_the_library() {
     let text = String::from_utf8(out.stdout).unwrap();
     let mut lines = text.lines();
     assert!(lines.next().unwrap().starts_with("x,x_closed_form,kind"));
-    let xs: Vec<f64> = lines.map(|l| l.split(',').next().unwrap().parse().unwrap()).collect();
-    let lib: Vec<f64> = analysis::equilibria(&Params::default()).iter().map(|e| e.x).collect();
+    let xs: Vec<f64> = lines
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    let lib: Vec<f64> = analysis::equilibria(&Params::default())
+        .iter()
+        .map(|e| e.x)
+        .collect();
     assert_eq!(xs, lib);
     assert_eq!(xs.len(), 3);
 }
@@ -96,8 +113,20 @@ fn equilibria_csv_lists_the_three_equilibria_of_the_library() {
 fn orbit_writes_t_x_y_mode_with_exact_stick() {
     let d = scratch("orbit");
     let path = d.join("orbit.csv");
-    let out = sdsweep(&["orbit", "--f", "0.06", "--periods", "10", "--out", path.to_str().unwrap()]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = sdsweep(&[
+        "orbit",
+        "--f",
+        "0.06",
+        "--periods",
+        "10",
+        "--out",
+        path.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = std::fs::read_to_string(&path).unwrap();
     let mut lines = text.lines();
     assert_eq!(lines.next(), Some("t,x,y,mode"));
@@ -113,16 +142,40 @@ fn bifurcation_writes_both_csvs_on_the_cpu_path() {
     let d = scratch("bif");
     let (s, u) = (d.join("samples.csv"), d.join("summary.csv"));
     let out = sdsweep(&[
-        "bifurcation", "--vary", "f", "--from", "0", "--to", "1.4", "--lanes", "1400", "--transient", "100",
-        "--samples", "40", "--steps-per-period", "200", "--backend", "cpu", "--out", s.to_str().unwrap(),
-        "--summary", u.to_str().unwrap(),
+        "bifurcation",
+        "--vary",
+        "f",
+        "--from",
+        "0",
+        "--to",
+        "1.4",
+        "--lanes",
+        "1400",
+        "--transient",
+        "100",
+        "--samples",
+        "40",
+        "--steps-per-period",
+        "200",
+        "--backend",
+        "cpu",
+        "--out",
+        s.to_str().unwrap(),
+        "--summary",
+        u.to_str().unwrap(),
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let samples = std::fs::read_to_string(&s).unwrap();
     assert!(samples.starts_with("f,lane,k,x,y,mode\n"));
     assert_eq!(samples.lines().count(), 1 + 1400 * 40);
     let summary = std::fs::read_to_string(&u).unwrap();
-    assert!(summary.starts_with("f,lane,period,stick_fraction,above_fraction,stick_episodes,status\n"));
+    assert!(
+        summary.starts_with("f,lane,period,stick_fraction,above_fraction,stick_episodes,status\n")
+    );
     assert_eq!(summary.lines().count(), 1401);
     assert!(summary.lines().skip(1).all(|l| l.ends_with(",ok")));
 }
@@ -134,22 +187,107 @@ fn bad_input_gets_one_line_exit_2_and_no_file() {
     let o = out.to_str().unwrap();
     let dir = d.to_str().unwrap();
     let bif = |extra: &[&'static str]| {
-        let mut v = vec!["bifurcation", "--vary", "f", "--from", "0", "--to", "1", "--lanes", "4", "--out"];
+        let mut v = vec![
+            "bifurcation",
+            "--vary",
+            "f",
+            "--from",
+            "0",
+            "--to",
+            "1",
+            "--lanes",
+            "4",
+            "--out",
+        ];
         v.push(Box::leak(o.to_string().into_boxed_str()));
         v.extend_from_slice(extra);
         v
     };
-    assert_bad_input(&["fold", "--vary", "alpha", "--alpha", "nan"], "--alpha", &d);
+    assert_bad_input(
+        &["fold", "--vary", "alpha", "--alpha", "nan"],
+        "--alpha",
+        &d,
+    );
     assert_bad_input(&["equilibria", "--mu-k", "0.2"], "--mu-k", &d);
     assert_bad_input(&["orbit", "--periods", "0", "--out", o], "--periods", &d);
     assert_bad_input(&["orbit", "--out", dir], "is a directory", &d);
-    assert_bad_input(&["orbit", "--alpha", "3", "--g1", "2.5", "--x0", "6", "--out", o], "normal force", &d);
-    assert_bad_input(&["orbit", "--steps-per-period", "3", "--out", o], "--steps-per-period", &d);
+    assert_bad_input(
+        &[
+            "orbit", "--alpha", "3", "--g1", "2.5", "--x0", "6", "--out", o,
+        ],
+        "normal force",
+        &d,
+    );
+    assert_bad_input(
+        &["orbit", "--steps-per-period", "3", "--out", o],
+        "--steps-per-period",
+        &d,
+    );
     assert_bad_input(&["orbit", "--w", "0", "--out", o], "--period", &d);
-    assert_bad_input(&["bifurcation", "--vary", "beta", "--values", "1", "--out", o], "--vary", &d);
-    assert_bad_input(&["bifurcation", "--vary", "f", "--from", "0", "--to", "1", "--lanes", "0", "--out", o], "N = 0", &d);
-    assert_bad_input(&["bifurcation", "--vary", "f", "--from", "1", "--to", "1", "--lanes", "5", "--out", o], "empty range", &d);
+    assert_bad_input(
+        &["bifurcation", "--vary", "beta", "--values", "1", "--out", o],
+        "--vary",
+        &d,
+    );
+    assert_bad_input(
+        &[
+            "bifurcation",
+            "--vary",
+            "f",
+            "--from",
+            "0",
+            "--to",
+            "1",
+            "--lanes",
+            "0",
+            "--out",
+            o,
+        ],
+        "N = 0",
+        &d,
+    );
+    assert_bad_input(
+        &[
+            "bifurcation",
+            "--vary",
+            "f",
+            "--from",
+            "1",
+            "--to",
+            "1",
+            "--lanes",
+            "5",
+            "--out",
+            o,
+        ],
+        "empty range",
+        &d,
+    );
     assert_bad_input(&bif(&["--samples", "0"]), "--samples", &d);
-    assert_bad_input(&["bifurcation", "--vary", "v0", "--values", "0.2,-0.1", "--out", o], "--v0", &d);
-    assert_bad_input(&["bifurcation", "--vary", "f", "--values", "0.1", "--out", "/nonexistent/dir/x.csv"], "does not exist", &d);
+    assert_bad_input(
+        &[
+            "bifurcation",
+            "--vary",
+            "v0",
+            "--values",
+            "0.2,-0.1",
+            "--out",
+            o,
+        ],
+        "--v0",
+        &d,
+    );
+    assert_bad_input(
+        &[
+            "bifurcation",
+            "--vary",
+            "f",
+            "--values",
+            "0.1",
+            "--out",
+            "/nonexistent/dir/x.csv",
+        ],
+        "does not exist",
+        &d,
+    );
 }

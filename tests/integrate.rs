@@ -2,12 +2,18 @@
 
 use sdsweep::analysis;
 use sdsweep::classify::{LaneSummary, PeriodTolerance};
-use sdsweep::integrate::{run_lane, LaneState, Schedule, Status, Stepper, Transition};
+use sdsweep::integrate::{LaneState, Schedule, Status, Stepper, Transition, run_lane};
 use sdsweep::model::{self, Mode, Params};
 
 /// Runs `periods` periods and returns every stick segment [x at Stuck, x at
 /// BrokeAway] completed in the last `last` periods.
-fn stick_segments(p: &Params, sched: &Schedule, start: (f64, f64), periods: u64, last: u64) -> Vec<(f64, f64)> {
+fn stick_segments(
+    p: &Params,
+    sched: &Schedule,
+    start: (f64, f64),
+    periods: u64,
+    last: u64,
+) -> Vec<(f64, f64)> {
     let stepper = Stepper::new(p, sched);
     let mut s = LaneState::start(p, start.0, start.1);
     let mut segments = Vec::new();
@@ -32,7 +38,13 @@ fn summary(f: f64) -> LaneSummary {
     let p = Params::fig12(f);
     let sched = Schedule::new(500, 500, 200);
     let r = run_lane(&p, &sched, LaneState::start(&p, 0.12, 0.01), false);
-    LaneSummary::new(&r.samples, &r.stats, r.status(), sched.samples, &PeriodTolerance::default())
+    LaneSummary::new(
+        &r.samples,
+        &r.stats,
+        r.status(),
+        sched.samples,
+        &PeriodTolerance::default(),
+    )
 }
 
 #[test]
@@ -105,8 +117,16 @@ fn starts_outside_chi_s_end_on_the_closed_form_stick_slip_orbit() {
         let segs = stick_segments(&p, &sched, start, 60, 10);
         assert!(!segs.is_empty(), "v0 = {v0}: no stick segment");
         for (a, b) in segs {
-            assert!((a - e.x_r1).abs() < 1e-8, "v0 = {v0}: stick starts at {a}, x_r1 = {}", e.x_r1);
-            assert!((b - e.x_r2).abs() < 1e-8, "v0 = {v0}: stick ends at {b}, x_r2 = {}", e.x_r2);
+            assert!(
+                (a - e.x_r1).abs() < 1e-8,
+                "v0 = {v0}: stick starts at {a}, x_r1 = {}",
+                e.x_r1
+            );
+            assert!(
+                (b - e.x_r2).abs() < 1e-8,
+                "v0 = {v0}: stick ends at {b}, x_r2 = {}",
+                e.x_r2
+            );
         }
     }
 }
@@ -125,7 +145,11 @@ fn at_v0_0_2_the_left_well_stick_slip_orbit_is_reached_too() {
     let segs = stick_segments(&p, &sched, start, 60, 10);
     assert!(!segs.is_empty());
     for (a, b) in segs {
-        assert!((a - left.x_start).abs() < 1e-8, "{a} vs x_l1 {}", left.x_start);
+        assert!(
+            (a - left.x_start).abs() < 1e-8,
+            "{a} vs x_l1 {}",
+            left.x_start
+        );
         assert!((b - left.x_end).abs() < 1e-8, "{b} vs x_l2 {}", left.x_end);
     }
 }
@@ -148,7 +172,12 @@ fn starts_inside_chi_s_never_stick() {
 }
 
 fn end_state(p: &Params, steps: u32, periods: u32, start: (f64, f64)) -> (f64, f64) {
-    let r = run_lane(p, &Schedule::new(steps, periods, 0), LaneState::start(p, start.0, start.1), false);
+    let r = run_lane(
+        p,
+        &Schedule::new(steps, periods, 0),
+        LaneState::start(p, start.0, start.1),
+        false,
+    );
     (r.final_state.x, r.final_state.y)
 }
 
@@ -187,11 +216,19 @@ fn convergence_across_stick_slip_transitions_is_at_least_order_3() {
 #[test]
 fn stuck_lanes_move_with_the_belt_exactly() {
     let p = Params::fig12(0.06);
-    let r = run_lane(&p, &Schedule::new(500, 20, 20), LaneState::start(&p, 0.12, 0.01), true);
+    let r = run_lane(
+        &p,
+        &Schedule::new(500, 20, 20),
+        LaneState::start(&p, 0.12, 0.01),
+        true,
+    );
     let traj = r.trajectory.unwrap();
     let stuck: Vec<_> = traj.iter().filter(|pt| pt.mode == Mode::Stick).collect();
     assert!(stuck.len() > 100);
-    assert!(stuck.iter().all(|pt| pt.y == p.v0), "x' == v0 bit for bit while stuck");
+    assert!(
+        stuck.iter().all(|pt| pt.y == p.v0),
+        "x' == v0 bit for bit while stuck"
+    );
     // dx/dt = v0 between consecutive stuck points.
     for w in traj.windows(2) {
         if w[0].mode == Mode::Stick && w[1].t > w[0].t {
@@ -214,7 +251,11 @@ fn break_away_happens_where_static_friction_is_exhausted() {
         let t0 = s.period as f64 * period + f64::from(s.step) * dt;
         stepper.step(&mut s, |off, st, tr| {
             if let Transition::BrokeAway { .. } = tr {
-                margins.push(model::break_away_margin(&p, st.x, model::forcing(&p, t0 + off)));
+                margins.push(model::break_away_margin(
+                    &p,
+                    st.x,
+                    model::forcing(&p, t0 + off),
+                ));
             }
         });
     }
@@ -225,9 +266,18 @@ fn break_away_happens_where_static_friction_is_exhausted() {
 #[test]
 fn losing_contact_is_a_status_not_numbers() {
     // A high anchor and a light mass: the spring lifts it off the belt.
-    let p = Params { alpha: 3.0, g1: 2.5, ..Params::fig12(0.5) };
+    let p = Params {
+        alpha: 3.0,
+        g1: 2.5,
+        ..Params::fig12(0.5)
+    };
     assert!(model::normal_force(&p, 0.0) > 0.0);
-    let r = run_lane(&p, &Schedule::new(200, 10, 10), LaneState::start(&p, 0.0, 6.0), false);
+    let r = run_lane(
+        &p,
+        &Schedule::new(200, 10, 10),
+        LaneState::start(&p, 0.0, 6.0),
+        false,
+    );
     assert_eq!(r.status(), Status::LostContact, "{:?}", r.final_state);
     assert!(model::normal_force(&p, r.final_state.x) <= 0.0);
 }

@@ -73,7 +73,13 @@ pub struct LaneSummary {
 
 impl LaneSummary {
     /// Summarises a lane from its samples and stats.
-    pub fn new(samples: &[Sample], stats: &LaneStats, status: Status, sampled_periods: u32, tol: &PeriodTolerance) -> Self {
+    pub fn new(
+        samples: &[Sample],
+        stats: &LaneStats,
+        status: Status,
+        sampled_periods: u32,
+        tol: &PeriodTolerance,
+    ) -> Self {
         let ok = status == Status::Ok;
         LaneSummary {
             period: if ok { period(samples, tol) } else { 0 },
@@ -102,7 +108,12 @@ mod tests {
     fn samples(xs: &[f64]) -> Vec<Sample> {
         xs.iter()
             .enumerate()
-            .map(|(k, &x)| Sample { k: k as u64, x, y: 0.0, mode: Mode::SlipMinus })
+            .map(|(k, &x)| Sample {
+                k: k as u64,
+                x,
+                y: 0.0,
+                mode: Mode::SlipMinus,
+            })
             .collect()
     }
 

@@ -1,12 +1,12 @@
 //! `sdsweep bench`: lane-steps per second of every backend and precision on
 //! the SPEC's Fig. 12 workload, all measured in one run so ratios are fair.
 
-use super::report::{render, Format};
+use super::report::{Format, render};
 use super::{BenchArgs, CliError};
+use crate::integrate::Schedule;
 use crate::integrate::{LaneState, Stepper};
 use crate::model::{Param, Params};
 use crate::sweep::{CpuEngine, LaneEngine, Precision, SweepSpec};
-use crate::integrate::Schedule;
 use serde::Serialize;
 use std::time::Instant;
 
@@ -71,7 +71,9 @@ fn machine() -> String {
 /// Runs the benchmark and prints it.
 pub fn bench(a: &BenchArgs) -> Result<(), CliError> {
     if a.gpu_lanes == 0 || a.cpu_lanes == 0 || a.samples == 0 {
-        return Err(CliError::Input("--gpu-lanes, --cpu-lanes and --samples must be >= 1".into()));
+        return Err(CliError::Input(
+            "--gpu-lanes, --cpu-lanes and --samples must be >= 1".into(),
+        ));
     }
     let mut rows = Vec::new();
     let cpu_spec = workload(a.cpu_lanes, a.steps_per_period, a.transient, a.samples);
@@ -86,11 +88,29 @@ pub fn bench(a: &BenchArgs) -> Result<(), CliError> {
         checksum += r.final_state.x;
     }
     std::hint::black_box(checksum);
-    let ref_rate = rate_row(&mut rows, "cpu reference (1 thread)".into(), Precision::F64, true, &cpu_spec, t.elapsed().as_secs_f64(), None);
+    let ref_rate = rate_row(
+        &mut rows,
+        "cpu reference (1 thread)".into(),
+        Precision::F64,
+        true,
+        &cpu_spec,
+        t.elapsed().as_secs_f64(),
+        None,
+    );
 
     let t = Instant::now();
-    CpuEngine.run(&cpu_spec, 0..cpu_spec.lanes(), Precision::F64).map_err(CliError::runtime)?;
-    rate_row(&mut rows, CpuEngine.describe(), Precision::F64, true, &cpu_spec, t.elapsed().as_secs_f64(), Some(ref_rate));
+    CpuEngine
+        .run(&cpu_spec, 0..cpu_spec.lanes(), Precision::F64)
+        .map_err(CliError::runtime)?;
+    rate_row(
+        &mut rows,
+        CpuEngine.describe(),
+        Precision::F64,
+        true,
+        &cpu_spec,
+        t.elapsed().as_secs_f64(),
+        Some(ref_rate),
+    );
 
     if !a.cpu_only {
         gpu_rows(a, &mut rows, ref_rate)?;
@@ -106,7 +126,10 @@ pub fn bench(a: &BenchArgs) -> Result<(), CliError> {
     let text = if a.json {
         render(&report, Format::Json).map_err(CliError::runtime)?
     } else {
-        let mut s = format!("machine: {}\nworkload: {}\n", report.machine, report.workload);
+        let mut s = format!(
+            "machine: {}\nworkload: {}\n",
+            report.machine, report.workload
+        );
         s.push_str(&render(&report.rows, Format::Table).map_err(CliError::runtime)?);
         s
     };
@@ -152,12 +175,30 @@ fn gpu_rows(a: &BenchArgs, rows: &mut Vec<BenchRow>, ref_rate: f64) -> Result<()
     for precision in precisions {
         for events in [true, false] {
             // One small warm-up run compiles the pipeline outside the timing.
-            gpu.run_with(&spec, 0..spec.lanes().min(64), precision, crate::gpu::RunOptions { events })
-                .map_err(CliError::runtime)?;
+            gpu.run_with(
+                &spec,
+                0..spec.lanes().min(64),
+                precision,
+                crate::gpu::RunOptions { events },
+            )
+            .map_err(CliError::runtime)?;
             let t = Instant::now();
-            gpu.run_with(&spec, 0..spec.lanes(), precision, crate::gpu::RunOptions { events })
-                .map_err(CliError::runtime)?;
-            rate_row(rows, gpu.describe(), precision, events, &spec, t.elapsed().as_secs_f64(), Some(ref_rate));
+            gpu.run_with(
+                &spec,
+                0..spec.lanes(),
+                precision,
+                crate::gpu::RunOptions { events },
+            )
+            .map_err(CliError::runtime)?;
+            rate_row(
+                rows,
+                gpu.describe(),
+                precision,
+                events,
+                &spec,
+                t.elapsed().as_secs_f64(),
+                Some(ref_rate),
+            );
         }
     }
     Ok(())

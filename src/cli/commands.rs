@@ -1,11 +1,11 @@
 //! One function per subcommand: validate, run, write.
 
-use super::report::{render, Format};
+use super::report::{Format, render};
 use super::*;
 use crate::analysis;
 use crate::classify::{LaneSummary, PeriodTolerance};
-use crate::integrate::{run_lane, LaneState, Schedule, Status};
-use crate::output::{check_output_path, push_f64, AtomicFile, OutputError};
+use crate::integrate::{LaneState, Schedule, Status, run_lane};
+use crate::output::{AtomicFile, OutputError, check_output_path, push_f64};
 use crate::sweep::{CpuEngine, LaneEngine, Precision, SweepSpec};
 use serde::Serialize;
 use std::io::Write;
@@ -63,14 +63,18 @@ fn devices() -> Result<(), CliError> {
         })
         .collect();
     if rows.is_empty() {
-        eprintln!("sdsweep: no GPU adapter found; sweeps will run on the native CPU path (--backend cpu)");
+        eprintln!(
+            "sdsweep: no GPU adapter found; sweeps will run on the native CPU path (--backend cpu)"
+        );
         return Ok(());
     }
     emit(&rows, Format::Table)
 }
 
 /// The GPU engine on the adapter `filter` picks (or the best one).
-pub(super) fn gpu_engine(filter: Option<&str>) -> Result<crate::gpu::GpuEngine, crate::gpu::GpuError> {
+pub(super) fn gpu_engine(
+    filter: Option<&str>,
+) -> Result<crate::gpu::GpuEngine, crate::gpu::GpuError> {
     let ctx = crate::gpu::GpuContext::new(filter)?;
     Ok(crate::gpu::GpuEngine::new(std::sync::Arc::new(ctx)))
 }
@@ -143,7 +147,8 @@ fn schedule(steps: &StepArgs, transient: u32, samples: u32) -> Schedule {
 
 fn orbit(a: &OrbitArgs) -> Result<(), CliError> {
     let p = a.params.params();
-    p.validate_start(a.start.x0, a.start.y0).map_err(CliError::input)?;
+    p.validate_start(a.start.x0, a.start.y0)
+        .map_err(CliError::input)?;
     if a.periods == 0 {
         return Err(CliError::Input("--periods = 0; allowed: N >= 1".into()));
     }
@@ -180,10 +185,17 @@ fn orbit(a: &OrbitArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-fn write_str(file: &mut AtomicFile, buf: &mut String, path: &std::path::Path) -> Result<(), CliError> {
-    file.writer()
-        .write_all(buf.as_bytes())
-        .map_err(|source| CliError::runtime(OutputError::Io { path: path.to_path_buf(), source }))?;
+fn write_str(
+    file: &mut AtomicFile,
+    buf: &mut String,
+    path: &std::path::Path,
+) -> Result<(), CliError> {
+    file.writer().write_all(buf.as_bytes()).map_err(|source| {
+        CliError::runtime(OutputError::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+    })?;
     buf.clear();
     Ok(())
 }
@@ -204,13 +216,17 @@ pub(super) fn select_engine(e: &EngineArgs) -> Result<(Box<dyn LaneEngine>, Prec
                         return Err(CliError::Input(format!(
                             "--precision f64: adapter {} has no SHADER_F64; allowed: f32 or auto here",
                             gpu.describe()
-                        )))
+                        )));
                     }
                     PrecisionChoice::F64 => Precision::F64,
                     PrecisionChoice::Auto if gpu.context().supports_f64() => Precision::F64,
                     PrecisionChoice::Auto => Precision::F32,
                 };
-                eprintln!("sdsweep: running on {} ({})", gpu.describe(), precision.name());
+                eprintln!(
+                    "sdsweep: running on {} ({})",
+                    gpu.describe(),
+                    precision.name()
+                );
                 return Ok((Box::new(gpu), precision));
             }
             Err(err) if e.backend == BackendChoice::Gpu || e.adapter.is_some() => {
@@ -222,7 +238,9 @@ pub(super) fn select_engine(e: &EngineArgs) -> Result<(Box<dyn LaneEngine>, Prec
         }
     }
     if e.precision == PrecisionChoice::F32 {
-        eprintln!("sdsweep: the CPU path runs the f64 reference; --precision f32 applies to GPU lanes only");
+        eprintln!(
+            "sdsweep: the CPU path runs the f64 reference; --precision f32 applies to GPU lanes only"
+        );
     }
     let cpu = CpuEngine;
     eprintln!("sdsweep: running on {}", cpu.describe());
@@ -235,7 +253,9 @@ fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
         return Err(CliError::Input("--samples = 0; allowed: N >= 1".into()));
     }
     if a.p_max == 0 {
-        return Err(CliError::Input("--p-max = 0; allowed: 1 ..= samples / 2".into()));
+        return Err(CliError::Input(
+            "--p-max = 0; allowed: 1 ..= samples / 2".into(),
+        ));
     }
     let spec = SweepSpec::one_param(
         a.params.params(),
@@ -261,14 +281,21 @@ fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
         None => None,
     };
     let mut sbuf = format!("{name},lane,k,x,y,mode\n");
-    let mut ubuf = format!("{name},lane,period,stick_fraction,above_fraction,stick_episodes,status\n");
-    let progress = crate::progress::Progress::new(spec.lanes() as u64, spec.schedule.total_steps(), a.engine.quiet);
+    let mut ubuf =
+        format!("{name},lane,period,stick_fraction,above_fraction,stick_episodes,status\n");
+    let progress = crate::progress::Progress::new(
+        spec.lanes() as u64,
+        spec.schedule.total_steps(),
+        a.engine.quiet,
+    );
     let chunk = chunk_lanes(&spec);
     let mut first = 0;
     let mut not_ok = 0usize;
     while first < spec.lanes() {
         let end = (first + chunk).min(spec.lanes());
-        let results = engine.run(&spec, first..end, precision).map_err(CliError::runtime)?;
+        let results = engine
+            .run(&spec, first..end, precision)
+            .map_err(CliError::runtime)?;
         for (i, r) in results.iter().enumerate() {
             let lane = first + i;
             let v = spec.lane_coords(lane)[0];
@@ -320,7 +347,10 @@ fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
         f.commit().map_err(CliError::runtime)?;
     }
     if not_ok > 0 {
-        eprintln!("sdsweep: {not_ok} of {} lanes left the model's domain (see the status column)", spec.lanes());
+        eprintln!(
+            "sdsweep: {not_ok} of {} lanes left the model's domain (see the status column)",
+            spec.lanes()
+        );
     }
     Ok(())
 }

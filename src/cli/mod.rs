@@ -283,7 +283,9 @@ impl BifurcationArgs {
         let values = match (&self.values, self.from, self.to, self.lanes) {
             (Some(v), None, None, None) => {
                 if v.is_empty() {
-                    return Err(CliError::Input("--values is empty; allowed: one or more numbers a,b,c".into()));
+                    return Err(CliError::Input(
+                        "--values is empty; allowed: one or more numbers a,b,c".into(),
+                    ));
                 }
                 v.clone()
             }
@@ -291,11 +293,13 @@ impl BifurcationArgs {
             _ => {
                 return Err(CliError::Input(
                     "give either --from A --to B --lanes N or --values a,b,c".into(),
-                ))
+                ));
             }
         };
         if let Some(v) = values.iter().find(|v| !v.is_finite()) {
-            return Err(CliError::Input(format!("--values contains {v}; allowed: finite numbers")));
+            return Err(CliError::Input(format!(
+                "--values contains {v}; allowed: finite numbers"
+            )));
         }
         Ok((param, values))
     }
@@ -304,7 +308,9 @@ impl BifurcationArgs {
 /// `n` evenly spaced values from `a` to `b` inclusive (the SPEC's A:B:N).
 pub fn linspace(flag: &str, a: f64, b: f64, n: usize) -> Result<Vec<f64>, CliError> {
     if !a.is_finite() || !b.is_finite() {
-        return Err(CliError::Input(format!("{flag}: {a}..{b} is not finite; allowed: finite numbers")));
+        return Err(CliError::Input(format!(
+            "{flag}: {a}..{b} is not finite; allowed: finite numbers"
+        )));
     }
     if n == 0 {
         return Err(CliError::Input(format!("{flag}: N = 0; allowed: N >= 1")));

@@ -95,10 +95,19 @@ fn csv_table(rows: &[Vec<(String, String)>]) -> String {
             s.to_string()
         }
     };
-    let mut out = first.iter().map(|(k, _)| quote(k)).collect::<Vec<_>>().join(",");
+    let mut out = first
+        .iter()
+        .map(|(k, _)| quote(k))
+        .collect::<Vec<_>>()
+        .join(",");
     out.push('\n');
     for r in rows {
-        out.push_str(&r.iter().map(|(_, v)| quote(v)).collect::<Vec<_>>().join(","));
+        out.push_str(
+            &r.iter()
+                .map(|(_, v)| quote(v))
+                .collect::<Vec<_>>()
+                .join(","),
+        );
         out.push('\n');
     }
     out

@@ -8,7 +8,7 @@
 
 mod events;
 
-pub use events::{find_root, RootBracket};
+pub use events::{RootBracket, find_root};
 
 use crate::model::{self, Mode, Params};
 use serde::{Deserialize, Serialize};
@@ -122,10 +122,10 @@ impl Schedule {
         if !(MIN_STEPS_PER_PERIOD..=1_000_000).contains(&self.steps_per_period) {
             return Err(ScheduleError::BadSteps(self.steps_per_period));
         }
-        if let Some(t) = self.user_period {
-            if !(t.is_finite() && t > 0.0) {
-                return Err(ScheduleError::BadPeriod(t));
-            }
+        if let Some(t) = self.user_period
+            && !(t.is_finite() && t > 0.0)
+        {
+            return Err(ScheduleError::BadPeriod(t));
         }
         if p.w == 0.0 && self.user_period.is_none() {
             return Err(ScheduleError::NoPeriod);
@@ -523,7 +523,11 @@ impl Stepper {
             // It never left the surface: the switch is at the start.
             0.0
         };
-        let (x_e, _) = if theta == 0.0 { (x0, y0) } else { substep(theta) };
+        let (x_e, _) = if theta == 0.0 {
+            (x0, y0)
+        } else {
+            substep(theta)
+        };
         s.x = x_e;
         s.y = p.v0;
         let q_e = if theta == h {
@@ -586,11 +590,7 @@ impl LaneStats {
 }
 
 fn ratio(a: f64, b: f64) -> f64 {
-    if b > 0.0 {
-        a / b
-    } else {
-        0.0
-    }
+    if b > 0.0 { a / b } else { 0.0 }
 }
 
 /// Everything one lane produced.
@@ -631,7 +631,8 @@ pub const INTERLEAVE: usize = 8;
 pub fn run_lanes(lanes: &[(Params, LaneState)], sched: &Schedule) -> Vec<LaneResult> {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
             // SAFETY: the CPU has the features the clone is compiled for.
             return unsafe { run_lanes_avx2(lanes, sched) };
         }

@@ -396,12 +396,22 @@ mod tests {
 
     #[test]
     fn validation_names_the_flag() {
-        let p = Params { mu_k: 0.2, ..Params::default() };
+        let p = Params {
+            mu_k: 0.2,
+            ..Params::default()
+        };
         let e = p.validate().unwrap_err().to_string();
         assert!(e.contains("--mu-k"), "{e}");
-        let p = Params { alpha: f64::NAN, ..Params::default() };
+        let p = Params {
+            alpha: f64::NAN,
+            ..Params::default()
+        };
         assert!(p.validate().unwrap_err().to_string().contains("--alpha"));
-        let p = Params { alpha: 5.0, g1: 0.5, ..Params::default() };
+        let p = Params {
+            alpha: 5.0,
+            g1: 0.5,
+            ..Params::default()
+        };
         assert!(matches!(
             p.validate_start(3.0, 0.0),
             Err(ParamError::NoContactAtStart { .. })
@@ -411,7 +421,10 @@ mod tests {
     #[test]
     fn equilibrium_of_slip_minus_balances_forces() {
         // At the saddle x = 0 with mu_k = 0 the restoring force vanishes.
-        let p = Params { mu_k: 0.0, ..Params::default() };
+        let p = Params {
+            mu_k: 0.0,
+            ..Params::default()
+        };
         assert_eq!(slip_acceleration(&p, 0.0, 0.0, 0.0, -1.0), 0.0);
     }
 }

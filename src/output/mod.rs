@@ -12,7 +12,9 @@ pub enum OutputError {
     #[error("{flag} {path}: is a directory; allowed: a file path in an existing directory")]
     IsDirectory { flag: String, path: PathBuf },
     /// The parent directory does not exist.
-    #[error("{flag} {path}: directory {parent} does not exist; allowed: a file path in an existing directory")]
+    #[error(
+        "{flag} {path}: directory {parent} does not exist; allowed: a file path in an existing directory"
+    )]
     NoParent {
         flag: String,
         path: PathBuf,
@@ -36,7 +38,12 @@ pub enum OutputError {
 /// Checks, before any work, that `path` can take an output file: not a
 /// directory, its directory exists, its extension is one of `extensions`
 /// (empty: any).
-pub fn check_output_path(flag: &str, path: &Path, extensions: &[&'static str], allowed: &'static str) -> Result<(), OutputError> {
+pub fn check_output_path(
+    flag: &str,
+    path: &Path,
+    extensions: &[&'static str],
+    allowed: &'static str,
+) -> Result<(), OutputError> {
     if path.is_dir() {
         return Err(OutputError::IsDirectory {
             flag: flag.to_string(),
@@ -101,7 +108,9 @@ impl AtomicFile {
 
     /// The writer of the temporary file.
     pub fn writer(&mut self) -> &mut BufWriter<File> {
-        self.writer.as_mut().expect("writer is present until commit")
+        self.writer
+            .as_mut()
+            .expect("writer is present until commit")
     }
 
     /// Flushes, fsyncs and renames the file into place.
@@ -123,10 +132,12 @@ impl AtomicFile {
     /// Writes a whole file at once.
     pub fn write_all(target: &Path, bytes: &[u8]) -> Result<(), OutputError> {
         let mut f = AtomicFile::create(target)?;
-        f.writer().write_all(bytes).map_err(|source| OutputError::Io {
-            path: target.to_path_buf(),
-            source,
-        })?;
+        f.writer()
+            .write_all(bytes)
+            .map_err(|source| OutputError::Io {
+                path: target.to_path_buf(),
+                source,
+            })?;
         f.commit()
     }
 }

@@ -2,7 +2,7 @@
 //! engines that run them: the GPU lanes (`crate::gpu`) and the native CPU
 //! path here, both producing the same [`LaneResult`]s.
 
-use crate::integrate::{run_lanes, LaneResult, LaneState, Schedule, ScheduleError};
+use crate::integrate::{LaneResult, LaneState, Schedule, ScheduleError, run_lanes};
 use crate::model::{Param, ParamError, Params};
 use serde::{Deserialize, Serialize};
 use std::ops::Range;
@@ -103,7 +103,13 @@ pub enum SweepError {
 
 impl SweepSpec {
     /// A sweep of one parameter over `values` from the common start.
-    pub fn one_param(base: Params, start: (f64, f64), param: Param, values: Vec<f64>, schedule: Schedule) -> Self {
+    pub fn one_param(
+        base: Params,
+        start: (f64, f64),
+        param: Param,
+        values: Vec<f64>,
+        schedule: Schedule,
+    ) -> Self {
         SweepSpec {
             base,
             start,
@@ -169,11 +175,12 @@ impl SweepSpec {
         }
         for lane in 0..self.lanes() {
             let (p, x0, y0) = self.lane(lane);
-            p.validate_start(x0, y0).map_err(|source| SweepError::Lane {
-                lane,
-                coords: self.describe_lane(lane),
-                source,
-            })?;
+            p.validate_start(x0, y0)
+                .map_err(|source| SweepError::Lane {
+                    lane,
+                    coords: self.describe_lane(lane),
+                    source,
+                })?;
             self.schedule
                 .validate(&p)
                 .map_err(|source| SweepError::Schedule { lane, source })?;
@@ -203,7 +210,12 @@ pub trait LaneEngine {
     fn describe(&self) -> String;
 
     /// Runs lanes `range` of `spec` to the end of the schedule, in order.
-    fn run(&self, spec: &SweepSpec, range: Range<usize>, precision: Precision) -> Result<Vec<LaneResult>, EngineError>;
+    fn run(
+        &self,
+        spec: &SweepSpec,
+        range: Range<usize>,
+        precision: Precision,
+    ) -> Result<Vec<LaneResult>, EngineError>;
 }
 
 /// A failure of an engine while running lanes.
@@ -225,10 +237,18 @@ pub struct CpuEngine;
 
 impl LaneEngine for CpuEngine {
     fn describe(&self) -> String {
-        format!("cpu (f64 reference, {} threads)", rayon::current_num_threads())
+        format!(
+            "cpu (f64 reference, {} threads)",
+            rayon::current_num_threads()
+        )
     }
 
-    fn run(&self, spec: &SweepSpec, range: Range<usize>, _precision: Precision) -> Result<Vec<LaneResult>, EngineError> {
+    fn run(
+        &self,
+        spec: &SweepSpec,
+        range: Range<usize>,
+        _precision: Precision,
+    ) -> Result<Vec<LaneResult>, EngineError> {
         use rayon::prelude::*;
         let lanes: Vec<(Params, LaneState)> = range
             .map(|lane| {
