@@ -6,7 +6,7 @@
 //! sample for CI.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use sdsweep::integrate::{LaneState, Schedule, run_lanes};
+use sdsweep::integrate::{LaneOptions, LaneState, Schedule, run_lanes};
 use sdsweep::model::Params;
 
 fn reference(c: &mut Criterion) {
@@ -23,7 +23,7 @@ fn reference(c: &mut Criterion) {
     g.throughput(Throughput::Elements(lanes as u64 * sched.total_steps()));
     g.sample_size(10);
     g.bench_function("fig12_f_0.3_to_0.5_events_on", |b| {
-        b.iter(|| run_lanes(&starts, &sched))
+        b.iter(|| run_lanes(&starts, &sched, LaneOptions::default()))
     });
     g.finish();
 }

@@ -31,6 +31,14 @@ const MAX_EVENTS_PER_STEP: u32 = 8u;
 const MAX_ITERATIONS: u32 = 80u;
 const TAU: Real = 6.283185307179586476925286766559;
 
+// A step takes at most WORST_STEP_LOOP_ITERATIONS loop iterations (all
+// loops together: up to MAX_EVENTS_PER_STEP + 2 sub-steps, each up to 60
+// halvings and two root searches of MAX_ITERATIONS), typically a handful. llvmpipe/lavapipe silently
+// cut loops after 65535 back-edges per invocation (counted per SIMD vector,
+// so the slowest lane of 8 sets the count): the host bounds the steps per
+// dispatch there (gpu::runner::SOFTWARE_STEPS_PER_DISPATCH).
+const WORST_STEP_LOOP_ITERATIONS: u32 = 2210u;
+
 // Layout of the descriptor buffer `desc` (mirror of gpu::runner::DESC_*).
 const DESC_START_X: u32 = 8u;
 const DESC_START_Y: u32 = 9u;
@@ -88,6 +96,9 @@ struct Uniforms {
 // (x, y) per sample, lane-major
 @group(0) @binding(5) var<storage, read_write> sample_real: array<Real>;
 @group(0) @binding(6) var<storage, read_write> sample_mode: array<u32>;
+// [0]: the most aligned steps any unfinished lane still has to take after
+// this dispatch (atomicMax; the host clears it before a batch's last one).
+@group(0) @binding(7) var<storage, read_write> progress: array<atomic<u32>, 4>;
 
 // mirror of model::Params
 struct Params {
@@ -324,6 +335,14 @@ fn find_root(p: Params, e: Event, lo_in: Real, hi_in: Real, f_lo_in: Real, f_hi_
             m = 0.5 * (lo + hi);
         }
         let fm = event_value(p, e, m);
+        if fm == 0.0 {
+            // m is the event to within the event function's resolution. (The
+            // CPU reference breaks here with lo = m and returns the far end
+            // hi; in f32 an exact zero near the root is common, and that
+            // would put the event up to a whole step late.)
+            hi = m;
+            break;
+        }
         if reached(fm, goal) {
             hi = m;
             f_hi = fm;
@@ -338,9 +357,6 @@ fn find_root(p: Params, e: Event, lo_in: Real, hi_in: Real, f_lo_in: Real, f_hi_
                 f_hi *= 0.5;
             }
             side = 1;
-        }
-        if fm == 0.0 {
-            break;
         }
     }
     return hi;
@@ -390,7 +406,7 @@ fn slip_substep(s: ptr<function, Lane>, p: Params, mode: u32, j: u32, t: Real, h
     if g_lo <= 0.0 {
         var trial = h;
         for (var i = 0u; i < 60u; i++) {
-            trial *= 0.5;
+                trial *= 0.5;
             let gt = event_value(p, e, trial);
             if gt > 0.0 {
                 lo = trial;
@@ -626,4 +642,13 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     state_word[w + SU_SAMPLED_STEPS] = sampled_steps;
     state_word[w + SU_EPISODES] = episodes;
     state_word[w + SU_SAMPLES] = n_samples;
+    if s.status == STATUS_OK && s.period < end_period {
+        // Steps still to take, saturated at u32::MAX.
+        let periods_left = end_period - s.period;
+        var left = 0xffffffffu;
+        if periods_left <= 0xffffffffu / u.steps_per_period {
+            left = periods_left * u.steps_per_period - s.step;
+        }
+        atomicMax(&progress[0], left);
+    }
 }

@@ -2,6 +2,8 @@
 //! period of the sampled orbit, stick and above-belt fractions, stick
 //! episodes per period, status.
 
+pub mod labels;
+
 use crate::integrate::{LaneStats, Sample, Status};
 use serde::{Deserialize, Serialize};
 

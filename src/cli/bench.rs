@@ -4,7 +4,7 @@
 use super::report::{Format, render};
 use super::{BenchArgs, CliError};
 use crate::integrate::Schedule;
-use crate::integrate::{LaneState, Stepper};
+use crate::integrate::{run_lanes, LaneOptions, LaneState};
 use crate::model::{Param, Params};
 use crate::sweep::{CpuEngine, LaneEngine, Precision, SweepSpec};
 use serde::Serialize;
@@ -80,14 +80,14 @@ pub fn bench(a: &BenchArgs) -> Result<(), CliError> {
     cpu_spec.validate().map_err(CliError::input)?;
 
     // The reference, one core, lanes one after another.
+    let lanes: Vec<_> = (0..cpu_spec.lanes())
+        .map(|lane| {
+            let (p, x0, y0) = cpu_spec.lane(lane);
+            (p, LaneState::start(&p, x0, y0))
+        })
+        .collect();
     let t = Instant::now();
-    let mut checksum = 0.0;
-    for lane in 0..cpu_spec.lanes() {
-        let (p, x0, y0) = cpu_spec.lane(lane);
-        let r = Stepper::new(&p, &cpu_spec.schedule).run(LaneState::start(&p, x0, y0), false);
-        checksum += r.final_state.x;
-    }
-    std::hint::black_box(checksum);
+    std::hint::black_box(run_lanes(&lanes, &cpu_spec.schedule, LaneOptions::default()));
     let ref_rate = rate_row(
         &mut rows,
         "cpu reference (1 thread)".into(),

@@ -4,9 +4,11 @@ use super::report::{Format, render};
 use super::*;
 use crate::analysis;
 use crate::classify::{LaneSummary, PeriodTolerance};
-use crate::integrate::{LaneState, Schedule, Status, run_lane};
+use crate::integrate::{LaneResult, LaneState, Schedule, Status, run_lane};
+use crate::sweep::maps::{Continuation, Direction, basin_spec, basins_fractions, for_each_lane};
+use std::path::PathBuf;
 use crate::output::{AtomicFile, OutputError, check_output_path, push_f64};
-use crate::sweep::{CpuEngine, LaneEngine, Precision, SweepSpec};
+use crate::sweep::{Axis, AxisValues, CpuEngine, LaneEngine, Precision, SweepSpec};
 use serde::Serialize;
 use std::io::Write;
 
@@ -19,6 +21,8 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Energies(a) => energies(&a),
         Command::Orbit(a) => orbit(&a),
         Command::Bifurcation(a) => bifurcation(&a),
+        Command::Basin(a) => basin(&a),
+        Command::Regime(a) => regime(&a),
         Command::Bench(a) => super::bench::bench(&a),
     }
 }
@@ -247,112 +251,393 @@ pub(super) fn select_engine(e: &EngineArgs) -> Result<(Box<dyn LaneEngine>, Prec
     Ok((Box::new(cpu), Precision::F64))
 }
 
+/// Sample and summary rows of a sweep, buffered and flushed per chunk into
+/// files that appear only when the whole sweep succeeded.
+struct SweepWriter {
+    samples: Option<(AtomicFile, PathBuf, String)>,
+    summary: Option<(AtomicFile, PathBuf, String)>,
+    tol: PeriodTolerance,
+    sampled_periods: u32,
+    continuation: bool,
+    lyapunov: bool,
+    not_ok: usize,
+}
+
+impl SweepWriter {
+    fn new(
+        samples: Option<&PathBuf>,
+        summary: Option<&PathBuf>,
+        coords: &[&str],
+        tol: PeriodTolerance,
+        sampled_periods: u32,
+        continuation: bool,
+        lyapunov: bool,
+    ) -> Result<Self, CliError> {
+        let open = |path: Option<&PathBuf>, header: String| -> Result<_, CliError> {
+            path.map(|p| Ok((AtomicFile::create(p).map_err(CliError::runtime)?, p.clone(), header)))
+                .transpose()
+        };
+        let dir = if continuation { ",direction" } else { "" };
+        let c = coords.join(",");
+        let lyap = if lyapunov { ",lyapunov" } else { "" };
+        Ok(SweepWriter {
+            samples: open(samples, format!("{c},lane,k,x,y,mode{dir}\n"))?,
+            summary: open(
+                summary,
+                format!("{c},lane,period,stick_fraction,above_fraction,stick_episodes,status{dir}{lyap}\n"),
+            )?,
+            tol,
+            sampled_periods,
+            continuation,
+            lyapunov,
+            not_ok: 0,
+        })
+    }
+
+    /// Appends one lane's rows; returns its summary.
+    fn lane(&mut self, coords: &[f64], lane: usize, r: &LaneResult, direction: Option<Direction>) -> LaneSummary {
+        let status = r.status();
+        let sum = LaneSummary::new(&r.samples, &r.stats, status, self.sampled_periods, &self.tol);
+        let mut prefix = String::new();
+        for &c in coords {
+            push_f64(&mut prefix, c);
+            prefix.push(',');
+        }
+        prefix.push_str(&lane.to_string());
+        let dir = direction.map(|d| format!(",{}", d.name())).unwrap_or_default();
+        if status != Status::Ok {
+            self.not_ok += 1;
+        }
+        if let Some((_, _, buf)) = self.samples.as_mut()
+            && status == Status::Ok
+        {
+            for s in &r.samples {
+                buf.push_str(&prefix);
+                buf.push_str(&format!(",{},", s.k));
+                push_f64(buf, s.x);
+                buf.push(',');
+                push_f64(buf, s.y);
+                buf.push(',');
+                buf.push_str(s.mode.name());
+                buf.push_str(&dir);
+                buf.push('\n');
+            }
+        }
+        if let Some((_, _, buf)) = self.summary.as_mut() {
+            buf.push_str(&prefix);
+            buf.push(',');
+            if status == Status::Ok {
+                buf.push_str(&format!("{},", sum.period));
+                push_f64(buf, sum.stick_fraction);
+                buf.push(',');
+                push_f64(buf, sum.above_fraction);
+                buf.push(',');
+                push_f64(buf, sum.stick_episodes);
+                buf.push(',');
+            } else {
+                // A lane outside the model's domain has no numbers, only a status.
+                buf.push_str(",,,,");
+            }
+            buf.push_str(status.name());
+            if self.continuation {
+                buf.push_str(&dir);
+            }
+            if self.lyapunov {
+                buf.push(',');
+                if let Some(l) = r.lyapunov.filter(|_| status == Status::Ok) {
+                    push_f64(buf, l);
+                }
+            }
+            buf.push('\n');
+        }
+        sum
+    }
+
+    /// Writes the buffered rows out.
+    fn flush(&mut self) -> Result<(), CliError> {
+        for (file, path, buf) in [self.samples.as_mut(), self.summary.as_mut()].into_iter().flatten() {
+            write_str(file, buf, path)?;
+        }
+        Ok(())
+    }
+
+    /// Flushes and renames every file into place.
+    fn commit(mut self, lanes: usize) -> Result<(), CliError> {
+        self.flush()?;
+        for (file, _, _) in [self.samples, self.summary].into_iter().flatten() {
+            file.commit().map_err(CliError::runtime)?;
+        }
+        if self.not_ok > 0 {
+            eprintln!(
+                "sdsweep: {} of {lanes} lanes left the model's domain (see the status column)",
+                self.not_ok
+            );
+        }
+        Ok(())
+    }
+}
+
 fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
-    let (param, values) = a.sweep_values()?;
+    let (param, mut values) = a.sweep_values()?;
     if a.samples == 0 {
         return Err(CliError::Input("--samples = 0; allowed: N >= 1".into()));
     }
     if a.p_max == 0 {
-        return Err(CliError::Input(
-            "--p-max = 0; allowed: 1 ..= samples / 2".into(),
-        ));
+        return Err(CliError::Input("--p-max = 0; allowed: 1 ..= samples / 2".into()));
     }
-    let spec = SweepSpec::one_param(
+    if a.continuation.is_some() {
+        // A walk goes through the values in order.
+        values.sort_by(f64::total_cmp);
+    }
+    let mut spec = SweepSpec::one_param(
         a.params.params(),
         (a.start.x0, a.start.y0),
         param,
-        values,
+        values.clone(),
         schedule(&a.steps, a.transient, a.samples),
     );
+    spec.lyapunov = a.lyapunov;
     spec.validate().map_err(CliError::input)?;
     check_csv(&a.out, "--out")?;
     if let Some(s) = &a.summary {
         check_csv(s, "--summary")?;
+    }
+    if a.runs == Some(0) {
+        return Err(CliError::Input("--runs = 0; allowed: 1 ..= number of values".into()));
     }
     let (engine, precision) = select_engine(&a.engine)?;
     let tol = PeriodTolerance {
         p_max: a.p_max,
         ..PeriodTolerance::for_precision(precision == Precision::F32)
     };
-    let name = param.name();
-    let mut samples_file = AtomicFile::create(&a.out).map_err(CliError::runtime)?;
-    let mut summary_file = match &a.summary {
-        Some(s) => Some(AtomicFile::create(s).map_err(CliError::runtime)?),
-        None => None,
+    let mut w = SweepWriter::new(
+        Some(&a.out),
+        a.summary.as_ref(),
+        &[param.name()],
+        tol,
+        a.samples,
+        a.continuation.is_some(),
+        a.lyapunov,
+    )?;
+    let steps = spec.schedule.total_steps();
+    match a.continuation {
+        None => {
+            let progress = crate::progress::Progress::new(spec.lanes() as u64, steps, a.engine.quiet);
+            for_each_lane(
+                engine.as_ref(),
+                &spec,
+                precision,
+                chunk_lanes(&spec),
+                |n| progress.advance(n as u64),
+                |lane, r| {
+                    w.lane(&spec.lane_coords(lane), lane, r, None);
+                    if w.samples.as_ref().is_some_and(|(_, _, b)| b.len() > 1 << 24) {
+                        w.flush()?;
+                    }
+                    Ok::<(), CliError>(())
+                },
+            )?;
+            progress.finish();
+        }
+        Some(choice) => {
+            let directions: &[Direction] = match choice {
+                ContinuationChoice::Up => &[Direction::Up],
+                ContinuationChoice::Down => &[Direction::Down],
+                ContinuationChoice::Both => &[Direction::Up, Direction::Down],
+            };
+            let runs = a.runs.unwrap_or_else(|| default_runs(values.len()));
+            let progress =
+                crate::progress::Progress::new((values.len() * directions.len()) as u64, steps, a.engine.quiet);
+            for &direction in directions {
+                let c = Continuation {
+                    base: spec.base,
+                    start: spec.start,
+                    param,
+                    values: values.clone(),
+                    runs,
+                    direction,
+                    schedule: spec.schedule,
+                    lyapunov: a.lyapunov,
+                };
+                c.run(engine.as_ref(), precision, |i, r| {
+                    w.lane(&[values[i]], i, r, Some(direction));
+                    progress.advance(1);
+                    Ok::<(), CliError>(())
+                })?;
+                w.flush()?;
+            }
+            progress.finish();
+        }
+    }
+    w.commit(spec.lanes())
+}
+
+/// Runs of a continuation when --runs is not given: walks of 50 values, so
+/// that branches are followed over a stretch and runs still fill the lanes.
+fn default_runs(values: usize) -> usize {
+    values.div_ceil(50).max(1)
+}
+
+fn basin(a: &BasinArgs) -> Result<(), CliError> {
+    let x = a.x.values("--x")?;
+    let y = a.y.values("--y")?;
+    if a.samples == 0 {
+        return Err(CliError::Input("--samples = 0; allowed: N >= 1".into()));
+    }
+    if !(a.match_tol.is_finite() && a.match_tol > 0.0) {
+        return Err(CliError::Input(format!("--match-tol = {}; allowed: a finite tolerance > 0", a.match_tol)));
+    }
+    let spec = basin_spec(a.params.params(), x.clone(), y.clone(), schedule(&a.steps, a.transient, a.samples));
+    spec.validate().map_err(CliError::input)?;
+    for (flag, path) in [("--out", &a.out), ("--labels", &a.labels)] {
+        if let Some(p) = path {
+            check_csv(p, flag)?;
+        }
+    }
+    let (engine, precision) = select_engine(&a.engine)?;
+    let tol = PeriodTolerance {
+        p_max: a.p_max,
+        ..PeriodTolerance::for_precision(precision == Precision::F32)
     };
-    let mut sbuf = format!("{name},lane,k,x,y,mode\n");
-    let mut ubuf =
-        format!("{name},lane,period,stick_fraction,above_fraction,stick_episodes,status\n");
-    let progress = crate::progress::Progress::new(
-        spec.lanes() as u64,
-        spec.schedule.total_steps(),
-        a.engine.quiet,
-    );
-    let chunk = chunk_lanes(&spec);
-    let mut first = 0;
-    let mut not_ok = 0usize;
-    while first < spec.lanes() {
-        let end = (first + chunk).min(spec.lanes());
-        let results = engine
-            .run(&spec, first..end, precision)
-            .map_err(CliError::runtime)?;
-        for (i, r) in results.iter().enumerate() {
-            let lane = first + i;
-            let v = spec.lane_coords(lane)[0];
-            let status = r.status();
-            if status == Status::Ok {
-                for s in &r.samples {
-                    push_f64(&mut sbuf, v);
-                    sbuf.push_str(&format!(",{lane},{},", s.k));
-                    push_f64(&mut sbuf, s.x);
-                    sbuf.push(',');
-                    push_f64(&mut sbuf, s.y);
-                    sbuf.push(',');
-                    sbuf.push_str(s.mode.name());
-                    sbuf.push('\n');
-                }
-            } else {
-                not_ok += 1;
-            }
-            let sum = LaneSummary::new(&r.samples, &r.stats, status, spec.schedule.samples, &tol);
-            push_f64(&mut ubuf, v);
-            ubuf.push_str(&format!(",{lane},"));
-            if status == Status::Ok {
-                ubuf.push_str(&format!("{},", sum.period));
-                push_f64(&mut ubuf, sum.stick_fraction);
-                ubuf.push(',');
-                push_f64(&mut ubuf, sum.above_fraction);
-                ubuf.push(',');
-                push_f64(&mut ubuf, sum.stick_episodes);
-                ubuf.push(',');
-            } else {
-                // A lane outside the model's domain has no numbers, only a status.
-                ubuf.push_str(",,,,");
-            }
-            ubuf.push_str(status.name());
-            ubuf.push('\n');
-        }
-        write_str(&mut samples_file, &mut sbuf, &a.out)?;
-        if let (Some(f), Some(path)) = (summary_file.as_mut(), a.summary.as_ref()) {
-            write_str(f, &mut ubuf, path)?;
-        } else {
-            ubuf.clear();
-        }
-        progress.advance((end - first) as u64);
-        first = end;
-    }
+    let progress = crate::progress::Progress::new(spec.lanes() as u64, spec.schedule.total_steps(), a.engine.quiet);
+    let (labelling, summaries) = basins_fractions(
+        engine.as_ref(),
+        &spec,
+        precision,
+        &tol,
+        a.match_tol,
+        chunk_lanes(&spec),
+        |n| progress.advance(n as u64),
+    )?;
     progress.finish();
-    samples_file.commit().map_err(CliError::runtime)?;
-    if let Some(f) = summary_file {
-        f.commit().map_err(CliError::runtime)?;
+    if let Some(path) = &a.out {
+        let mut text = String::from("x0,y0,label,period,stick_fraction,status\n");
+        for (lane, (label, s)) in labelling.labels.iter().zip(&summaries).enumerate() {
+            let c = spec.lane_coords(lane);
+            push_f64(&mut text, c[0]);
+            text.push(',');
+            push_f64(&mut text, c[1]);
+            text.push_str(&format!(",{label},"));
+            if s.status == Status::Ok {
+                text.push_str(&format!("{},", s.period));
+                push_f64(&mut text, s.stick_fraction);
+            } else {
+                text.push(',');
+            }
+            text.push(',');
+            text.push_str(s.status.name());
+            text.push('\n');
+        }
+        AtomicFile::write_all(path, text.as_bytes()).map_err(CliError::runtime)?;
     }
-    if not_ok > 0 {
-        eprintln!(
-            "sdsweep: {not_ok} of {} lanes left the model's domain (see the status column)",
-            spec.lanes()
-        );
+    let rows = label_rows(&labelling);
+    if let Some(path) = &a.labels {
+        let text = render(&rows, Format::Csv).map_err(CliError::runtime)?;
+        AtomicFile::write_all(path, text.as_bytes()).map_err(CliError::runtime)?;
     }
-    Ok(())
+    emit(&rows, a.format)
+}
+
+/// One attractor as the label table and the basin fractions print it.
+#[derive(Serialize)]
+struct LabelRow {
+    label: i32,
+    name: String,
+    kind: crate::classify::labels::AttractorKind,
+    period: u32,
+    stick_fraction: f64,
+    above_fraction: f64,
+    well: crate::classify::labels::WellSide,
+    stick_in: Option<f64>,
+    stick_out: Option<f64>,
+    cells: usize,
+    fraction: f64,
+    points: String,
+}
+
+fn label_rows(l: &crate::classify::labels::Labelling) -> Vec<LabelRow> {
+    let (fractions, lost) = l.fractions();
+    let mut rows: Vec<LabelRow> = l
+        .attractors
+        .iter()
+        .zip(fractions)
+        .map(|(a, fraction)| LabelRow {
+            label: a.label,
+            name: a.describe(),
+            kind: a.kind,
+            period: a.period,
+            stick_fraction: a.stick_fraction,
+            above_fraction: a.above_fraction,
+            well: a.well,
+            stick_in: a.stick_segment.map(|s| s.0),
+            stick_out: a.stick_segment.map(|s| s.1),
+            cells: a.lanes,
+            fraction,
+            points: a
+                .points
+                .iter()
+                .map(|(x, y)| format!("{x:?} {y:?}"))
+                .collect::<Vec<_>>()
+                .join(";"),
+        })
+        .collect();
+    if l.lost > 0 {
+        rows.push(LabelRow {
+            label: -1,
+            name: "lost contact or diverged".into(),
+            kind: crate::classify::labels::AttractorKind::Aperiodic,
+            period: 0,
+            stick_fraction: f64::NAN,
+            above_fraction: f64::NAN,
+            well: crate::classify::labels::WellSide::Single,
+            stick_in: None,
+            stick_out: None,
+            cells: l.lost,
+            fraction: lost,
+            points: String::new(),
+        });
+    }
+    rows
+}
+
+fn regime(a: &RegimeArgs) -> Result<(), CliError> {
+    let [(p1, v1), (p2, v2)] = a.axes()?;
+    if a.samples == 0 {
+        return Err(CliError::Input("--samples = 0; allowed: N >= 1".into()));
+    }
+    let spec = SweepSpec {
+        base: a.params.params(),
+        start: (a.start.x0, a.start.y0),
+        axes: vec![
+            AxisValues { axis: Axis::Param(p1), values: v1 },
+            AxisValues { axis: Axis::Param(p2), values: v2 },
+        ],
+        starts: None,
+        lyapunov: a.lyapunov,
+        schedule: schedule(&a.steps, a.transient, a.samples),
+    };
+    spec.validate().map_err(CliError::input)?;
+    check_csv(&a.out, "--out")?;
+    let (engine, precision) = select_engine(&a.engine)?;
+    let tol = PeriodTolerance {
+        p_max: a.p_max,
+        ..PeriodTolerance::for_precision(precision == Precision::F32)
+    };
+    let mut w = SweepWriter::new(None, Some(&a.out), &[p1.name(), p2.name()], tol, a.samples, false, a.lyapunov)?;
+    let progress = crate::progress::Progress::new(spec.lanes() as u64, spec.schedule.total_steps(), a.engine.quiet);
+    for_each_lane(
+        engine.as_ref(),
+        &spec,
+        precision,
+        chunk_lanes(&spec),
+        |n| progress.advance(n as u64),
+        |lane, r| {
+            w.lane(&spec.lane_coords(lane), lane, r, None);
+            Ok::<(), CliError>(())
+        },
+    )?;
+    progress.finish();
+    w.commit(spec.lanes())
 }
 
 /// Lanes handed to an engine at a time: enough to fill it, few enough that a

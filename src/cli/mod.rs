@@ -42,6 +42,12 @@ impl CliError {
     }
 }
 
+impl From<crate::sweep::EngineError> for CliError {
+    fn from(e: crate::sweep::EngineError) -> Self {
+        CliError::Runtime(e.to_string())
+    }
+}
+
 /// sdsweep: GPU-parallel sweeps of the self-excited SD oscillator with
 /// Coulomb friction (stick-slip), every result checkable against an f64 CPU
 /// reference.
@@ -68,6 +74,10 @@ pub enum Command {
     Orbit(OrbitArgs),
     /// A one-parameter sweep: Poincaré samples and per-lane summaries.
     Bifurcation(BifurcationArgs),
+    /// Basins of attraction: one lane per (x0, y0), labelled by the attractor it reaches.
+    Basin(BasinArgs),
+    /// A two-parameter regime map: period, stick fraction, Lyapunov exponent per cell.
+    Regime(RegimeArgs),
     /// Lane-steps per second per backend and precision on the Fig. 12 sweep.
     Bench(BenchArgs),
 }
@@ -261,6 +271,15 @@ pub struct BifurcationArgs {
     /// Largest period searched.
     #[arg(long = "p-max", default_value_t = crate::classify::DEFAULT_P_MAX)]
     pub p_max: u32,
+    /// Walk the values, each started from the previous value's final state.
+    #[arg(long, value_enum)]
+    pub continuation: Option<ContinuationChoice>,
+    /// Continuation runs walked in parallel (default: walks of 50 values).
+    #[arg(long, requires = "continuation")]
+    pub runs: Option<usize>,
+    /// Add the largest Lyapunov exponent of each lane to the summary.
+    #[arg(long)]
+    pub lyapunov: bool,
     #[command(flatten)]
     pub params: ParamArgs,
     #[command(flatten)]
@@ -323,10 +342,154 @@ pub fn linspace(flag: &str, a: f64, b: f64, n: usize) -> Result<Vec<f64>, CliErr
             "{flag}: empty range {a}..{b} with N = {n}; allowed: A != B when N > 1"
         )));
     }
-    let step = (b - a) / (n - 1) as f64;
     Ok((0..n)
-        .map(|i| if i == n - 1 { b } else { a + step * i as f64 })
+        .map(|i| if i == n - 1 { b } else { a + (b - a) * i as f64 / (n - 1) as f64 })
         .collect())
+}
+
+/// `A:B:N`: N points from A to B inclusive.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GridRange {
+    /// First value.
+    pub from: f64,
+    /// Last value.
+    pub to: f64,
+    /// Number of points.
+    pub n: usize,
+}
+
+impl std::str::FromStr for GridRange {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        let parts: Vec<&str> = s.split(':').collect();
+        let bad = || format!("{s}: expected A:B:N (N points from A to B inclusive, e.g. -2:2:200)");
+        if parts.len() != 3 {
+            return Err(bad());
+        }
+        Ok(GridRange {
+            from: parts[0].trim().parse().map_err(|_| bad())?,
+            to: parts[1].trim().parse().map_err(|_| bad())?,
+            n: parts[2].trim().parse().map_err(|_| bad())?,
+        })
+    }
+}
+
+impl GridRange {
+    /// The values, validated (`flag` names the option in errors).
+    pub fn values(&self, flag: &str) -> Result<Vec<f64>, CliError> {
+        linspace(flag, self.from, self.to, self.n)
+    }
+}
+
+/// Flags of `basin`.
+#[derive(Debug, Clone, Args)]
+pub struct BasinArgs {
+    /// x0 grid, A:B:N.
+    #[arg(long, allow_hyphen_values = true)]
+    pub x: GridRange,
+    /// x'0 grid, A:B:N.
+    #[arg(long, allow_hyphen_values = true)]
+    pub y: GridRange,
+    /// Periods integrated before sampling.
+    #[arg(long, default_value_t = 200)]
+    pub transient: u32,
+    /// Periods sampled.
+    #[arg(long, default_value_t = 64)]
+    pub samples: u32,
+    /// Basin CSV: x0,y0,label,period,stick_fraction,status.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Label table CSV: one row per attractor.
+    #[arg(long)]
+    pub labels: Option<PathBuf>,
+    /// Orbit matching tolerance, relative to the orbit size.
+    #[arg(long = "match-tol", default_value_t = crate::classify::labels::DEFAULT_MATCH_TOLERANCE)]
+    pub match_tol: f64,
+    /// Largest period searched.
+    #[arg(long = "p-max", default_value_t = crate::classify::DEFAULT_P_MAX)]
+    pub p_max: u32,
+    /// Output format of the basin fractions on stdout.
+    #[arg(long, value_enum, default_value_t = report::Format::Table)]
+    pub format: report::Format,
+    #[command(flatten)]
+    pub params: ParamArgs,
+    #[command(flatten)]
+    pub steps: StepArgs,
+    #[command(flatten)]
+    pub engine: EngineArgs,
+}
+
+/// Flags of `regime`.
+#[derive(Debug, Clone, Args)]
+pub struct RegimeArgs {
+    /// A swept parameter and its grid: `--vary f 0:1.4:100 --vary w 0.8:1.4:80`.
+    #[arg(long, num_args = 2, value_names = ["PARAM", "A:B:N"], allow_hyphen_values = true, action = clap::ArgAction::Append)]
+    pub vary: Vec<String>,
+    /// Periods integrated before sampling.
+    #[arg(long, default_value_t = 200)]
+    pub transient: u32,
+    /// Periods sampled.
+    #[arg(long, default_value_t = 64)]
+    pub samples: u32,
+    /// Regime CSV: P1,P2,lane,period,stick_fraction,above_fraction,stick_episodes,status[,lyapunov].
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Add the Lyapunov exponent layer.
+    #[arg(long)]
+    pub lyapunov: bool,
+    /// Largest period searched.
+    #[arg(long = "p-max", default_value_t = crate::classify::DEFAULT_P_MAX)]
+    pub p_max: u32,
+    #[command(flatten)]
+    pub params: ParamArgs,
+    #[command(flatten)]
+    pub start: StartArgs,
+    #[command(flatten)]
+    pub steps: StepArgs,
+    #[command(flatten)]
+    pub engine: EngineArgs,
+}
+
+impl RegimeArgs {
+    /// The two axes, validated.
+    pub fn axes(&self) -> Result<[(Param, Vec<f64>); 2], CliError> {
+        if self.vary.len() != 4 {
+            return Err(CliError::Input(format!(
+                "--vary given {} times; allowed: exactly twice, --vary P1 A:B:N --vary P2 A:B:N",
+                self.vary.len() / 2
+            )));
+        }
+        let axis = |name: &str, range: &str| -> Result<(Param, Vec<f64>), CliError> {
+            let p = Param::parse(name).ok_or_else(|| {
+                CliError::Input(format!(
+                    "--vary {name}: unknown parameter; allowed: alpha, g1, mu-s, mu-k, v0, c, f, w"
+                ))
+            })?;
+            let r: GridRange = range.parse().map_err(|e: String| CliError::Input(format!("--vary {name} {e}")))?;
+            Ok((p, r.values(&format!("--vary {name}"))?))
+        };
+        let a = axis(&self.vary[0], &self.vary[1])?;
+        let b = axis(&self.vary[2], &self.vary[3])?;
+        if a.0 == b.0 {
+            return Err(CliError::Input(format!(
+                "--vary {} twice; allowed: two different parameters",
+                a.0
+            )));
+        }
+        Ok([a, b])
+    }
+}
+
+/// Directions of a continuation sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ContinuationChoice {
+    /// Increasing values.
+    Up,
+    /// Decreasing values.
+    Down,
+    /// Up, then down; both written, so hysteresis shows.
+    Both,
 }
 
 /// Flags of `bench`.

@@ -1,7 +1,7 @@
 //! The long-lived GPU context: adapter choice, device, queue, limits, and the
 //! pipeline cache (wgpu's `repeated_compute` pattern). Built once, reused.
 
-use super::pipeline::{Pipelines, PipelineKey};
+use super::pipeline::{PipelineKey, Pipelines};
 use crate::sweep::Precision;
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
@@ -242,7 +242,11 @@ impl GpuContext {
     }
 
     /// The compiled pipelines of one variant, compiled on first use.
-    pub(crate) fn pipelines(&self, precision: Precision, events: bool) -> Result<Arc<Pipelines>, GpuError> {
+    pub(crate) fn pipelines(
+        &self,
+        precision: Precision,
+        events: bool,
+    ) -> Result<Arc<Pipelines>, GpuError> {
         let key = PipelineKey { precision, events };
         let mut cache = self
             .pipelines

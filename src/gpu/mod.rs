@@ -14,9 +14,9 @@ pub mod naga_check;
 mod pipeline;
 mod runner;
 
-pub use context::{list_adapters, require_gpu, AdapterRow, GpuContext, GpuError};
+pub use context::{AdapterRow, GpuContext, GpuError, list_adapters, require_gpu};
 pub use pipeline::{
-    shader_header, shader_source, PipelineKey, Uniforms, ENTRY_ADVANCE, ENTRY_INIT, LANE_WGSL,
-    STATE_REALS, STATE_WORDS, UNIFORMS_SIZE, WORKGROUP_SIZE,
+    ENTRY_ADVANCE, ENTRY_INIT, LANE_WGSL, PipelineKey, STATE_REALS, STATE_WORDS, UNIFORMS_SIZE,
+    Uniforms, WORKGROUP_SIZE, shader_header, shader_source,
 };
 pub use runner::{GpuEngine, RunOptions};

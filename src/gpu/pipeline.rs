@@ -141,7 +141,7 @@ impl Pipelines {
         }];
         entries.push(storage_entry(1, true));
         entries.push(storage_entry(2, true));
-        for b in 3..=6 {
+        for b in 3..=7 {
             entries.push(storage_entry(b, false));
         }
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {

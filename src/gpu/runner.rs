@@ -5,7 +5,7 @@
 
 use super::context::{GpuContext, GpuError};
 use super::pipeline::{
-    Uniforms, AXIS_NONE, DESC_AXIS_VALUES, STATE_REALS, STATE_WORDS, WORKGROUP_SIZE,
+    AXIS_NONE, DESC_AXIS_VALUES, STATE_REALS, STATE_WORDS, Uniforms, WORKGROUP_SIZE,
 };
 use crate::integrate::{LaneResult, LaneState, LaneStats, Sample, Status};
 use crate::model::Mode;
@@ -31,7 +31,13 @@ impl Default for RunOptions {
 
 /// Lane-steps one dispatch may take (lanes x steps): bounds the time of a
 /// dispatch on slow adapters and under display watchdogs.
-const LANE_STEPS_PER_DISPATCH: u64 = 1 << 34;
+const LANE_STEPS_PER_DISPATCH: u64 = 1 << 25;
+/// Most aligned steps per dispatch on software adapters: llvmpipe/lavapipe
+/// end every loop after 65535 back-edges per invocation (per SIMD vector),
+/// silently; a step takes at most 1131 loop iterations
+/// (`WORST_STEP_LOOP_ITERATIONS` in the kernel); a step with events in a
+/// vector typically takes a few dozen, so 48 steps stay far below 65535
+pub const SOFTWARE_STEPS_PER_DISPATCH: u64 = 48;
 /// Lane-steps per queue submission.
 const LANE_STEPS_PER_SUBMIT: u64 = 1 << 28;
 
@@ -40,6 +46,7 @@ const LANE_STEPS_PER_SUBMIT: u64 = 1 << 28;
 pub struct GpuEngine {
     ctx: Arc<GpuContext>,
     max_chunk_lanes: Option<usize>,
+    steps_per_dispatch: Option<u64>,
 }
 
 impl GpuEngine {
@@ -48,6 +55,7 @@ impl GpuEngine {
         GpuEngine {
             ctx,
             max_chunk_lanes: None,
+            steps_per_dispatch: None,
         }
     }
 
@@ -55,6 +63,14 @@ impl GpuEngine {
     /// force tiny chunks with it).
     pub fn with_max_chunk_lanes(mut self, n: usize) -> Self {
         self.max_chunk_lanes = Some(n.max(1));
+        self
+    }
+
+    /// Sets the aligned steps one dispatch takes per lane (default: a
+    /// lane-step budget, and at most [`SOFTWARE_STEPS_PER_DISPATCH`] on
+    /// software adapters, whose loop bound must not be reached).
+    pub fn with_steps_per_dispatch(mut self, n: u64) -> Self {
+        self.steps_per_dispatch = Some(n.max(1));
         self
     }
 
@@ -80,8 +96,13 @@ impl GpuEngine {
         .unwrap_or(1)
         .max(1);
         let dim = u64::from(limits.max_compute_workgroups_per_dimension).max(1);
-        let by_dispatch = dim.saturating_mul(dim).saturating_mul(u64::from(WORKGROUP_SIZE));
-        let n = (cap / per_lane).min(by_dispatch).min(u64::from(u32::MAX / 2)).max(1) as usize;
+        let by_dispatch = dim
+            .saturating_mul(dim)
+            .saturating_mul(u64::from(WORKGROUP_SIZE));
+        let n = (cap / per_lane)
+            .min(by_dispatch)
+            .min(u64::from(u32::MAX / 2))
+            .max(1) as usize;
         self.max_chunk_lanes.map_or(n, |m| m.min(n))
     }
 
@@ -129,9 +150,16 @@ impl GpuEngine {
         while start < range.end {
             let count = chunk.min(range.end - start);
             if buffers.as_ref().is_none_or(|b| b.lanes < count) {
-                buffers = Some(ChunkBuffers::new(&self.ctx, count, sched.samples, precision)?);
+                buffers = Some(ChunkBuffers::new(
+                    &self.ctx,
+                    count,
+                    sched.samples,
+                    precision,
+                )?);
             }
-            let b = buffers.as_ref().ok_or_else(|| GpuError::Runtime("no buffers".into()))?;
+            let b = buffers
+                .as_ref()
+                .ok_or_else(|| GpuError::Runtime("no buffers".into()))?;
             self.run_chunk(spec, &shared, b, &pipelines, start, count)?;
             out.extend(self.read_chunk(spec, b, start, count, precision)?);
             let errors = self.ctx.take_errors();
@@ -155,20 +183,32 @@ impl GpuEngine {
         let ctx = &self.ctx;
         let sched = &spec.schedule;
         let total_steps = sched.total_steps();
-        let steps_per_dispatch = (LANE_STEPS_PER_DISPATCH / count as u64).clamp(1, total_steps.max(1)).min(u64::from(u32::MAX));
+        let mut steps_per_dispatch = (LANE_STEPS_PER_DISPATCH / count as u64)
+            .clamp(1, total_steps.max(1))
+            .min(u64::from(u32::MAX));
+        if ctx.adapter_info().device_type == wgpu::DeviceType::Cpu {
+            steps_per_dispatch = steps_per_dispatch.min(SOFTWARE_STEPS_PER_DISPATCH);
+        }
+        if let Some(n) = self.steps_per_dispatch {
+            steps_per_dispatch = n.min(u64::from(u32::MAX));
+        }
         let groups = (count as u64).div_ceil(u64::from(WORKGROUP_SIZE));
         let max_dim = u64::from(ctx.limits().max_compute_workgroups_per_dimension).max(1);
         let gx = groups.min(max_dim);
         let gy = groups.div_ceil(gx);
         if gy > max_dim {
-            return Err(GpuError::Runtime(format!("{count} lanes exceed the dispatch limits")));
+            return Err(GpuError::Runtime(format!(
+                "{count} lanes exceed the dispatch limits"
+            )));
         }
         let mut u = shared.uniforms;
-        u.lane_offset = u32::try_from(start).map_err(|_| GpuError::Runtime("lane index beyond u32".into()))?;
+        u.lane_offset =
+            u32::try_from(start).map_err(|_| GpuError::Runtime("lane index beyond u32".into()))?;
         u.lane_count = count as u32;
         u.row_lanes = (gx * u64::from(WORKGROUP_SIZE)) as u32;
         u.steps_per_dispatch = steps_per_dispatch as u32;
-        ctx.queue.write_buffer(&b.uniforms, 0, bytemuck::bytes_of(&u));
+        ctx.queue
+            .write_buffer(&b.uniforms, 0, bytemuck::bytes_of(&u));
         let bind = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("sdsweep lanes"),
             layout: &pipelines.layout,
@@ -180,36 +220,56 @@ impl GpuEngine {
                 entry(4, &b.state_word),
                 entry(5, &b.sample_real),
                 entry(6, &b.sample_mode),
+                entry(7, &b.progress),
             ],
         });
-        let dispatches = total_steps.div_ceil(steps_per_dispatch);
+        // Dispatch in batches until no lane has steps left. A dispatch may
+        // end before `steps_per_dispatch` steps (the kernel's own loop
+        // budget, see WORK_LIMIT in the kernel), so the host reads the most
+        // steps any lane still has after each batch and sizes the next one
+        // from the progress seen.
         let per_submit = (LANE_STEPS_PER_SUBMIT / (steps_per_dispatch * count as u64)).max(1);
-        let mut done = 0u64;
+        let mut remaining = total_steps;
+        let mut rate = steps_per_dispatch; // steps per dispatch, as observed
         let mut first = true;
-        while done < dispatches || first {
-            let mut enc = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sdsweep advance") });
-            {
+        while first || remaining > 0 {
+            let k = remaining.div_ceil(rate).clamp(1, per_submit);
+            let mut enc = ctx
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("sdsweep advance"),
+                });
+            let pass = |enc: &mut wgpu::CommandEncoder, n: u64, init: bool| {
                 let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                     label: Some("sdsweep advance"),
                     timestamp_writes: None,
                 });
                 pass.set_bind_group(0, &bind, &[]);
-                if first {
+                if init {
                     pass.set_pipeline(&pipelines.init);
                     pass.dispatch_workgroups(gx as u32, gy as u32, 1);
-                    first = false;
                 }
                 pass.set_pipeline(&pipelines.advance);
-                let n = per_submit.min(dispatches - done);
                 for _ in 0..n {
                     pass.dispatch_workgroups(gx as u32, gy as u32, 1);
                 }
-                done += n;
+            };
+            if k > 1 || first {
+                pass(&mut enc, k - 1, first);
             }
+            enc.clear_buffer(&b.progress, 0, None);
+            pass(&mut enc, 1, false);
+            first = false;
+            enc.copy_buffer_to_buffer(&b.progress, 0, &b.progress_staging, 0, PROGRESS_BYTES);
             ctx.queue.submit(Some(enc.finish()));
-            ctx.device
-                .poll(wgpu::PollType::wait_indefinitely())
-                .map_err(|e| GpuError::Runtime(format!("device poll: {e}")))?;
+            let left = u64::from(read_progress(ctx, b)?);
+            if remaining > 0 && left >= remaining {
+                return Err(GpuError::Runtime(format!(
+                    "lanes made no progress in {k} dispatches ({left} steps left)"
+                )));
+            }
+            rate = ((remaining - left) / k).max(1);
+            remaining = left;
         }
         Ok(())
     }
@@ -224,12 +284,27 @@ impl GpuEngine {
     ) -> Result<Vec<LaneResult>, GpuError> {
         let rs = real_size(precision);
         let s = spec.schedule.samples as usize;
-        let reals = read_reals(&self.ctx, b, &b.state_real, count * STATE_REALS * rs, precision)?;
-        let words: Vec<u32> = bytemuck::pod_collect_to_vec(&read_bytes(&self.ctx, b, &b.state_word, count * STATE_WORDS * 4)?);
+        let reals = read_reals(
+            &self.ctx,
+            b,
+            &b.state_real,
+            count * STATE_REALS * rs,
+            precision,
+        )?;
+        let words: Vec<u32> = bytemuck::pod_collect_to_vec(&read_bytes(
+            &self.ctx,
+            b,
+            &b.state_word,
+            count * STATE_WORDS * 4,
+        )?);
         let sreal = read_reals(&self.ctx, b, &b.sample_real, count * s * 2 * rs, precision)?;
-        let smode: Vec<u32> = bytemuck::pod_collect_to_vec(&read_bytes(&self.ctx, b, &b.sample_mode, count * s * 4)?);
+        let smode: Vec<u32> =
+            bytemuck::pod_collect_to_vec(&read_bytes(&self.ctx, b, &b.sample_mode, count * s * 4)?);
         let transient = u64::from(spec.schedule.transient);
-        let mode_of = |v: u32| Mode::from_u32(v).ok_or_else(|| GpuError::Runtime(format!("kernel wrote mode flag {v}")));
+        let mode_of = |v: u32| {
+            Mode::from_u32(v)
+                .ok_or_else(|| GpuError::Runtime(format!("kernel wrote mode flag {v}")))
+        };
         (0..count)
             .map(|i| {
                 let (p, _, _) = spec.lane(start + i);
@@ -254,7 +329,9 @@ impl GpuEngine {
                     sampled_time: f64::from(w[6]) * dt,
                     stick_episodes: u64::from(w[7]),
                 };
-                let status = Status::from_u32(w[1]).ok_or_else(|| GpuError::Runtime(format!("kernel wrote status flag {}", w[1])))?;
+                let status = Status::from_u32(w[1]).ok_or_else(|| {
+                    GpuError::Runtime(format!("kernel wrote status flag {}", w[1]))
+                })?;
                 Ok(LaneResult {
                     samples,
                     stats,
@@ -267,6 +344,8 @@ impl GpuEngine {
                         status,
                     },
                     trajectory: None,
+                    lyapunov: None,
+                    last_stick: None,
                 })
             })
             .collect()
@@ -278,7 +357,12 @@ impl LaneEngine for GpuEngine {
         format!("gpu {}", self.ctx.describe())
     }
 
-    fn run(&self, spec: &SweepSpec, range: Range<usize>, precision: Precision) -> Result<Vec<LaneResult>, EngineError> {
+    fn run(
+        &self,
+        spec: &SweepSpec,
+        range: Range<usize>,
+        precision: Precision,
+    ) -> Result<Vec<LaneResult>, EngineError> {
         self.run_with(spec, range, precision, RunOptions::default())
     }
 }
@@ -292,7 +376,9 @@ fn real_size(p: Precision) -> usize {
 
 fn to_real_bytes(v: &[f64], p: Precision) -> Vec<u8> {
     match p {
-        Precision::F32 => bytemuck::cast_slice(&v.iter().map(|&x| x as f32).collect::<Vec<f32>>()).to_vec(),
+        Precision::F32 => {
+            bytemuck::cast_slice(&v.iter().map(|&x| x as f32).collect::<Vec<f32>>()).to_vec()
+        }
         Precision::F64 => bytemuck::cast_slice(v).to_vec(),
     }
 }
@@ -331,7 +417,10 @@ impl SharedBuffers {
         };
         for (i, a) in spec.axes.iter().enumerate() {
             if a.values.is_empty() {
-                return Err(GpuError::Runtime(format!("sweep axis {} has no values", a.axis.name())));
+                return Err(GpuError::Runtime(format!(
+                    "sweep axis {} has no values",
+                    a.axis.name()
+                )));
             }
             let offset = desc.len() as u32;
             desc.extend(&a.values);
@@ -354,9 +443,13 @@ impl SharedBuffers {
                 [a.cos(), a.sin()]
             })
             .collect();
-        let cap = u64::from(ctx.limits().max_storage_buffer_binding_size).min(ctx.limits().max_buffer_size);
+        let cap = u64::from(ctx.limits().max_storage_buffer_binding_size)
+            .min(ctx.limits().max_buffer_size);
         let rs = real_size(precision) as u64;
-        for (what, len) in [("sweep descriptor", desc.len()), ("forcing table", table.len())] {
+        for (what, len) in [
+            ("sweep descriptor", desc.len()),
+            ("forcing table", table.len()),
+        ] {
             if len as u64 * rs > cap {
                 return Err(GpuError::Runtime(format!(
                     "{what} of {len} values exceeds the adapter's {cap}-byte buffer limit"
@@ -364,11 +457,12 @@ impl SharedBuffers {
             }
         }
         let make = |label: &str, data: &[f64]| {
-            ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents: &to_real_bytes(data, precision),
-                usage: wgpu::BufferUsages::STORAGE,
-            })
+            ctx.device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some(label),
+                    contents: &to_real_bytes(data, precision),
+                    usage: wgpu::BufferUsages::STORAGE,
+                })
         };
         Ok(SharedBuffers {
             uniforms: u,
@@ -387,10 +481,20 @@ struct ChunkBuffers {
     sample_real: wgpu::Buffer,
     sample_mode: wgpu::Buffer,
     staging: wgpu::Buffer,
+    progress: wgpu::Buffer,
+    progress_staging: wgpu::Buffer,
 }
 
+/// Size of the kernel's `progress` buffer.
+const PROGRESS_BYTES: u64 = 16;
+
 impl ChunkBuffers {
-    fn new(ctx: &GpuContext, lanes: usize, samples: u32, precision: Precision) -> Result<Self, GpuError> {
+    fn new(
+        ctx: &GpuContext,
+        lanes: usize,
+        samples: u32,
+        precision: Precision,
+    ) -> Result<Self, GpuError> {
         let rs = real_size(precision) as u64;
         let n = lanes as u64;
         let s = u64::from(samples);
@@ -429,21 +533,46 @@ impl ChunkBuffers {
                 usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             }),
+            progress: ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("sdsweep progress"),
+                size: PROGRESS_BYTES,
+                usage: wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_SRC
+                    | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            progress_staging: ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("sdsweep progress staging"),
+                size: PROGRESS_BYTES,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
         };
         if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(GpuError::Runtime(format!("allocating buffers for {lanes} lanes: {e}")));
+            return Err(GpuError::Runtime(format!(
+                "allocating buffers for {lanes} lanes: {e}"
+            )));
         }
         Ok(b)
     }
 }
 
 /// Copies `len` bytes of `src` to the staging buffer, maps, reads, unmaps.
-fn read_bytes(ctx: &GpuContext, b: &ChunkBuffers, src: &wgpu::Buffer, len: usize) -> Result<Vec<u8>, GpuError> {
+fn read_bytes(
+    ctx: &GpuContext,
+    b: &ChunkBuffers,
+    src: &wgpu::Buffer,
+    len: usize,
+) -> Result<Vec<u8>, GpuError> {
     if len == 0 {
         return Ok(Vec::new());
     }
     let len = len as u64;
-    let mut enc = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sdsweep readback") });
+    let mut enc = ctx
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("sdsweep readback"),
+        });
     enc.copy_buffer_to_buffer(src, 0, &b.staging, 0, len);
     ctx.queue.submit(Some(enc.finish()));
     let (tx, rx) = std::sync::mpsc::channel();
@@ -467,10 +596,43 @@ fn read_bytes(ctx: &GpuContext, b: &ChunkBuffers, src: &wgpu::Buffer, len: usize
     Ok(data)
 }
 
-fn read_reals(ctx: &GpuContext, b: &ChunkBuffers, src: &wgpu::Buffer, len: usize, p: Precision) -> Result<Vec<f64>, GpuError> {
+/// Waits for the submitted batch and reads `progress[0]`.
+fn read_progress(ctx: &GpuContext, b: &ChunkBuffers) -> Result<u32, GpuError> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    b.progress_staging
+        .map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = tx.send(r);
+        });
+    ctx.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| GpuError::Runtime(format!("device poll: {e}")))?;
+    rx.recv()
+        .map_err(|_| GpuError::Runtime("buffer map callback dropped".into()))?
+        .map_err(|e| GpuError::Runtime(format!("buffer map: {e}")))?;
+    let left = {
+        let view = b
+            .progress_staging
+            .get_mapped_range(..)
+            .map_err(|e| GpuError::Runtime(format!("mapped range: {e}")))?;
+        u32::from_le_bytes([view[0], view[1], view[2], view[3]])
+    };
+    b.progress_staging.unmap();
+    Ok(left)
+}
+
+fn read_reals(
+    ctx: &GpuContext,
+    b: &ChunkBuffers,
+    src: &wgpu::Buffer,
+    len: usize,
+    p: Precision,
+) -> Result<Vec<f64>, GpuError> {
     let bytes = read_bytes(ctx, b, src, len)?;
     Ok(match p {
-        Precision::F32 => bytemuck::pod_collect_to_vec::<u8, f32>(&bytes).into_iter().map(f64::from).collect(),
+        Precision::F32 => bytemuck::pod_collect_to_vec::<u8, f32>(&bytes)
+            .into_iter()
+            .map(f64::from)
+            .collect(),
         Precision::F64 => bytemuck::pod_collect_to_vec::<u8, f64>(&bytes),
     })
 }

@@ -248,6 +248,12 @@ impl Forcing {
         self.f * (self.w * t).cos()
     }
 
+    /// d/dt f cos(w t) = -f w sin(w t) at phase `t`.
+    #[inline]
+    pub fn rate(&self, t: f64) -> f64 {
+        -self.f * self.w * (self.w * t).sin()
+    }
+
     /// f cos(w (j + i/2) dt) for i = 0, 1, 2.
     #[inline]
     fn aligned(&self, step: u32, i: usize) -> f64 {
@@ -273,6 +279,29 @@ fn rk4_slip(p: &Params, sign: f64, x: f64, y: f64, h: f64, q: [f64; 3]) -> (f64,
         x + h / 6.0 * (y + 2.0 * y2 + 2.0 * y3 + y4),
         y + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
     )
+}
+
+/// The tangent (dx, dy) carried through [`rk4_slip`]'s step: the same RK4
+/// on the variational equations d' = J d, J = [[0, 1], [a_x, -c]], with the
+/// stage states recomputed exactly as `rk4_slip` computes them.
+#[inline]
+fn rk4_tangent(p: &Params, sign: f64, x: f64, y: f64, d: [f64; 2], h: f64, q: [f64; 3]) -> [f64; 2] {
+    let jac = |x: f64, dx: f64, dy: f64| model::slip_acceleration_slope(p, x, sign) * dx - p.c * dy;
+    let a1 = model::slip_acceleration(p, x, y, q[0], sign);
+    let (x2, y2) = (x + 0.5 * h * y, y + 0.5 * h * a1);
+    let a2 = model::slip_acceleration(p, x2, y2, q[1], sign);
+    let x3 = x + 0.5 * h * y2;
+    let y3 = y + 0.5 * h * a2;
+    let x4 = x + h * y3;
+    let [dx, dy] = d;
+    let (k1x, k1y) = (dy, jac(x, dx, dy));
+    let (k2x, k2y) = (dy + 0.5 * h * k1y, jac(x2, dx + 0.5 * h * k1x, dy + 0.5 * h * k1y));
+    let (k3x, k3y) = (dy + 0.5 * h * k2y, jac(x3, dx + 0.5 * h * k2x, dy + 0.5 * h * k2y));
+    let (k4x, k4y) = (dy + h * k3y, jac(x4, dx + h * k3x, dy + h * k3y));
+    [
+        dx + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x),
+        dy + h / 6.0 * (k1y + 2.0 * k2y + 2.0 * k3y + k4y),
+    ]
 }
 
 /// The event-driven stepper of one parameter set: takes aligned steps of
@@ -329,6 +358,21 @@ impl Stepper {
     pub fn step(
         &self,
         s: &mut LaneState,
+        on_event: impl FnMut(f64, &LaneState, Transition),
+    ) -> StepTimes {
+        self.step_with_tangent(s, None, on_event)
+    }
+
+    /// [`Stepper::step`], also carrying a tangent vector (dx, dy) through
+    /// the step: the variational equations by the same RK4 inside a mode,
+    /// and the saltation matrix of each event (sticking kills dy, crossing
+    /// scales dy by a_new / a_old, break-away turns dx into dy), so that the
+    /// largest Lyapunov exponent includes the stick and slip phases.
+    #[inline(always)]
+    pub fn step_with_tangent(
+        &self,
+        s: &mut LaneState,
+        mut tangent: Option<&mut [f64; 2]>,
         mut on_event: impl FnMut(f64, &LaneState, Transition),
     ) -> StepTimes {
         let dt = self.dt;
@@ -357,10 +401,26 @@ impl Stepper {
                 ]
             };
             let detect = events < MAX_EVENTS_PER_STEP;
+            let (x_start, y_start, mode) = (s.x, s.y, s.mode);
             let event = match s.mode {
                 Mode::Stick => self.stick_substep(s, t0 + offset, h, q[2], detect),
                 slip => self.slip_substep(s, slip, t0 + offset, h, q, detect),
             };
+            if let Some(d) = tangent.as_deref_mut() {
+                let t = t0 + offset;
+                let len = event.map_or(h, |(theta, _)| theta);
+                if mode != Mode::Stick && len > 0.0 {
+                    let qs = if len == h {
+                        q
+                    } else {
+                        [q[0], self.forcing.at(t + 0.5 * len), self.forcing.at(t + len)]
+                    };
+                    *d = rk4_tangent(&self.p, mode.slip_sign(), x_start, y_start, *d, len, qs);
+                }
+                if let Some((_, transition)) = event {
+                    self.saltation(d, s.x, t + len, mode, transition);
+                }
+            }
             match event {
                 None => {
                     match s.mode {
@@ -399,6 +459,34 @@ impl Stepper {
             s.status = status;
         }
         times
+    }
+
+    /// Applies the saltation matrix of `transition` (from `from`, at
+    /// position x on the switching surface, phase t) to the tangent `d`.
+    fn saltation(&self, d: &mut [f64; 2], x: f64, t: f64, from: Mode, transition: Transition) {
+        let p = &self.p;
+        let q = self.forcing.at(t);
+        let accel = |m: Mode| model::slip_acceleration(p, x, p.v0, q, m.slip_sign());
+        match transition {
+            // S = I + (f_stick - f_slip) n^T / (n . f_slip), n = (0, 1).
+            Transition::Stuck { .. } => d[1] = 0.0,
+            // S = diag(1, a_new / a_old).
+            Transition::Crossed { to, .. } => d[1] *= accel(to) / accel(from),
+            // g = |F| - mu_s fn crosses zero in time along the stuck motion:
+            // S = I + (f_slip - f_stick) grad g^T / (dg/dt), dg/dt = g_x v0 + g_t.
+            Transition::BrokeAway { to } => {
+                let sign = to.slip_sign();
+                let (g_x, g_t) = (
+                    sign * (-model::restoring_slope(p, x)) - p.mu_s * model::normal_force_slope(p, x),
+                    sign * self.forcing.rate(t),
+                );
+                let dg_dt = g_x * p.v0 + g_t;
+                if dg_dt != 0.0 {
+                    d[1] += accel(to) * g_x / dg_dt * d[0];
+                }
+            }
+            Transition::Grazed { .. } => {}
+        }
     }
 
     /// The status a lane at `s` must take, if it left the domain.
@@ -604,8 +692,27 @@ pub struct LaneResult {
     pub final_state: LaneState,
     /// The dense trajectory, when asked for.
     pub trajectory: Option<Vec<TrajectoryPoint>>,
+    /// The largest Lyapunov exponent over the sampled window, when asked for.
+    pub lyapunov: Option<f64>,
+    /// The last completed stick segment: x where the mass stuck and x where
+    /// it broke away (labels stick-slip attractors whose period is not T).
+    pub last_stick: Option<(f64, f64)>,
 }
 
+/// What a lane run keeps besides samples and statistics.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LaneOptions {
+    /// Keep the dense trajectory.
+    pub trajectory: bool,
+    /// Carry a tangent vector and report the largest Lyapunov exponent.
+    pub lyapunov: bool,
+}
+
+/// The tangent vector every Lyapunov lane starts with.
+pub const TANGENT_START: [f64; 2] = [std::f64::consts::FRAC_1_SQRT_2, std::f64::consts::FRAC_1_SQRT_2];
+
+/// Largest Lyapunov exponent from the tangent's growth at each sampled
+/// period end (`growth[k]` = |d| before renormalising), over `time`.
 impl LaneResult {
     /// How the lane ended.
     pub fn status(&self) -> Status {
@@ -617,7 +724,13 @@ impl LaneResult {
 /// then `samples` sampled periods. With `trajectory` the dense path (every
 /// step boundary and every event) is kept too.
 pub fn run_lane(p: &Params, sched: &Schedule, start: LaneState, trajectory: bool) -> LaneResult {
-    Stepper::new(p, sched).run(start, trajectory)
+    Stepper::new(p, sched).run(
+        start,
+        LaneOptions {
+            trajectory,
+            lyapunov: false,
+        },
+    )
 }
 
 /// Lanes stepped in lock-step groups of this size by [`run_lanes`]: the
@@ -628,16 +741,16 @@ pub const INTERLEAVE: usize = 8;
 /// Runs many lanes on this thread, each with its own parameters and start,
 /// interleaving them [`INTERLEAVE`] at a time. Same results as [`run_lane`]
 /// on each, bit for bit.
-pub fn run_lanes(lanes: &[(Params, LaneState)], sched: &Schedule) -> Vec<LaneResult> {
+pub fn run_lanes(lanes: &[(Params, LaneState)], sched: &Schedule, opts: LaneOptions) -> Vec<LaneResult> {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: the CPU has the features the clone is compiled for.
-            return unsafe { run_lanes_avx2(lanes, sched) };
+            return unsafe { run_lanes_avx2(lanes, sched, opts) };
         }
     }
-    run_lanes_generic(lanes, sched)
+    run_lanes_generic(lanes, sched, opts)
 }
 
 /// [`run_lanes_generic`] compiled for AVX2 (VEX encoding, better scheduling
@@ -645,19 +758,19 @@ pub fn run_lanes(lanes: &[(Params, LaneState)], sched: &Schedule) -> Vec<LaneRes
 /// bits as the generic build).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn run_lanes_avx2(lanes: &[(Params, LaneState)], sched: &Schedule) -> Vec<LaneResult> {
-    run_lanes_generic(lanes, sched)
+unsafe fn run_lanes_avx2(lanes: &[(Params, LaneState)], sched: &Schedule, opts: LaneOptions) -> Vec<LaneResult> {
+    run_lanes_generic(lanes, sched, opts)
 }
 
 #[inline(always)]
-fn run_lanes_generic(lanes: &[(Params, LaneState)], sched: &Schedule) -> Vec<LaneResult> {
+fn run_lanes_generic(lanes: &[(Params, LaneState)], sched: &Schedule, opts: LaneOptions) -> Vec<LaneResult> {
     let mut out = Vec::with_capacity(lanes.len());
     for group in lanes.chunks(INTERLEAVE) {
         let steppers: Vec<Stepper> = group.iter().map(|(p, _)| Stepper::new(p, sched)).collect();
         let mut runs: Vec<LaneRun> = steppers
             .iter()
             .zip(group)
-            .map(|(st, (_, start))| LaneRun::new(st, *start, false))
+            .map(|(st, (_, start))| LaneRun::new(st, *start, opts))
             .collect();
         let mut active = true;
         while active {
@@ -678,19 +791,27 @@ struct LaneRun<'a> {
     samples: Vec<Sample>,
     stats: LaneStats,
     trajectory: Option<Vec<TrajectoryPoint>>,
+    tangent: Option<[f64; 2]>,
+    log_growth: f64,
+    stuck_at: Option<f64>,
+    last_stick: Option<(f64, f64)>,
     end_period: u64,
     sample_from: u64,
 }
 
 impl<'a> LaneRun<'a> {
-    fn new(stepper: &'a Stepper, start: LaneState, keep_trajectory: bool) -> Self {
+    fn new(stepper: &'a Stepper, start: LaneState, opts: LaneOptions) -> Self {
         let sched = &stepper.sched;
         let mut run = LaneRun {
             stepper,
             s: start,
             samples: Vec::with_capacity(sched.samples as usize),
             stats: LaneStats::default(),
-            trajectory: keep_trajectory.then(Vec::new),
+            trajectory: opts.trajectory.then(Vec::new),
+            tangent: opts.lyapunov.then_some(TANGENT_START),
+            log_growth: 0.0,
+            stuck_at: None,
+            last_stick: None,
             end_period: start.period + sched.total_periods(),
             sample_from: start.period + u64::from(sched.transient),
         };
@@ -721,19 +842,28 @@ impl<'a> LaneRun<'a> {
             return false;
         }
         let sampling = self.s.period >= self.sample_from;
-        let (period, step) = (self.s.period, self.s.step);
-        let t_step = self.abs_time(period, step, 0.0);
-        let times = match self.trajectory.as_mut() {
-            Some(tr) => self.stepper.step(&mut self.s, |offset, st, _| {
+        let t_step = self.abs_time(self.s.period, self.s.step, 0.0);
+        let (stuck_at, last_stick) = (&mut self.stuck_at, &mut self.last_stick);
+        let mut trajectory = self.trajectory.as_mut();
+        let times = self.stepper.step_with_tangent(&mut self.s, self.tangent.as_mut(), |offset, st, tr| {
+            match tr {
+                Transition::Stuck { .. } => *stuck_at = Some(st.x),
+                Transition::BrokeAway { .. } => {
+                    if let Some(a) = stuck_at.take() {
+                        *last_stick = Some((a, st.x));
+                    }
+                }
+                _ => {}
+            }
+            if let Some(tr) = trajectory.as_deref_mut() {
                 tr.push(TrajectoryPoint {
                     t: t_step + offset,
                     x: st.x,
                     y: st.y,
                     mode: st.mode,
-                })
-            }),
-            None => self.stepper.step(&mut self.s, |_, _, _| {}),
-        };
+                });
+            }
+        });
         if self.s.status != Status::Ok {
             return false;
         }
@@ -741,31 +871,52 @@ impl<'a> LaneRun<'a> {
             self.stats.add(&times, self.stepper.dt);
         }
         self.record_point(0.0);
-        if self.s.step == 0 && self.s.period > self.sample_from {
-            self.samples.push(Sample {
-                k: self.s.period,
-                x: self.s.x,
-                y: self.s.y,
-                mode: self.s.mode,
-            });
+        if self.s.step == 0 {
+            if let Some(d) = self.tangent.as_mut() {
+                // Renormalise once a period; the growth counts when sampled.
+                let norm = d[0].hypot(d[1]);
+                if norm > 0.0 && norm.is_finite() {
+                    d[0] /= norm;
+                    d[1] /= norm;
+                    if self.s.period > self.sample_from {
+                        self.log_growth += norm.ln();
+                    }
+                }
+            }
+            if self.s.period > self.sample_from {
+                self.samples.push(Sample {
+                    k: self.s.period,
+                    x: self.s.x,
+                    y: self.s.y,
+                    mode: self.s.mode,
+                });
+            }
         }
         true
     }
 
     fn finish(self) -> LaneResult {
+        // No exponent without sampled periods, nor for a lane that left the
+        // model's domain.
+        let lyapunov = self
+            .tangent
+            .filter(|_| !self.samples.is_empty() && self.s.status == Status::Ok)
+            .map(|_| self.log_growth / (self.samples.len() as f64 * self.stepper.period));
         LaneResult {
             samples: self.samples,
             stats: self.stats,
             final_state: self.s,
             trajectory: self.trajectory,
+            lyapunov,
+            last_stick: self.last_stick,
         }
     }
 }
 
 impl Stepper {
-    /// [`run_lane`] with this stepper.
-    pub fn run(&self, start: LaneState, keep_trajectory: bool) -> LaneResult {
-        let mut run = LaneRun::new(self, start, keep_trajectory);
+    /// Runs one lane from `start` for the whole schedule with these options.
+    pub fn run(&self, start: LaneState, opts: LaneOptions) -> LaneResult {
+        let mut run = LaneRun::new(self, start, opts);
         while run.advance() {}
         run.finish()
     }

@@ -353,6 +353,27 @@ pub fn slip_acceleration(p: &Params, x: f64, y: f64, q: f64, sign: f64) -> f64 {
     q - p.c * y - x * s - sign * p.mu_k * (p.g1 - p.alpha * s)
 }
 
+/// d/dx of the restoring force: 1 - alpha^2 / r^3.
+#[inline]
+pub fn restoring_slope(p: &Params, x: f64) -> f64 {
+    let r2 = x * x + p.alpha * p.alpha;
+    1.0 - p.alpha * p.alpha / (r2 * r2.sqrt())
+}
+
+/// d/dx of the normal force: -alpha x / r^3.
+#[inline]
+pub fn normal_force_slope(p: &Params, x: f64) -> f64 {
+    let r2 = x * x + p.alpha * p.alpha;
+    -p.alpha * x / (r2 * r2.sqrt())
+}
+
+/// d/dx of the slip acceleration (the Jacobian entry a_x of the tangent
+/// dynamics; d/dy is -c).
+#[inline]
+pub fn slip_acceleration_slope(p: &Params, x: f64, sign: f64) -> f64 {
+    -restoring_slope(p, x) - sign * p.mu_k * normal_force_slope(p, x)
+}
+
 /// Break-away margin |F| - mu_s fn: the mass stays stuck while it is <= 0.
 #[inline]
 pub fn break_away_margin(p: &Params, x: f64, q: f64) -> f64 {

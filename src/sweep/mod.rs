@@ -2,7 +2,9 @@
 //! engines that run them: the GPU lanes (`crate::gpu`) and the native CPU
 //! path here, both producing the same [`LaneResult`]s.
 
-use crate::integrate::{LaneResult, LaneState, Schedule, ScheduleError, run_lanes};
+pub mod maps;
+
+use crate::integrate::{LaneOptions, LaneResult, LaneState, Schedule, ScheduleError, run_lanes};
 use crate::model::{Param, ParamError, Params};
 use serde::{Deserialize, Serialize};
 use std::ops::Range;
@@ -59,6 +61,14 @@ pub struct SweepSpec {
     pub start: (f64, f64),
     /// Zero, one or two axes.
     pub axes: Vec<AxisValues>,
+    /// Per-lane starts (x0, y0) overriding `start` and the x0/y0 axes: a
+    /// continuation stage starts each lane where its previous stage ended.
+    #[serde(default)]
+    pub starts: Option<Vec<(f64, f64)>>,
+    /// Carry a tangent vector per lane and report the largest Lyapunov
+    /// exponent.
+    #[serde(default)]
+    pub lyapunov: bool,
     /// Sampling schedule.
     pub schedule: Schedule,
 }
@@ -117,6 +127,8 @@ impl SweepSpec {
                 axis: Axis::Param(param),
                 values,
             }],
+            starts: None,
+            lyapunov: false,
             schedule,
         }
     }
@@ -145,6 +157,9 @@ impl SweepSpec {
                 Axis::Y0 => y0 = v,
             }
         }
+        if let Some(starts) = &self.starts {
+            (x0, y0) = starts[lane];
+        }
         (p, x0, y0)
     }
 
@@ -165,6 +180,15 @@ impl SweepSpec {
             return Err(SweepError::Shape(format!(
                 "{} sweep axes given; allowed: at most 2",
                 self.axes.len()
+            )));
+        }
+        if let Some(starts) = &self.starts
+            && starts.len() != self.lanes()
+        {
+            return Err(SweepError::Shape(format!(
+                "{} per-lane starts for {} lanes; allowed: one per lane",
+                starts.len(),
+                self.lanes()
             )));
         }
         if let Some(a) = self.axes.iter().find(|a| a.values.is_empty()) {
@@ -259,7 +283,16 @@ impl LaneEngine for CpuEngine {
         // Groups of lanes per task: enough to interleave, small enough to balance.
         Ok(lanes
             .par_chunks(4 * crate::integrate::INTERLEAVE)
-            .flat_map_iter(|group| run_lanes(group, &spec.schedule))
+            .flat_map_iter(|group| {
+                run_lanes(
+                    group,
+                    &spec.schedule,
+                    LaneOptions {
+                        trajectory: false,
+                        lyapunov: spec.lyapunov,
+                    },
+                )
+            })
             .collect())
     }
 }
