@@ -10,5 +10,6 @@ pub mod gpu;
 pub mod integrate;
 pub mod model;
 pub mod output;
+pub mod plot;
 pub mod progress;
 pub mod sweep;

@@ -214,8 +214,18 @@ pub struct Labeller {
     tol: f64,
     signatures: Vec<Signature>,
     out: Labelling,
-    /// (lane, last points, summary) of forced lanes without a period.
-    pending: Vec<(usize, Vec<(f64, f64)>, LaneSummary, WellSide)>,
+    /// Forced lanes without a period, labelled at the end.
+    pending: Vec<Pending>,
+}
+
+/// A forced lane without a period, kept until every periodic attractor is known.
+#[derive(Debug)]
+struct Pending {
+    lane: usize,
+    /// Its last points, newest first.
+    points: Vec<(f64, f64)>,
+    summary: LaneSummary,
+    well: WellSide,
 }
 
 /// Points kept per pending lane.
@@ -242,7 +252,12 @@ impl Labeller {
         let sig = signature(o);
         if sig.kind == AttractorKind::Aperiodic {
             let points = o.samples.iter().rev().take(PENDING_POINTS).map(|s| (s.x, s.y)).collect();
-            self.pending.push((lane, points, o.summary, sig.well));
+            self.pending.push(Pending {
+                lane,
+                points,
+                summary: o.summary,
+                well: sig.well,
+            });
             self.out.labels.push(-1);
             return;
         }
@@ -285,7 +300,7 @@ impl Labeller {
         // Periodic labels lying on a periodic attractor of a dividing period.
         let n = self.signatures.len();
         let mut target: Vec<usize> = (0..n).collect();
-        for a in 0..n {
+        for (a, t) in target.iter_mut().enumerate() {
             let sa = &self.signatures[a];
             if sa.kind != AttractorKind::Periodic {
                 continue;
@@ -295,15 +310,21 @@ impl Labeller {
                 b != a
                     && sb.kind == AttractorKind::Periodic
                     && sb.period < sa.period
-                    && sa.period % sb.period == 0
+                    && sa.period.is_multiple_of(sb.period)
                     && self.lies_on(&sa.points, &sb.points)
             }) {
-                target[a] = b;
+                *t = b;
             }
         }
         // Pending lanes: onto a periodic attractor, else aperiodic by class and well.
         let pending = std::mem::take(&mut self.pending);
-        for (lane, points, summary, well) in pending {
+        for Pending {
+            lane,
+            points,
+            summary,
+            well,
+        } in pending
+        {
             let on = (0..n).find(|&b| {
                 self.signatures[b].kind == AttractorKind::Periodic
                     && target[b] == b

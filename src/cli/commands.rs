@@ -7,6 +7,7 @@ use crate::classify::{LaneSummary, PeriodTolerance};
 use crate::integrate::{LaneResult, LaneState, Schedule, Status, run_lane};
 use crate::sweep::maps::{Continuation, Direction, basin_spec, basins_fractions, for_each_lane};
 use std::path::PathBuf;
+use crate::output::manifest::Manifest;
 use crate::output::{AtomicFile, OutputError, check_output_path, push_f64};
 use crate::sweep::{Axis, AxisValues, CpuEngine, LaneEngine, Precision, SweepSpec};
 use serde::Serialize;
@@ -159,6 +160,7 @@ fn orbit(a: &OrbitArgs) -> Result<(), CliError> {
     let sched = schedule(&a.steps, a.transient, a.periods);
     sched.validate(&p).map_err(CliError::input)?;
     check_csv(&a.out, "--out")?;
+    let started = std::time::Instant::now();
     let start = LaneState::start(&p, a.start.x0, a.start.y0);
     let r = run_lane(&p, &sched, start, true);
     let t_from = f64::from(a.transient) * sched.period(&p);
@@ -179,6 +181,15 @@ fn orbit(a: &OrbitArgs) -> Result<(), CliError> {
     }
     write_str(&mut file, &mut line, &a.out)?;
     file.commit().map_err(CliError::runtime)?;
+    write_manifests(
+        "orbit",
+        None,
+        None,
+        started,
+        r.final_state.period * u64::from(sched.steps_per_period),
+        sched.steps_per_period,
+        &[a.out.as_path()],
+    )?;
     if r.status() != Status::Ok {
         eprintln!(
             "sdsweep: the orbit stopped at t = {}: {}",
@@ -208,8 +219,18 @@ fn check_csv(path: &std::path::Path, flag: &str) -> Result<(), CliError> {
     check_output_path(flag, path, &["csv"], "a .csv file").map_err(CliError::input)
 }
 
+/// The engine a sweep runs on, as `--backend` chose it.
+pub(super) struct Selected {
+    /// The engine.
+    pub engine: Box<dyn LaneEngine>,
+    /// Lane precision.
+    pub precision: Precision,
+    /// `gpu` or `cpu`.
+    pub backend: &'static str,
+}
+
 /// The engine `--backend` asks for, and the precision its lanes run in.
-pub(super) fn select_engine(e: &EngineArgs) -> Result<(Box<dyn LaneEngine>, Precision), CliError> {
+pub(super) fn select_engine(e: &EngineArgs) -> Result<Selected, CliError> {
     let want_gpu = e.backend != BackendChoice::Cpu;
     if want_gpu {
         match gpu_engine(e.adapter.as_deref()) {
@@ -226,12 +247,12 @@ pub(super) fn select_engine(e: &EngineArgs) -> Result<(Box<dyn LaneEngine>, Prec
                     PrecisionChoice::Auto if gpu.context().supports_f64() => Precision::F64,
                     PrecisionChoice::Auto => Precision::F32,
                 };
-                eprintln!(
-                    "sdsweep: running on {} ({})",
-                    gpu.describe(),
-                    precision.name()
-                );
-                return Ok((Box::new(gpu), precision));
+                eprintln!("sdsweep: running on {} ({})", gpu.describe(), precision.name());
+                return Ok(Selected {
+                    engine: Box::new(gpu),
+                    precision,
+                    backend: "gpu",
+                });
             }
             Err(err) if e.backend == BackendChoice::Gpu || e.adapter.is_some() => {
                 return Err(CliError::runtime(format!("--backend gpu: {err}")));
@@ -242,13 +263,45 @@ pub(super) fn select_engine(e: &EngineArgs) -> Result<(Box<dyn LaneEngine>, Prec
         }
     }
     if e.precision == PrecisionChoice::F32 {
-        eprintln!(
-            "sdsweep: the CPU path runs the f64 reference; --precision f32 applies to GPU lanes only"
-        );
+        eprintln!("sdsweep: the CPU path runs the f64 reference; --precision f32 applies to GPU lanes only");
     }
     let cpu = CpuEngine;
     eprintln!("sdsweep: running on {}", cpu.describe());
-    Ok((Box::new(cpu), Precision::F64))
+    Ok(Selected {
+        engine: Box::new(cpu),
+        precision: Precision::F64,
+        backend: "cpu",
+    })
+}
+
+/// Writes the run's manifest beside each of its outputs.
+fn write_manifests(
+    command: &str,
+    sweep: Option<&SweepSpec>,
+    sel: Option<&Selected>,
+    started: std::time::Instant,
+    lane_steps: u64,
+    steps_per_period: u32,
+    outputs: &[&std::path::Path],
+) -> Result<(), CliError> {
+    let wall = started.elapsed().as_secs_f64();
+    let m = Manifest {
+        tool: crate::output::manifest::tool_version(),
+        command: command.to_string(),
+        args: std::env::args().skip(1).collect(),
+        sweep: sweep.cloned(),
+        backend: sel.map_or("cpu", |s| s.backend).to_string(),
+        adapter: sel.map_or_else(|| "cpu (f64 reference, 1 thread)".to_string(), |s| s.engine.describe()),
+        precision: sel.map_or(Precision::F64, |s| s.precision).name().to_string(),
+        steps_per_period,
+        wall_time_s: wall,
+        lane_steps_per_s: lane_steps as f64 / wall.max(1e-9),
+        outputs: outputs.iter().map(|p| p.to_path_buf()).collect(),
+    };
+    for out in outputs {
+        m.write_beside(out).map_err(CliError::runtime)?;
+    }
+    Ok(())
 }
 
 /// Sample and summary rows of a sweep, buffered and flushed per chunk into
@@ -405,7 +458,9 @@ fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
     if a.runs == Some(0) {
         return Err(CliError::Input("--runs = 0; allowed: 1 ..= number of values".into()));
     }
-    let (engine, precision) = select_engine(&a.engine)?;
+    let started = std::time::Instant::now();
+    let sel = select_engine(&a.engine)?;
+    let (engine, precision) = (&sel.engine, sel.precision);
     let tol = PeriodTolerance {
         p_max: a.p_max,
         ..PeriodTolerance::for_precision(precision == Precision::F32)
@@ -469,7 +524,19 @@ fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
             progress.finish();
         }
     }
-    w.commit(spec.lanes())
+    let sweeps = a.continuation.map_or(1, |c| if c == ContinuationChoice::Both { 2 } else { 1 });
+    w.commit(spec.lanes())?;
+    let mut outputs = vec![a.out.as_path()];
+    outputs.extend(a.summary.as_deref());
+    write_manifests(
+        "bifurcation",
+        Some(&spec),
+        Some(&sel),
+        started,
+        sweeps * spec.lane_steps(),
+        spec.schedule.steps_per_period,
+        &outputs,
+    )
 }
 
 /// Runs of a continuation when --runs is not given: walks of 50 values, so
@@ -494,7 +561,9 @@ fn basin(a: &BasinArgs) -> Result<(), CliError> {
             check_csv(p, flag)?;
         }
     }
-    let (engine, precision) = select_engine(&a.engine)?;
+    let started = std::time::Instant::now();
+    let sel = select_engine(&a.engine)?;
+    let (engine, precision) = (&sel.engine, sel.precision);
     let tol = PeriodTolerance {
         p_max: a.p_max,
         ..PeriodTolerance::for_precision(precision == Precision::F32)
@@ -535,6 +604,16 @@ fn basin(a: &BasinArgs) -> Result<(), CliError> {
         let text = render(&rows, Format::Csv).map_err(CliError::runtime)?;
         AtomicFile::write_all(path, text.as_bytes()).map_err(CliError::runtime)?;
     }
+    let outputs: Vec<&std::path::Path> = [a.out.as_deref(), a.labels.as_deref()].into_iter().flatten().collect();
+    write_manifests(
+        "basin",
+        Some(&spec),
+        Some(&sel),
+        started,
+        spec.lane_steps(),
+        spec.schedule.steps_per_period,
+        &outputs,
+    )?;
     emit(&rows, a.format)
 }
 
@@ -618,7 +697,9 @@ fn regime(a: &RegimeArgs) -> Result<(), CliError> {
     };
     spec.validate().map_err(CliError::input)?;
     check_csv(&a.out, "--out")?;
-    let (engine, precision) = select_engine(&a.engine)?;
+    let started = std::time::Instant::now();
+    let sel = select_engine(&a.engine)?;
+    let (engine, precision) = (&sel.engine, sel.precision);
     let tol = PeriodTolerance {
         p_max: a.p_max,
         ..PeriodTolerance::for_precision(precision == Precision::F32)
@@ -637,7 +718,16 @@ fn regime(a: &RegimeArgs) -> Result<(), CliError> {
         },
     )?;
     progress.finish();
-    w.commit(spec.lanes())
+    w.commit(spec.lanes())?;
+    write_manifests(
+        "regime",
+        Some(&spec),
+        Some(&sel),
+        started,
+        spec.lane_steps(),
+        spec.schedule.steps_per_period,
+        &[a.out.as_path()],
+    )
 }
 
 /// Lanes handed to an engine at a time: enough to fill it, few enough that a

@@ -1,6 +1,8 @@
 //! Output: files that appear whole or not at all, CSV rows in round-trip
 //! precision, JSON.
 
+pub mod manifest;
+
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};

@@ -1,0 +1,67 @@
+//! The JSON manifest written beside every output: what ran, on what, how
+//! fast, so that a result can be traced and rerun.
+
+use super::{AtomicFile, OutputError};
+use crate::sweep::SweepSpec;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Everything needed to know what produced a file and to run it again.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// `sdsweep` and the crate version that wrote it.
+    pub tool: String,
+    /// The subcommand.
+    pub command: String,
+    /// The full command line (argv without the program name): rerunning it
+    /// reproduces the run.
+    pub args: Vec<String>,
+    /// The sweep: parameters, axes, start, schedule.
+    pub sweep: Option<SweepSpec>,
+    /// `gpu` or `cpu`.
+    pub backend: String,
+    /// The adapter or CPU that ran the lanes.
+    pub adapter: String,
+    /// `f32` or `f64`.
+    pub precision: String,
+    /// RK4 steps per sampling period.
+    pub steps_per_period: u32,
+    /// Wall time of the run in seconds.
+    pub wall_time_s: f64,
+    /// Aligned lane-steps per second.
+    pub lane_steps_per_s: f64,
+    /// The files the run wrote.
+    pub outputs: Vec<PathBuf>,
+}
+
+impl Manifest {
+    /// The manifest path beside an output: `samples.csv` -> `samples.csv.manifest.json`.
+    pub fn path_for(output: &Path) -> PathBuf {
+        let mut name = output.as_os_str().to_owned();
+        name.push(".manifest.json");
+        PathBuf::from(name)
+    }
+
+    /// Writes the manifest beside `output`, atomically.
+    pub fn write_beside(&self, output: &Path) -> Result<PathBuf, OutputError> {
+        let path = Self::path_for(output);
+        let mut text = serde_json::to_string_pretty(self).map_err(|e| OutputError::Io {
+            path: path.clone(),
+            source: std::io::Error::other(e),
+        })?;
+        text.push('\n');
+        AtomicFile::write_all(&path, text.as_bytes())?;
+        Ok(path)
+    }
+
+    /// Reads a manifest.
+    pub fn read(path: &Path) -> Result<Manifest, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        serde_json::from_str(&text).map_err(|e| format!("{}: not a sdsweep manifest: {e}", path.display()))
+    }
+}
+
+/// `sdsweep <version>`.
+pub fn tool_version() -> String {
+    format!("sdsweep {}", env!("CARGO_PKG_VERSION"))
+}

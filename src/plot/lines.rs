@@ -1,0 +1,354 @@
+//! Line plots: phase portraits with stick segments (Fig. 3-7, 13-20 a),
+//! Hamiltonian levels over the potential V(x) (Fig. 4b-6b) and equilibrium
+//! branches with saddles dashed and centres solid (Fig. 2b, 2c).
+
+use std::path::Path;
+
+use super::frame::{self, Chart2d, Entry, Style, Swatch};
+use super::{LINE_PALETTE, PlotError, PlotOptions, Rgb, render};
+
+/// Width of ordinary curves and of stick segments, pixels at 100 dpi.
+const LINE_W: f64 = 2.0;
+const STICK_W: f64 = 6.0;
+
+/// A curve in a plane, optionally with a per-point stick flag.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Curve {
+    /// The points in order; a non-finite point breaks the line.
+    pub points: Vec<(f64, f64)>,
+    /// Per point, whether the mass sticks there (x' = v0); empty for none.
+    /// A segment whose two ends both stick is drawn thick green.
+    pub stuck: Vec<bool>,
+    /// Line colour; `None` takes the next colour of a green-free palette.
+    pub colour: Option<Rgb>,
+    /// Legend text; `None` leaves the curve out of the legend.
+    pub label: Option<String>,
+}
+
+impl Curve {
+    /// A curve with no stick flags, default colour and no label.
+    pub fn new(points: Vec<(f64, f64)>) -> Self {
+        Curve {
+            points,
+            ..Curve::default()
+        }
+    }
+
+    /// The same curve with stick flags.
+    pub fn with_stuck(mut self, stuck: Vec<bool>) -> Self {
+        self.stuck = stuck;
+        self
+    }
+
+    /// The same curve in `colour`.
+    pub fn with_colour(mut self, colour: Rgb) -> Self {
+        self.colour = Some(colour);
+        self
+    }
+
+    /// The same curve named `label` in the legend.
+    pub fn with_label(mut self, label: impl Into<String>) -> Self {
+        self.label = Some(label.into());
+        self
+    }
+}
+
+/// A labelled point: an equilibrium, a fold point, a start P0.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mark {
+    /// Horizontal coordinate.
+    pub x: f64,
+    /// Vertical coordinate.
+    pub y: f64,
+    /// Text drawn beside the dot, if any.
+    pub label: Option<String>,
+    /// Dot colour.
+    pub colour: Rgb,
+}
+
+/// One energy level of Fig. 4b-6b: a named segment such as E_b, E_s, E_k.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnergyLevel {
+    /// Legend text, e.g. "E_s".
+    pub label: String,
+    /// The level's (x, H) points (usually a horizontal segment).
+    pub points: Vec<(f64, f64)>,
+    /// Colour; `None` takes the next palette colour (never V(x)'s blue).
+    /// The paper draws the stick level E_k in [`Rgb::STICK_GREEN`].
+    pub colour: Option<Rgb>,
+}
+
+/// One branch of equilibria over a parameter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Branch {
+    /// (parameter, x) points in order.
+    pub points: Vec<(f64, f64)>,
+    /// Saddles are drawn dashed, centres solid.
+    pub saddle: bool,
+}
+
+/// Draws a phase portrait x against x': each curve in its colour, its
+/// stick segments thick green, the marks as labelled dots, and with
+/// `belt_speed` the switching line x' = v0 dashed.
+///
+/// Axes span all finite points, marks and v0 with 5% room.
+pub fn phase_portrait(
+    path: &Path,
+    opts: &PlotOptions,
+    title: &str,
+    curves: &[Curve],
+    marks: &[Mark],
+    belt_speed: Option<f64>,
+) -> Result<(), PlotError> {
+    check_curves(curves)?;
+    let pts = || {
+        curves
+            .iter()
+            .flat_map(|c| c.points.iter().copied())
+            .chain(marks.iter().map(|m| (m.x, m.y)))
+    };
+    let xr = frame::data_range("phase portrait", pts().map(|p| p.0), 0.05)?;
+    let yr = frame::data_range("phase portrait", pts().map(|p| p.1).chain(belt_speed), 0.05)?;
+    let mut entries = curve_entries(curves);
+    if let Some(v0) = belt_speed.filter(|v| v.is_finite()) {
+        entries.push(Entry::new(
+            Swatch::Line {
+                colour: Rgb(110, 110, 110),
+                width: 1.5,
+                dashed: true,
+            },
+            format!("x' = v0 = {v0}"),
+        ));
+    }
+    render(path, opts, |root, st| {
+        let mut chart = frame::chart(root, st, title, xr, yr)?;
+        frame::axes(&mut chart, st, "x", "x'", true)?;
+        if let Some(v0) = belt_speed.filter(|v| v.is_finite()) {
+            frame::path(
+                &mut chart,
+                &[(xr.0, v0), (xr.1, v0)],
+                Rgb(110, 110, 110),
+                st.px(1.5),
+                Some(frame::dash_pattern(st)),
+            )?;
+        }
+        draw_curves(&mut chart, st, curves)?;
+        frame::marks(&mut chart, st, marks)?;
+        frame::border(&chart, st)?;
+        frame::legend_best(root, &chart, st, &entries, pts())
+    })
+}
+
+/// Draws the potential V(x) (`v[i]` at `x[i]`) in blue with the energy
+/// levels over it, as in Fig. 4b-6b.
+pub fn energy_curves(
+    path: &Path,
+    opts: &PlotOptions,
+    title: &str,
+    x: &[f64],
+    v: &[f64],
+    levels: &[EnergyLevel],
+) -> Result<(), PlotError> {
+    if x.len() != v.len() {
+        return Err(PlotError::LengthMismatch {
+            what: "potential V(x) values",
+            expected: x.len(),
+            got: v.len(),
+        });
+    }
+    let potential: Vec<(f64, f64)> = x.iter().copied().zip(v.iter().copied()).collect();
+    let pts = || {
+        potential
+            .iter()
+            .copied()
+            .chain(levels.iter().flat_map(|l| l.points.iter().copied()))
+    };
+    let xr = frame::data_range("energy curves", pts().map(|p| p.0), 0.03)?;
+    let yr = frame::data_range("energy curves", pts().map(|p| p.1), 0.06)?;
+    // Level colours skip V(x)'s blue.
+    let palette: Vec<Rgb> = LINE_PALETTE
+        .iter()
+        .copied()
+        .filter(|c| *c != Rgb::BLUE)
+        .collect();
+    let colour = |i: usize, l: &EnergyLevel| l.colour.unwrap_or(palette[i % palette.len()]);
+    let mut entries = vec![Entry::new(
+        Swatch::Line {
+            colour: Rgb::BLUE,
+            width: LINE_W,
+            dashed: false,
+        },
+        "V(x)",
+    )];
+    entries.extend(levels.iter().enumerate().map(|(i, l)| {
+        Entry::new(
+            Swatch::Line {
+                colour: colour(i, l),
+                width: LINE_W,
+                dashed: false,
+            },
+            l.label.clone(),
+        )
+    }));
+    render(path, opts, |root, st| {
+        let mut chart = frame::chart(root, st, title, xr, yr)?;
+        frame::axes(&mut chart, st, "x", "H(x, x'), V(x)", true)?;
+        frame::path(&mut chart, &potential, Rgb::BLUE, st.px(LINE_W), None)?;
+        for (i, l) in levels.iter().enumerate() {
+            frame::path(&mut chart, &l.points, colour(i, l), st.px(LINE_W), None)?;
+        }
+        frame::border(&chart, st)?;
+        frame::legend_best(root, &chart, st, &entries, pts())
+    })
+}
+
+/// Draws equilibrium branches x against `param_name` (Fig. 2b, 2c): saddles
+/// dashed, centres solid, marks (e.g. the centre-saddle point) as dots.
+pub fn equilibrium_curves(
+    path: &Path,
+    opts: &PlotOptions,
+    title: &str,
+    param_name: &str,
+    branches: &[Branch],
+    marks: &[Mark],
+) -> Result<(), PlotError> {
+    let pts = || {
+        branches
+            .iter()
+            .flat_map(|b| b.points.iter().copied())
+            .chain(marks.iter().map(|m| (m.x, m.y)))
+    };
+    let xr = frame::data_range("equilibrium curves", pts().map(|p| p.0), 0.03)?;
+    let yr = frame::data_range("equilibrium curves", pts().map(|p| p.1), 0.06)?;
+    let mut entries = Vec::new();
+    for (saddle, name) in [(false, "centre"), (true, "saddle")] {
+        if branches.iter().any(|b| b.saddle == saddle) {
+            entries.push(Entry::new(
+                Swatch::Line {
+                    colour: Rgb::BLACK,
+                    width: LINE_W,
+                    dashed: saddle,
+                },
+                name,
+            ));
+        }
+    }
+    entries.extend(
+        marks
+            .iter()
+            .filter_map(|m| Some(Entry::new(Swatch::Dot(m.colour), m.label.clone()?))),
+    );
+    render(path, opts, |root, st| {
+        let mut chart = frame::chart(root, st, title, xr, yr)?;
+        frame::axes(&mut chart, st, param_name, "x", true)?;
+        for b in branches {
+            let dashes = b.saddle.then(|| frame::dash_pattern(st));
+            frame::path(&mut chart, &b.points, Rgb::BLACK, st.px(LINE_W), dashes)?;
+        }
+        frame::marks(&mut chart, st, marks)?;
+        frame::border(&chart, st)?;
+        frame::legend_best(root, &chart, st, &entries, pts())
+    })
+}
+
+fn check_curves(curves: &[Curve]) -> Result<(), PlotError> {
+    for c in curves {
+        if !c.stuck.is_empty() && c.stuck.len() != c.points.len() {
+            return Err(PlotError::LengthMismatch {
+                what: "curve stick flags",
+                expected: c.points.len(),
+                got: c.stuck.len(),
+            });
+        }
+    }
+    Ok(())
+}
+
+fn curve_colour(i: usize, c: &Curve) -> Rgb {
+    c.colour.unwrap_or(LINE_PALETTE[i % LINE_PALETTE.len()])
+}
+
+/// Legend rows for the labelled curves, plus one for stick segments if any.
+pub(crate) fn curve_entries(curves: &[Curve]) -> Vec<Entry> {
+    let mut entries: Vec<Entry> = curves
+        .iter()
+        .enumerate()
+        .filter_map(|(i, c)| {
+            let label = c.label.clone()?;
+            Some(Entry::new(
+                Swatch::Line {
+                    colour: curve_colour(i, c),
+                    width: LINE_W,
+                    dashed: false,
+                },
+                label,
+            ))
+        })
+        .collect();
+    if curves.iter().any(|c| c.stuck.iter().any(|s| *s)) {
+        entries.push(Entry::new(
+            Swatch::Line {
+                colour: Rgb::STICK_GREEN,
+                width: STICK_W,
+                dashed: false,
+            },
+            "stick (x' = v0)",
+        ));
+    }
+    entries
+}
+
+/// Draws the curves, then their stick segments thick green over them.
+pub(crate) fn draw_curves(
+    chart: &mut Chart2d<'_, '_>,
+    st: &Style,
+    curves: &[Curve],
+) -> Result<(), PlotError> {
+    check_curves(curves)?;
+    for (i, c) in curves.iter().enumerate() {
+        frame::path(chart, &c.points, curve_colour(i, c), st.px(LINE_W), None)?;
+    }
+    for c in curves.iter().filter(|c| !c.stuck.is_empty()) {
+        for run in stick_runs(&c.stuck) {
+            frame::path(
+                chart,
+                &c.points[run],
+                Rgb::STICK_GREEN,
+                st.px(STICK_W),
+                None,
+            )?;
+        }
+    }
+    Ok(())
+}
+
+/// The index ranges of maximal runs of at least two consecutive stuck
+/// points.
+fn stick_runs(stuck: &[bool]) -> Vec<std::ops::Range<usize>> {
+    let mut runs = Vec::new();
+    let mut start = None;
+    for (i, &s) in stuck.iter().chain(std::iter::once(&false)).enumerate() {
+        match (s, start) {
+            (true, None) => start = Some(i),
+            (false, Some(a)) => {
+                if i - a >= 2 {
+                    runs.push(a..i);
+                }
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    runs
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stick_runs_need_two_points() {
+        let s = [true, false, true, true, true, false, true, true];
+        assert_eq!(stick_runs(&s), vec![2..5, 6..8]);
+    }
+}
