@@ -3,6 +3,7 @@
 use super::report::{Format, render};
 use super::*;
 use crate::analysis;
+use crate::plot;
 use crate::classify::{LaneSummary, PeriodTolerance};
 use crate::integrate::{LaneResult, LaneState, Schedule, Status, run_lane};
 use crate::sweep::maps::{Continuation, Direction, basin_spec, basins_fractions, for_each_lane};
@@ -24,6 +25,8 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Bifurcation(a) => bifurcation(&a),
         Command::Basin(a) => basin(&a),
         Command::Regime(a) => regime(&a),
+        Command::SlidingRegion(a) => sliding_region(&a),
+        Command::Figures(a) => super::figures::figures(&a),
         Command::Bench(a) => super::bench::bench(&a),
     }
 }
@@ -160,6 +163,7 @@ fn orbit(a: &OrbitArgs) -> Result<(), CliError> {
     let sched = schedule(&a.steps, a.transient, a.periods);
     sched.validate(&p).map_err(CliError::input)?;
     check_csv(&a.out, "--out")?;
+    let plot_opts = a.png.options()?;
     let started = std::time::Instant::now();
     let start = LaneState::start(&p, a.start.x0, a.start.y0);
     let r = run_lane(&p, &sched, start, true);
@@ -181,6 +185,15 @@ fn orbit(a: &OrbitArgs) -> Result<(), CliError> {
     }
     write_str(&mut file, &mut line, &a.out)?;
     file.commit().map_err(CliError::runtime)?;
+    if let Some(png) = &a.png.png {
+        let pts: Vec<_> = r.trajectory.iter().flatten().filter(|pt| pt.t >= t_from).collect();
+        let curve = plot::Curve::new(pts.iter().map(|pt| (pt.x, pt.y)).collect())
+            .with_stuck(pts.iter().map(|pt| pt.mode == crate::model::Mode::Stick).collect());
+        let title = format!("orbit, {}", describe_params(&p));
+        plot::phase_portrait(png, &plot_opts, &title, &[curve], &[], Some(p.v0)).map_err(CliError::runtime)?;
+    }
+    let mut outputs = vec![a.out.as_path()];
+    outputs.extend(a.png.png.as_deref());
     write_manifests(
         "orbit",
         None,
@@ -188,7 +201,7 @@ fn orbit(a: &OrbitArgs) -> Result<(), CliError> {
         started,
         r.final_state.period * u64::from(sched.steps_per_period),
         sched.steps_per_period,
-        &[a.out.as_path()],
+        &outputs,
     )?;
     if r.status() != Status::Ok {
         eprintln!(
@@ -314,7 +327,13 @@ struct SweepWriter {
     continuation: bool,
     lyapunov: bool,
     not_ok: usize,
+    /// Samples kept for the PNG (first coordinate, x, stuck), when asked.
+    plot_points: Option<Vec<plot::BifPoint>>,
 }
+
+/// Most samples kept in memory for a bifurcation PNG; past it every k-th
+/// lane is drawn.
+const MAX_PLOT_POINTS: usize = 20_000_000;
 
 impl SweepWriter {
     fn new(
@@ -344,6 +363,7 @@ impl SweepWriter {
             continuation,
             lyapunov,
             not_ok: 0,
+            plot_points: None,
         })
     }
 
@@ -360,6 +380,16 @@ impl SweepWriter {
         let dir = direction.map(|d| format!(",{}", d.name())).unwrap_or_default();
         if status != Status::Ok {
             self.not_ok += 1;
+        }
+        if let Some(points) = self.plot_points.as_mut()
+            && status == Status::Ok
+            && points.len() + r.samples.len() <= MAX_PLOT_POINTS
+        {
+            points.extend(r.samples.iter().map(|s| plot::BifPoint {
+                param: coords[0],
+                x: s.x,
+                stuck: s.mode == crate::model::Mode::Stick,
+            }));
         }
         if let Some((_, _, buf)) = self.samples.as_mut()
             && status == Status::Ok
@@ -458,6 +488,7 @@ fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
     if a.runs == Some(0) {
         return Err(CliError::Input("--runs = 0; allowed: 1 ..= number of values".into()));
     }
+    let plot_opts = a.png.options()?;
     let started = std::time::Instant::now();
     let sel = select_engine(&a.engine)?;
     let (engine, precision) = (&sel.engine, sel.precision);
@@ -474,6 +505,9 @@ fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
         a.continuation.is_some(),
         a.lyapunov,
     )?;
+    if a.png.png.is_some() {
+        w.plot_points = Some(Vec::new());
+    }
     let steps = spec.schedule.total_steps();
     match a.continuation {
         None => {
@@ -525,9 +559,17 @@ fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
         }
     }
     let sweeps = a.continuation.map_or(1, |c| if c == ContinuationChoice::Both { 2 } else { 1 });
+    let points = w.plot_points.take();
     w.commit(spec.lanes())?;
+    if let (Some(png), Some(points)) = (&a.png.png, points) {
+        let (lo, hi) = (values[0], values[values.len() - 1]);
+        let range = (lo < hi).then_some((lo.min(hi), lo.max(hi)));
+        let title = format!("bifurcation diagram, {}", describe_params(&spec.base));
+        plot::bifurcation(png, &plot_opts, &title, param.name(), &points, range).map_err(CliError::runtime)?;
+    }
     let mut outputs = vec![a.out.as_path()];
     outputs.extend(a.summary.as_deref());
+    outputs.extend(a.png.png.as_deref());
     write_manifests(
         "bifurcation",
         Some(&spec),
@@ -561,6 +603,7 @@ fn basin(a: &BasinArgs) -> Result<(), CliError> {
             check_csv(p, flag)?;
         }
     }
+    let plot_opts = a.png.options()?;
     let started = std::time::Instant::now();
     let sel = select_engine(&a.engine)?;
     let (engine, precision) = (&sel.engine, sel.precision);
@@ -604,7 +647,21 @@ fn basin(a: &BasinArgs) -> Result<(), CliError> {
         let text = render(&rows, Format::Csv).map_err(CliError::runtime)?;
         AtomicFile::write_all(path, text.as_bytes()).map_err(CliError::runtime)?;
     }
-    let outputs: Vec<&std::path::Path> = [a.out.as_deref(), a.labels.as_deref()].into_iter().flatten().collect();
+    if let Some(png) = &a.png.png {
+        let legend: Vec<(i32, String)> = rows.iter().map(|r| (r.label, r.name.clone())).collect();
+        let map = plot::BasinMap {
+            x_values: &x,
+            y_values: &y,
+            labels: &labelling.labels,
+            legend: &legend,
+        };
+        let title = format!("basins of attraction, {}", describe_params(&spec.base));
+        plot::basin(png, &plot_opts, &title, &map).map_err(CliError::runtime)?;
+    }
+    let outputs: Vec<&std::path::Path> = [a.out.as_deref(), a.labels.as_deref(), a.png.png.as_deref()]
+        .into_iter()
+        .flatten()
+        .collect();
     write_manifests(
         "basin",
         Some(&spec),
@@ -697,6 +754,7 @@ fn regime(a: &RegimeArgs) -> Result<(), CliError> {
     };
     spec.validate().map_err(CliError::input)?;
     check_csv(&a.out, "--out")?;
+    let plot_opts = a.png.options()?;
     let started = std::time::Instant::now();
     let sel = select_engine(&a.engine)?;
     let (engine, precision) = (&sel.engine, sel.precision);
@@ -706,6 +764,7 @@ fn regime(a: &RegimeArgs) -> Result<(), CliError> {
     };
     let mut w = SweepWriter::new(None, Some(&a.out), &[p1.name(), p2.name()], tol, a.samples, false, a.lyapunov)?;
     let progress = crate::progress::Progress::new(spec.lanes() as u64, spec.schedule.total_steps(), a.engine.quiet);
+    let mut layers: [Vec<f64>; 3] = Default::default();
     for_each_lane(
         engine.as_ref(),
         &spec,
@@ -713,12 +772,38 @@ fn regime(a: &RegimeArgs) -> Result<(), CliError> {
         chunk_lanes(&spec),
         |n| progress.advance(n as u64),
         |lane, r| {
-            w.lane(&spec.lane_coords(lane), lane, r, None);
+            let s = w.lane(&spec.lane_coords(lane), lane, r, None);
+            let ok = s.status == Status::Ok;
+            let nan_unless_ok = |v: f64| if ok { v } else { f64::NAN };
+            layers[0].push(nan_unless_ok(f64::from(s.period)));
+            layers[1].push(nan_unless_ok(s.stick_fraction));
+            layers[2].push(r.lyapunov.filter(|_| ok).unwrap_or(f64::NAN));
             Ok::<(), CliError>(())
         },
     )?;
     progress.finish();
     w.commit(spec.lanes())?;
+    let mut outputs = vec![a.out.clone()];
+    if let Some(png) = &a.png.png {
+        let names = ["period", "stick_fraction", "lyapunov"];
+        let count = if a.lyapunov { 3 } else { 2 };
+        for (k, name) in names.iter().enumerate().take(count) {
+            let path = if k == 0 { png.clone() } else { layer_path(png, name) };
+            let map = plot::RegimeMap {
+                p1: p1.name(),
+                v1: &spec.axes[0].values,
+                p2: p2.name(),
+                v2: &spec.axes[1].values,
+                layer: name,
+                values: &layers[k],
+                kind: if k == 0 { plot::LayerKind::Categorical } else { plot::LayerKind::Continuous },
+            };
+            let title = format!("regime map: {name}, {}", describe_params(&spec.base));
+            plot::regime(&path, &plot_opts, &title, &map).map_err(CliError::runtime)?;
+            outputs.push(path);
+        }
+    }
+    let outputs: Vec<&std::path::Path> = outputs.iter().map(PathBuf::as_path).collect();
     write_manifests(
         "regime",
         Some(&spec),
@@ -726,9 +811,85 @@ fn regime(a: &RegimeArgs) -> Result<(), CliError> {
         started,
         spec.lane_steps(),
         spec.schedule.steps_per_period,
-        &[a.out.as_path()],
+        &outputs,
     )
 }
+
+/// `map.png` -> `map-<layer>.png`: the file of one more regime layer.
+fn layer_path(png: &std::path::Path, layer: &str) -> PathBuf {
+    let stem = png.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    png.with_file_name(format!("{stem}-{layer}.png"))
+}
+
+/// `alpha 0.4, g1 2, ...`: a plot subtitle naming every parameter.
+fn describe_params(p: &Params) -> String {
+    crate::model::Param::ALL
+        .iter()
+        .map(|&q| format!("{} {}", q.name(), p.get(q)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn sliding_region(a: &SlidingRegionArgs) -> Result<(), CliError> {
+    let p = valid_params(&a.params)?;
+    if p.w == 0.0 {
+        return Err(CliError::Input("--w = 0: the stick region is drawn over one forcing period; allowed: w > 0".into()));
+    }
+    let (x_lo, x_hi) = a
+        .x_range
+        .split_once(':')
+        .and_then(|(l, h)| Some((l.trim().parse::<f64>().ok()?, h.trim().parse::<f64>().ok()?)))
+        .filter(|(l, h)| l.is_finite() && h.is_finite() && l < h)
+        .ok_or_else(|| CliError::Input(format!("--x-range {}: allowed: A:B with finite A < B", a.x_range)))?;
+    if a.nx < 3 || a.nt < 3 {
+        return Err(CliError::Input(format!("--nx {} --nt {}: allowed: each >= 3", a.nx, a.nt)));
+    }
+    let plot_opts = a.png.options()?;
+    let report = analysis::sliding_region_topology(&p, a.nx, a.nt, (x_lo, x_hi)).map_err(CliError::runtime)?;
+    let mut out = serde_json::to_value(report).map_err(CliError::runtime)?;
+    if let Some(f_hi) = a.transitions_to {
+        if !(f_hi.is_finite() && f_hi > 0.0) {
+            return Err(CliError::Input(format!("--transitions-to {f_hi}: allowed: a finite F > 0")));
+        }
+        let grid = analysis::SlidingGrid { nx: a.nx, nt: a.nt, x_min: x_lo, x_max: x_hi };
+        let tr = analysis::sliding_region_transitions(&Params { f: 0.0, ..p }, 0.0, f_hi, 0.01, 1e-5, &grid)
+            .map_err(CliError::runtime)?;
+        let rows: Vec<serde_json::Value> = tr
+            .iter()
+            .map(|t| {
+                serde_json::json!({
+                    "f": t.f,
+                    "components_below": t.below.components, "components_above": t.above.components,
+                    "holes_below": t.below.holes, "holes_above": t.above.holes,
+                })
+            })
+            .collect();
+        out["transitions"] = serde_json::Value::Array(rows);
+    }
+    if let Some(png) = &a.png.png {
+        let period = std::f64::consts::TAU / p.w;
+        let inside: Vec<bool> = (0..a.nt)
+            .flat_map(|j| {
+                let t = period * j as f64 / a.nt as f64;
+                (0..a.nx).map(move |i| (i, t))
+            })
+            .map(|(i, t)| analysis::in_sliding_region(&p, x_lo + (x_hi - x_lo) * i as f64 / (a.nx - 1) as f64, t))
+            .collect();
+        let region = plot::SlidingRegion {
+            x_range: (x_lo, x_hi),
+            t_range: (0.0, period),
+            nx: a.nx,
+            nt: a.nt,
+            inside: &inside,
+            overlays: &[],
+        };
+        let title = format!("stick region over one period, f = {}", p.f);
+        plot::sliding_region(png, &plot_opts, &title, &region).map_err(CliError::runtime)?;
+    }
+    emit(&out, a.format)
+}
+
+
 
 /// Lanes handed to an engine at a time: enough to fill it, few enough that a
 /// chunk's samples stay within ~64 MiB of host memory and progress moves.

@@ -3,6 +3,7 @@
 
 mod bench;
 mod commands;
+mod figures;
 pub mod report;
 
 use crate::model::{Param, Params};
@@ -78,6 +79,11 @@ pub enum Command {
     Basin(BasinArgs),
     /// A two-parameter regime map: period, stick fraction, Lyapunov exponent per cell.
     Regime(RegimeArgs),
+    /// The stick region of the forced system over one period: parts, crossing ovals, x extent.
+    #[command(name = "sliding-region")]
+    SlidingRegion(SlidingRegionArgs),
+    /// Every figure of the paper, with CSVs and an index, in one go.
+    Figures(FiguresArgs),
     /// Lane-steps per second per backend and precision on the Fig. 12 sweep.
     Bench(BenchArgs),
 }
@@ -236,6 +242,8 @@ pub struct OrbitArgs {
     /// Output CSV (t,x,y,mode).
     #[arg(long)]
     pub out: PathBuf,
+    #[command(flatten)]
+    pub png: PngArgs,
 }
 
 /// Flags of `bifurcation`.
@@ -286,6 +294,8 @@ pub struct BifurcationArgs {
     pub start: StartArgs,
     #[command(flatten)]
     pub steps: StepArgs,
+    #[command(flatten)]
+    pub png: PngArgs,
     #[command(flatten)]
     pub engine: EngineArgs,
 }
@@ -417,6 +427,8 @@ pub struct BasinArgs {
     #[command(flatten)]
     pub steps: StepArgs,
     #[command(flatten)]
+    pub png: PngArgs,
+    #[command(flatten)]
     pub engine: EngineArgs,
 }
 
@@ -447,6 +459,8 @@ pub struct RegimeArgs {
     pub start: StartArgs,
     #[command(flatten)]
     pub steps: StepArgs,
+    #[command(flatten)]
+    pub png: PngArgs,
     #[command(flatten)]
     pub engine: EngineArgs,
 }
@@ -490,6 +504,115 @@ pub enum ContinuationChoice {
     Down,
     /// Up, then down; both written, so hysteresis shows.
     Both,
+}
+
+/// PNG output shared by the data-writing subcommands.
+#[derive(Debug, Clone, Args)]
+pub struct PngArgs {
+    /// Also draw the result as a PNG here.
+    #[arg(long)]
+    pub png: Option<PathBuf>,
+    /// PNG size in pixels, WxH.
+    #[arg(long = "png-size", default_value = "1200x800")]
+    pub png_size: PngSize,
+    /// PNG resolution: text and lines scale with dpi / 100.
+    #[arg(long, default_value_t = 100.0)]
+    pub dpi: f64,
+}
+
+/// `WxH` in pixels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PngSize {
+    /// Width.
+    pub width: u32,
+    /// Height.
+    pub height: u32,
+}
+
+impl std::str::FromStr for PngSize {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        let bad = || format!("{s}: expected WxH in pixels, e.g. 1200x800");
+        let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+        Ok(PngSize {
+            width: w.trim().parse().map_err(|_| bad())?,
+            height: h.trim().parse().map_err(|_| bad())?,
+        })
+    }
+}
+
+impl PngArgs {
+    /// The plot options, checked against the plotter's limits.
+    pub fn options(&self) -> Result<crate::plot::PlotOptions, CliError> {
+        let o = crate::plot::PlotOptions {
+            width: self.png_size.width,
+            height: self.png_size.height,
+            dpi: self.dpi,
+        };
+        let (lo, hi) = crate::plot::PlotOptions::SIDE_RANGE;
+        let (dlo, dhi) = crate::plot::PlotOptions::DPI_RANGE;
+        if !(lo..=hi).contains(&o.width) || !(lo..=hi).contains(&o.height) {
+            return Err(CliError::Input(format!(
+                "--png-size {}x{}: allowed: each side {lo} ..= {hi} pixels",
+                o.width, o.height
+            )));
+        }
+        if !(o.dpi.is_finite() && (dlo..=dhi).contains(&o.dpi)) {
+            return Err(CliError::Input(format!("--dpi {}: allowed: {dlo} ..= {dhi}", o.dpi)));
+        }
+        if let Some(p) = &self.png {
+            crate::output::check_output_path("--png", p, &["png"], "a .png file").map_err(CliError::input)?;
+        }
+        Ok(o)
+    }
+}
+
+/// Flags of `sliding-region`.
+#[derive(Debug, Clone, Args)]
+pub struct SlidingRegionArgs {
+    #[command(flatten)]
+    pub params: ParamArgs,
+    /// Grid nodes in x.
+    #[arg(long, default_value_t = 1200)]
+    pub nx: usize,
+    /// Grid nodes in t over one period.
+    #[arg(long, default_value_t = 720)]
+    pub nt: usize,
+    /// x range of the grid, A:B.
+    #[arg(long = "x-range", default_value = "-3:3", allow_hyphen_values = true)]
+    pub x_range: String,
+    /// Also locate every f in [0, F] where the region's shape changes.
+    #[arg(long = "transitions-to", allow_negative_numbers = true)]
+    pub transitions_to: Option<f64>,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = report::Format::Table)]
+    pub format: report::Format,
+    #[command(flatten)]
+    pub png: PngArgs,
+}
+
+/// Flags of `figures`.
+#[derive(Debug, Clone, Args)]
+pub struct FiguresArgs {
+    /// Directory to write the figures, their CSVs and index.md into (created if missing).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Where the sweeps run.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    pub backend: BackendChoice,
+    /// Use the first adapter whose name contains this.
+    #[arg(long)]
+    pub adapter: Option<String>,
+    /// PNG size in pixels, WxH.
+    #[arg(long = "png-size", default_value = "1200x800")]
+    pub png_size: PngSize,
+    /// PNG resolution.
+    #[arg(long, default_value_t = 100.0)]
+    pub dpi: f64,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// Flags of `bench`.
