@@ -4,13 +4,12 @@ use super::report::{Format, render};
 use super::*;
 use crate::analysis;
 use crate::plot;
-use crate::classify::{LaneSummary, PeriodTolerance};
-use crate::integrate::{LaneResult, LaneState, Schedule, Status, run_lane};
-use crate::sweep::maps::{Continuation, Direction, basin_spec, basins_fractions, for_each_lane};
-use std::path::PathBuf;
+use crate::classify::PeriodTolerance;
+use crate::integrate::{LaneState, Schedule, Status, run_lane};
+use crate::sweep::maps::{basin_spec, basins_fractions};
 use crate::output::manifest::Manifest;
 use crate::output::{AtomicFile, OutputError, check_output_path, push_f64};
-use crate::sweep::{Axis, AxisValues, CpuEngine, LaneEngine, Precision, SweepSpec};
+use crate::sweep::{CpuEngine, LaneEngine, Precision, SweepSpec};
 use serde::Serialize;
 use std::io::Write;
 
@@ -22,9 +21,10 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Fold(a) => fold(&a),
         Command::Energies(a) => energies(&a),
         Command::Orbit(a) => orbit(&a),
-        Command::Bifurcation(a) => bifurcation(&a),
+        Command::Bifurcation(a) => super::sweeps::bifurcation(&a),
         Command::Basin(a) => basin(&a),
-        Command::Regime(a) => regime(&a),
+        Command::Regime(a) => super::sweeps::regime(&a),
+        Command::Merge(a) => super::rundir::merge(&a.out, &a.shards),
         Command::SlidingRegion(a) => sliding_region(&a),
         Command::Figures(a) => super::figures::figures(&a),
         Command::Bench(a) => super::bench::bench(&a),
@@ -146,7 +146,7 @@ fn energies(a: &AnalysisArgs) -> Result<(), CliError> {
     emit(&e, a.format)
 }
 
-fn schedule(steps: &StepArgs, transient: u32, samples: u32) -> Schedule {
+pub(super) fn schedule(steps: &StepArgs, transient: u32, samples: u32) -> Schedule {
     Schedule {
         user_period: steps.period,
         ..Schedule::new(steps.steps_per_period, transient, samples)
@@ -198,6 +198,7 @@ fn orbit(a: &OrbitArgs) -> Result<(), CliError> {
         "orbit",
         None,
         None,
+        None,
         started,
         r.final_state.period * u64::from(sched.steps_per_period),
         sched.steps_per_period,
@@ -213,7 +214,7 @@ fn orbit(a: &OrbitArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-fn write_str(
+pub(super) fn write_str(
     file: &mut AtomicFile,
     buf: &mut String,
     path: &std::path::Path,
@@ -228,7 +229,7 @@ fn write_str(
     Ok(())
 }
 
-fn check_csv(path: &std::path::Path, flag: &str) -> Result<(), CliError> {
+pub(super) fn check_csv(path: &std::path::Path, flag: &str) -> Result<(), CliError> {
     check_output_path(flag, path, &["csv"], "a .csv file").map_err(CliError::input)
 }
 
@@ -288,10 +289,11 @@ pub(super) fn select_engine(e: &EngineArgs) -> Result<Selected, CliError> {
 }
 
 /// Writes the run's manifest beside each of its outputs.
-fn write_manifests(
+pub(super) fn write_manifests(
     command: &str,
     sweep: Option<&SweepSpec>,
     sel: Option<&Selected>,
+    shard: Option<super::rundir::Shard>,
     started: std::time::Instant,
     lane_steps: u64,
     steps_per_period: u32,
@@ -310,281 +312,12 @@ fn write_manifests(
         wall_time_s: wall,
         lane_steps_per_s: lane_steps as f64 / wall.max(1e-9),
         outputs: outputs.iter().map(|p| p.to_path_buf()).collect(),
+        shard,
     };
     for out in outputs {
         m.write_beside(out).map_err(CliError::runtime)?;
     }
     Ok(())
-}
-
-/// Sample and summary rows of a sweep, buffered and flushed per chunk into
-/// files that appear only when the whole sweep succeeded.
-struct SweepWriter {
-    samples: Option<(AtomicFile, PathBuf, String)>,
-    summary: Option<(AtomicFile, PathBuf, String)>,
-    tol: PeriodTolerance,
-    sampled_periods: u32,
-    continuation: bool,
-    lyapunov: bool,
-    not_ok: usize,
-    /// Samples kept for the PNG (first coordinate, x, stuck), when asked.
-    plot_points: Option<Vec<plot::BifPoint>>,
-}
-
-/// Most samples kept in memory for a bifurcation PNG; past it every k-th
-/// lane is drawn.
-const MAX_PLOT_POINTS: usize = 20_000_000;
-
-impl SweepWriter {
-    fn new(
-        samples: Option<&PathBuf>,
-        summary: Option<&PathBuf>,
-        coords: &[&str],
-        tol: PeriodTolerance,
-        sampled_periods: u32,
-        continuation: bool,
-        lyapunov: bool,
-    ) -> Result<Self, CliError> {
-        let open = |path: Option<&PathBuf>, header: String| -> Result<_, CliError> {
-            path.map(|p| Ok((AtomicFile::create(p).map_err(CliError::runtime)?, p.clone(), header)))
-                .transpose()
-        };
-        let dir = if continuation { ",direction" } else { "" };
-        let c = coords.join(",");
-        let lyap = if lyapunov { ",lyapunov" } else { "" };
-        Ok(SweepWriter {
-            samples: open(samples, format!("{c},lane,k,x,y,mode{dir}\n"))?,
-            summary: open(
-                summary,
-                format!("{c},lane,period,stick_fraction,above_fraction,stick_episodes,status{dir}{lyap}\n"),
-            )?,
-            tol,
-            sampled_periods,
-            continuation,
-            lyapunov,
-            not_ok: 0,
-            plot_points: None,
-        })
-    }
-
-    /// Appends one lane's rows; returns its summary.
-    fn lane(&mut self, coords: &[f64], lane: usize, r: &LaneResult, direction: Option<Direction>) -> LaneSummary {
-        let status = r.status();
-        let sum = LaneSummary::new(&r.samples, &r.stats, status, self.sampled_periods, &self.tol);
-        let mut prefix = String::new();
-        for &c in coords {
-            push_f64(&mut prefix, c);
-            prefix.push(',');
-        }
-        prefix.push_str(&lane.to_string());
-        let dir = direction.map(|d| format!(",{}", d.name())).unwrap_or_default();
-        if status != Status::Ok {
-            self.not_ok += 1;
-        }
-        if let Some(points) = self.plot_points.as_mut()
-            && status == Status::Ok
-            && points.len() + r.samples.len() <= MAX_PLOT_POINTS
-        {
-            points.extend(r.samples.iter().map(|s| plot::BifPoint {
-                param: coords[0],
-                x: s.x,
-                stuck: s.mode == crate::model::Mode::Stick,
-            }));
-        }
-        if let Some((_, _, buf)) = self.samples.as_mut()
-            && status == Status::Ok
-        {
-            for s in &r.samples {
-                buf.push_str(&prefix);
-                buf.push_str(&format!(",{},", s.k));
-                push_f64(buf, s.x);
-                buf.push(',');
-                push_f64(buf, s.y);
-                buf.push(',');
-                buf.push_str(s.mode.name());
-                buf.push_str(&dir);
-                buf.push('\n');
-            }
-        }
-        if let Some((_, _, buf)) = self.summary.as_mut() {
-            buf.push_str(&prefix);
-            buf.push(',');
-            if status == Status::Ok {
-                buf.push_str(&format!("{},", sum.period));
-                push_f64(buf, sum.stick_fraction);
-                buf.push(',');
-                push_f64(buf, sum.above_fraction);
-                buf.push(',');
-                push_f64(buf, sum.stick_episodes);
-                buf.push(',');
-            } else {
-                // A lane outside the model's domain has no numbers, only a status.
-                buf.push_str(",,,,");
-            }
-            buf.push_str(status.name());
-            if self.continuation {
-                buf.push_str(&dir);
-            }
-            if self.lyapunov {
-                buf.push(',');
-                if let Some(l) = r.lyapunov.filter(|_| status == Status::Ok) {
-                    push_f64(buf, l);
-                }
-            }
-            buf.push('\n');
-        }
-        sum
-    }
-
-    /// Writes the buffered rows out.
-    fn flush(&mut self) -> Result<(), CliError> {
-        for (file, path, buf) in [self.samples.as_mut(), self.summary.as_mut()].into_iter().flatten() {
-            write_str(file, buf, path)?;
-        }
-        Ok(())
-    }
-
-    /// Flushes and renames every file into place.
-    fn commit(mut self, lanes: usize) -> Result<(), CliError> {
-        self.flush()?;
-        for (file, _, _) in [self.samples, self.summary].into_iter().flatten() {
-            file.commit().map_err(CliError::runtime)?;
-        }
-        if self.not_ok > 0 {
-            eprintln!(
-                "sdsweep: {} of {lanes} lanes left the model's domain (see the status column)",
-                self.not_ok
-            );
-        }
-        Ok(())
-    }
-}
-
-fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
-    let (param, mut values) = a.sweep_values()?;
-    if a.samples == 0 {
-        return Err(CliError::Input("--samples = 0; allowed: N >= 1".into()));
-    }
-    if a.p_max == 0 {
-        return Err(CliError::Input("--p-max = 0; allowed: 1 ..= samples / 2".into()));
-    }
-    if a.continuation.is_some() {
-        // A walk goes through the values in order.
-        values.sort_by(f64::total_cmp);
-    }
-    let mut spec = SweepSpec::one_param(
-        a.params.params(),
-        (a.start.x0, a.start.y0),
-        param,
-        values.clone(),
-        schedule(&a.steps, a.transient, a.samples),
-    );
-    spec.lyapunov = a.lyapunov;
-    spec.validate().map_err(CliError::input)?;
-    check_csv(&a.out, "--out")?;
-    if let Some(s) = &a.summary {
-        check_csv(s, "--summary")?;
-    }
-    if a.runs == Some(0) {
-        return Err(CliError::Input("--runs = 0; allowed: 1 ..= number of values".into()));
-    }
-    let plot_opts = a.png.options()?;
-    let started = std::time::Instant::now();
-    let sel = select_engine(&a.engine)?;
-    let (engine, precision) = (&sel.engine, sel.precision);
-    let tol = PeriodTolerance {
-        p_max: a.p_max,
-        ..PeriodTolerance::for_precision(precision == Precision::F32)
-    };
-    let mut w = SweepWriter::new(
-        Some(&a.out),
-        a.summary.as_ref(),
-        &[param.name()],
-        tol,
-        a.samples,
-        a.continuation.is_some(),
-        a.lyapunov,
-    )?;
-    if a.png.png.is_some() {
-        w.plot_points = Some(Vec::new());
-    }
-    let steps = spec.schedule.total_steps();
-    match a.continuation {
-        None => {
-            let progress = crate::progress::Progress::new(spec.lanes() as u64, steps, a.engine.quiet);
-            for_each_lane(
-                engine.as_ref(),
-                &spec,
-                precision,
-                chunk_lanes(&spec),
-                |n| progress.advance(n as u64),
-                |lane, r| {
-                    w.lane(&spec.lane_coords(lane), lane, r, None);
-                    if w.samples.as_ref().is_some_and(|(_, _, b)| b.len() > 1 << 24) {
-                        w.flush()?;
-                    }
-                    Ok::<(), CliError>(())
-                },
-            )?;
-            progress.finish();
-        }
-        Some(choice) => {
-            let directions: &[Direction] = match choice {
-                ContinuationChoice::Up => &[Direction::Up],
-                ContinuationChoice::Down => &[Direction::Down],
-                ContinuationChoice::Both => &[Direction::Up, Direction::Down],
-            };
-            let runs = a.runs.unwrap_or_else(|| default_runs(values.len()));
-            let progress =
-                crate::progress::Progress::new((values.len() * directions.len()) as u64, steps, a.engine.quiet);
-            for &direction in directions {
-                let c = Continuation {
-                    base: spec.base,
-                    start: spec.start,
-                    param,
-                    values: values.clone(),
-                    runs,
-                    direction,
-                    schedule: spec.schedule,
-                    lyapunov: a.lyapunov,
-                };
-                c.run(engine.as_ref(), precision, |i, r| {
-                    w.lane(&[values[i]], i, r, Some(direction));
-                    progress.advance(1);
-                    Ok::<(), CliError>(())
-                })?;
-                w.flush()?;
-            }
-            progress.finish();
-        }
-    }
-    let sweeps = a.continuation.map_or(1, |c| if c == ContinuationChoice::Both { 2 } else { 1 });
-    let points = w.plot_points.take();
-    w.commit(spec.lanes())?;
-    if let (Some(png), Some(points)) = (&a.png.png, points) {
-        let (lo, hi) = (values[0], values[values.len() - 1]);
-        let range = (lo < hi).then_some((lo.min(hi), lo.max(hi)));
-        let title = format!("bifurcation diagram, {}", describe_params(&spec.base));
-        plot::bifurcation(png, &plot_opts, &title, param.name(), &points, range).map_err(CliError::runtime)?;
-    }
-    let mut outputs = vec![a.out.as_path()];
-    outputs.extend(a.summary.as_deref());
-    outputs.extend(a.png.png.as_deref());
-    write_manifests(
-        "bifurcation",
-        Some(&spec),
-        Some(&sel),
-        started,
-        sweeps * spec.lane_steps(),
-        spec.schedule.steps_per_period,
-        &outputs,
-    )
-}
-
-/// Runs of a continuation when --runs is not given: walks of 50 values, so
-/// that branches are followed over a stretch and runs still fill the lanes.
-fn default_runs(values: usize) -> usize {
-    values.div_ceil(50).max(1)
 }
 
 fn basin(a: &BasinArgs) -> Result<(), CliError> {
@@ -666,6 +399,7 @@ fn basin(a: &BasinArgs) -> Result<(), CliError> {
         "basin",
         Some(&spec),
         Some(&sel),
+        None,
         started,
         spec.lane_steps(),
         spec.schedule.steps_per_period,
@@ -736,93 +470,8 @@ fn label_rows(l: &crate::classify::labels::Labelling) -> Vec<LabelRow> {
     rows
 }
 
-fn regime(a: &RegimeArgs) -> Result<(), CliError> {
-    let [(p1, v1), (p2, v2)] = a.axes()?;
-    if a.samples == 0 {
-        return Err(CliError::Input("--samples = 0; allowed: N >= 1".into()));
-    }
-    let spec = SweepSpec {
-        base: a.params.params(),
-        start: (a.start.x0, a.start.y0),
-        axes: vec![
-            AxisValues { axis: Axis::Param(p1), values: v1 },
-            AxisValues { axis: Axis::Param(p2), values: v2 },
-        ],
-        starts: None,
-        lyapunov: a.lyapunov,
-        schedule: schedule(&a.steps, a.transient, a.samples),
-    };
-    spec.validate().map_err(CliError::input)?;
-    check_csv(&a.out, "--out")?;
-    let plot_opts = a.png.options()?;
-    let started = std::time::Instant::now();
-    let sel = select_engine(&a.engine)?;
-    let (engine, precision) = (&sel.engine, sel.precision);
-    let tol = PeriodTolerance {
-        p_max: a.p_max,
-        ..PeriodTolerance::for_precision(precision == Precision::F32)
-    };
-    let mut w = SweepWriter::new(None, Some(&a.out), &[p1.name(), p2.name()], tol, a.samples, false, a.lyapunov)?;
-    let progress = crate::progress::Progress::new(spec.lanes() as u64, spec.schedule.total_steps(), a.engine.quiet);
-    let mut layers: [Vec<f64>; 3] = Default::default();
-    for_each_lane(
-        engine.as_ref(),
-        &spec,
-        precision,
-        chunk_lanes(&spec),
-        |n| progress.advance(n as u64),
-        |lane, r| {
-            let s = w.lane(&spec.lane_coords(lane), lane, r, None);
-            let ok = s.status == Status::Ok;
-            let nan_unless_ok = |v: f64| if ok { v } else { f64::NAN };
-            layers[0].push(nan_unless_ok(f64::from(s.period)));
-            layers[1].push(nan_unless_ok(s.stick_fraction));
-            layers[2].push(r.lyapunov.filter(|_| ok).unwrap_or(f64::NAN));
-            Ok::<(), CliError>(())
-        },
-    )?;
-    progress.finish();
-    w.commit(spec.lanes())?;
-    let mut outputs = vec![a.out.clone()];
-    if let Some(png) = &a.png.png {
-        let names = ["period", "stick_fraction", "lyapunov"];
-        let count = if a.lyapunov { 3 } else { 2 };
-        for (k, name) in names.iter().enumerate().take(count) {
-            let path = if k == 0 { png.clone() } else { layer_path(png, name) };
-            let map = plot::RegimeMap {
-                p1: p1.name(),
-                v1: &spec.axes[0].values,
-                p2: p2.name(),
-                v2: &spec.axes[1].values,
-                layer: name,
-                values: &layers[k],
-                kind: if k == 0 { plot::LayerKind::Categorical } else { plot::LayerKind::Continuous },
-            };
-            let title = format!("regime map: {name}, {}", describe_params(&spec.base));
-            plot::regime(&path, &plot_opts, &title, &map).map_err(CliError::runtime)?;
-            outputs.push(path);
-        }
-    }
-    let outputs: Vec<&std::path::Path> = outputs.iter().map(PathBuf::as_path).collect();
-    write_manifests(
-        "regime",
-        Some(&spec),
-        Some(&sel),
-        started,
-        spec.lane_steps(),
-        spec.schedule.steps_per_period,
-        &outputs,
-    )
-}
-
-/// `map.png` -> `map-<layer>.png`: the file of one more regime layer.
-fn layer_path(png: &std::path::Path, layer: &str) -> PathBuf {
-    let stem = png.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    png.with_file_name(format!("{stem}-{layer}.png"))
-}
-
 /// `alpha 0.4, g1 2, ...`: a plot subtitle naming every parameter.
-fn describe_params(p: &Params) -> String {
+pub(super) fn describe_params(p: &Params) -> String {
     crate::model::Param::ALL
         .iter()
         .map(|&q| format!("{} {}", q.name(), p.get(q)))
@@ -893,7 +542,7 @@ fn sliding_region(a: &SlidingRegionArgs) -> Result<(), CliError> {
 
 /// Lanes handed to an engine at a time: enough to fill it, few enough that a
 /// chunk's samples stay within ~64 MiB of host memory and progress moves.
-fn chunk_lanes(spec: &SweepSpec) -> usize {
+pub(super) fn chunk_lanes(spec: &SweepSpec) -> usize {
     let per_lane = 40 * spec.schedule.samples as usize + 200;
     ((64usize << 20) / per_lane).clamp(256, 1 << 20)
 }

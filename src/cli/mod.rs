@@ -4,6 +4,8 @@
 mod bench;
 mod commands;
 mod figures;
+pub mod rundir;
+mod sweeps;
 pub mod report;
 
 use crate::model::{Param, Params};
@@ -86,6 +88,8 @@ pub enum Command {
     Figures(FiguresArgs),
     /// Lane-steps per second per backend and precision on the Fig. 12 sweep.
     Bench(BenchArgs),
+    /// Join the outputs of --shard runs; refuses a missing or doubled shard.
+    Merge(MergeArgs),
 }
 
 /// The parameters of eq. 34, defaulting to the paper's Fig. 12 case.
@@ -297,6 +301,8 @@ pub struct BifurcationArgs {
     #[command(flatten)]
     pub png: PngArgs,
     #[command(flatten)]
+    pub scale: ScaleArgs,
+    #[command(flatten)]
     pub engine: EngineArgs,
 }
 
@@ -462,6 +468,8 @@ pub struct RegimeArgs {
     #[command(flatten)]
     pub png: PngArgs,
     #[command(flatten)]
+    pub scale: ScaleArgs,
+    #[command(flatten)]
     pub engine: EngineArgs,
 }
 
@@ -613,6 +621,37 @@ pub struct FiguresArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+}
+
+/// Chunking, sharding and run directories of the large sweeps.
+#[derive(Debug, Clone, Args)]
+pub struct ScaleArgs {
+    /// Keep every finished chunk in DIR (with checksums in DIR/run.json).
+    #[arg(long = "run-dir")]
+    pub run_dir: Option<PathBuf>,
+    /// Continue the killed run in --run-dir without recomputing finished chunks.
+    #[arg(long)]
+    pub resume: bool,
+    /// Compute only shard i of N (lanes [i L / N, (i + 1) L / N)); join with `merge`.
+    #[arg(long)]
+    pub shard: Option<rundir::Shard>,
+    /// Host memory budget for one chunk, MiB.
+    #[arg(long = "max-memory")]
+    pub max_memory: Option<u64>,
+    /// Lanes per chunk (overrides --max-memory).
+    #[arg(long = "chunk-lanes")]
+    pub chunk_lanes: Option<usize>,
+}
+
+/// Flags of `merge`.
+#[derive(Debug, Clone, Args)]
+pub struct MergeArgs {
+    /// The joined file.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// The shards' files (each with its .manifest.json beside it), any order.
+    #[arg(required = true)]
+    pub shards: Vec<PathBuf>,
 }
 
 /// Flags of `bench`.

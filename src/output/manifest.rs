@@ -32,6 +32,9 @@ pub struct Manifest {
     pub lane_steps_per_s: f64,
     /// The files the run wrote.
     pub outputs: Vec<PathBuf>,
+    /// The shard this run computed (`--shard i/N`), if any.
+    #[serde(default)]
+    pub shard: Option<crate::cli::rundir::Shard>,
 }
 
 impl Manifest {

@@ -1,0 +1,527 @@
+//! The sweep subcommands that write rows per lane: `bifurcation` and
+//! `regime`. Lanes run in chunks (a deterministic plan), optionally only a
+//! shard of them, optionally through a run directory that survives a kill;
+//! the PNG is drawn from the finished CSV, so a resumed run draws the same
+//! picture as an uninterrupted one.
+
+use super::commands::{
+    Selected, check_csv, chunk_lanes, describe_params, schedule, select_engine, write_manifests, write_str,
+};
+use super::rundir::{ChunkPlan, RunDir, RunState};
+use super::*;
+use crate::classify::{LaneSummary, PeriodTolerance};
+use crate::integrate::{LaneResult, Status};
+use crate::output::{AtomicFile, push_f64};
+use crate::plot;
+use crate::sweep::maps::{Continuation, Direction};
+use crate::sweep::{Axis, AxisValues, Precision, SweepSpec};
+use std::path::{Path, PathBuf};
+
+/// Sample and summary rows of a sweep: rendered per lane into buffers,
+/// flushed per chunk into files that appear only when the whole sweep
+/// succeeded (or into a run directory's chunk files).
+struct SweepWriter {
+    samples: Option<(AtomicFile, PathBuf, String)>,
+    summary: Option<(AtomicFile, PathBuf, String)>,
+    tol: PeriodTolerance,
+    sampled_periods: u32,
+    continuation: bool,
+    lyapunov: bool,
+    not_ok: usize,
+}
+
+impl SweepWriter {
+    fn new(
+        samples: Option<&PathBuf>,
+        summary: Option<&PathBuf>,
+        coords: &[&str],
+        tol: PeriodTolerance,
+        sampled_periods: u32,
+        continuation: bool,
+        lyapunov: bool,
+    ) -> Result<Self, CliError> {
+        // The header goes straight into the file; buffers hold rows only, so
+        // a chunk's text is the same whether it is computed or resumed.
+        let open = |path: Option<&PathBuf>, mut header: String| -> Result<_, CliError> {
+            path.map(|p| {
+                let mut file = AtomicFile::create(p).map_err(CliError::runtime)?;
+                write_str(&mut file, &mut header, p)?;
+                Ok((file, p.clone(), String::new()))
+            })
+            .transpose()
+        };
+        let dir = if continuation { ",direction" } else { "" };
+        let c = coords.join(",");
+        let lyap = if lyapunov { ",lyapunov" } else { "" };
+        Ok(SweepWriter {
+            samples: open(samples, format!("{c},lane,k,x,y,mode{dir}\n"))?,
+            summary: open(
+                summary,
+                format!("{c},lane,period,stick_fraction,above_fraction,stick_episodes,status{dir}{lyap}\n"),
+            )?,
+            tol,
+            sampled_periods,
+            continuation,
+            lyapunov,
+            not_ok: 0,
+        })
+    }
+
+    /// The file kinds this writer has, as chunk files name them.
+    fn kinds(&self) -> Vec<String> {
+        [("samples", self.samples.is_some()), ("summary", self.summary.is_some())]
+            .iter()
+            .filter(|(_, on)| *on)
+            .map(|(k, _)| k.to_string())
+            .collect()
+    }
+
+    /// Appends one lane's rows.
+    fn lane(&mut self, coords: &[f64], lane: usize, r: &LaneResult, direction: Option<Direction>) {
+        let status = r.status();
+        let sum = LaneSummary::new(&r.samples, &r.stats, status, self.sampled_periods, &self.tol);
+        let mut prefix = String::new();
+        for &c in coords {
+            push_f64(&mut prefix, c);
+            prefix.push(',');
+        }
+        prefix.push_str(&lane.to_string());
+        let dir = direction.map(|d| format!(",{}", d.name())).unwrap_or_default();
+        if status != Status::Ok {
+            self.not_ok += 1;
+        }
+        if let Some((_, _, buf)) = self.samples.as_mut()
+            && status == Status::Ok
+        {
+            for s in &r.samples {
+                buf.push_str(&prefix);
+                buf.push_str(&format!(",{},", s.k));
+                push_f64(buf, s.x);
+                buf.push(',');
+                push_f64(buf, s.y);
+                buf.push(',');
+                buf.push_str(s.mode.name());
+                buf.push_str(&dir);
+                buf.push('\n');
+            }
+        }
+        if let Some((_, _, buf)) = self.summary.as_mut() {
+            buf.push_str(&prefix);
+            buf.push(',');
+            if status == Status::Ok {
+                buf.push_str(&format!("{},", sum.period));
+                push_f64(buf, sum.stick_fraction);
+                buf.push(',');
+                push_f64(buf, sum.above_fraction);
+                buf.push(',');
+                push_f64(buf, sum.stick_episodes);
+                buf.push(',');
+            } else {
+                // A lane outside the model's domain has no numbers, only a status.
+                buf.push_str(",,,,");
+            }
+            buf.push_str(status.name());
+            if self.continuation {
+                buf.push_str(&dir);
+            }
+            if self.lyapunov {
+                buf.push(',');
+                if let Some(l) = r.lyapunov.filter(|_| status == Status::Ok) {
+                    push_f64(buf, l);
+                }
+            }
+            buf.push('\n');
+        }
+    }
+
+    /// The buffered rows, one text per kind, emptied.
+    fn take(&mut self) -> Vec<String> {
+        [self.samples.as_mut(), self.summary.as_mut()]
+            .into_iter()
+            .flatten()
+            .map(|(_, _, buf)| std::mem::take(buf))
+            .collect()
+    }
+
+    /// Appends finished rows (one text per kind) to the files.
+    fn append(&mut self, texts: &[String]) -> Result<(), CliError> {
+        let files = [self.samples.as_mut(), self.summary.as_mut()].into_iter().flatten();
+        for ((file, path, _), text) in files.zip(texts) {
+            let mut t = text.clone();
+            write_str(file, &mut t, path)?;
+        }
+        Ok(())
+    }
+
+    /// Writes the buffered rows out.
+    fn flush(&mut self) -> Result<(), CliError> {
+        for (file, path, buf) in [self.samples.as_mut(), self.summary.as_mut()].into_iter().flatten() {
+            write_str(file, buf, path)?;
+        }
+        Ok(())
+    }
+
+    /// Flushes and renames every file into place.
+    fn commit(mut self, lanes: usize) -> Result<(), CliError> {
+        self.flush()?;
+        for (file, _, _) in [self.samples, self.summary].into_iter().flatten() {
+            file.commit().map_err(CliError::runtime)?;
+        }
+        if self.not_ok > 0 {
+            eprintln!(
+                "sdsweep: {} of {lanes} lanes left the model's domain (see the status column)",
+                self.not_ok
+            );
+        }
+        Ok(())
+    }
+}
+
+impl ScaleArgs {
+    /// The lanes this run computes: all, or this shard's.
+    fn lanes(&self, total: usize) -> std::ops::Range<usize> {
+        self.shard.map_or(0..total, |s| s.lanes(total))
+    }
+
+    /// Lanes per chunk: --chunk-lanes, else sized from --max-memory (MiB of
+    /// host memory for one chunk's rows and results), else the default.
+    fn chunk(&self, spec: &SweepSpec) -> Result<usize, CliError> {
+        if self.chunk_lanes == Some(0) {
+            return Err(CliError::Input("--chunk-lanes = 0; allowed: N >= 1".into()));
+        }
+        if let Some(n) = self.chunk_lanes {
+            return Ok(n);
+        }
+        match self.max_memory {
+            Some(mib) if mib < 1 => Err(CliError::Input(format!("--max-memory {mib}: allowed: >= 1 (MiB)"))),
+            Some(mib) => {
+                let per_lane = 160 * spec.schedule.samples as usize + 512;
+                Ok((((mib as usize) << 20) / per_lane).max(1))
+            }
+            None => Ok(chunk_lanes(spec)),
+        }
+    }
+
+    fn check(&self) -> Result<(), CliError> {
+        if self.resume && self.run_dir.is_none() {
+            return Err(CliError::Input("--resume needs --run-dir DIR (the directory of the run to continue)".into()));
+        }
+        Ok(())
+    }
+}
+
+/// Runs `lanes` of `spec` chunk by chunk into `w`: straight into the files,
+/// or through a run directory (`--run-dir`) whose finished chunks are kept,
+/// skipped on `--resume`, and joined into the files at the end.
+#[allow(clippy::too_many_arguments)]
+fn run_chunks(
+    command: &str,
+    sel: &Selected,
+    spec: &SweepSpec,
+    lanes: std::ops::Range<usize>,
+    chunk: usize,
+    scale: &ScaleArgs,
+    w: &mut SweepWriter,
+    quiet: bool,
+) -> Result<(), CliError> {
+    let mut plan = ChunkPlan { lanes, chunk };
+    let mut rundir = match &scale.run_dir {
+        Some(dir) => {
+            let state = RunState {
+                command: command.to_string(),
+                sweep: spec.clone(),
+                plan: plan.clone(),
+                engine: format!("{} {} {}", sel.backend, sel.engine.describe(), sel.precision.name()),
+                files: w.kinds(),
+                done: Vec::new(),
+            };
+            let rd = RunDir::open(dir, state, scale.resume)?;
+            if rd.plan().lanes != plan.lanes {
+                return Err(CliError::Input(format!(
+                    "--resume {}: the run computed lanes {:?}, this one {:?}; allowed: the same --shard",
+                    dir.display(),
+                    rd.plan().lanes,
+                    plan.lanes
+                )));
+            }
+            plan = rd.plan().clone();
+            Some(rd)
+        }
+        None => None,
+    };
+    let progress = crate::progress::Progress::new(plan.lanes.len() as u64, spec.schedule.total_steps(), quiet);
+    for c in 0..plan.count() {
+        let range = plan.range(c);
+        if rundir.as_ref().is_some_and(|rd| rd.has(c)) {
+            progress.advance(range.len() as u64);
+            continue;
+        }
+        let results = sel.engine.run(spec, range.clone(), sel.precision)?;
+        for (lane, r) in range.clone().zip(&results) {
+            w.lane(&spec.lane_coords(lane), lane, r, None);
+        }
+        match rundir.as_mut() {
+            Some(rd) => {
+                let texts = w.take();
+                rd.write_chunk(c, &texts.iter().map(String::as_str).collect::<Vec<_>>())?;
+            }
+            None => w.flush()?,
+        }
+        progress.advance(range.len() as u64);
+    }
+    progress.finish();
+    if let Some(rd) = &rundir {
+        let kinds = w.kinds();
+        for c in 0..plan.count() {
+            let texts = kinds.iter().map(|k| rd.read_chunk(c, k)).collect::<Result<Vec<_>, _>>()?;
+            w.append(&texts)?;
+        }
+    }
+    Ok(())
+}
+
+/// `bifurcation`.
+pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
+    let (param, mut values) = a.sweep_values()?;
+    if a.samples == 0 {
+        return Err(CliError::Input("--samples = 0; allowed: N >= 1".into()));
+    }
+    if a.p_max == 0 {
+        return Err(CliError::Input("--p-max = 0; allowed: 1 ..= samples / 2".into()));
+    }
+    if a.continuation.is_some() {
+        // A walk goes through the values in order.
+        values.sort_by(f64::total_cmp);
+        if a.scale.run_dir.is_some() || a.scale.shard.is_some() {
+            return Err(CliError::Input(
+                "--continuation walks values in sequence; allowed without --run-dir and --shard".into(),
+            ));
+        }
+    }
+    let mut spec = SweepSpec::one_param(
+        a.params.params(),
+        (a.start.x0, a.start.y0),
+        param,
+        values.clone(),
+        schedule(&a.steps, a.transient, a.samples),
+    );
+    spec.lyapunov = a.lyapunov;
+    spec.validate().map_err(CliError::input)?;
+    check_csv(&a.out, "--out")?;
+    if let Some(s) = &a.summary {
+        check_csv(s, "--summary")?;
+    }
+    if a.runs == Some(0) {
+        return Err(CliError::Input("--runs = 0; allowed: 1 ..= number of values".into()));
+    }
+    a.scale.check()?;
+    let chunk = a.scale.chunk(&spec)?;
+    let plot_opts = a.png.options()?;
+    let started = std::time::Instant::now();
+    let sel = select_engine(&a.engine)?;
+    let tol = PeriodTolerance {
+        p_max: a.p_max,
+        ..PeriodTolerance::for_precision(sel.precision == Precision::F32)
+    };
+    let mut w = SweepWriter::new(
+        Some(&a.out),
+        a.summary.as_ref(),
+        &[param.name()],
+        tol,
+        a.samples,
+        a.continuation.is_some(),
+        a.lyapunov,
+    )?;
+    let lanes = a.scale.lanes(spec.lanes());
+    let computed = lanes.len();
+    match a.continuation {
+        None => run_chunks("bifurcation", &sel, &spec, lanes, chunk, &a.scale, &mut w, a.engine.quiet)?,
+        Some(choice) => {
+            let directions: &[Direction] = match choice {
+                ContinuationChoice::Up => &[Direction::Up],
+                ContinuationChoice::Down => &[Direction::Down],
+                ContinuationChoice::Both => &[Direction::Up, Direction::Down],
+            };
+            let runs = a.runs.unwrap_or_else(|| default_runs(values.len()));
+            let steps = spec.schedule.total_steps();
+            let progress =
+                crate::progress::Progress::new((values.len() * directions.len()) as u64, steps, a.engine.quiet);
+            for &direction in directions {
+                let c = Continuation {
+                    base: spec.base,
+                    start: spec.start,
+                    param,
+                    values: values.clone(),
+                    runs,
+                    direction,
+                    schedule: spec.schedule,
+                    lyapunov: a.lyapunov,
+                };
+                c.run(sel.engine.as_ref(), sel.precision, |i, r| {
+                    w.lane(&[values[i]], i, r, Some(direction));
+                    progress.advance(1);
+                    Ok::<(), CliError>(())
+                })?;
+                w.flush()?;
+            }
+            progress.finish();
+        }
+    }
+    let sweeps: u64 = match a.continuation {
+        Some(ContinuationChoice::Both) => 2,
+        _ => 1,
+    };
+    w.commit(computed)?;
+    if let Some(png) = &a.png.png {
+        let points = bifurcation_points(&a.out)?;
+        let (lo, hi) = (values[0], values[values.len() - 1]);
+        let range = (lo < hi).then_some((lo.min(hi), lo.max(hi)));
+        let title = format!("bifurcation diagram, {}", describe_params(&spec.base));
+        plot::bifurcation(png, &plot_opts, &title, param.name(), &points, range).map_err(CliError::runtime)?;
+    }
+    let mut outputs = vec![a.out.as_path()];
+    outputs.extend(a.summary.as_deref());
+    outputs.extend(a.png.png.as_deref());
+    write_manifests(
+        "bifurcation",
+        Some(&spec),
+        Some(&sel),
+        a.scale.shard,
+        started,
+        sweeps * computed as u64 * spec.schedule.total_steps(),
+        spec.schedule.steps_per_period,
+        &outputs,
+    )
+}
+
+/// Most samples drawn in a bifurcation PNG; past it every k-th row is drawn.
+const MAX_PLOT_POINTS: usize = 20_000_000;
+
+/// (parameter, x, stuck) of every row of a samples CSV, for the PNG.
+fn bifurcation_points(samples: &Path) -> Result<Vec<plot::BifPoint>, CliError> {
+    let text = std::fs::read_to_string(samples).map_err(CliError::runtime)?;
+    let rows = text.lines().count().saturating_sub(1);
+    let every = rows.div_ceil(MAX_PLOT_POINTS).max(1);
+    let mut points = Vec::with_capacity(rows / every + 1);
+    for line in text.lines().skip(1).step_by(every) {
+        let cells: Vec<&str> = line.split(',').collect();
+        let (Some(p), Some(x), Some(mode)) = (cells.first(), cells.get(3), cells.get(5)) else {
+            continue;
+        };
+        if let (Ok(param), Ok(x)) = (p.parse(), x.parse()) {
+            points.push(plot::BifPoint {
+                param,
+                x,
+                stuck: *mode == "stick",
+            });
+        }
+    }
+    Ok(points)
+}
+
+/// Runs of a continuation when --runs is not given: walks of 50 values, so
+/// that branches are followed over a stretch and runs still fill the lanes.
+fn default_runs(values: usize) -> usize {
+    values.div_ceil(50).max(1)
+}
+
+/// `regime`.
+pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
+    let [(p1, v1), (p2, v2)] = a.axes()?;
+    if a.samples == 0 {
+        return Err(CliError::Input("--samples = 0; allowed: N >= 1".into()));
+    }
+    let spec = SweepSpec {
+        base: a.params.params(),
+        start: (a.start.x0, a.start.y0),
+        axes: vec![
+            AxisValues {
+                axis: Axis::Param(p1),
+                values: v1,
+            },
+            AxisValues {
+                axis: Axis::Param(p2),
+                values: v2,
+            },
+        ],
+        starts: None,
+        lyapunov: a.lyapunov,
+        schedule: schedule(&a.steps, a.transient, a.samples),
+    };
+    spec.validate().map_err(CliError::input)?;
+    check_csv(&a.out, "--out")?;
+    a.scale.check()?;
+    let chunk = a.scale.chunk(&spec)?;
+    let plot_opts = a.png.options()?;
+    let started = std::time::Instant::now();
+    let sel = select_engine(&a.engine)?;
+    let tol = PeriodTolerance {
+        p_max: a.p_max,
+        ..PeriodTolerance::for_precision(sel.precision == Precision::F32)
+    };
+    let mut w = SweepWriter::new(None, Some(&a.out), &[p1.name(), p2.name()], tol, a.samples, false, a.lyapunov)?;
+    let lanes = a.scale.lanes(spec.lanes());
+    let computed = lanes.len();
+    run_chunks("regime", &sel, &spec, lanes, chunk, &a.scale, &mut w, a.engine.quiet)?;
+    w.commit(computed)?;
+    let mut outputs = vec![a.out.clone()];
+    if let Some(png) = &a.png.png {
+        let layers = regime_layers(&a.out, spec.lanes())?;
+        let names = ["period", "stick_fraction", "lyapunov"];
+        let count = if a.lyapunov { 3 } else { 2 };
+        for (k, name) in names.iter().enumerate().take(count) {
+            let path = if k == 0 { png.clone() } else { layer_path(png, name) };
+            let map = plot::RegimeMap {
+                p1: p1.name(),
+                v1: &spec.axes[0].values,
+                p2: p2.name(),
+                v2: &spec.axes[1].values,
+                layer: name,
+                values: &layers[k],
+                kind: if k == 0 {
+                    plot::LayerKind::Categorical
+                } else {
+                    plot::LayerKind::Continuous
+                },
+            };
+            let title = format!("regime map: {name}, {}", describe_params(&spec.base));
+            plot::regime(&path, &plot_opts, &title, &map).map_err(CliError::runtime)?;
+            outputs.push(path);
+        }
+    }
+    let outputs: Vec<&Path> = outputs.iter().map(PathBuf::as_path).collect();
+    write_manifests(
+        "regime",
+        Some(&spec),
+        Some(&sel),
+        a.scale.shard,
+        started,
+        computed as u64 * spec.schedule.total_steps(),
+        spec.schedule.steps_per_period,
+        &outputs,
+    )
+}
+
+/// Period, stick fraction and Lyapunov exponent per lane from a regime CSV
+/// (NaN where a lane has none: not computed, or left the domain).
+fn regime_layers(summary: &Path, lanes: usize) -> Result<[Vec<f64>; 3], CliError> {
+    let text = std::fs::read_to_string(summary).map_err(CliError::runtime)?;
+    let mut layers: [Vec<f64>; 3] = std::array::from_fn(|_| vec![f64::NAN; lanes]);
+    for line in text.lines().skip(1) {
+        let c: Vec<&str> = line.split(',').collect();
+        let Some(lane) = c.get(2).and_then(|l| l.parse::<usize>().ok()).filter(|&l| l < lanes) else {
+            continue;
+        };
+        let num = |i: usize| c.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(f64::NAN);
+        layers[0][lane] = num(3);
+        layers[1][lane] = num(4);
+        layers[2][lane] = num(8);
+    }
+    Ok(layers)
+}
+
+/// `map.png` -> `map-<layer>.png`: the file of one more regime layer.
+fn layer_path(png: &Path, layer: &str) -> PathBuf {
+    let stem = png.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    png.with_file_name(format!("{stem}-{layer}.png"))
+}
