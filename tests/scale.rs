@@ -185,3 +185,43 @@ fn every_bad_input_class_gets_one_line_exit_2_and_no_file() {
     check(&["--shard", "4/4"], "i/N");
     check(&["--png-size", "10x10", "--png", p(&d.join("x.png"))], "--png-size");
 }
+
+/// (shape, data) of a float64 .npy file.
+fn read_npy(path: &Path) -> ((usize, usize), Vec<f64>) {
+    let b = std::fs::read(path).unwrap();
+    assert_eq!(&b[..6], b"\x93NUMPY");
+    let hlen = u16::from_le_bytes([b[8], b[9]]) as usize;
+    let header = std::str::from_utf8(&b[10..10 + hlen]).unwrap();
+    assert!(header.contains("'descr': '<f8'"), "{header}");
+    let shape = header.split("'shape': (").nth(1).unwrap().split(')').next().unwrap();
+    let dims: Vec<usize> = shape.split(',').map(|s| s.trim().parse().unwrap()).collect();
+    let data: Vec<f64> = b[10 + hlen..].chunks(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect();
+    assert_eq!(data.len(), dims[0] * dims[1]);
+    ((dims[0], dims[1]), data)
+}
+
+#[test]
+fn npy_outputs_and_the_density_grid_hold_the_same_samples_as_the_csv() {
+    let d = scratch("npy");
+    let (csv, npy, dens) = (d.join("s.csv"), d.join("s.npy"), d.join("d.npy"));
+    assert!(sweep(&["--out", p(&csv)], &[]).status.success());
+    let o = sweep(&["--out", p(&npy), "--density", "50x40", "--density-out", p(&dens), "--x-range", "-5:2"], &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<Vec<&str>> = text.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let ((n, cols), data) = read_npy(&npy);
+    assert_eq!((n, cols), (rows.len(), 6));
+    for (r, row) in rows.iter().enumerate() {
+        assert_eq!(data[r * 6 + 3], row[3].parse::<f64>().unwrap(), "x of row {r}");
+        let mode = match row[5] {
+            "slip+" => 0.0,
+            "slip-" => 1.0,
+            _ => 2.0,
+        };
+        assert_eq!(data[r * 6 + 5], mode);
+    }
+    let ((h, w), counts) = read_npy(&dens);
+    assert_eq!((h, w), (40, 50));
+    let inside = rows.iter().filter(|r| (-5.0..=2.0).contains(&r[3].parse::<f64>().unwrap())).count();
+    assert_eq!(counts.iter().sum::<f64>() as usize, inside, "every sample in range is counted once");
+}

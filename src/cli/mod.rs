@@ -274,12 +274,24 @@ pub struct BifurcationArgs {
     /// Periods sampled (one Poincaré sample each).
     #[arg(long, default_value_t = 100)]
     pub samples: u32,
-    /// Samples CSV: <param>,lane,k,x,y,mode.
+    /// Samples, .csv (<param>,lane,k,x,y,mode) or .npy (float64 rows; mode
+    /// 0 slip+, 1 slip-, 2 stick).
     #[arg(long)]
-    pub out: PathBuf,
-    /// Summary CSV: <param>,lane,period,stick_fraction,above_fraction,stick_episodes,status.
+    pub out: Option<PathBuf>,
+    /// Summary, .csv (<param>,lane,period,stick_fraction,above_fraction,stick_episodes,status)
+    /// or .npy (status 0 ok, 1 lost_contact, 2 diverged; direction 0 up, 1 down).
     #[arg(long)]
     pub summary: Option<PathBuf>,
+    /// Accumulate the samples into a WxH (parameter bin x x bin) count grid
+    /// instead of keeping them: no per-sample output needed.
+    #[arg(long)]
+    pub density: Option<PngSize>,
+    /// Where the density grid goes (.npy, shape (H, W), x bins from low x).
+    #[arg(long = "density-out", requires = "density")]
+    pub density_out: Option<PathBuf>,
+    /// x range of the density grid, A:B.
+    #[arg(long = "x-range", default_value = "-5:5", allow_hyphen_values = true)]
+    pub x_range: String,
     /// Largest period searched.
     #[arg(long = "p-max", default_value_t = crate::classify::DEFAULT_P_MAX)]
     pub p_max: u32,

@@ -11,23 +11,113 @@ use super::rundir::{ChunkPlan, RunDir, RunState};
 use super::*;
 use crate::classify::{LaneSummary, PeriodTolerance};
 use crate::integrate::{LaneResult, Status};
-use crate::output::{AtomicFile, push_f64};
+use crate::output::npy::{NpyWriter, write_matrix};
+use crate::output::{AtomicFile, check_output_path, push_f64};
 use crate::plot;
 use crate::sweep::maps::{Continuation, Direction};
 use crate::sweep::{Axis, AxisValues, Precision, SweepSpec};
 use std::path::{Path, PathBuf};
 
+/// Where rows go: CSV text as rendered, or the same rows as .npy float64.
+enum Sink {
+    Csv(AtomicFile),
+    Npy(NpyWriter),
+}
+
+impl Sink {
+    fn open(path: &Path, header: &str) -> Result<Sink, CliError> {
+        let cols = header.trim_end().split(',').count();
+        if is_npy(path) {
+            Ok(Sink::Npy(NpyWriter::create(path, cols).map_err(CliError::runtime)?))
+        } else {
+            let mut file = AtomicFile::create(path).map_err(CliError::runtime)?;
+            let mut h = header.to_string();
+            write_str(&mut file, &mut h, path)?;
+            Ok(Sink::Csv(file))
+        }
+    }
+
+    /// Writes CSV rows (no header); for .npy each field becomes a number:
+    /// mode, status and direction by their codes, an empty field NaN.
+    fn write(&mut self, text: &str, path: &Path) -> Result<(), CliError> {
+        match self {
+            Sink::Csv(file) => {
+                let mut t = text.to_string();
+                write_str(file, &mut t, path)
+            }
+            Sink::Npy(w) => {
+                let mut row = Vec::new();
+                for line in text.lines() {
+                    row.clear();
+                    row.extend(line.split(',').map(npy_value));
+                    w.row(&row).map_err(CliError::runtime)?;
+                }
+                Ok(())
+            }
+        }
+    }
+
+    fn commit(self) -> Result<(), CliError> {
+        match self {
+            Sink::Csv(f) => f.commit().map_err(CliError::runtime),
+            Sink::Npy(w) => w.commit().map_err(CliError::runtime),
+        }
+    }
+}
+
+fn is_npy(path: &Path) -> bool {
+    path.extension().is_some_and(|e| e.eq_ignore_ascii_case("npy"))
+}
+
+/// A CSV field as the number .npy stores.
+fn npy_value(field: &str) -> f64 {
+    match field {
+        "slip+" | "ok" | "up" => 0.0,
+        "slip-" | "lost_contact" | "down" => 1.0,
+        "stick" | "diverged" => 2.0,
+        "" => f64::NAN,
+        v => v.parse().unwrap_or(f64::NAN),
+    }
+}
+
 /// Sample and summary rows of a sweep: rendered per lane into buffers,
 /// flushed per chunk into files that appear only when the whole sweep
 /// succeeded (or into a run directory's chunk files).
 struct SweepWriter {
-    samples: Option<(AtomicFile, PathBuf, String)>,
-    summary: Option<(AtomicFile, PathBuf, String)>,
+    samples: Option<(Sink, PathBuf, String)>,
+    summary: Option<(Sink, PathBuf, String)>,
     tol: PeriodTolerance,
     sampled_periods: u32,
     continuation: bool,
     lyapunov: bool,
     not_ok: usize,
+    density: Option<Density>,
+}
+
+/// Samples binned into a (parameter bin, x bin) count grid.
+struct Density {
+    nx: usize,
+    ny: usize,
+    param_range: (f64, f64),
+    x_range: (f64, f64),
+    counts: Vec<u32>,
+    stuck: Vec<u32>,
+}
+
+impl Density {
+    fn add(&mut self, param: f64, x: f64, stuck: bool) {
+        let bin = |v: f64, (lo, hi): (f64, f64), n: usize| {
+            let span = if hi > lo { hi - lo } else { 1.0 };
+            let f = (v - lo) / span;
+            (f >= 0.0 && f <= 1.0).then(|| ((f * n as f64) as usize).min(n - 1))
+        };
+        if let (Some(i), Some(j)) = (bin(param, self.param_range, self.nx), bin(x, self.x_range, self.ny)) {
+            self.counts[j * self.nx + i] += 1;
+            if stuck {
+                self.stuck[j * self.nx + i] += 1;
+            }
+        }
+    }
 }
 
 impl SweepWriter {
@@ -42,13 +132,9 @@ impl SweepWriter {
     ) -> Result<Self, CliError> {
         // The header goes straight into the file; buffers hold rows only, so
         // a chunk's text is the same whether it is computed or resumed.
-        let open = |path: Option<&PathBuf>, mut header: String| -> Result<_, CliError> {
-            path.map(|p| {
-                let mut file = AtomicFile::create(p).map_err(CliError::runtime)?;
-                write_str(&mut file, &mut header, p)?;
-                Ok((file, p.clone(), String::new()))
-            })
-            .transpose()
+        let open = |path: Option<&PathBuf>, header: String| -> Result<_, CliError> {
+            path.map(|p| Ok((Sink::open(p, &header)?, p.clone(), String::new())))
+                .transpose()
         };
         let dir = if continuation { ",direction" } else { "" };
         let c = coords.join(",");
@@ -64,6 +150,7 @@ impl SweepWriter {
             continuation,
             lyapunov,
             not_ok: 0,
+            density: None,
         })
     }
 
@@ -89,6 +176,13 @@ impl SweepWriter {
         let dir = direction.map(|d| format!(",{}", d.name())).unwrap_or_default();
         if status != Status::Ok {
             self.not_ok += 1;
+        }
+        if let Some(d) = self.density.as_mut()
+            && status == Status::Ok
+        {
+            for s in &r.samples {
+                d.add(coords[0], s.x, s.mode == crate::model::Mode::Stick);
+            }
         }
         if let Some((_, _, buf)) = self.samples.as_mut()
             && status == Status::Ok
@@ -146,17 +240,17 @@ impl SweepWriter {
     /// Appends finished rows (one text per kind) to the files.
     fn append(&mut self, texts: &[String]) -> Result<(), CliError> {
         let files = [self.samples.as_mut(), self.summary.as_mut()].into_iter().flatten();
-        for ((file, path, _), text) in files.zip(texts) {
-            let mut t = text.clone();
-            write_str(file, &mut t, path)?;
+        for ((sink, path, _), text) in files.zip(texts) {
+            sink.write(text, path)?;
         }
         Ok(())
     }
 
     /// Writes the buffered rows out.
     fn flush(&mut self) -> Result<(), CliError> {
-        for (file, path, buf) in [self.samples.as_mut(), self.summary.as_mut()].into_iter().flatten() {
-            write_str(file, buf, path)?;
+        for (sink, path, buf) in [self.samples.as_mut(), self.summary.as_mut()].into_iter().flatten() {
+            sink.write(buf, path)?;
+            buf.clear();
         }
         Ok(())
     }
@@ -164,8 +258,8 @@ impl SweepWriter {
     /// Flushes and renames every file into place.
     fn commit(mut self, lanes: usize) -> Result<(), CliError> {
         self.flush()?;
-        for (file, _, _) in [self.samples, self.summary].into_iter().flatten() {
-            file.commit().map_err(CliError::runtime)?;
+        for (sink, _, _) in [self.samples, self.summary].into_iter().flatten() {
+            sink.commit()?;
         }
         if self.not_ok > 0 {
             eprintln!(
@@ -307,10 +401,56 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
     );
     spec.lyapunov = a.lyapunov;
     spec.validate().map_err(CliError::input)?;
-    check_csv(&a.out, "--out")?;
-    if let Some(s) = &a.summary {
-        check_csv(s, "--summary")?;
+    for (flag, path) in [("--out", &a.out), ("--summary", &a.summary)] {
+        if let Some(p) = path {
+            check_output_path(flag, p, &["csv", "npy"], "a .csv or .npy file").map_err(CliError::input)?;
+        }
     }
+    if let Some(p) = &a.density_out {
+        check_output_path("--density-out", p, &["npy"], "a .npy file").map_err(CliError::input)?;
+    }
+    if a.out.is_none() && a.summary.is_none() && a.density_out.is_none() {
+        return Err(CliError::Input(
+            "nothing to write: give --out FILE, --summary FILE or --density WxH --density-out FILE.npy".into(),
+        ));
+    }
+    if a.png.png.is_some() && a.density.is_none() && !a.out.as_ref().is_some_and(|p| !is_npy(p)) {
+        return Err(CliError::Input("--png of a bifurcation needs --out samples.csv or --density WxH".into()));
+    }
+    let density = match a.density {
+        Some(size) => {
+            if a.scale.run_dir.is_some() {
+                return Err(CliError::Input("--density with --run-dir: allowed: one of them".into()));
+            }
+            if a.density_out.is_none() && a.png.png.is_none() {
+                return Err(CliError::Input("--density needs --density-out FILE.npy or --png FILE.png".into()));
+            }
+            if size.width == 0 || size.height == 0 || u64::from(size.width) * u64::from(size.height) > 1 << 28 {
+                return Err(CliError::Input(format!(
+                    "--density {}x{}: allowed: W, H >= 1 and W x H <= 2^28 bins",
+                    size.width, size.height
+                )));
+            }
+            let x_range = a
+                .x_range
+                .split_once(':')
+                .and_then(|(l, h)| Some((l.trim().parse::<f64>().ok()?, h.trim().parse::<f64>().ok()?)))
+                .filter(|(l, h)| l.is_finite() && h.is_finite() && l < h)
+                .ok_or_else(|| CliError::Input(format!("--x-range {}: allowed: A:B with finite A < B", a.x_range)))?;
+            let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let (nx, ny) = (size.width as usize, size.height as usize);
+            Some(Density {
+                nx,
+                ny,
+                param_range: (lo, hi),
+                x_range,
+                counts: vec![0; nx * ny],
+                stuck: vec![0; nx * ny],
+            })
+        }
+        None => None,
+    };
     if a.runs == Some(0) {
         return Err(CliError::Input("--runs = 0; allowed: 1 ..= number of values".into()));
     }
@@ -324,7 +464,7 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
         ..PeriodTolerance::for_precision(sel.precision == Precision::F32)
     };
     let mut w = SweepWriter::new(
-        Some(&a.out),
+        a.out.as_ref(),
         a.summary.as_ref(),
         &[param.name()],
         tol,
@@ -332,6 +472,7 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
         a.continuation.is_some(),
         a.lyapunov,
     )?;
+    w.density = density;
     let lanes = a.scale.lanes(spec.lanes());
     let computed = lanes.len();
     match a.continuation {
@@ -371,16 +512,37 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
         Some(ContinuationChoice::Both) => 2,
         _ => 1,
     };
+    let density = w.density.take();
     w.commit(computed)?;
-    if let Some(png) = &a.png.png {
-        let points = bifurcation_points(&a.out)?;
+    let title = format!("bifurcation diagram, {}", describe_params(&spec.base));
+    if let Some(d) = &density {
+        if let Some(path) = &a.density_out {
+            let data: Vec<f64> = d.counts.iter().map(|&c| f64::from(c)).collect();
+            write_matrix(path, d.ny, d.nx, &data).map_err(CliError::runtime)?;
+        }
+        if let Some(png) = &a.png.png {
+            let grid = plot::DensityGrid {
+                counts: &d.counts,
+                stuck_counts: Some(&d.stuck),
+                nx: d.nx,
+                ny: d.ny,
+                param_range: d.param_range,
+                x_range: d.x_range,
+            };
+            plot::bifurcation_density(png, &plot_opts, &title, param.name(), &grid).map_err(CliError::runtime)?;
+        }
+    } else if let Some(png) = &a.png.png {
+        let samples = a.out.as_ref().filter(|p| !is_npy(p)).ok_or_else(|| {
+            CliError::Input("--png of a bifurcation needs --out samples.csv or --density WxH".into())
+        })?;
+        let points = bifurcation_points(samples)?;
         let (lo, hi) = (values[0], values[values.len() - 1]);
         let range = (lo < hi).then_some((lo.min(hi), lo.max(hi)));
-        let title = format!("bifurcation diagram, {}", describe_params(&spec.base));
         plot::bifurcation(png, &plot_opts, &title, param.name(), &points, range).map_err(CliError::runtime)?;
     }
-    let mut outputs = vec![a.out.as_path()];
+    let mut outputs: Vec<&Path> = a.out.iter().map(PathBuf::as_path).collect();
     outputs.extend(a.summary.as_deref());
+    outputs.extend(a.density_out.as_deref());
     outputs.extend(a.png.png.as_deref());
     write_manifests(
         "bifurcation",

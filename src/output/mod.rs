@@ -2,6 +2,7 @@
 //! precision, JSON.
 
 pub mod manifest;
+pub mod npy;
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
