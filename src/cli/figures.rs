@@ -188,11 +188,18 @@ impl Figures {
         );
         let _ = writeln!(md, "## Contents\n");
         for e in &self.entries {
-            let _ = writeln!(md, "- {}: {} ({})", e.id, e.title, e.files.join(", "));
+            if e.files.is_empty() {
+                let _ = writeln!(md, "- {}: {}", e.id, e.title);
+            } else {
+                let _ = writeln!(md, "- {}: {} ({})", e.id, e.title, e.files.join(", "));
+            }
         }
         for e in &self.entries {
             let _ = writeln!(md, "\n## {}: {}\n", e.id, e.title);
-            let _ = writeln!(md, "Files: {}\n", e.files.iter().map(|f| format!("`{f}`")).collect::<Vec<_>>().join(", "));
+            if !e.files.is_empty() {
+                let files: Vec<String> = e.files.iter().map(|f| format!("`{f}`")).collect();
+                let _ = writeln!(md, "Files: {}\n", files.join(", "));
+            }
             let _ = writeln!(md, "Parameters: {}\n", e.params);
             let _ = writeln!(md, "**What the paper says.** {}\n", e.paper);
             let _ = writeln!(md, "**What we found.** {}", e.found.trim_end());
@@ -504,8 +511,9 @@ fn fig3(fx: &mut Figures, fold: &analysis::Fold) -> Result<(), CliError> {
         let csv_name = fx.csv(stem, &csv)?;
         let png_name = fx.png(stem, |path, o| plot::phase_portrait(path, o, &title, &curves, &marks, Some(p.v0)))?;
         let mut found = format!(
-            "{} equilibria: {}.",
+            "{} {}: {}.",
             eqs.len(),
+            if eqs.len() == 1 { "equilibrium" } else { "equilibria" },
             eqs.iter().map(|e| format!("{} at x = {:.5}", kind_name(e.kind), e.x)).collect::<Vec<_>>().join(", ")
         );
         if let Some(s) = saddle {
@@ -636,7 +644,7 @@ fn fig_unforced_a(
     let left_level = v(e.x1) + 0.5 * (left_bound(e) - v(e.x1));
     starts.push((solve_v(v, left_level, e.x1 - 4.0, e.x1), 0.0));
     starts.extend([(-1.5, 0.0), (2.0, 0.0), (0.3, p.v0 + 0.4)]);
-    let sched = Schedule::new(400, 0, 40);
+    let sched = Schedule::new(400, 0, 25);
     let stepper = Stepper::new(p, &sched);
     let mut csv = Csv::new("curve,t,x,y,mode");
     let mut curves = Vec::new();
@@ -649,7 +657,7 @@ fn fig_unforced_a(
     if let (Some(es), Some(l1), Some(l2)) = (e.e_s_prime, e.x_l1, e.x_l2) {
         let _ = write!(found, "; Gamma'_s: E'_s = {es:.6}, stick on [x_l1, x_l2] = [{l1:.5}, {l2:.5}]");
     }
-    found.push_str(".\n\nSimulated starts (f64 reference, 400 steps per 2 pi / 1.08, 40 periods):\n\n");
+    found.push_str(".\n\nSimulated starts (f64 reference, 400 steps per 2 pi / 1.08, 25 periods):\n\n");
     // Boundary of chi_s (grey) and the closed-form orbits (black).
     let bound = |level: f64, keep: &dyn Fn(f64) -> bool| -> Vec<Curve> {
         level_curves(v, level, (-4.0, 4.0), 3000)
@@ -677,6 +685,7 @@ fn fig_unforced_a(
         }
     }
     curves.extend(chi);
+    let mut closed = Vec::new();
     for o in orbits {
         let name = match o.well {
             analysis::Well::Right => "Gamma_s",
@@ -686,7 +695,7 @@ fn fig_unforced_a(
         for (&(x, y), &s) in c.points.iter().zip(&c.stuck) {
             csv.text(name).num(f64::NAN).num(x).num(y).text(if s { "stick" } else { "slip-" }).end();
         }
-        curves.push(c);
+        closed.push(c);
     }
     for (i, &(x0, y0)) in starts.iter().enumerate() {
         let inside = e.contains_pure_slip(p, x0, y0);
@@ -738,6 +747,8 @@ fn fig_unforced_a(
         };
         let _ = writeln!(found, "- {name} = {} ({} chi_s): {fate}; status {}", pt((x0, y0)), if inside { "inside" } else { "outside" }, r.final_state.status);
     }
+    // The closed forms on top of the trajectories that end on them.
+    curves.extend(closed);
     let id = format!("Fig. {n}a");
     let title = format!("{id}: phase portrait, alpha 0.4, v0 = {}, mu_s 0.1, mu_k 0.05, c = f = 0", p.v0);
     let stem = format!("fig{n}a");
@@ -805,16 +816,22 @@ fn fig_unforced_b(
     let title = format!("{id}: H~(x, x') levels over V(x), v0 = {}", p.v0);
     let csv_name = fx.csv(&stem, &csv)?;
     let png_name = fx.png(&stem, |path, o| plot::energy_curves(path, o, &title, &xs, &vs, &levels))?;
+    // E_k equals E_s at both ends of the stick segment and dips inside it.
+    let ek_min = linspace(e.x_r1, e.x_r2, 200)
+        .into_iter()
+        .map(|x| analysis::stick_energy(p, x))
+        .try_fold(f64::INFINITY, |m, r| r.map(|v| m.min(v)))
+        .map_err(CliError::runtime)?;
     let mut found = format!(
         "V(x) has minima V(x1) = {:.6}, V(x2) = {:.6} and the saddle maximum V(x0) = 0. E_b = {:.6}, E_s = {:.6} \
-         (E_s {} E_b), E_k spans [{:.6}, {:.6}] over [x_r1, x_r2].",
+         (E_s {} E_b by {:.2e}); E_k = v0^2/2 + V(x) over [x_r1, x_r2] meets E_s at both ends and dips to {:.6} inside.",
         v(e.x1),
         v(e.x2),
         e.e_b,
         e.e_s,
         if e.e_s > e.e_b { ">" } else { "<=" },
-        analysis::stick_energy(p, e.x_r1).map_err(CliError::runtime)?,
-        analysis::stick_energy(p, e.x_r2).map_err(CliError::runtime)?
+        (e.e_s - e.e_b).abs(),
+        ek_min
     );
     if let (Some(es), Some(l1), Some(l2)) = (e.e_s_prime, e.x_l1, e.x_l2) {
         let _ = write!(found, " E'_b = {:.6}, E'_s = {es:.6}, E'_k over [x_l1, x_l2] = [{l1:.5}, {l2:.5}].", e.e_b_prime);
@@ -836,29 +853,64 @@ fn fig_unforced_b(
 
 /// The boundary curves L1, L2 (eq. 45, 46) over one period as (x, t)
 /// curves: t = acos(L(x) / f) / w and its mirror T - t, per x-interval
-/// where |L(x)| <= f.
-fn boundary_curves(p: &Params, range: (f64, f64)) -> Vec<(String, Vec<(f64, f64)>)> {
+/// where |L(x)| <= f. The two branches join where L = -f (t = T/2) and
+/// are left apart where L = +f (t = 0 and T: the seam of the cylinder).
+fn boundary_curves(p: &Params, range: (f64, f64)) -> Vec<Vec<(f64, f64)>> {
     let period = std::f64::consts::TAU / p.w;
     let xs = linspace(range.0, range.1, 4000);
     let mut out = Vec::new();
-    for (name, sign) in [("L1", 1.0), ("L2", -1.0)] {
+    for sign in [1.0, -1.0] {
         // L(x) = c v0 + x (1 - 1/r) +- mu_s fn(x): the forcing value q on the boundary.
-        let l = |x: f64| p.c * p.v0 + model::restoring_force(p, x) + sign * p.mu_s * model::normal_force(p, x);
-        let u: Vec<f64> = xs.iter().map(|&x| l(x) / p.f).collect();
+        let u = |x: f64| (p.c * p.v0 + model::restoring_force(p, x) + sign * p.mu_s * model::normal_force(p, x)) / p.f;
+        let us: Vec<f64> = xs.iter().map(|&x| u(x)).collect();
         let mut i = 0;
         while i < xs.len() {
-            if u[i].abs() > 1.0 {
+            if us[i].abs() > 1.0 {
                 i += 1;
                 continue;
             }
             let a = i;
-            while i < xs.len() && u[i].abs() <= 1.0 {
+            while i < xs.len() && us[i].abs() <= 1.0 {
                 i += 1;
             }
-            let run = a..i;
-            let mut c: Vec<(f64, f64)> = run.clone().map(|k| (xs[k], u[k].acos() / p.w)).collect();
-            c.extend(run.rev().map(|k| (xs[k], period - u[k].acos() / p.w)));
-            out.push((name.to_string(), c));
+            // Exact ends where |u| = 1, and whether each end joins the branches.
+            let end = |inside: usize, outside: usize| {
+                let s = us[outside].signum();
+                let x = bisect(&|x| u(x) - s, xs[inside], xs[outside]);
+                (x, s < 0.0)
+            };
+            let lo = (a > 0).then(|| end(a, a - 1));
+            let hi = (i < xs.len()).then(|| end(i - 1, i));
+            let mut run: Vec<f64> = lo.iter().map(|e| e.0).collect();
+            run.extend_from_slice(&xs[a..i]);
+            run.extend(hi.iter().map(|e| e.0));
+            let t = |x: f64| u(x).clamp(-1.0, 1.0).acos() / p.w;
+            let first: Vec<(f64, f64)> = run.iter().map(|&x| (x, t(x))).collect();
+            let second: Vec<(f64, f64)> = run.iter().map(|&x| (x, period - t(x))).collect();
+            let joins = (lo.is_some_and(|e| e.1), hi.is_some_and(|e| e.1));
+            let rev = |v: &[(f64, f64)]| v.iter().rev().copied().collect::<Vec<_>>();
+            match joins {
+                (true, true) => {
+                    let mut c = first.clone();
+                    c.extend(rev(&second));
+                    c.push(first[0]);
+                    out.push(c);
+                }
+                (true, false) => {
+                    let mut c = rev(&first);
+                    c.extend(second);
+                    out.push(c);
+                }
+                (false, true) => {
+                    let mut c = first;
+                    c.extend(rev(&second));
+                    out.push(c);
+                }
+                (false, false) => {
+                    out.push(first);
+                    out.push(second);
+                }
+            }
         }
     }
     out
@@ -967,7 +1019,7 @@ fn fig10_11(fx: &mut Figures) -> Result<(), CliError> {
                 csv.num(f).num(t).text("L2").num(x).end();
             }
         }
-        for (i, (_, c)) in boundary_curves(&p, range11).into_iter().enumerate() {
+        for (i, c) in boundary_curves(&p, range11).into_iter().enumerate() {
             let mut curve = Curve::new(c).with_colour(colour);
             if i == 0 {
                 curve = curve.with_label(format!("f = {f} (L1, L2)"));
@@ -977,9 +1029,17 @@ fn fig10_11(fx: &mut Figures) -> Result<(), CliError> {
         let topo = analysis::sliding_region_topology(&p, 1200, 720, range11).map_err(CliError::runtime)?;
         let _ = writeln!(found, "- f = {f} ({name}): {}", topology_text(&topo));
     }
-    let nothing = vec![false; 4];
-    let region = plot::SlidingRegion { x_range: range11, t_range: (0.0, period), nx: 2, nt: 2, inside: &nothing, overlays: &overlays };
-    let title = "Fig. 11: stick-region boundaries L1, L2 for f = 1 (black), 2 (red), 4 (blue)";
+    // Grey: the stick region of f = 1, for orientation.
+    let (nx, nt) = (1200, 400);
+    let xs = linspace(range11.0, range11.1, nx);
+    let p1 = Params::fig12(1.0);
+    let inside: Vec<bool> = linspace(0.0, period, nt)
+        .into_iter()
+        .flat_map(|t| xs.iter().map(move |&x| (x, t)))
+        .map(|(x, t)| analysis::in_sliding_region(&p1, x, t))
+        .collect();
+    let region = plot::SlidingRegion { x_range: range11, t_range: (0.0, period), nx, nt, inside: &inside, overlays: &overlays };
+    let title = "Fig. 11: boundaries L1, L2 for f = 1 (black, region grey), 2 (red), 4 (blue)";
     let csv_name = fx.csv("fig11", &csv)?;
     let png_name = fx.png("fig11", |path, o| plot::sliding_region(path, o, title, &region))?;
     found.push_str("\nThe region stays one winding ribbon that narrows as f grows and sweeps a wider x range (its boundaries are the curves f cos(w t) = L1,2(x)).");
@@ -1179,10 +1239,10 @@ fn fig13_20(fx: &mut Figures) -> Result<(), CliError> {
                 to.push((q.x, q.y));
                 to.push((f64::NAN, f64::NAN));
             }
-            let curves = [
-                Curve::new(slip).with_colour(Rgb::BLACK).with_label("x(kT), x'(kT)"),
-                Curve::new(stuck).with_colour(Rgb::STICK_GREEN).with_label("stuck at kT"),
-            ];
+            let mut curves = vec![Curve::new(slip).with_colour(Rgb::BLACK).with_label("x(kT), x'(kT)")];
+            if !stuck.is_empty() {
+                curves.push(Curve::new(stuck).with_colour(Rgb::STICK_GREEN).with_label("stuck at kT"));
+            }
             let stem = format!("fig{n}b");
             let title = format!("Fig. {n}b: Poincaré section (chaotic attractor), f = {f}, {} samples", r.samples.len());
             files.push(fx.csv(&stem, &csv)?);

@@ -258,6 +258,9 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(), CliError> {
             "merge: shard {missing}/{count} is missing; allowed: all of 0..{count} exactly once"
         )));
     }
+    if out.extension().is_some_and(|e| e.eq_ignore_ascii_case("npy")) {
+        return merge_npy(out, &seen.iter().flatten().copied().collect::<Vec<_>>());
+    }
     let mut text = String::new();
     for (i, path) in seen.iter().flatten().enumerate() {
         let body = std::fs::read_to_string(path).map_err(|e| CliError::Runtime(format!("{}: {e}", path.display())))?;
@@ -269,4 +272,56 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(), CliError> {
         text.push_str(rows);
     }
     AtomicFile::write_all(out, text.as_bytes()).map_err(CliError::runtime)
+}
+
+/// The float64 rows of a .npy file written by sdsweep, and its column count.
+fn read_npy(path: &Path) -> Result<(usize, Vec<u8>), CliError> {
+    let bad = || CliError::Input(format!("merge: {} is not a float64 .npy matrix", path.display()));
+    let b = std::fs::read(path).map_err(|e| CliError::Runtime(format!("{}: {e}", path.display())))?;
+    if b.len() < 10 || &b[..6] != b"\x93NUMPY" {
+        return Err(bad());
+    }
+    let hlen = usize::from(u16::from_le_bytes([b[8], b[9]]));
+    let header = b.get(10..10 + hlen).and_then(|h| std::str::from_utf8(h).ok()).ok_or_else(bad)?;
+    if !header.contains("'descr': '<f8'") {
+        return Err(bad());
+    }
+    let cols = header
+        .split("'shape': (")
+        .nth(1)
+        .and_then(|s| s.split(')').next())
+        .and_then(|s| s.split(',').nth(1))
+        .and_then(|c| c.trim().parse().ok())
+        .ok_or_else(bad)?;
+    Ok((cols, b[10 + hlen..].to_vec()))
+}
+
+/// Joins .npy shards: the same columns, rows in shard order.
+fn merge_npy(out: &Path, shards: &[&PathBuf]) -> Result<(), CliError> {
+    let mut w: Option<(usize, crate::output::npy::NpyWriter)> = None;
+    for path in shards {
+        let (cols, data) = read_npy(path)?;
+        let (want, writer) = match w.as_mut() {
+            Some((c, wr)) => (*c, wr),
+            None => {
+                let wr = crate::output::npy::NpyWriter::create(out, cols).map_err(CliError::runtime)?;
+                let (c, wr) = w.insert((cols, wr));
+                (*c, wr)
+            }
+        };
+        if cols != want {
+            return Err(CliError::Input(format!(
+                "merge: {} has {cols} columns, the first shard {want}; allowed: shards of one sweep",
+                path.display()
+            )));
+        }
+        let values: Vec<f64> = data.chunks_exact(8).map(|c| f64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]])).collect();
+        for row in values.chunks(cols.max(1)) {
+            writer.row(row).map_err(CliError::runtime)?;
+        }
+    }
+    match w {
+        Some((_, wr)) => wr.commit().map_err(CliError::runtime),
+        None => Err(CliError::Input("merge: no shard files given".into())),
+    }
 }
