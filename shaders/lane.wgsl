@@ -53,7 +53,10 @@ const SR_STICK_FRAC: u32 = 2u;      // partial-step stick time, folded periods
 const SR_ABOVE_FRAC: u32 = 3u;
 const SR_STICK_PERIOD: u32 = 4u;    // partial-step stick time, current period
 const SR_ABOVE_PERIOD: u32 = 5u;
-const STATE_REALS: u32 = 6u;
+const SR_STUCK_AT: u32 = 6u;        // x where the current stick began
+const SR_LAST_STUCK: u32 = 7u;      // last completed stick segment: from
+const SR_LAST_BROKE: u32 = 8u;      //   ... to (x at break-away)
+const STATE_REALS: u32 = 9u;
 
 const SU_MODE: u32 = 0u;
 const SU_STATUS: u32 = 1u;
@@ -64,7 +67,9 @@ const SU_ABOVE_STEPS: u32 = 5u;     // whole steps in slip+, sampled window
 const SU_SAMPLED_STEPS: u32 = 6u;
 const SU_EPISODES: u32 = 7u;
 const SU_SAMPLES: u32 = 8u;         // samples written
-const STATE_WORDS: u32 = 9u;
+const SU_STUCK: u32 = 9u;           // 1: SR_STUCK_AT holds a stick start
+const SU_HAS_LAST: u32 = 10u;       // 1: SR_LAST_* hold a segment
+const STATE_WORDS: u32 = 11u;
 
 // mirror of gpu::runner::Uniforms (all u32; 64 bytes)
 struct Uniforms {
@@ -81,7 +86,7 @@ struct Uniforms {
     axis_values0: u32,
     axis_values1: u32,
     has_user_period: u32,
-    pad0: u32,
+    starts: u32,
     pad1: u32,
     pad2: u32,
 }
@@ -120,6 +125,12 @@ struct Lane {
     status: u32,
     period: u32,
     step: u32,
+    // mirror of integrate's stuck_at / last_stick bookkeeping
+    stuck_at: Real,
+    stuck: bool,
+    last_stuck: Real,
+    last_broke: Real,
+    has_last: bool,
 }
 
 // mirror of integrate::StepTimes: whole-step flags plus partial times, so
@@ -159,6 +170,9 @@ fn lane_setup(lane: u32, p: ptr<function, Params>, start: ptr<function, vec2<Rea
     if u.axis1 != AXIS_NONE {
         let v = desc[u.axis_values1 + i1];
         if u.axis1 == 8u { (*start).x = v; } else if u.axis1 == 9u { (*start).y = v; } else { param_of(p, u.axis1, v); }
+    }
+    if u.starts != AXIS_NONE {
+        *start = vec2<Real>(desc[u.starts + 2u * lane], desc[u.starts + 2u * lane + 1u]);
     }
 }
 
@@ -488,6 +502,19 @@ fn lane_step(s: ptr<function, Lane>, p: Params, dt: Real) -> StepTimes {
             break;
         }
         add_time(&times, (*s).mode, ev.theta, false);
+        if (*s).mode == MODE_STICK {
+            // Transition::BrokeAway
+            if (*s).stuck {
+                (*s).last_stuck = (*s).stuck_at;
+                (*s).last_broke = (*s).x;
+                (*s).has_last = true;
+                (*s).stuck = false;
+            }
+        } else if ev.new_mode == MODE_STICK {
+            // Transition::Stuck
+            (*s).stuck_at = (*s).x;
+            (*s).stuck = true;
+        }
         (*s).mode = ev.new_mode;
         if (*s).mode == MODE_STICK {
             times.stick_entries += 1u;
@@ -552,6 +579,9 @@ fn init_lanes(@builtin(global_invocation_id) gid: vec3<u32>) {
     state_real[r + SR_ABOVE_FRAC] = 0.0;
     state_real[r + SR_STICK_PERIOD] = 0.0;
     state_real[r + SR_ABOVE_PERIOD] = 0.0;
+    state_real[r + SR_STUCK_AT] = 0.0;
+    state_real[r + SR_LAST_STUCK] = 0.0;
+    state_real[r + SR_LAST_BROKE] = 0.0;
     let w = local * STATE_WORDS;
     state_word[w + SU_MODE] = mode;
     state_word[w + SU_STATUS] = STATUS_OK;
@@ -571,7 +601,9 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     let r = local * STATE_REALS;
     let w = local * STATE_WORDS;
     var s = Lane(state_real[r + SR_X], state_real[r + SR_Y], state_word[w + SU_MODE],
-        state_word[w + SU_STATUS], state_word[w + SU_PERIOD], state_word[w + SU_STEP]);
+        state_word[w + SU_STATUS], state_word[w + SU_PERIOD], state_word[w + SU_STEP],
+        state_real[r + SR_STUCK_AT], state_word[w + SU_STUCK] != 0u,
+        state_real[r + SR_LAST_STUCK], state_real[r + SR_LAST_BROKE], state_word[w + SU_HAS_LAST] != 0u);
     let end_period = u.transient + u.samples;
     if s.status != STATUS_OK || s.period >= end_period {
         return;
@@ -633,6 +665,11 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     state_real[r + SR_ABOVE_FRAC] = above_frac;
     state_real[r + SR_STICK_PERIOD] = stick_period;
     state_real[r + SR_ABOVE_PERIOD] = above_period;
+    state_real[r + SR_STUCK_AT] = s.stuck_at;
+    state_real[r + SR_LAST_STUCK] = s.last_stuck;
+    state_real[r + SR_LAST_BROKE] = s.last_broke;
+    state_word[w + SU_STUCK] = select(0u, 1u, s.stuck);
+    state_word[w + SU_HAS_LAST] = select(0u, 1u, s.has_last);
     state_word[w + SU_MODE] = s.mode;
     state_word[w + SU_STATUS] = s.status;
     state_word[w + SU_PERIOD] = s.period;

@@ -17,12 +17,13 @@ pub const ENTRY_INIT: &str = "init_lanes";
 pub const ENTRY_ADVANCE: &str = "advance";
 
 /// Reals of lane state per lane (mirror of `STATE_REALS` in the kernel):
-/// x, y, folded stick and above partial times, this period's partial times.
-pub const STATE_REALS: usize = 6;
+/// x, y, folded stick and above partial times, this period's partial times,
+/// the stick start and the last completed stick segment.
+pub const STATE_REALS: usize = 9;
 /// u32 words of lane state per lane (mirror of `STATE_WORDS`): mode,
 /// status, period, step, whole stick steps, whole above steps, sampled
-/// steps, stick episodes, samples written.
-pub const STATE_WORDS: usize = 9;
+/// steps, stick episodes, samples written, stuck flag, segment flag.
+pub const STATE_WORDS: usize = 11;
 /// Descriptor layout: base params at [0, 8), start at 8, 9, the user period
 /// at 10, then the axis values (mirror of `DESC_*`).
 pub const DESC_AXIS_VALUES: usize = 11;
@@ -60,8 +61,11 @@ pub struct Uniforms {
     pub axis_values1: u32,
     /// 1 when the schedule gives a user period.
     pub has_user_period: u32,
+    /// Index of the per-lane starts (x0, y0 pairs) in the descriptor, or
+    /// [`AXIS_NONE`] when every lane starts from the spec's start and axes.
+    pub starts: u32,
     /// Padding.
-    pub pad: [u32; 3],
+    pub pad: [u32; 2],
 }
 
 /// Size of [`Uniforms`] as WGSL lays it out (checked by a naga test).

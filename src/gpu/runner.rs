@@ -129,6 +129,21 @@ impl GpuEngine {
                 spec.lanes()
             )));
         }
+        if spec.lyapunov {
+            return Err(EngineError::Gpu(
+                "Lyapunov exponents are not implemented on the GPU engine; use --backend cpu"
+                    .into(),
+            ));
+        }
+        if let Some(starts) = &spec.starts
+            && starts.len() != spec.lanes()
+        {
+            return Err(EngineError::Gpu(format!(
+                "{} per-lane starts for {} lanes",
+                starts.len(),
+                spec.lanes()
+            )));
+        }
         if range.is_empty() {
             return Ok(Vec::new());
         }
@@ -345,7 +360,7 @@ impl GpuEngine {
                     },
                     trajectory: None,
                     lyapunov: None,
-                    last_stick: None,
+                    last_stick: (w[10] != 0).then_some((r[7], r[8])),
                 })
             })
             .collect()
@@ -413,6 +428,7 @@ impl SharedBuffers {
             axis0: AXIS_NONE,
             axis1: AXIS_NONE,
             has_user_period: u32::from(sched.user_period.is_some()),
+            starts: AXIS_NONE,
             ..Uniforms::default()
         };
         for (i, a) in spec.axes.iter().enumerate() {
@@ -432,6 +448,12 @@ impl SharedBuffers {
                 u.axis1 = a.axis.code();
                 u.axis_values1 = offset;
             }
+        }
+        // Per-lane starts (continuation stages) are state, not parameters:
+        // one (x0, y0) pair per lane of the whole sweep.
+        if let Some(starts) = &spec.starts {
+            u.starts = desc.len() as u32;
+            desc.extend(starts.iter().flat_map(|&(x, y)| [x, y]));
         }
         // The unit forcing angle at half step i is w i dt / 2 = pi i / N for
         // every lane (w dt = 2 pi / N): one table serves all lanes, computed
