@@ -139,45 +139,24 @@ fn orbit_writes_t_x_y_mode_with_exact_stick() {
 
 #[test]
 fn bifurcation_writes_both_csvs_on_the_cpu_path() {
+    // The command, with the GPU ruled out as on a machine without one.
     let d = scratch("bif");
     let (s, u) = (d.join("samples.csv"), d.join("summary.csv"));
     let out = sdsweep(&[
-        "bifurcation",
-        "--vary",
-        "f",
-        "--from",
-        "0",
-        "--to",
-        "1.4",
-        "--lanes",
-        "1400",
-        "--transient",
-        "100",
-        "--samples",
-        "40",
-        "--steps-per-period",
-        "200",
-        "--backend",
-        "cpu",
-        "--out",
-        s.to_str().unwrap(),
-        "--summary",
-        u.to_str().unwrap(),
+        "bifurcation", "--vary", "f", "--from", "0", "--to", "1.4", "--lanes", "1400", "--backend", "cpu", "--out",
+        s.to_str().unwrap(), "--summary", u.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let samples = std::fs::read_to_string(&s).unwrap();
     assert!(samples.starts_with("f,lane,k,x,y,mode\n"));
-    assert_eq!(samples.lines().count(), 1 + 1400 * 40);
+    assert_eq!(samples.lines().count(), 1 + 1400 * 100);
     let summary = std::fs::read_to_string(&u).unwrap();
-    assert!(
-        summary.starts_with("f,lane,period,stick_fraction,above_fraction,stick_episodes,status\n")
-    );
+    assert!(summary.starts_with("f,lane,period,stick_fraction,above_fraction,stick_episodes,status\n"));
     assert_eq!(summary.lines().count(), 1401);
     assert!(summary.lines().skip(1).all(|l| l.ends_with(",ok")));
+    // The summary shows the paper's regimes: period 1 at f = 0.06 (lane 60).
+    let lane60: Vec<&str> = summary.lines().nth(61).unwrap().split(',').collect();
+    assert_eq!((lane60[1], lane60[2]), ("60", "1"), "{lane60:?}");
 }
 
 #[test]
@@ -290,4 +269,54 @@ fn bad_input_gets_one_line_exit_2_and_no_file() {
         "does not exist",
         &d,
     );
+}
+
+#[test]
+fn manifests_parse_and_round_trip_into_the_same_run() {
+    use clap::Parser;
+    use sdsweep::output::manifest::Manifest;
+    let d = scratch("manifest");
+    let (a, b) = (d.join("a.csv"), d.join("b.csv"));
+    let out = sdsweep(&[
+        "bifurcation", "--vary", "f", "--values", "0.06,0.35,1.3", "--transient", "30", "--samples", "8",
+        "--backend", "cpu", "--out", a.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let m = Manifest::read(&Manifest::path_for(&a)).unwrap();
+    assert_eq!(m.command, "bifurcation");
+    assert_eq!(m.backend, "cpu");
+    assert_eq!(m.steps_per_period, 500);
+    assert!(m.lane_steps_per_s > 0.0 && m.wall_time_s > 0.0);
+    assert_eq!(m.tool, format!("sdsweep {}", env!("CARGO_PKG_VERSION")));
+    // JSON round trip.
+    let text = serde_json::to_string(&m).unwrap();
+    assert_eq!(serde_json::from_str::<Manifest>(&text).unwrap(), m);
+    // Its command line parses back to the same sweep...
+    let cli = sdsweep::cli::Cli::try_parse_from(std::iter::once("sdsweep".to_string()).chain(m.args.clone())).unwrap();
+    let sdsweep::cli::Command::Bifurcation(args) = cli.command else { panic!("not a bifurcation") };
+    let (param, values) = args.sweep_values().unwrap();
+    let sweep = m.sweep.clone().unwrap();
+    assert_eq!(sweep.axes[0].values, values);
+    assert_eq!(sweep.axes[0].axis, sdsweep::sweep::Axis::Param(param));
+    assert_eq!(sweep.base, args.params.params());
+    // ... and rerunning it (to another file) reproduces the output byte for byte.
+    let mut rerun: Vec<String> = m.args.clone();
+    let i = rerun.iter().position(|s| s == "--out").unwrap();
+    rerun[i + 1] = b.to_str().unwrap().to_string();
+    let rerun: Vec<&str> = rerun.iter().map(String::as_str).collect();
+    assert!(sdsweep(&rerun).status.success());
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+}
+
+#[test]
+fn auto_backend_says_on_stderr_where_lanes_run() {
+    let d = scratch("auto");
+    let path = d.join("s.csv");
+    let out = sdsweep(&[
+        "bifurcation", "--vary", "f", "--values", "0.06", "--transient", "5", "--samples", "4", "--out",
+        path.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("running on"), "{err}");
 }
