@@ -243,6 +243,16 @@ pub(super) struct Selected {
     pub backend: &'static str,
 }
 
+impl Selected {
+    /// The period tolerance that suits the lanes' precision.
+    pub fn tolerance(&self, p_max: u32) -> PeriodTolerance {
+        PeriodTolerance {
+            p_max,
+            ..PeriodTolerance::for_precision(self.precision == Precision::F32)
+        }
+    }
+}
+
 /// The engine `--backend` asks for, and the precision its lanes run in.
 pub(super) fn select_engine(e: &EngineArgs) -> Result<Selected, CliError> {
     let want_gpu = e.backend != BackendChoice::Cpu;
@@ -340,10 +350,7 @@ fn basin(a: &BasinArgs) -> Result<(), CliError> {
     let started = std::time::Instant::now();
     let sel = select_engine(&a.engine)?;
     let (engine, precision) = (&sel.engine, sel.precision);
-    let tol = PeriodTolerance {
-        p_max: a.p_max,
-        ..PeriodTolerance::for_precision(precision == Precision::F32)
-    };
+    let tol = sel.tolerance(a.p_max);
     let progress = crate::progress::Progress::new(spec.lanes() as u64, spec.schedule.total_steps(), a.engine.quiet);
     let (labelling, summaries) = basins_fractions(
         engine.as_ref(),
@@ -484,12 +491,7 @@ fn sliding_region(a: &SlidingRegionArgs) -> Result<(), CliError> {
     if p.w == 0.0 {
         return Err(CliError::Input("--w = 0: the stick region is drawn over one forcing period; allowed: w > 0".into()));
     }
-    let (x_lo, x_hi) = a
-        .x_range
-        .split_once(':')
-        .and_then(|(l, h)| Some((l.trim().parse::<f64>().ok()?, h.trim().parse::<f64>().ok()?)))
-        .filter(|(l, h)| l.is_finite() && h.is_finite() && l < h)
-        .ok_or_else(|| CliError::Input(format!("--x-range {}: allowed: A:B with finite A < B", a.x_range)))?;
+    let (x_lo, x_hi) = (a.x_range.lo, a.x_range.hi);
     if a.nx < 3 || a.nt < 3 {
         return Err(CliError::Input(format!("--nx {} --nt {}: allowed: each >= 3", a.nx, a.nt)));
     }

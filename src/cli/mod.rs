@@ -291,7 +291,7 @@ pub struct BifurcationArgs {
     pub density_out: Option<PathBuf>,
     /// x range of the density grid, A:B.
     #[arg(long = "x-range", default_value = "-5:5", allow_hyphen_values = true)]
-    pub x_range: String,
+    pub x_range: Span,
     /// Largest period searched.
     #[arg(long = "p-max", default_value_t = crate::classify::DEFAULT_P_MAX)]
     pub p_max: u32,
@@ -373,6 +373,27 @@ pub fn linspace(flag: &str, a: f64, b: f64, n: usize) -> Result<Vec<f64>, CliErr
     Ok((0..n)
         .map(|i| if i == n - 1 { b } else { a + (b - a) * i as f64 / (n - 1) as f64 })
         .collect())
+}
+
+/// `A:B`: an interval with finite ends, A < B.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Span {
+    /// Lower end.
+    pub lo: f64,
+    /// Upper end.
+    pub hi: f64,
+}
+
+impl std::str::FromStr for Span {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        s.split_once(':')
+            .and_then(|(l, h)| Some((l.trim().parse::<f64>().ok()?, h.trim().parse::<f64>().ok()?)))
+            .filter(|(l, h)| l.is_finite() && h.is_finite() && l < h)
+            .map(|(lo, hi)| Span { lo, hi })
+            .ok_or_else(|| format!("{s}: expected A:B with finite A < B, e.g. -3:3"))
+    }
 }
 
 /// `A:B:N`: N points from A to B inclusive.
@@ -601,7 +622,7 @@ pub struct SlidingRegionArgs {
     pub nt: usize,
     /// x range of the grid, A:B.
     #[arg(long = "x-range", default_value = "-3:3", allow_hyphen_values = true)]
-    pub x_range: String,
+    pub x_range: Span,
     /// Also locate every f in [0, F] where the region's shape changes.
     #[arg(long = "transitions-to", allow_negative_numbers = true)]
     pub transitions_to: Option<f64>,

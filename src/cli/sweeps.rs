@@ -15,7 +15,7 @@ use crate::output::npy::{NpyWriter, write_matrix};
 use crate::output::{AtomicFile, check_output_path, push_f64};
 use crate::plot;
 use crate::sweep::maps::{Continuation, Direction};
-use crate::sweep::{Axis, AxisValues, Precision, SweepSpec};
+use crate::sweep::{Axis, AxisValues, SweepSpec};
 use std::path::{Path, PathBuf};
 
 /// Where rows go: CSV text as rendered, or the same rows as .npy float64.
@@ -431,12 +431,7 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
                     size.width, size.height
                 )));
             }
-            let x_range = a
-                .x_range
-                .split_once(':')
-                .and_then(|(l, h)| Some((l.trim().parse::<f64>().ok()?, h.trim().parse::<f64>().ok()?)))
-                .filter(|(l, h)| l.is_finite() && h.is_finite() && l < h)
-                .ok_or_else(|| CliError::Input(format!("--x-range {}: allowed: A:B with finite A < B", a.x_range)))?;
+            let x_range = (a.x_range.lo, a.x_range.hi);
             let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
             let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             let (nx, ny) = (size.width as usize, size.height as usize);
@@ -459,10 +454,7 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
     let plot_opts = a.png.options()?;
     let started = std::time::Instant::now();
     let sel = select_engine(&a.engine)?;
-    let tol = PeriodTolerance {
-        p_max: a.p_max,
-        ..PeriodTolerance::for_precision(sel.precision == Precision::F32)
-    };
+    let tol = sel.tolerance(a.p_max);
     let mut w = SweepWriter::new(
         a.out.as_ref(),
         a.summary.as_ref(),
@@ -617,10 +609,7 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
     let plot_opts = a.png.options()?;
     let started = std::time::Instant::now();
     let sel = select_engine(&a.engine)?;
-    let tol = PeriodTolerance {
-        p_max: a.p_max,
-        ..PeriodTolerance::for_precision(sel.precision == Precision::F32)
-    };
+    let tol = sel.tolerance(a.p_max);
     let mut w = SweepWriter::new(None, Some(&a.out), &[p1.name(), p2.name()], tol, a.samples, false, a.lyapunov)?;
     let lanes = a.scale.lanes(spec.lanes());
     let computed = lanes.len();
