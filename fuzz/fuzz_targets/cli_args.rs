@@ -1,0 +1,37 @@
+//! Fuzzes the command line: arbitrary argument lists must parse or fail
+//! with a clap error, and the analytic subcommands (which write no files)
+//! must return a result or a clean error, never panic.
+#![no_main]
+
+use clap::Parser;
+use libfuzzer_sys::fuzz_target;
+use sdsweep::cli::{Cli, Command};
+
+fuzz_target!(|data: &[u8]| {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    let args = std::iter::once("sdsweep").chain(text.split('\0'));
+    let Ok(cli) = Cli::try_parse_from(args) else {
+        return;
+    };
+    match &cli.command {
+        Command::Equilibria(_) | Command::Fold(_) | Command::Energies(_) => {
+            let _ = sdsweep::cli::run(cli);
+        }
+        Command::Bifurcation(b) => {
+            // The validation stage only: values, then the sweep descriptor.
+            if let Ok((param, values)) = b.sweep_values() {
+                let spec = sdsweep::sweep::SweepSpec::one_param(
+                    b.params.params(),
+                    (b.start.x0, b.start.y0),
+                    param,
+                    values,
+                    sdsweep::integrate::Schedule::new(b.steps.steps_per_period, b.transient, b.samples),
+                );
+                let _ = spec.validate();
+            }
+        }
+        _ => {}
+    }
+});
