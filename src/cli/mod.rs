@@ -370,9 +370,7 @@ pub fn linspace(flag: &str, a: f64, b: f64, n: usize) -> Result<Vec<f64>, CliErr
             "{flag}: empty range {a}..{b} with N = {n}; allowed: A != B when N > 1"
         )));
     }
-    Ok((0..n)
-        .map(|i| if i == n - 1 { b } else { a + (b - a) * i as f64 / (n - 1) as f64 })
-        .collect())
+    Ok(crate::sweep::linspace(a, b, n))
 }
 
 /// `A:B`: an interval with finite ends, A < B.

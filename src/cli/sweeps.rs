@@ -396,10 +396,11 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
         a.params.params(),
         (a.start.x0, a.start.y0),
         param,
-        values.clone(),
+        values,
         schedule(&a.steps, a.transient, a.samples),
     );
     spec.lyapunov = a.lyapunov;
+    let values = &spec.axes[0].values;
     spec.validate().map_err(CliError::input)?;
     for (flag, path) in [("--out", &a.out), ("--summary", &a.summary)] {
         if let Some(p) = path {

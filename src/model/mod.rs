@@ -46,6 +46,7 @@ pub const PARAM_NAMES: [&str; 8] = ["alpha", "g1", "mu_s", "mu_k", "v0", "c", "f
 
 /// A parameter of eq. 34, for sweeps that vary one of them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 #[repr(u32)]
 pub enum Param {
     Alpha = 0,

@@ -42,13 +42,72 @@ impl Axis {
     }
 }
 
-/// One axis and its values.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// One axis and its values. Serialised compactly: an evenly spaced axis as
+/// `linspace: [A, B, N]` (exactly what [`linspace`] rebuilds), any other as
+/// its list, so a million-lane sweep's manifest stays small.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(try_from = "AxisRepr")]
 pub struct AxisValues {
     /// What varies.
     pub axis: Axis,
     /// The values, in lane order.
     pub values: Vec<f64>,
+}
+
+/// `n` evenly spaced values from `a` to `b` inclusive (the CLI's A:B:N):
+/// value i is a + (b - a) i / (n - 1), the last exactly b.
+pub fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
+    (0..n).map(|i| linspace_value(a, b, n, i)).collect()
+}
+
+fn linspace_value(a: f64, b: f64, n: usize, i: usize) -> f64 {
+    if n == 1 || i == 0 {
+        a
+    } else if i == n - 1 {
+        b
+    } else {
+        a + (b - a) * i as f64 / (n - 1) as f64
+    }
+}
+
+/// The serialised form of [`AxisValues`] (read side).
+#[derive(Serialize, Deserialize)]
+struct AxisRepr {
+    axis: Axis,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    linspace: Option<(f64, f64, usize)>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    values: Option<Vec<f64>>,
+}
+
+impl Serialize for AxisValues {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let v = &self.values;
+        let n = v.len();
+        let even = n > 2 && v.iter().enumerate().all(|(i, &x)| x == linspace_value(v[0], v[n - 1], n, i));
+        let mut st = s.serialize_struct("AxisValues", 2)?;
+        st.serialize_field("axis", &self.axis)?;
+        if even {
+            st.serialize_field("linspace", &(v[0], v[n - 1], n))?;
+        } else {
+            st.serialize_field("values", v)?;
+        }
+        st.end()
+    }
+}
+
+impl TryFrom<AxisRepr> for AxisValues {
+    type Error = String;
+
+    fn try_from(r: AxisRepr) -> Result<Self, String> {
+        let values = match (r.linspace, r.values) {
+            (Some((a, b, n)), None) => linspace(a, b, n),
+            (None, Some(v)) => v,
+            _ => return Err("an axis needs exactly one of `linspace` and `values`".into()),
+        };
+        Ok(AxisValues { axis: r.axis, values })
+    }
 }
 
 /// A sweep: base parameters and start, up to two axes whose cartesian
