@@ -3,6 +3,7 @@
 //! path here, both producing the same [`LaneResult`]s.
 
 pub mod maps;
+pub mod multi;
 
 use crate::integrate::{LaneOptions, LaneResult, LaneState, Schedule, ScheduleError, run_lanes};
 use crate::model::{Param, ParamError, Params};
