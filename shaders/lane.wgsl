@@ -8,6 +8,10 @@
 //   const REAL_MIN_POSITIVE: Real;
 //   const WORKGROUP_SIZE: u32;
 //   const EVENTS: bool;          false: the smooth benchmark kernel
+//   const LYAPUNOV: bool;        carry a tangent vector (largest Lyapunov
+//                                exponent); samples get a third real, the
+//                                tangent's growth over the period
+//   const REAL_MAX: Real;        largest finite Real
 //
 // No transcendental function is called anywhere (SPEC 6: lavapipe's f64
 // cos/sin/exp are wrong): the forcing comes from a host table of
@@ -31,13 +35,10 @@ const MAX_EVENTS_PER_STEP: u32 = 8u;
 const MAX_ITERATIONS: u32 = 80u;
 const TAU: Real = 6.283185307179586476925286766559;
 
-// A step takes at most WORST_STEP_LOOP_ITERATIONS loop iterations (all
-// loops together: up to MAX_EVENTS_PER_STEP + 2 sub-steps, each up to 60
-// halvings and two root searches of MAX_ITERATIONS), typically a handful. llvmpipe/lavapipe silently
-// cut loops after 65535 back-edges per invocation (counted per SIMD vector,
-// so the slowest lane of 8 sets the count): the host bounds the steps per
-// dispatch there (gpu::runner::SOFTWARE_STEPS_PER_DISPATCH).
-const WORST_STEP_LOOP_ITERATIONS: u32 = 2210u;
+// Iterations of the kernel's loop one aligned step may take: a sub-step
+// per event plus one (MAX_EVENTS_PER_STEP + 1), and per event one margin,
+// up to 60 halvings and MAX_ITERATIONS root evaluations.
+const WORST_STEP_ITERATIONS: u32 = 1137u;
 
 // Layout of the descriptor buffer `desc` (mirror of gpu::runner::DESC_*).
 const DESC_START_X: u32 = 8u;
@@ -56,7 +57,12 @@ const SR_ABOVE_PERIOD: u32 = 5u;
 const SR_STUCK_AT: u32 = 6u;        // x where the current stick began
 const SR_LAST_STUCK: u32 = 7u;      // last completed stick segment: from
 const SR_LAST_BROKE: u32 = 8u;      //   ... to (x at break-away)
-const STATE_REALS: u32 = 9u;
+const SR_DX: u32 = 9u;              // tangent vector (LYAPUNOV)
+const SR_DY: u32 = 10u;
+const STATE_REALS: u32 = 11u;
+
+// mirror of integrate::TANGENT_START
+const TANGENT_START: Real = 0.70710678118654752440084436210485;
 
 const SU_MODE: u32 = 0u;
 const SU_STATUS: u32 = 1u;
@@ -87,8 +93,8 @@ struct Uniforms {
     axis_values1: u32,
     has_user_period: u32,
     starts: u32,
-    pad1: u32,
-    pad2: u32,
+    sample_reals: u32,
+    iterations_per_dispatch: u32,
 }
 
 @group(0) @binding(0) var<uniform> u: Uniforms;
@@ -98,7 +104,7 @@ struct Uniforms {
 @group(0) @binding(2) var<storage, read> table: array<Real>;
 @group(0) @binding(3) var<storage, read_write> state_real: array<Real>;
 @group(0) @binding(4) var<storage, read_write> state_word: array<u32>;
-// (x, y) per sample, lane-major
+// (x, y) per sample, lane-major; (x, y, tangent growth) with LYAPUNOV
 @group(0) @binding(5) var<storage, read_write> sample_real: array<Real>;
 @group(0) @binding(6) var<storage, read_write> sample_mode: array<u32>;
 // [0]: the most aligned steps any unfinished lane still has to take after
@@ -131,6 +137,9 @@ struct Lane {
     last_stuck: Real,
     last_broke: Real,
     has_last: bool,
+    // tangent vector (dx, dy), LYAPUNOV only
+    dx: Real,
+    dy: Real,
 }
 
 // mirror of integrate::StepTimes: whole-step flags plus partial times, so
@@ -284,167 +293,104 @@ fn rk4_slip(p: Params, sign: Real, x: Real, y: Real, h: Real, q: vec3<Real>) -> 
     );
 }
 
-// The event function of one sub-step (WGSL has no closures): kind 0 is the
-// break-away margin while stuck, kind 1 the signed relative velocity of a
-// slip sub-step of length theta.
-const EVENT_BREAK_AWAY: u32 = 0u;
-const EVENT_SWITCHING: u32 = 1u;
-
-struct Event {
-    kind: u32,
-    j: u32,
-    t: Real,
-    h: Real,
-    x0: Real,
-    y0: Real,
-    sign: Real,
-    q0: Real,
-    q_end: Real,
-    x_end: Real,
-    y_end: Real,
+// mirror of model::restoring_slope
+fn restoring_slope(p: Params, x: Real) -> Real {
+    let r2 = x * x + p.alpha * p.alpha;
+    return 1.0 - p.alpha * p.alpha / (r2 * sqrt(r2));
 }
 
-// The slip sub-step of length theta from the sub-step start (the `substep`
-// closure of integrate::Stepper::slip_substep).
-fn slip_to(p: Params, e: Event, theta: Real) -> vec2<Real> {
-    if theta == e.h {
-        return vec2<Real>(e.x_end, e.y_end);
+// mirror of model::normal_force_slope
+fn normal_force_slope(p: Params, x: Real) -> Real {
+    let r2 = x * x + p.alpha * p.alpha;
+    return -p.alpha * x / (r2 * sqrt(r2));
+}
+
+// mirror of model::slip_acceleration_slope
+fn slip_acceleration_slope(p: Params, x: Real, sign: Real) -> Real {
+    return -restoring_slope(p, x) - sign * p.mu_k * normal_force_slope(p, x);
+}
+
+// mirror of integrate::rk4_tangent: the variational RK4 over rk4_slip's
+// stage states.
+fn rk4_tangent(p: Params, sign: Real, x: Real, y: Real, d: vec2<Real>, h: Real, q: vec3<Real>) -> vec2<Real> {
+    let a1 = slip_acceleration(p, x, y, q.x, sign);
+    let x2 = x + 0.5 * h * y;
+    let y2 = y + 0.5 * h * a1;
+    let a2 = slip_acceleration(p, x2, y2, q.y, sign);
+    let x3 = x + 0.5 * h * y2;
+    let y3 = y + 0.5 * h * a2;
+    let x4 = x + h * y3;
+    let k1x = d.y;
+    let k1y = slip_acceleration_slope(p, x, sign) * d.x - p.c * d.y;
+    let k2x = d.y + 0.5 * h * k1y;
+    let k2y = slip_acceleration_slope(p, x2, sign) * (d.x + 0.5 * h * k1x) - p.c * (d.y + 0.5 * h * k1y);
+    let k3x = d.y + 0.5 * h * k2y;
+    let k3y = slip_acceleration_slope(p, x3, sign) * (d.x + 0.5 * h * k2x) - p.c * (d.y + 0.5 * h * k2y);
+    let k4x = d.y + h * k3y;
+    let k4y = slip_acceleration_slope(p, x4, sign) * (d.x + h * k3x) - p.c * (d.y + h * k3y);
+    return vec2<Real>(
+        d.x + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x),
+        d.y + h / 6.0 * (k1y + 2.0 * k2y + 2.0 * k3y + k4y),
+    );
+}
+
+// d/dt f cos(w t) = -f w sin(w t) at offset `theta` inside step j (mirror
+// of integrate::Forcing::rate):
+// sin(w (t_j + theta)) = S_j cos(w theta) + C_j sin(w theta).
+fn forcing_rate(p: Params, j: u32, theta: Real) -> Real {
+    if p.w == 0.0 {
+        return 0.0;
     }
-    let qm = forcing_at(p, e.j, e.t + 0.5 * theta);
-    let qe = forcing_at(p, e.j, e.t + theta);
-    return rk4_slip(p, e.sign, e.x0, e.y0, theta, vec3<Real>(e.q0, qm, qe));
+    let a = p.w * theta;
+    return -p.f * p.w * (table[4u * j + 1u] * taylor_cos(a) + table[4u * j] * taylor_sin(a));
 }
 
-fn event_value(p: Params, e: Event, theta: Real) -> Real {
-    if e.kind == EVENT_BREAK_AWAY {
-        var q = e.q_end;
-        if theta != e.h {
-            q = forcing_at(p, e.j, e.t + theta);
+// mirror of integrate::Stepper::saltation: the tangent across a switch
+// from mode `from_mode` to `to_mode` at x (on the switching surface), offset `theta`
+// inside step j.
+fn saltation(p: Params, d: vec2<Real>, x: Real, j: u32, theta: Real, from_mode: u32, to_mode: u32) -> vec2<Real> {
+    let q = forcing_at(p, j, theta);
+    var out = d;
+    if from_mode == MODE_STICK {
+        // Transition::BrokeAway
+        let sign = slip_sign(to_mode);
+        let g_x = sign * (-restoring_slope(p, x)) - p.mu_s * normal_force_slope(p, x);
+        let g_t = sign * forcing_rate(p, j, theta);
+        let dg_dt = g_x * p.v0 + g_t;
+        if dg_dt != 0.0 {
+            out.y += slip_acceleration(p, x, p.v0, q, sign) * g_x / dg_dt * d.x;
         }
-        return break_away_margin(p, e.x0 + p.v0 * theta, q);
+    } else if to_mode == MODE_STICK {
+        // Transition::Stuck
+        out.y = 0.0;
+    } else if to_mode != from_mode {
+        // Transition::Crossed
+        out.y *= slip_acceleration(p, x, p.v0, q, slip_sign(to_mode)) / slip_acceleration(p, x, p.v0, q, slip_sign(from_mode));
     }
-    return e.sign * (slip_to(p, e, theta).y - p.v0);
+    return out;
 }
 
 fn reached(v: Real, goal: Real) -> bool {
     return (v <= 0.0) == (goal <= 0.0);
 }
 
-// mirror of integrate::events::find_root (Illinois regula falsi); the
-// termination tolerance scales with Real's epsilon.
-fn find_root(p: Params, e: Event, lo_in: Real, hi_in: Real, f_lo_in: Real, f_hi_in: Real) -> Real {
-    var lo = lo_in;
-    var hi = hi_in;
-    var f_lo = f_lo_in;
-    var f_hi = f_hi_in;
-    let goal = f_hi;
-    let tol = 2.0 * REAL_EPS * max(abs(hi), REAL_MIN_POSITIVE);
-    var side = 0;
-    for (var it = 0u; it < MAX_ITERATIONS; it++) {
-        if hi - lo <= tol {
-            break;
-        }
-        var m = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
-        if !(m > lo && m < hi) {
-            m = 0.5 * (lo + hi);
-        }
-        let fm = event_value(p, e, m);
-        if fm == 0.0 {
-            // m is the event to within the event function's resolution. (The
-            // CPU reference breaks here with lo = m and returns the far end
-            // hi; in f32 an exact zero near the root is common, and that
-            // would put the event up to a whole step late.)
-            hi = m;
-            break;
-        }
-        if reached(fm, goal) {
-            hi = m;
-            f_hi = fm;
-            if side == -1 {
-                f_lo *= 0.5;
-            }
-            side = -1;
-        } else {
-            lo = m;
-            f_lo = fm;
-            if side == 1 {
-                f_hi *= 0.5;
-            }
-            side = 1;
-        }
-    }
-    return hi;
-}
-
-// What a sub-step found: no event, or an event at theta into the new mode.
-struct SubstepEvent {
-    found: bool,
-    theta: Real,
-    new_mode: u32,
-}
-
-// mirror of integrate::Stepper::stick_substep: x moves with the belt, y is
-// never written (it stays v0 to the bit).
-fn stick_substep(s: ptr<function, Lane>, p: Params, j: u32, t: Real, h: Real, q_end: Real, detect: bool) -> SubstepEvent {
-    let x_start = (*s).x;
-    let x_end = x_start + p.v0 * h;
-    if !detect || break_away_margin(p, x_end, q_end) <= 0.0 {
-        (*s).x = x_end;
-        return SubstepEvent(false, 0.0, MODE_STICK);
-    }
-    let e = Event(EVENT_BREAK_AWAY, j, t, h, x_start, p.v0, 0.0, 0.0, q_end, 0.0, 0.0);
-    let theta = find_root(p, e, 0.0, h, min(event_value(p, e, 0.0), 0.0), event_value(p, e, h));
-    (*s).x = x_start + p.v0 * theta;
-    let q = forcing_at(p, j, t + theta);
-    var to = MODE_SLIP_MINUS;
-    if static_force(p, (*s).x, q) > 0.0 {
-        to = MODE_SLIP_PLUS;
-    }
-    return SubstepEvent(true, theta, to);
-}
-
-// mirror of integrate::Stepper::slip_substep
-fn slip_substep(s: ptr<function, Lane>, p: Params, mode: u32, j: u32, t: Real, h: Real, q: vec3<Real>, detect: bool) -> SubstepEvent {
-    let sign = slip_sign(mode);
-    let xy_end = rk4_slip(p, sign, (*s).x, (*s).y, h, q);
-    if !detect || sign * (xy_end.y - p.v0) > 0.0 {
-        (*s).x = xy_end.x;
-        (*s).y = xy_end.y;
-        return SubstepEvent(false, 0.0, mode);
-    }
-    let e = Event(EVENT_SWITCHING, j, t, h, (*s).x, (*s).y, sign, q.x, q.z, xy_end.x, xy_end.y);
-    // Right after a break-away or a graze the lane starts on the surface
-    // (g(0) = 0): move the lower end into the open side first.
-    var lo: Real = 0.0;
-    var g_lo = event_value(p, e, 0.0);
-    if g_lo <= 0.0 {
-        var trial = h;
-        for (var i = 0u; i < 60u; i++) {
-                trial *= 0.5;
-            let gt = event_value(p, e, trial);
-            if gt > 0.0 {
-                lo = trial;
-                g_lo = gt;
-                break;
-            }
-        }
-    }
-    var theta: Real = 0.0;
-    if g_lo > 0.0 {
-        theta = find_root(p, e, lo, h, g_lo, sign * (xy_end.y - p.v0));
-    }
-    var x_e = e.x0;
-    if theta != 0.0 {
-        x_e = slip_to(p, e, theta).x;
-    }
-    (*s).x = x_e;
-    (*s).y = p.v0;
-    var q_e = q.z;
-    if theta != h {
-        q_e = forcing_at(p, j, t + theta);
-    }
-    return SubstepEvent(true, theta, mode_on_switching_surface(p, x_e, q_e));
-}
+// Phases of the per-lane event machine. The kernel has one loop: each of
+// its iterations makes one evaluation per lane (an RK4 sub-step, or a
+// break-away margin), and each lane advances its own machine, so that
+// lanes of one SIMD group (lavapipe runs them in lockstep) need not wait
+// for one another's event searches, and the common path (a whole step
+// with no event) costs one evaluation.
+//   SUBSTEP: the rest of the current step from `offset` in the lane's mode
+//            (integrate::Stepper::stick_substep / slip_substep, first part)
+//   LOW:     break-away margin at the sub-step start (the bracket's lower end)
+//   HALVE:   moving the lower end off the surface (the 60 halvings)
+//   ROOT:    integrate::events::find_root, one function value per iteration
+const PHASE_SUBSTEP: u32 = 0u;
+const PHASE_LOW: u32 = 1u;
+const PHASE_HALVE: u32 = 2u;
+const PHASE_ROOT: u32 = 3u;
+// Halvings of the lower end (mirror of the CPU's `for _ in 0..60`).
+const MAX_HALVINGS: u32 = 60u;
 
 // mirror of integrate::Stepper::domain_check (STATUS_OK when inside)
 fn domain_check(p: Params, s: Lane) -> u32 {
@@ -472,66 +418,6 @@ fn advance_step_index(s: ptr<function, Lane>) {
     }
 }
 
-// mirror of integrate::Stepper::step (`step` is a WGSL builtin): one aligned step, split at events.
-fn lane_step(s: ptr<function, Lane>, p: Params, dt: Real) -> StepTimes {
-    var times = StepTimes(false, false, 0.0, 0.0, 0u);
-    let j = (*s).step;
-    var offset: Real = 0.0;
-    var events = 0u;
-    loop {
-        let h = dt - offset;
-        if h <= 0.0 {
-            break;
-        }
-        let whole = offset == 0.0;
-        var q: vec3<Real>;
-        if whole {
-            q = vec3<Real>(forcing_aligned(p, j, 0u), forcing_aligned(p, j, 1u), forcing_aligned(p, j, 2u));
-        } else {
-            q = vec3<Real>(forcing_at(p, j, offset), forcing_at(p, j, offset + 0.5 * h), forcing_aligned(p, j, 2u));
-        }
-        let detect = events < MAX_EVENTS_PER_STEP;
-        var ev: SubstepEvent;
-        if (*s).mode == MODE_STICK {
-            ev = stick_substep(s, p, j, offset, h, q.z, detect);
-        } else {
-            ev = slip_substep(s, p, (*s).mode, j, offset, h, q, detect);
-        }
-        if !ev.found {
-            add_time(&times, (*s).mode, h, whole);
-            break;
-        }
-        add_time(&times, (*s).mode, ev.theta, false);
-        if (*s).mode == MODE_STICK {
-            // Transition::BrokeAway
-            if (*s).stuck {
-                (*s).last_stuck = (*s).stuck_at;
-                (*s).last_broke = (*s).x;
-                (*s).has_last = true;
-                (*s).stuck = false;
-            }
-        } else if ev.new_mode == MODE_STICK {
-            // Transition::Stuck
-            (*s).stuck_at = (*s).x;
-            (*s).stuck = true;
-        }
-        (*s).mode = ev.new_mode;
-        if (*s).mode == MODE_STICK {
-            times.stick_entries += 1u;
-        }
-        offset += ev.theta;
-        events += 1u;
-        let status = domain_check(p, *s);
-        if status != STATUS_OK {
-            (*s).status = status;
-            return times;
-        }
-    }
-    advance_step_index(s);
-    (*s).status = domain_check(p, *s);
-    return times;
-}
-
 // The smooth benchmark step (EVENTS = false): slip with the friction sign
 // of the current side, no event location, no stick.
 fn step_smooth(s: ptr<function, Lane>, p: Params, dt: Real) -> StepTimes {
@@ -543,6 +429,11 @@ fn step_smooth(s: ptr<function, Lane>, p: Params, dt: Real) -> StepTimes {
         times.above_whole = true;
     }
     let q = vec3<Real>(forcing_aligned(p, j, 0u), forcing_aligned(p, j, 1u), forcing_aligned(p, j, 2u));
+    if LYAPUNOV {
+        let d = rk4_tangent(p, sign, (*s).x, (*s).y, vec2<Real>((*s).dx, (*s).dy), dt, q);
+        (*s).dx = d.x;
+        (*s).dy = d.y;
+    }
     let xy = rk4_slip(p, sign, (*s).x, (*s).y, dt, q);
     (*s).x = xy.x;
     (*s).y = xy.y;
@@ -582,6 +473,8 @@ fn init_lanes(@builtin(global_invocation_id) gid: vec3<u32>) {
     state_real[r + SR_STUCK_AT] = 0.0;
     state_real[r + SR_LAST_STUCK] = 0.0;
     state_real[r + SR_LAST_BROKE] = 0.0;
+    state_real[r + SR_DX] = TANGENT_START;
+    state_real[r + SR_DY] = TANGENT_START;
     let w = local * STATE_WORDS;
     state_word[w + SU_MODE] = mode;
     state_word[w + SU_STATUS] = STATUS_OK;
@@ -590,8 +483,13 @@ fn init_lanes(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
 }
 
-// Runs up to `steps_per_dispatch` aligned steps of every lane, with the
-// sampling rules of integrate::Stepper::run.
+// Runs the lanes on with the sampling rules of integrate::Stepper::run:
+// at most `steps_per_dispatch` aligned steps per lane, and at most
+// `iterations_per_dispatch` iterations of the kernel's one loop (lavapipe
+// ends loops silently after 65535 back-edges per SIMD group; one loop with a
+// uniform trip bound keeps the count known). A lane starts a step only
+// while the iterations left cover the worst step, so that it always stops
+// on a step boundary, where its state is complete.
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     let local = lane_index(gid);
@@ -603,7 +501,8 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     var s = Lane(state_real[r + SR_X], state_real[r + SR_Y], state_word[w + SU_MODE],
         state_word[w + SU_STATUS], state_word[w + SU_PERIOD], state_word[w + SU_STEP],
         state_real[r + SR_STUCK_AT], state_word[w + SU_STUCK] != 0u,
-        state_real[r + SR_LAST_STUCK], state_real[r + SR_LAST_BROKE], state_word[w + SU_HAS_LAST] != 0u);
+        state_real[r + SR_LAST_STUCK], state_real[r + SR_LAST_BROKE], state_word[w + SU_HAS_LAST] != 0u,
+        state_real[r + SR_DX], state_real[r + SR_DY]);
     let end_period = u.transient + u.samples;
     if s.status != STATUS_OK || s.period >= end_period {
         return;
@@ -622,21 +521,273 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     var sampled_steps = state_word[w + SU_SAMPLED_STEPS];
     var episodes = state_word[w + SU_EPISODES];
     var n_samples = state_word[w + SU_SAMPLES];
-    for (var i = 0u; i < u.steps_per_dispatch; i++) {
-        if s.status != STATUS_OK || s.period >= end_period {
-            break;
+
+    // The current step (integrate::Stepper::step's locals).
+    var times = StepTimes(false, false, 0.0, 0.0, 0u);
+    var offset: Real = 0.0;
+    var events = 0u;
+    var steps = 0u;
+    // The sub-step in search (its start, length, forcing, end state).
+    var phase = PHASE_SUBSTEP;
+    var e_x0: Real = 0.0;
+    var e_y0: Real = 0.0;
+    var e_h: Real = 0.0;
+    var e_q = vec3<Real>(0.0, 0.0, 0.0);
+    var e_x_end: Real = 0.0;
+    // The bracket of find_root, and the state at its upper end.
+    var lo: Real = 0.0;
+    var hi: Real = 0.0;
+    var f_lo: Real = 0.0;
+    var f_hi: Real = 0.0;
+    var goal: Real = 0.0;
+    var tol: Real = 0.0;
+    var side = 0;
+    var evals = 0u;
+    var x_hi: Real = 0.0;
+    var trial: Real = 0.0;
+    var halvings = 0u;
+
+    for (var it = 0u; it < u.iterations_per_dispatch; it++) {
+        if phase == PHASE_SUBSTEP && events == 0u {
+            // On a step boundary: stop here when done or out of budget.
+            if s.period >= end_period || steps >= u.steps_per_dispatch
+                || u.iterations_per_dispatch - it < WORST_STEP_ITERATIONS {
+                break;
+            }
         }
-        let sampling = s.period >= sample_from;
-        var times: StepTimes;
-        if EVENTS {
-            times = lane_step(&s, p, dt);
-        } else {
+        let j = s.step;
+        let stuck = s.mode == MODE_STICK;
+        let sign = slip_sign(s.mode);
+        let sampling_step = s.period >= sample_from;
+        if !EVENTS {
             times = step_smooth(&s, p, dt);
+        } else {
+        // One evaluation: what it evaluates depends on the phase.
+        let substep = phase == PHASE_SUBSTEP;
+        let h = dt - offset;
+        let whole = offset == 0.0;
+        var theta = h;
+        if phase == PHASE_LOW {
+            theta = 0.0;
+        } else if phase == PHASE_HALVE {
+            theta = 0.5 * trial;
+        } else if phase == PHASE_ROOT {
+            theta = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
+            if !(theta > lo && theta < hi) {
+                theta = 0.5 * (lo + hi);
+            }
+        }
+        // Forcing at the start, middle and end of the evaluated stretch:
+        // the table on aligned points, the Taylor rotation elsewhere.
+        var t_a = offset;
+        var t_b = offset + 0.5 * h;
+        if !substep {
+            t_a = offset + 0.5 * theta;
+            t_b = offset + theta;
+        }
+        let fa = forcing_at(p, j, t_a);
+        let fb = forcing_at(p, j, t_b);
+        var q: vec3<Real>;
+        if substep {
+            if whole {
+                q = vec3<Real>(forcing_aligned(p, j, 0u), forcing_aligned(p, j, 1u), forcing_aligned(p, j, 2u));
+            } else {
+                q = vec3<Real>(fa, fb, forcing_aligned(p, j, 2u));
+            }
+        } else {
+            q = vec3<Real>(e_q.x, fa, fb);
+        }
+        var x0 = s.x;
+        var y0 = s.y;
+        if !substep {
+            x0 = e_x0;
+            y0 = e_y0;
+        }
+        let xy = rk4_slip(p, sign, x0, y0, theta, q);
+        let x_stick = x0 + p.v0 * theta;
+        var value = sign * (xy.y - p.v0);
+        if stuck {
+            value = break_away_margin(p, x_stick, q.z);
+        }
+
+        // Advance the lane's machine with the value.
+        var found = false;         // the search ended: an event at theta_e
+        var theta_e: Real = 0.0;
+        var x_e: Real = 0.0;
+        var step_done = false;
+        if substep {
+            var event = events < MAX_EVENTS_PER_STEP;
+            if stuck {
+                event = event && !(value <= 0.0);
+            } else {
+                event = event && !(value > 0.0);
+            }
+            if !event {
+                // No event: the sub-step completes the step.
+                if LYAPUNOV && !stuck {
+                    let d = rk4_tangent(p, sign, s.x, s.y, vec2<Real>(s.dx, s.dy), h, q);
+                    s.dx = d.x;
+                    s.dy = d.y;
+                }
+                if stuck {
+                    s.x = x_stick;
+                } else {
+                    s.x = xy.x;
+                    s.y = xy.y;
+                }
+                add_time(&times, s.mode, h, whole);
+                step_done = true;
+            } else {
+                e_x0 = s.x;
+                e_y0 = s.y;
+                e_h = h;
+                e_q = q;
+                e_x_end = xy.x;
+                lo = 0.0;
+                hi = h;
+                f_hi = value;
+                x_hi = xy.x;
+                if stuck {
+                    phase = PHASE_LOW;
+                } else {
+                    // g(0) = sign (y0 - v0): a sub-step of length 0 is the
+                    // start itself.
+                    f_lo = sign * (s.y - p.v0);
+                    if f_lo <= 0.0 {
+                        phase = PHASE_HALVE;
+                        trial = h;
+                        halvings = 0u;
+                    } else {
+                        phase = PHASE_ROOT;
+                    }
+                }
+                goal = f_hi;
+                tol = 2.0 * REAL_EPS * max(abs(hi), REAL_MIN_POSITIVE);
+                side = 0;
+                evals = 0u;
+            }
+        } else if phase == PHASE_LOW {
+            f_lo = min(value, 0.0);
+            phase = PHASE_ROOT;
+        } else if phase == PHASE_HALVE {
+            trial = theta;
+            halvings += 1u;
+            if value > 0.0 {
+                lo = trial;
+                f_lo = value;
+                phase = PHASE_ROOT;
+            } else if halvings >= MAX_HALVINGS {
+                // It never left the surface: the switch is at the start.
+                found = true;
+                theta_e = 0.0;
+                x_e = e_x0;
+            }
+        } else {
+            // PHASE_ROOT: one step of the Illinois regula falsi.
+            evals += 1u;
+            if value == 0.0 {
+                found = true;
+                theta_e = theta;
+                x_e = xy.x;
+            } else if reached(value, goal) {
+                hi = theta;
+                f_hi = value;
+                x_hi = xy.x;
+                if side == -1 {
+                    f_lo *= 0.5;
+                }
+                side = -1;
+            } else {
+                lo = theta;
+                f_lo = value;
+                if side == 1 {
+                    f_hi *= 0.5;
+                }
+                side = 1;
+            }
+        }
+        if !found && phase == PHASE_ROOT && (evals >= MAX_ITERATIONS || hi - lo <= tol) {
+            found = true;
+            theta_e = hi;
+            x_e = x_hi;
+        }
+        if found {
+            // The event at theta_e into the sub-step: put the lane on the
+            // surface (slip) or where it breaks away (stick), and switch.
+            let q_e = forcing_at(p, j, offset + theta_e);
+            var new_mode: u32;
+            let mode = s.mode;
+            if stuck {
+                s.x = e_x0 + p.v0 * theta_e;
+                new_mode = MODE_SLIP_MINUS;
+                if static_force(p, s.x, q_e) > 0.0 {
+                    new_mode = MODE_SLIP_PLUS;
+                }
+            } else {
+                s.x = x_e;
+                s.y = p.v0;
+                var q_s = q_e;
+                if theta_e == e_h {
+                    q_s = e_q.z;
+                }
+                new_mode = mode_on_switching_surface(p, x_e, q_s);
+            }
+            if LYAPUNOV {
+                var d = vec2<Real>(s.dx, s.dy);
+                if !stuck && theta_e > 0.0 {
+                    var qs = e_q;
+                    if theta_e != e_h {
+                        qs = vec3<Real>(e_q.x, forcing_at(p, j, offset + 0.5 * theta_e), q_e);
+                    }
+                    d = rk4_tangent(p, sign, e_x0, e_y0, d, theta_e, qs);
+                }
+                d = saltation(p, d, s.x, j, offset + theta_e, mode, new_mode);
+                s.dx = d.x;
+                s.dy = d.y;
+            }
+            add_time(&times, mode, theta_e, false);
+            if stuck {
+                // Transition::BrokeAway
+                if s.stuck {
+                    s.last_stuck = s.stuck_at;
+                    s.last_broke = s.x;
+                    s.has_last = true;
+                    s.stuck = false;
+                }
+            } else if new_mode == MODE_STICK {
+                // Transition::Stuck
+                s.stuck_at = s.x;
+                s.stuck = true;
+            }
+            s.mode = new_mode;
+            if new_mode == MODE_STICK {
+                times.stick_entries += 1u;
+            }
+            offset += theta_e;
+            events += 1u;
+            phase = PHASE_SUBSTEP;
+            let status = domain_check(p, s);
+            if status != STATUS_OK {
+                s.status = status;
+                break;
+            }
+            step_done = !(dt - offset > 0.0);
+        }
+        if !step_done {
+            continue;
+        }
+        advance_step_index(&s);
+        }
+        // The step is complete (mirror of integrate::LaneRun::advance);
+        // step_smooth checked the domain itself.
+        if EVENTS {
+            s.status = domain_check(p, s);
         }
         if s.status != STATUS_OK {
             break;
         }
-        if sampling {
+        steps += 1u;
+        if sampling_step {
             stick_period += times.stick;
             above_period += times.above;
             stick_steps += select(0u, 1u, times.stick_whole);
@@ -644,16 +795,35 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
             sampled_steps += 1u;
             episodes += times.stick_entries;
         }
+        times = StepTimes(false, false, 0.0, 0.0, 0u);
+        offset = 0.0;
+        events = 0u;
         if s.step == 0u {
             // Period end: fold the period's partial times into the totals.
             stick_frac += stick_period;
             above_frac += above_period;
             stick_period = 0.0;
             above_period = 0.0;
+            // Renormalise the tangent once a period (mirror of
+            // integrate::LaneRun::advance); its growth is stored with the
+            // sample, the host takes the logarithm (no ln on the device).
+            var growth: Real = 1.0;
+            if LYAPUNOV {
+                let norm = sqrt(s.dx * s.dx + s.dy * s.dy);
+                if norm > 0.0 && norm <= REAL_MAX {
+                    s.dx /= norm;
+                    s.dy /= norm;
+                    growth = norm;
+                }
+            }
             if s.period > sample_from && n_samples < u.samples {
                 let k = local * u.samples + n_samples;
-                sample_real[2u * k] = s.x;
-                sample_real[2u * k + 1u] = s.y;
+                let o = u.sample_reals * k;
+                sample_real[o] = s.x;
+                sample_real[o + 1u] = s.y;
+                if LYAPUNOV {
+                    sample_real[o + 2u] = growth;
+                }
                 sample_mode[k] = s.mode;
                 n_samples += 1u;
             }
@@ -668,6 +838,8 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     state_real[r + SR_STUCK_AT] = s.stuck_at;
     state_real[r + SR_LAST_STUCK] = s.last_stuck;
     state_real[r + SR_LAST_BROKE] = s.last_broke;
+    state_real[r + SR_DX] = s.dx;
+    state_real[r + SR_DY] = s.dy;
     state_word[w + SU_STUCK] = select(0u, 1u, s.stuck);
     state_word[w + SU_HAS_LAST] = select(0u, 1u, s.has_last);
     state_word[w + SU_MODE] = s.mode;

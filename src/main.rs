@@ -16,7 +16,11 @@ fn main() -> ExitCode {
     if std::env::var_os("SDSWEEP_REPORT_PEAK_RSS").is_some()
         && let Some(line) = std::fs::read_to_string("/proc/self/status")
             .ok()
-            .and_then(|s| s.lines().find(|l| l.starts_with("VmHWM")).map(str::to_string))
+            .and_then(|s| {
+                s.lines()
+                    .find(|l| l.starts_with("VmHWM"))
+                    .map(str::to_string)
+            })
     {
         eprintln!("sdsweep: peak {line}");
     }

@@ -143,15 +143,34 @@ fn bifurcation_writes_both_csvs_on_the_cpu_path() {
     let d = scratch("bif");
     let (s, u) = (d.join("samples.csv"), d.join("summary.csv"));
     let out = sdsweep(&[
-        "bifurcation", "--vary", "f", "--from", "0", "--to", "1.4", "--lanes", "1400", "--backend", "cpu", "--out",
-        s.to_str().unwrap(), "--summary", u.to_str().unwrap(),
+        "bifurcation",
+        "--vary",
+        "f",
+        "--from",
+        "0",
+        "--to",
+        "1.4",
+        "--lanes",
+        "1400",
+        "--backend",
+        "cpu",
+        "--out",
+        s.to_str().unwrap(),
+        "--summary",
+        u.to_str().unwrap(),
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let samples = std::fs::read_to_string(&s).unwrap();
     assert!(samples.starts_with("f,lane,k,x,y,mode\n"));
     assert_eq!(samples.lines().count(), 1 + 1400 * 100);
     let summary = std::fs::read_to_string(&u).unwrap();
-    assert!(summary.starts_with("f,lane,period,stick_fraction,above_fraction,stick_episodes,status\n"));
+    assert!(
+        summary.starts_with("f,lane,period,stick_fraction,above_fraction,stick_episodes,status\n")
+    );
     assert_eq!(summary.lines().count(), 1401);
     assert!(summary.lines().skip(1).all(|l| l.ends_with(",ok")));
     // The summary shows the paper's regimes: period 1 at f = 0.06 (lane 60).
@@ -278,10 +297,25 @@ fn manifests_parse_and_round_trip_into_the_same_run() {
     let d = scratch("manifest");
     let (a, b) = (d.join("a.csv"), d.join("b.csv"));
     let out = sdsweep(&[
-        "bifurcation", "--vary", "f", "--values", "0.06,0.35,1.3", "--transient", "30", "--samples", "8",
-        "--backend", "cpu", "--out", a.to_str().unwrap(),
+        "bifurcation",
+        "--vary",
+        "f",
+        "--values",
+        "0.06,0.35,1.3",
+        "--transient",
+        "30",
+        "--samples",
+        "8",
+        "--backend",
+        "cpu",
+        "--out",
+        a.to_str().unwrap(),
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let m = Manifest::read(&Manifest::path_for(&a)).unwrap();
     assert_eq!(m.command, "bifurcation");
     assert_eq!(m.backend, "cpu");
@@ -292,8 +326,13 @@ fn manifests_parse_and_round_trip_into_the_same_run() {
     let text = serde_json::to_string(&m).unwrap();
     assert_eq!(serde_json::from_str::<Manifest>(&text).unwrap(), m);
     // Its command line parses back to the same sweep...
-    let cli = sdsweep::cli::Cli::try_parse_from(std::iter::once("sdsweep".to_string()).chain(m.args.clone())).unwrap();
-    let sdsweep::cli::Command::Bifurcation(args) = cli.command else { panic!("not a bifurcation") };
+    let cli = sdsweep::cli::Cli::try_parse_from(
+        std::iter::once("sdsweep".to_string()).chain(m.args.clone()),
+    )
+    .unwrap();
+    let sdsweep::cli::Command::Bifurcation(args) = cli.command else {
+        panic!("not a bifurcation")
+    };
     let (param, values) = args.sweep_values().unwrap();
     let sweep = m.sweep.clone().unwrap();
     assert_eq!(sweep.axes[0].values, values);
@@ -313,10 +352,23 @@ fn auto_backend_says_on_stderr_where_lanes_run() {
     let d = scratch("auto");
     let path = d.join("s.csv");
     let out = sdsweep(&[
-        "bifurcation", "--vary", "f", "--values", "0.06", "--transient", "5", "--samples", "4", "--out",
+        "bifurcation",
+        "--vary",
+        "f",
+        "--values",
+        "0.06",
+        "--transient",
+        "5",
+        "--samples",
+        "4",
+        "--out",
         path.to_str().unwrap(),
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("running on"), "{err}");
 }

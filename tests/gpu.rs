@@ -131,8 +131,12 @@ fn ks_distance(a: &mut [f64], b: &mut [f64]) -> f64 {
 fn shader_parses_and_validates_for_f32_and_f64_and_layout_matches() {
     use gpu::naga_check::*;
     for (precision, real) in [(Precision::F32, 4u32), (Precision::F64, 8)] {
-        for events in [true, false] {
-            let src = gpu::shader_source(precision, events);
+        for (events, lyapunov) in [(true, false), (false, false), (true, true), (false, true)] {
+            let src = gpu::shader_source(gpu::PipelineKey {
+                precision,
+                events,
+                lyapunov,
+            });
             let module = parse_and_validate(&src, precision)
                 .unwrap_or_else(|e| panic!("{}: {e}", precision.name()));
             assert_eq!(
@@ -668,12 +672,4 @@ fn per_lane_starts_override_the_common_start() {
             assert!(d <= tol, "lane {lane} ({}): {d:e}", precision.name());
         }
     }
-    let lyap = SweepSpec {
-        lyapunov: true,
-        ..spec
-    };
-    assert!(matches!(
-        engine.run(&lyap, 0..8, Precision::F32),
-        Err(EngineError::Gpu(_))
-    ));
 }

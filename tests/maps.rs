@@ -69,7 +69,11 @@ fn unforced_basin_agreement(v0: f64, n: usize) -> (f64, sdsweep::sweep::maps::Ba
 fn unforced_basins_agree_with_the_closed_form_chi_s_on_99_percent_of_cells() {
     for v0 in [0.9, 0.5, 0.2] {
         let (share, map) = unforced_basin_agreement(v0, 200);
-        eprintln!("v0 = {v0}: {:.4} of cells agree with chi_s, {} labels", share, map.labelling.attractors.len());
+        eprintln!(
+            "v0 = {v0}: {:.4} of cells agree with chi_s, {} labels",
+            share,
+            map.labelling.attractors.len()
+        );
         assert!(share >= 0.99, "v0 = {v0}: {share}");
     }
 }
@@ -90,7 +94,13 @@ fn at_v0_0_2_both_stick_slip_orbits_are_labels_with_closed_form_segments() {
                 let (s, t) = a.stick_segment.unwrap();
                 (s - o.x_start).abs() < 1e-6 && (t - o.x_end).abs() < 1e-6
             });
-        assert!(found.is_some(), "no label with stick segment [{}, {}]: {:?}", o.x_start, o.x_end, map.labelling.attractors);
+        assert!(
+            found.is_some(),
+            "no label with stick segment [{}, {}]: {:?}",
+            o.x_start,
+            o.x_end,
+            map.labelling.attractors
+        );
     }
 }
 
@@ -110,7 +120,14 @@ fn continuation_finds_a_period_8_branch_and_hysteresis_near_f_0_3734() {
         };
         let mut out = vec![0u32; values.len()];
         c.run(&CpuEngine, Precision::F64, |i, r| {
-            out[i] = LaneSummary::new(&r.samples, &r.stats, r.status(), 64, &PeriodTolerance::default()).period;
+            out[i] = LaneSummary::new(
+                &r.samples,
+                &r.stats,
+                r.status(),
+                64,
+                &PeriodTolerance::default(),
+            )
+            .period;
             Ok::<(), sdsweep::sweep::EngineError>(())
         })
         .unwrap();
@@ -118,16 +135,31 @@ fn continuation_finds_a_period_8_branch_and_hysteresis_near_f_0_3734() {
     };
     let up = periods(Direction::Up);
     let down = periods(Direction::Down);
-    let p8: Vec<f64> = (0..values.len()).filter(|&i| up[i] == 8 || down[i] == 8).map(|i| values[i]).collect();
+    let p8: Vec<f64> = (0..values.len())
+        .filter(|&i| up[i] == 8 || down[i] == 8)
+        .map(|i| values[i])
+        .collect();
     eprintln!("period 8 at f = {p8:?}");
-    assert!(!p8.is_empty(), "no period-8 branch: up {up:?} down {down:?}");
+    assert!(
+        !p8.is_empty(),
+        "no period-8 branch: up {up:?} down {down:?}"
+    );
     let differ = (0..values.len()).filter(|&i| up[i] != down[i]).count();
-    assert!(differ > 0, "up and down sweeps agree everywhere: no hysteresis");
+    assert!(
+        differ > 0,
+        "up and down sweeps agree everywhere: no hysteresis"
+    );
 }
 
 fn lyapunov(p: &Params, sched: &Schedule) -> f64 {
     Stepper::new(p, sched)
-        .run(LaneState::start(p, 0.12, 0.01), LaneOptions { trajectory: false, lyapunov: true })
+        .run(
+            LaneState::start(p, 0.12, 0.01),
+            LaneOptions {
+                trajectory: false,
+                lyapunov: true,
+            },
+        )
         .lyapunov
         .unwrap()
 }
@@ -150,7 +182,15 @@ fn lyapunov_is_negative_on_periodic_and_positive_on_chaotic_fig12_cases() {
 #[test]
 fn lyapunov_of_a_damped_linear_oscillator_is_minus_c_over_2() {
     // A far anchor makes the spring linear; no friction.
-    let p = Params { alpha: 1e4, g1: 2e4, mu_s: 0.0, mu_k: 0.0, c: 0.048, f: 0.3, ..Params::fig12(0.0) };
+    let p = Params {
+        alpha: 1e4,
+        g1: 2e4,
+        mu_s: 0.0,
+        mu_k: 0.0,
+        c: 0.048,
+        f: 0.3,
+        ..Params::fig12(0.0)
+    };
     let l = lyapunov(&p, &Schedule::new(500, 50, 200));
     assert!((l + p.c / 2.0).abs() < 1e-3, "{l} vs {}", -p.c / 2.0);
 }

@@ -8,7 +8,16 @@ use sdsweep::integrate::{LaneOptions, LaneState, Schedule, Status, Stepper};
 use sdsweep::model::{Mode, Params};
 
 fn forced_params() -> impl Strategy<Value = Params> {
-    (0.25f64..0.6, 1.5f64..3.0, 0.06f64..0.2, 0.0f64..1.0, 0.05f64..0.6, 0.0f64..0.1, 0.0f64..1.5, 0.5f64..2.0)
+    (
+        0.25f64..0.6,
+        1.5f64..3.0,
+        0.06f64..0.2,
+        0.0f64..1.0,
+        0.05f64..0.6,
+        0.0f64..0.1,
+        0.0f64..1.5,
+        0.5f64..2.0,
+    )
         .prop_map(|(alpha, g1, mu_s, ratio, v0, c, f, w)| Params {
             alpha,
             g1,

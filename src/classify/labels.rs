@@ -170,7 +170,11 @@ fn signature(o: &LaneObservation) -> Signature {
     let tail = &o.samples[o.samples.len().saturating_sub(p)..];
     let mut points: Vec<(f64, f64)> = tail.iter().map(|s| (s.x, s.y)).collect();
     let start = (0..points.len())
-        .min_by(|&a, &b| points[a].partial_cmp(&points[b]).unwrap_or(std::cmp::Ordering::Equal))
+        .min_by(|&a, &b| {
+            points[a]
+                .partial_cmp(&points[b])
+                .unwrap_or(std::cmp::Ordering::Equal)
+        })
         .unwrap_or(0);
     points.rotate_left(start);
     Signature {
@@ -251,7 +255,13 @@ impl Labeller {
         }
         let sig = signature(o);
         if sig.kind == AttractorKind::Aperiodic {
-            let points = o.samples.iter().rev().take(PENDING_POINTS).map(|s| (s.x, s.y)).collect();
+            let points = o
+                .samples
+                .iter()
+                .rev()
+                .take(PENDING_POINTS)
+                .map(|s| (s.x, s.y))
+                .collect();
             self.pending.push(Pending {
                 lane,
                 points,
@@ -261,16 +271,33 @@ impl Labeller {
             self.out.labels.push(-1);
             return;
         }
-        let label = self.find_or_add(sig, o.summary, || o.samples.iter().rev().take(PENDING_POINTS).rev().map(|s| (s.x, s.y)).collect());
+        let label = self.find_or_add(sig, o.summary, || {
+            o.samples
+                .iter()
+                .rev()
+                .take(PENDING_POINTS)
+                .rev()
+                .map(|s| (s.x, s.y))
+                .collect()
+        });
         self.out.attractors[label].lanes += 1;
         self.out.labels.push(label as i32);
     }
 
-    fn find_or_add(&mut self, sig: Signature, summary: LaneSummary, points: impl FnOnce() -> Vec<(f64, f64)>) -> usize {
+    fn find_or_add(
+        &mut self,
+        sig: Signature,
+        summary: LaneSummary,
+        points: impl FnOnce() -> Vec<(f64, f64)>,
+    ) -> usize {
         if let Some(i) = self.signatures.iter().position(|s| same(s, &sig, self.tol)) {
             return i;
         }
-        let points = if sig.points.is_empty() { points() } else { sig.points.clone() };
+        let points = if sig.points.is_empty() {
+            points()
+        } else {
+            sig.points.clone()
+        };
         self.out.attractors.push(Attractor {
             label: self.signatures.len() as i32,
             kind: sig.kind,
@@ -288,11 +315,14 @@ impl Labeller {
 
     /// Whether every point lies within the tolerance of one of `on`'s.
     fn lies_on(&self, points: &[(f64, f64)], on: &[(f64, f64)]) -> bool {
-        let scale = on.iter().fold(1.0f64, |m, p| m.max(p.0.abs()).max(p.1.abs()));
-        let eps = self.tol * scale;
-        points
+        let scale = on
             .iter()
-            .all(|u| on.iter().any(|v| (u.0 - v.0).abs() <= eps && (u.1 - v.1).abs() <= eps))
+            .fold(1.0f64, |m, p| m.max(p.0.abs()).max(p.1.abs()));
+        let eps = self.tol * scale;
+        points.iter().all(|u| {
+            on.iter()
+                .any(|v| (u.0 - v.0).abs() <= eps && (u.1 - v.1).abs() <= eps)
+        })
     }
 
     /// The labels and attractors.
@@ -385,7 +415,10 @@ impl Labeller {
 
 /// Labels lanes by the attractor their orbit reached (see the module docs).
 /// `tol` is relative to the orbit size (at least 1).
-pub fn label_attractors<'a>(lanes: impl IntoIterator<Item = LaneObservation<'a>>, tol: f64) -> Labelling {
+pub fn label_attractors<'a>(
+    lanes: impl IntoIterator<Item = LaneObservation<'a>>,
+    tol: f64,
+) -> Labelling {
     let mut l = Labeller::new(tol);
     for o in lanes {
         l.push(&o);
@@ -396,7 +429,11 @@ pub fn label_attractors<'a>(lanes: impl IntoIterator<Item = LaneObservation<'a>>
 impl Attractor {
     /// A one-line name for legends: `P2 stick-slip, right well`.
     pub fn describe(&self) -> String {
-        let class = if self.stick_fraction > 0.0 { "stick-slip" } else { "pure slip" };
+        let class = if self.stick_fraction > 0.0 {
+            "stick-slip"
+        } else {
+            "pure slip"
+        };
         let well = match self.well {
             WellSide::Left => "left well",
             WellSide::Right => "right well",

@@ -4,7 +4,7 @@
 use super::report::{Format, render};
 use super::{BenchArgs, CliError};
 use crate::integrate::Schedule;
-use crate::integrate::{run_lanes, LaneOptions, LaneState};
+use crate::integrate::{LaneOptions, LaneState, run_lanes};
 use crate::model::{Param, Params};
 use crate::sweep::{CpuEngine, LaneEngine, Precision, SweepSpec};
 use serde::Serialize;
@@ -87,7 +87,11 @@ pub fn bench(a: &BenchArgs) -> Result<(), CliError> {
         })
         .collect();
     let t = Instant::now();
-    std::hint::black_box(run_lanes(&lanes, &cpu_spec.schedule, LaneOptions::default()));
+    std::hint::black_box(run_lanes(
+        &lanes,
+        &cpu_spec.schedule,
+        LaneOptions::default(),
+    ));
     let ref_rate = rate_row(
         &mut rows,
         "cpu reference (1 thread)".into(),

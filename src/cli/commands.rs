@@ -3,12 +3,12 @@
 use super::report::{Format, render};
 use super::*;
 use crate::analysis;
-use crate::plot;
 use crate::classify::PeriodTolerance;
 use crate::integrate::{LaneState, Schedule, Status, run_lane};
-use crate::sweep::maps::{basin_spec, basins_fractions};
 use crate::output::manifest::Manifest;
 use crate::output::{AtomicFile, OutputError, check_output_path, push_f64};
+use crate::plot;
+use crate::sweep::maps::{basin_spec, basins_fractions};
 use crate::sweep::{CpuEngine, LaneEngine, Precision, SweepSpec};
 use serde::Serialize;
 use std::io::Write;
@@ -186,22 +186,33 @@ fn orbit(a: &OrbitArgs) -> Result<(), CliError> {
     write_str(&mut file, &mut line, &a.out)?;
     file.commit().map_err(CliError::runtime)?;
     if let Some(png) = &a.png.png {
-        let pts: Vec<_> = r.trajectory.iter().flatten().filter(|pt| pt.t >= t_from).collect();
-        let curve = plot::Curve::new(pts.iter().map(|pt| (pt.x, pt.y)).collect())
-            .with_stuck(pts.iter().map(|pt| pt.mode == crate::model::Mode::Stick).collect());
+        let pts: Vec<_> = r
+            .trajectory
+            .iter()
+            .flatten()
+            .filter(|pt| pt.t >= t_from)
+            .collect();
+        let curve = plot::Curve::new(pts.iter().map(|pt| (pt.x, pt.y)).collect()).with_stuck(
+            pts.iter()
+                .map(|pt| pt.mode == crate::model::Mode::Stick)
+                .collect(),
+        );
         let title = format!("orbit, {}", describe_params(&p));
-        plot::phase_portrait(png, &plot_opts, &title, &[curve], &[], Some(p.v0)).map_err(CliError::runtime)?;
+        plot::phase_portrait(png, &plot_opts, &title, &[curve], &[], Some(p.v0))
+            .map_err(CliError::runtime)?;
     }
     let mut outputs = vec![a.out.as_path()];
     outputs.extend(a.png.png.as_deref());
     write_manifests(
-        "orbit",
-        None,
-        None,
-        None,
-        started,
-        r.final_state.period * u64::from(sched.steps_per_period),
-        sched.steps_per_period,
+        &RunInfo {
+            command: "orbit",
+            sweep: None,
+            sel: None,
+            shard: None,
+            started,
+            lane_steps: r.final_state.period * u64::from(sched.steps_per_period),
+            steps_per_period: sched.steps_per_period,
+        },
         &outputs,
     )?;
     if r.status() != Status::Ok {
@@ -271,7 +282,11 @@ pub(super) fn select_engine(e: &EngineArgs) -> Result<Selected, CliError> {
                     PrecisionChoice::Auto if gpu.context().supports_f64() => Precision::F64,
                     PrecisionChoice::Auto => Precision::F32,
                 };
-                eprintln!("sdsweep: running on {} ({})", gpu.describe(), precision.name());
+                eprintln!(
+                    "sdsweep: running on {} ({})",
+                    gpu.describe(),
+                    precision.name()
+                );
                 return Ok(Selected {
                     engine: Box::new(gpu),
                     precision,
@@ -287,7 +302,9 @@ pub(super) fn select_engine(e: &EngineArgs) -> Result<Selected, CliError> {
         }
     }
     if e.precision == PrecisionChoice::F32 {
-        eprintln!("sdsweep: the CPU path runs the f64 reference; --precision f32 applies to GPU lanes only");
+        eprintln!(
+            "sdsweep: the CPU path runs the f64 reference; --precision f32 applies to GPU lanes only"
+        );
     }
     let cpu = CpuEngine;
     eprintln!("sdsweep: running on {}", cpu.describe());
@@ -298,17 +315,36 @@ pub(super) fn select_engine(e: &EngineArgs) -> Result<Selected, CliError> {
     })
 }
 
+/// What a run was, for its manifest.
+#[derive(Clone, Copy)]
+pub(super) struct RunInfo<'a> {
+    /// The subcommand.
+    pub command: &'a str,
+    /// The sweep, when there is one.
+    pub sweep: Option<&'a SweepSpec>,
+    /// The engine, when one ran (else the single-thread reference).
+    pub sel: Option<&'a Selected>,
+    /// The shard computed.
+    pub shard: Option<super::rundir::Shard>,
+    /// When the run started.
+    pub started: std::time::Instant,
+    /// Aligned lane-steps computed.
+    pub lane_steps: u64,
+    /// Steps per period.
+    pub steps_per_period: u32,
+}
+
 /// Writes the run's manifest beside each of its outputs.
-pub(super) fn write_manifests(
-    command: &str,
-    sweep: Option<&SweepSpec>,
-    sel: Option<&Selected>,
-    shard: Option<super::rundir::Shard>,
-    started: std::time::Instant,
-    lane_steps: u64,
-    steps_per_period: u32,
-    outputs: &[&std::path::Path],
-) -> Result<(), CliError> {
+pub(super) fn write_manifests(run: &RunInfo, outputs: &[&std::path::Path]) -> Result<(), CliError> {
+    let RunInfo {
+        command,
+        sweep,
+        sel,
+        shard,
+        started,
+        lane_steps,
+        steps_per_period,
+    } = *run;
     let wall = started.elapsed().as_secs_f64();
     let m = Manifest {
         tool: crate::output::manifest::tool_version(),
@@ -316,8 +352,14 @@ pub(super) fn write_manifests(
         args: std::env::args().skip(1).collect(),
         sweep: sweep.cloned(),
         backend: sel.map_or("cpu", |s| s.backend).to_string(),
-        adapter: sel.map_or_else(|| "cpu (f64 reference, 1 thread)".to_string(), |s| s.engine.describe()),
-        precision: sel.map_or(Precision::F64, |s| s.precision).name().to_string(),
+        adapter: sel.map_or_else(
+            || "cpu (f64 reference, 1 thread)".to_string(),
+            |s| s.engine.describe(),
+        ),
+        precision: sel
+            .map_or(Precision::F64, |s| s.precision)
+            .name()
+            .to_string(),
         steps_per_period,
         wall_time_s: wall,
         lane_steps_per_s: lane_steps as f64 / wall.max(1e-9),
@@ -337,9 +379,17 @@ fn basin(a: &BasinArgs) -> Result<(), CliError> {
         return Err(CliError::Input("--samples = 0; allowed: N >= 1".into()));
     }
     if !(a.match_tol.is_finite() && a.match_tol > 0.0) {
-        return Err(CliError::Input(format!("--match-tol = {}; allowed: a finite tolerance > 0", a.match_tol)));
+        return Err(CliError::Input(format!(
+            "--match-tol = {}; allowed: a finite tolerance > 0",
+            a.match_tol
+        )));
     }
-    let spec = basin_spec(a.params.params(), x.clone(), y.clone(), schedule(&a.steps, a.transient, a.samples));
+    let spec = basin_spec(
+        a.params.params(),
+        x.clone(),
+        y.clone(),
+        schedule(&a.steps, a.transient, a.samples),
+    );
     spec.validate().map_err(CliError::input)?;
     for (flag, path) in [("--out", &a.out), ("--labels", &a.labels)] {
         if let Some(p) = path {
@@ -351,7 +401,11 @@ fn basin(a: &BasinArgs) -> Result<(), CliError> {
     let sel = select_engine(&a.engine)?;
     let (engine, precision) = (&sel.engine, sel.precision);
     let tol = sel.tolerance(a.p_max);
-    let progress = crate::progress::Progress::new(spec.lanes() as u64, spec.schedule.total_steps(), a.engine.quiet);
+    let progress = crate::progress::Progress::new(
+        spec.lanes() as u64,
+        spec.schedule.total_steps(),
+        a.engine.quiet,
+    );
     let (labelling, summaries) = basins_fractions(
         engine.as_ref(),
         &spec,
@@ -398,18 +452,21 @@ fn basin(a: &BasinArgs) -> Result<(), CliError> {
         let title = format!("basins of attraction, {}", describe_params(&spec.base));
         plot::basin(png, &plot_opts, &title, &map).map_err(CliError::runtime)?;
     }
-    let outputs: Vec<&std::path::Path> = [a.out.as_deref(), a.labels.as_deref(), a.png.png.as_deref()]
-        .into_iter()
-        .flatten()
-        .collect();
+    let outputs: Vec<&std::path::Path> =
+        [a.out.as_deref(), a.labels.as_deref(), a.png.png.as_deref()]
+            .into_iter()
+            .flatten()
+            .collect();
     write_manifests(
-        "basin",
-        Some(&spec),
-        Some(&sel),
-        None,
-        started,
-        spec.lane_steps(),
-        spec.schedule.steps_per_period,
+        &RunInfo {
+            command: "basin",
+            sweep: Some(&spec),
+            sel: Some(&sel),
+            shard: None,
+            started,
+            lane_steps: spec.lane_steps(),
+            steps_per_period: spec.schedule.steps_per_period,
+        },
         &outputs,
     )?;
     emit(&rows, a.format)
@@ -489,22 +546,42 @@ pub(super) fn describe_params(p: &Params) -> String {
 fn sliding_region(a: &SlidingRegionArgs) -> Result<(), CliError> {
     let p = valid_params(&a.params)?;
     if p.w == 0.0 {
-        return Err(CliError::Input("--w = 0: the stick region is drawn over one forcing period; allowed: w > 0".into()));
+        return Err(CliError::Input(
+            "--w = 0: the stick region is drawn over one forcing period; allowed: w > 0".into(),
+        ));
     }
     let (x_lo, x_hi) = (a.x_range.lo, a.x_range.hi);
     if a.nx < 3 || a.nt < 3 {
-        return Err(CliError::Input(format!("--nx {} --nt {}: allowed: each >= 3", a.nx, a.nt)));
+        return Err(CliError::Input(format!(
+            "--nx {} --nt {}: allowed: each >= 3",
+            a.nx, a.nt
+        )));
     }
     let plot_opts = a.png.options()?;
-    let report = analysis::sliding_region_topology(&p, a.nx, a.nt, (x_lo, x_hi)).map_err(CliError::runtime)?;
+    let report = analysis::sliding_region_topology(&p, a.nx, a.nt, (x_lo, x_hi))
+        .map_err(CliError::runtime)?;
     let mut out = serde_json::to_value(report).map_err(CliError::runtime)?;
     if let Some(f_hi) = a.transitions_to {
         if !(f_hi.is_finite() && f_hi > 0.0) {
-            return Err(CliError::Input(format!("--transitions-to {f_hi}: allowed: a finite F > 0")));
+            return Err(CliError::Input(format!(
+                "--transitions-to {f_hi}: allowed: a finite F > 0"
+            )));
         }
-        let grid = analysis::SlidingGrid { nx: a.nx, nt: a.nt, x_min: x_lo, x_max: x_hi };
-        let tr = analysis::sliding_region_transitions(&Params { f: 0.0, ..p }, 0.0, f_hi, 0.01, 1e-5, &grid)
-            .map_err(CliError::runtime)?;
+        let grid = analysis::SlidingGrid {
+            nx: a.nx,
+            nt: a.nt,
+            x_min: x_lo,
+            x_max: x_hi,
+        };
+        let tr = analysis::sliding_region_transitions(
+            &Params { f: 0.0, ..p },
+            0.0,
+            f_hi,
+            0.01,
+            1e-5,
+            &grid,
+        )
+        .map_err(CliError::runtime)?;
         let rows: Vec<serde_json::Value> = tr
             .iter()
             .map(|t| {
@@ -524,7 +601,13 @@ fn sliding_region(a: &SlidingRegionArgs) -> Result<(), CliError> {
                 let t = period * j as f64 / a.nt as f64;
                 (0..a.nx).map(move |i| (i, t))
             })
-            .map(|(i, t)| analysis::in_sliding_region(&p, x_lo + (x_hi - x_lo) * i as f64 / (a.nx - 1) as f64, t))
+            .map(|(i, t)| {
+                analysis::in_sliding_region(
+                    &p,
+                    x_lo + (x_hi - x_lo) * i as f64 / (a.nx - 1) as f64,
+                    t,
+                )
+            })
             .collect();
         let region = plot::SlidingRegion {
             x_range: (x_lo, x_hi),
@@ -539,8 +622,6 @@ fn sliding_region(a: &SlidingRegionArgs) -> Result<(), CliError> {
     }
     emit(&out, a.format)
 }
-
-
 
 /// Lanes handed to an engine at a time: enough to fill it, few enough that a
 /// chunk's samples stay within ~64 MiB of host memory and progress moves.

@@ -108,8 +108,12 @@ pub fn figures(a: &FiguresArgs) -> Result<(), CliError> {
     let index = fx.write_index()?;
     if !a.quiet {
         eprintln!(
-            "sdsweep figures: {} figures in {:.1} s",
-            fx.entries.len(),
+            "sdsweep figures: {} PNGs in {:.1} s",
+            fx.entries
+                .iter()
+                .flat_map(|e| &e.files)
+                .filter(|f| f.ends_with(".png"))
+                .count(),
             fx.started.elapsed().as_secs_f64()
         );
     }
@@ -918,9 +922,10 @@ fn fig_unforced_a(
             pt((x0, y0)),
             if inside { "in" } else { "outside" }
         );
+        // A closed pure-slip orbit is drawn once round: retraced, it frays.
+        let once = if inside { first_return(&tr) } else { tr.len() };
         curves.push(
-            Curve::new(tr.iter().map(|q| (q.x, q.y)).collect())
-                .with_stuck(tr.iter().map(|q| q.mode == Mode::Stick).collect())
+            portrait_curve(&tr[..once], (0.004, 0.002))
                 .with_colour(colour)
                 .with_label(label),
         );
@@ -997,7 +1002,7 @@ fn fig_unforced_a(
         &format!("phase portrait, v0 = {}", p.v0),
         vec![png_name, csv_name],
         &format!(
-            "alpha = 0.4, g1 = 2, mu_s = 0.1, mu_k = 0.05, v0 = {}, c = f = 0",
+            "alpha = 0.4, g1 = 2, mu_s = 0.1, mu_k = 0.05, v0 = {}, c = f = 0; the PNG draws the starts inside chi_s once round (the CSV holds all 25 periods)",
             p.v0
         ),
         paper,
@@ -1512,6 +1517,56 @@ fn dense(p: &Params, from: LaneState, periods: u32) -> Vec<TrajectoryPoint> {
         .unwrap_or_default()
 }
 
+/// A trajectory as a phase-portrait curve, stick points flagged. Points
+/// closer than `eps` (in x and in x') to the last one drawn are left out of
+/// the drawing, not of the CSV: retracing a loop many times in sub-pixel
+/// segments renders as a frayed line. Mode changes are kept.
+fn portrait_curve(tr: &[TrajectoryPoint], eps: (f64, f64)) -> Curve {
+    let mut kept: Vec<&TrajectoryPoint> = Vec::with_capacity(tr.len());
+    for (i, q) in tr.iter().enumerate() {
+        let keep = kept.last().is_none_or(|last| {
+            i + 1 == tr.len()
+                || last.mode != q.mode
+                || (q.x - last.x).abs() > eps.0
+                || (q.y - last.y).abs() > eps.1
+        });
+        if keep {
+            kept.push(q);
+        }
+    }
+    Curve::new(kept.iter().map(|q| (q.x, q.y)).collect())
+        .with_stuck(kept.iter().map(|q| q.mode == Mode::Stick).collect())
+}
+
+/// The number of points up to the first return near the start, after the
+/// trajectory has gone round (all of them if it never returns).
+fn first_return(tr: &[TrajectoryPoint]) -> usize {
+    let Some(start) = tr.first() else { return 0 };
+    let d = |q: &TrajectoryPoint| (q.x - start.x).hypot(q.y - start.y);
+    let far = tr.iter().map(d).fold(0.0, f64::max);
+    let Some(away) = tr.iter().position(|q| d(q) > 0.5 * far) else {
+        return tr.len();
+    };
+    tr[away..]
+        .iter()
+        .position(|q| d(q) < 0.01 * far)
+        .map_or(tr.len(), |i| (away + i + 2).min(tr.len()))
+}
+
+/// `eps` for [`portrait_curve`]: 1/1000 of the trajectory's extent.
+fn pixel_eps(tr: &[TrajectoryPoint]) -> (f64, f64) {
+    let span = |f: fn(&TrajectoryPoint) -> f64| {
+        let (lo, hi) = tr
+            .iter()
+            .map(f)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            });
+        (hi - lo).max(1e-9) / 1000.0
+    };
+    (span(|q| q.x), span(|q| q.y))
+}
+
 fn trajectory_csv(tr: &[TrajectoryPoint], t0: f64) -> Csv {
     let mut csv = Csv::new("t,x,y,mode");
     for q in tr {
@@ -1539,8 +1594,7 @@ fn orbit_figures(
 ) -> Result<Vec<String>, CliError> {
     let tr = dense(p, s.result.final_state, shown);
     let t0 = tr.first().map_or(0.0, |q| q.t);
-    let curve = Curve::new(tr.iter().map(|q| (q.x, q.y)).collect())
-        .with_stuck(tr.iter().map(|q| q.mode == Mode::Stick).collect())
+    let curve = portrait_curve(&tr, pixel_eps(&tr))
         .with_colour(Rgb::BLUE)
         .with_label(format!("settled orbit, {shown} period(s)"));
     let marks: Vec<Mark> = if s.summary.period > 0 {
@@ -1893,6 +1947,14 @@ struct Walked {
     last: LaneState,
 }
 
+/// One continuation direction: its values' results, samples and CSV.
+struct Walk {
+    direction: Direction,
+    out: Vec<Option<Walked>>,
+    points: Vec<BifPoint>,
+    csv: Csv,
+}
+
 fn ranges_of(values: &[f64], hit: impl Fn(usize) -> bool) -> String {
     let mut out: Vec<String> = Vec::new();
     let mut i = 0;
@@ -1928,7 +1990,7 @@ fn continuation(fx: &mut Figures, sel: &Selected) -> Result<(), CliError> {
     let mut all = Csv::new("direction,f,lane,k,x,y,mode");
     let mut summary =
         Csv::new("f,lane,period,stick_fraction,above_fraction,stick_episodes,status,direction");
-    let mut walked: Vec<(Direction, Vec<Option<Walked>>, Vec<BifPoint>, Csv)> = Vec::new();
+    let mut walked: Vec<Walk> = Vec::new();
     for direction in [Direction::Up, Direction::Down] {
         let c = Continuation {
             base: Params::fig12(0.0),
@@ -1975,7 +2037,12 @@ fn continuation(fx: &mut Figures, sel: &Selected) -> Result<(), CliError> {
             }
             Ok::<(), CliError>(())
         })?;
-        walked.push((direction, out, points, csv));
+        walked.push(Walk {
+            direction,
+            out,
+            points,
+            csv,
+        });
     }
     // The plain scan: every value from the paper's start.
     let spec = SweepSpec::one_param(Params::fig12(0.0), START, Param::F, values.clone(), sched);
@@ -1998,7 +2065,7 @@ fn continuation(fx: &mut Figures, sel: &Selected) -> Result<(), CliError> {
         },
     )?;
     let period_of = |v: &Option<Walked>| v.map_or(u32::MAX, |w| w.summary.period);
-    for (direction, out, _, _) in &walked {
+    for Walk { direction, out, .. } in &walked {
         for (i, w) in out.iter().enumerate() {
             if let Some(w) = w {
                 write_summary(&mut summary, values[i], i, &w.summary, direction.name());
@@ -2012,12 +2079,21 @@ fn continuation(fx: &mut Figures, sel: &Selected) -> Result<(), CliError> {
     }
     let mut files = Vec::new();
     let title = "Fig. 17 continuation: x(kT) vs f, walked up and down (both)";
-    let both: Vec<BifPoint> = walked.iter().flat_map(|w| w.2.iter().copied()).collect();
+    let both: Vec<BifPoint> = walked
+        .iter()
+        .flat_map(|w| w.points.iter().copied())
+        .collect();
     files.push(fx.csv("fig17_continuation", &all)?);
     files.push(fx.png("fig17_continuation", |path, o| {
         plot::bifurcation(path, o, title, "f", &both, Some(CONT_RANGE))
     })?);
-    for (direction, _, points, csv) in &walked {
+    for Walk {
+        direction,
+        points,
+        csv,
+        ..
+    } in &walked
+    {
         let stem = format!("fig17_continuation_{}", direction.name());
         let title = format!(
             "Fig. 17 continuation, walked {}: x(kT) vs f",
@@ -2029,7 +2105,7 @@ fn continuation(fx: &mut Figures, sel: &Selected) -> Result<(), CliError> {
         })?);
     }
     files.push(fx.csv("fig17_continuation_summary", &summary)?);
-    let (up, down) = (&walked[0].1, &walked[1].1);
+    let (up, down) = (&walked[0].out, &walked[1].out);
     let near = |i: usize| (values[i] - 0.3734).abs();
     let i_paper = (0..CONT_VALUES)
         .min_by(|&a, &b| near(a).total_cmp(&near(b)))
@@ -2124,11 +2200,15 @@ fn continuation(fx: &mut Figures, sel: &Selected) -> Result<(), CliError> {
         }
     };
     let mut drawn = false;
-    let mut at_paper: Vec<u32> = Vec::new();
+    let mut at_paper: Vec<String> = Vec::new();
     for (i, direction, from) in candidates {
         let s = resettle(i, from);
         if i == i_paper {
-            at_paper.push(s.summary.period);
+            at_paper.push(format!(
+                "{} ({})",
+                period_name(s.summary.period),
+                direction.name()
+            ));
         }
         let _ = write!(
             found,
@@ -2177,14 +2257,10 @@ fn continuation(fx: &mut Figures, sel: &Selected) -> Result<(), CliError> {
         found,
         "\n\nIn short: near the paper's f the period-8 branch (stick fraction about 0.042, against 0.075 for the period-4 \
          orbit it coexists with) is found at f = {p8_near} by the walks or the plain scan; at f = {:.4} itself both walks' \
-         final states, settled 2000 more periods, end on period {}. The paper's period 8 at 0.3734 sits at the edge of this \
+         final states, settled 2000 more periods, end on {}. The paper's period 8 at 0.3734 sits at the edge of this \
          branch, within about 1e-4 in f, where its digits decide which attractor the start reaches.",
         values[i_paper],
-        at_paper
-            .iter()
-            .map(|&p| period_name(p))
-            .collect::<Vec<_>>()
-            .join(" and ")
+        at_paper.join(" and ")
     );
     fx.entry(
         "Fig. 17 continuation",

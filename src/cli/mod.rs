@@ -4,9 +4,9 @@
 mod bench;
 mod commands;
 mod figures;
+pub mod report;
 pub mod rundir;
 mod sweeps;
-pub mod report;
 
 use crate::model::{Param, Params};
 use clap::{Args, Parser, Subcommand, ValueEnum};
@@ -519,7 +519,9 @@ impl RegimeArgs {
                     "--vary {name}: unknown parameter; allowed: alpha, g1, mu-s, mu-k, v0, c, f, w"
                 ))
             })?;
-            let r: GridRange = range.parse().map_err(|e: String| CliError::Input(format!("--vary {name} {e}")))?;
+            let r: GridRange = range
+                .parse()
+                .map_err(|e: String| CliError::Input(format!("--vary {name} {e}")))?;
             Ok((p, r.values(&format!("--vary {name}"))?))
         };
         let a = axis(&self.vary[0], &self.vary[1])?;
@@ -598,10 +600,14 @@ impl PngArgs {
             )));
         }
         if !(o.dpi.is_finite() && (dlo..=dhi).contains(&o.dpi)) {
-            return Err(CliError::Input(format!("--dpi {}: allowed: {dlo} ..= {dhi}", o.dpi)));
+            return Err(CliError::Input(format!(
+                "--dpi {}: allowed: {dlo} ..= {dhi}",
+                o.dpi
+            )));
         }
         if let Some(p) = &self.png {
-            crate::output::check_output_path("--png", p, &["png"], "a .png file").map_err(CliError::input)?;
+            crate::output::check_output_path("--png", p, &["png"], "a .png file")
+                .map_err(CliError::input)?;
         }
         Ok(o)
     }

@@ -28,7 +28,10 @@ impl std::str::FromStr for Shard {
     fn from_str(s: &str) -> Result<Self, String> {
         let bad = || format!("{s}: expected i/N with 0 <= i < N, e.g. 0/4");
         let (i, n) = s.split_once('/').ok_or_else(bad)?;
-        let (index, count): (u32, u32) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+        let (index, count): (u32, u32) = (
+            i.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
         if count == 0 || index >= count {
             return Err(bad());
         }
@@ -68,7 +71,9 @@ impl ChunkPlan {
 
 /// 64-bit FNV-1a: a stable checksum of a chunk file's bytes.
 pub fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3))
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    })
 }
 
 /// One finished chunk.
@@ -110,7 +115,10 @@ impl RunDir {
     pub fn open(dir: &Path, mut state: RunState, resume: bool) -> Result<RunDir, CliError> {
         let json = dir.join("run.json");
         if dir.exists() && !dir.is_dir() {
-            return Err(CliError::Input(format!("--run-dir {}: is a file; allowed: a directory", dir.display())));
+            return Err(CliError::Input(format!(
+                "--run-dir {}: is a file; allowed: a directory",
+                dir.display()
+            )));
         }
         if json.exists() {
             if !resume {
@@ -121,9 +129,13 @@ impl RunDir {
             }
             let text = std::fs::read_to_string(&json).map_err(CliError::runtime)?;
             let old: RunState = serde_json::from_str(&text).map_err(|e| {
-                CliError::Input(format!("--resume {}: run.json is not a sdsweep run state ({e})", dir.display()))
+                CliError::Input(format!(
+                    "--resume {}: run.json is not a sdsweep run state ({e})",
+                    dir.display()
+                ))
             })?;
-            if old.command != state.command || old.sweep != state.sweep || old.files != state.files {
+            if old.command != state.command || old.sweep != state.sweep || old.files != state.files
+            {
                 return Err(CliError::Input(format!(
                     "--resume {}: the run directory holds another sweep; allowed: the same command and flags as the run that made it",
                     dir.display()
@@ -138,12 +150,19 @@ impl RunDir {
                 )));
             }
             state.plan = old.plan;
-            let mut rd = RunDir { dir: dir.to_path_buf(), state };
+            let mut rd = RunDir {
+                dir: dir.to_path_buf(),
+                state,
+            };
             for rec in old.done {
                 if rd.verify(&rec) {
                     rd.state.done.push(rec);
                 } else {
-                    eprintln!("sdsweep: chunk {} in {} fails its checksum; recomputing it", rec.chunk, dir.display());
+                    eprintln!(
+                        "sdsweep: chunk {} in {} fails its checksum; recomputing it",
+                        rec.chunk,
+                        dir.display()
+                    );
                 }
             }
             return Ok(rd);
@@ -154,9 +173,13 @@ impl RunDir {
                 dir.display()
             )));
         }
-        std::fs::create_dir_all(dir).map_err(|e| CliError::Runtime(format!("--run-dir {}: {e}", dir.display())))?;
+        std::fs::create_dir_all(dir)
+            .map_err(|e| CliError::Runtime(format!("--run-dir {}: {e}", dir.display())))?;
         state.done.clear();
-        let rd = RunDir { dir: dir.to_path_buf(), state };
+        let rd = RunDir {
+            dir: dir.to_path_buf(),
+            state,
+        };
         rd.save()?;
         Ok(rd)
     }
@@ -172,9 +195,15 @@ impl RunDir {
 
     fn verify(&self, rec: &ChunkRecord) -> bool {
         rec.checksums.len() == self.state.files.len()
-            && self.state.files.iter().zip(&rec.checksums).all(|(kind, sum)| {
-                std::fs::read(self.chunk_path(rec.chunk, kind)).is_ok_and(|b| format!("{:016x}", fnv1a(&b)) == *sum)
-            })
+            && self
+                .state
+                .files
+                .iter()
+                .zip(&rec.checksums)
+                .all(|(kind, sum)| {
+                    std::fs::read(self.chunk_path(rec.chunk, kind))
+                        .is_ok_and(|b| format!("{:016x}", fnv1a(&b)) == *sum)
+                })
     }
 
     /// Whether chunk `c` is finished.
@@ -186,11 +215,15 @@ impl RunDir {
     pub fn write_chunk(&mut self, c: usize, texts: &[&str]) -> Result<(), CliError> {
         let mut checksums = Vec::new();
         for (kind, text) in self.state.files.iter().zip(texts) {
-            AtomicFile::write_all(&self.chunk_path(c, kind), text.as_bytes()).map_err(CliError::runtime)?;
+            AtomicFile::write_all(&self.chunk_path(c, kind), text.as_bytes())
+                .map_err(CliError::runtime)?;
             checksums.push(format!("{:016x}", fnv1a(text.as_bytes())));
         }
         self.state.done.retain(|r| r.chunk != c);
-        self.state.done.push(ChunkRecord { chunk: c, checksums });
+        self.state.done.push(ChunkRecord {
+            chunk: c,
+            checksums,
+        });
         self.save()?;
         // A test hook: die right after chunk k is safely on disk.
         if let Ok(k) = std::env::var("SDSWEEP_ABORT_AFTER_CHUNK")
@@ -209,7 +242,8 @@ impl RunDir {
 
     fn save(&self) -> Result<(), CliError> {
         let text = serde_json::to_string_pretty(&self.state).map_err(CliError::runtime)?;
-        AtomicFile::write_all(&self.dir.join("run.json"), text.as_bytes()).map_err(CliError::runtime)
+        AtomicFile::write_all(&self.dir.join("run.json"), text.as_bytes())
+            .map_err(CliError::runtime)
     }
 }
 
@@ -219,15 +253,23 @@ impl RunDir {
 pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(), CliError> {
     crate::output::check_output_path("--out", out, &[], "a file path").map_err(CliError::input)?;
     if shards.is_empty() {
-        return Err(CliError::Input("merge: no shard files given; allowed: one file per shard".into()));
+        return Err(CliError::Input(
+            "merge: no shard files given; allowed: one file per shard".into(),
+        ));
     }
     let mut parts: Vec<(Shard, &PathBuf, Manifest)> = Vec::new();
     for path in shards {
         let m = Manifest::read(&Manifest::path_for(path)).map_err(|e| {
-            CliError::Input(format!("merge: {}: no shard manifest beside it ({e})", path.display()))
+            CliError::Input(format!(
+                "merge: {}: no shard manifest beside it ({e})",
+                path.display()
+            ))
         })?;
         let shard = m.shard.ok_or_else(|| {
-            CliError::Input(format!("merge: {} is not a shard (its manifest has no --shard)", path.display()))
+            CliError::Input(format!(
+                "merge: {} is not a shard (its manifest has no --shard)",
+                path.display()
+            ))
         })?;
         parts.push((shard, path, m));
     }
@@ -258,12 +300,16 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(), CliError> {
             "merge: shard {missing}/{count} is missing; allowed: all of 0..{count} exactly once"
         )));
     }
-    if out.extension().is_some_and(|e| e.eq_ignore_ascii_case("npy")) {
+    if out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("npy"))
+    {
         return merge_npy(out, &seen.iter().flatten().copied().collect::<Vec<_>>());
     }
     let mut text = String::new();
     for (i, path) in seen.iter().flatten().enumerate() {
-        let body = std::fs::read_to_string(path).map_err(|e| CliError::Runtime(format!("{}: {e}", path.display())))?;
+        let body = std::fs::read_to_string(path)
+            .map_err(|e| CliError::Runtime(format!("{}: {e}", path.display())))?;
         let (header, rows) = body.split_once('\n').unwrap_or((body.as_str(), ""));
         if i == 0 {
             text.push_str(header);
@@ -276,13 +322,22 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(), CliError> {
 
 /// The float64 rows of a .npy file written by sdsweep, and its column count.
 fn read_npy(path: &Path) -> Result<(usize, Vec<u8>), CliError> {
-    let bad = || CliError::Input(format!("merge: {} is not a float64 .npy matrix", path.display()));
-    let b = std::fs::read(path).map_err(|e| CliError::Runtime(format!("{}: {e}", path.display())))?;
+    let bad = || {
+        CliError::Input(format!(
+            "merge: {} is not a float64 .npy matrix",
+            path.display()
+        ))
+    };
+    let b =
+        std::fs::read(path).map_err(|e| CliError::Runtime(format!("{}: {e}", path.display())))?;
     if b.len() < 10 || &b[..6] != b"\x93NUMPY" {
         return Err(bad());
     }
     let hlen = usize::from(u16::from_le_bytes([b[8], b[9]]));
-    let header = b.get(10..10 + hlen).and_then(|h| std::str::from_utf8(h).ok()).ok_or_else(bad)?;
+    let header = b
+        .get(10..10 + hlen)
+        .and_then(|h| std::str::from_utf8(h).ok())
+        .ok_or_else(bad)?;
     if !header.contains("'descr': '<f8'") {
         return Err(bad());
     }
@@ -304,7 +359,8 @@ fn merge_npy(out: &Path, shards: &[&PathBuf]) -> Result<(), CliError> {
         let (want, writer) = match w.as_mut() {
             Some((c, wr)) => (*c, wr),
             None => {
-                let wr = crate::output::npy::NpyWriter::create(out, cols).map_err(CliError::runtime)?;
+                let wr =
+                    crate::output::npy::NpyWriter::create(out, cols).map_err(CliError::runtime)?;
                 let (c, wr) = w.insert((cols, wr));
                 (*c, wr)
             }
@@ -315,7 +371,10 @@ fn merge_npy(out: &Path, shards: &[&PathBuf]) -> Result<(), CliError> {
                 path.display()
             )));
         }
-        let values: Vec<f64> = data.chunks_exact(8).map(|c| f64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]])).collect();
+        let values: Vec<f64> = data
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]))
+            .collect();
         for row in values.chunks(cols.max(1)) {
             writer.row(row).map_err(CliError::runtime)?;
         }

@@ -5,7 +5,8 @@
 //! picture as an uninterrupted one.
 
 use super::commands::{
-    Selected, check_csv, chunk_lanes, describe_params, schedule, select_engine, write_manifests, write_str,
+    RunInfo, Selected, check_csv, chunk_lanes, describe_params, schedule, select_engine,
+    write_manifests, write_str,
 };
 use super::rundir::{ChunkPlan, RunDir, RunState};
 use super::*;
@@ -28,7 +29,9 @@ impl Sink {
     fn open(path: &Path, header: &str) -> Result<Sink, CliError> {
         let cols = header.trim_end().split(',').count();
         if is_npy(path) {
-            Ok(Sink::Npy(NpyWriter::create(path, cols).map_err(CliError::runtime)?))
+            Ok(Sink::Npy(
+                NpyWriter::create(path, cols).map_err(CliError::runtime)?,
+            ))
         } else {
             let mut file = AtomicFile::create(path).map_err(CliError::runtime)?;
             let mut h = header.to_string();
@@ -66,7 +69,8 @@ impl Sink {
 }
 
 fn is_npy(path: &Path) -> bool {
-    path.extension().is_some_and(|e| e.eq_ignore_ascii_case("npy"))
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("npy"))
 }
 
 /// A CSV field as the number .npy stores.
@@ -109,9 +113,14 @@ impl Density {
         let bin = |v: f64, (lo, hi): (f64, f64), n: usize| {
             let span = if hi > lo { hi - lo } else { 1.0 };
             let f = (v - lo) / span;
-            (f >= 0.0 && f <= 1.0).then(|| ((f * n as f64) as usize).min(n - 1))
+            (0.0..=1.0)
+                .contains(&f)
+                .then(|| ((f * n as f64) as usize).min(n - 1))
         };
-        if let (Some(i), Some(j)) = (bin(param, self.param_range, self.nx), bin(x, self.x_range, self.ny)) {
+        if let (Some(i), Some(j)) = (
+            bin(param, self.param_range, self.nx),
+            bin(x, self.x_range, self.ny),
+        ) {
             self.counts[j * self.nx + i] += 1;
             if stuck {
                 self.stuck[j * self.nx + i] += 1;
@@ -143,7 +152,9 @@ impl SweepWriter {
             samples: open(samples, format!("{c},lane,k,x,y,mode{dir}\n"))?,
             summary: open(
                 summary,
-                format!("{c},lane,period,stick_fraction,above_fraction,stick_episodes,status{dir}{lyap}\n"),
+                format!(
+                    "{c},lane,period,stick_fraction,above_fraction,stick_episodes,status{dir}{lyap}\n"
+                ),
             )?,
             tol,
             sampled_periods,
@@ -156,24 +167,35 @@ impl SweepWriter {
 
     /// The file kinds this writer has, as chunk files name them.
     fn kinds(&self) -> Vec<String> {
-        [("samples", self.samples.is_some()), ("summary", self.summary.is_some())]
-            .iter()
-            .filter(|(_, on)| *on)
-            .map(|(k, _)| k.to_string())
-            .collect()
+        [
+            ("samples", self.samples.is_some()),
+            ("summary", self.summary.is_some()),
+        ]
+        .iter()
+        .filter(|(_, on)| *on)
+        .map(|(k, _)| k.to_string())
+        .collect()
     }
 
     /// Appends one lane's rows.
     fn lane(&mut self, coords: &[f64], lane: usize, r: &LaneResult, direction: Option<Direction>) {
         let status = r.status();
-        let sum = LaneSummary::new(&r.samples, &r.stats, status, self.sampled_periods, &self.tol);
+        let sum = LaneSummary::new(
+            &r.samples,
+            &r.stats,
+            status,
+            self.sampled_periods,
+            &self.tol,
+        );
         let mut prefix = String::new();
         for &c in coords {
             push_f64(&mut prefix, c);
             prefix.push(',');
         }
         prefix.push_str(&lane.to_string());
-        let dir = direction.map(|d| format!(",{}", d.name())).unwrap_or_default();
+        let dir = direction
+            .map(|d| format!(",{}", d.name()))
+            .unwrap_or_default();
         if status != Status::Ok {
             self.not_ok += 1;
         }
@@ -239,7 +261,9 @@ impl SweepWriter {
 
     /// Appends finished rows (one text per kind) to the files.
     fn append(&mut self, texts: &[String]) -> Result<(), CliError> {
-        let files = [self.samples.as_mut(), self.summary.as_mut()].into_iter().flatten();
+        let files = [self.samples.as_mut(), self.summary.as_mut()]
+            .into_iter()
+            .flatten();
         for ((sink, path, _), text) in files.zip(texts) {
             sink.write(text, path)?;
         }
@@ -248,7 +272,10 @@ impl SweepWriter {
 
     /// Writes the buffered rows out.
     fn flush(&mut self) -> Result<(), CliError> {
-        for (sink, path, buf) in [self.samples.as_mut(), self.summary.as_mut()].into_iter().flatten() {
+        for (sink, path, buf) in [self.samples.as_mut(), self.summary.as_mut()]
+            .into_iter()
+            .flatten()
+        {
             sink.write(buf, path)?;
             buf.clear();
         }
@@ -287,7 +314,9 @@ impl ScaleArgs {
             return Ok(n);
         }
         match self.max_memory {
-            Some(mib) if mib < 1 => Err(CliError::Input(format!("--max-memory {mib}: allowed: >= 1 (MiB)"))),
+            Some(mib) if mib < 1 => Err(CliError::Input(format!(
+                "--max-memory {mib}: allowed: >= 1 (MiB)"
+            ))),
             Some(mib) => {
                 let per_lane = 160 * spec.schedule.samples as usize + 512;
                 Ok((((mib as usize) << 20) / per_lane).max(1))
@@ -298,7 +327,9 @@ impl ScaleArgs {
 
     fn check(&self) -> Result<(), CliError> {
         if self.resume && self.run_dir.is_none() {
-            return Err(CliError::Input("--resume needs --run-dir DIR (the directory of the run to continue)".into()));
+            return Err(CliError::Input(
+                "--resume needs --run-dir DIR (the directory of the run to continue)".into(),
+            ));
         }
         Ok(())
     }
@@ -325,7 +356,12 @@ fn run_chunks(
                 command: command.to_string(),
                 sweep: spec.clone(),
                 plan: plan.clone(),
-                engine: format!("{} {} {}", sel.backend, sel.engine.describe(), sel.precision.name()),
+                engine: format!(
+                    "{} {} {}",
+                    sel.backend,
+                    sel.engine.describe(),
+                    sel.precision.name()
+                ),
                 files: w.kinds(),
                 done: Vec::new(),
             };
@@ -343,7 +379,8 @@ fn run_chunks(
         }
         None => None,
     };
-    let progress = crate::progress::Progress::new(plan.lanes.len() as u64, spec.schedule.total_steps(), quiet);
+    let progress =
+        crate::progress::Progress::new(plan.lanes.len() as u64, spec.schedule.total_steps(), quiet);
     for c in 0..plan.count() {
         let range = plan.range(c);
         if rundir.as_ref().is_some_and(|rd| rd.has(c)) {
@@ -367,7 +404,10 @@ fn run_chunks(
     if let Some(rd) = &rundir {
         let kinds = w.kinds();
         for c in 0..plan.count() {
-            let texts = kinds.iter().map(|k| rd.read_chunk(c, k)).collect::<Result<Vec<_>, _>>()?;
+            let texts = kinds
+                .iter()
+                .map(|k| rd.read_chunk(c, k))
+                .collect::<Result<Vec<_>, _>>()?;
             w.append(&texts)?;
         }
     }
@@ -381,14 +421,17 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
         return Err(CliError::Input("--samples = 0; allowed: N >= 1".into()));
     }
     if a.p_max == 0 {
-        return Err(CliError::Input("--p-max = 0; allowed: 1 ..= samples / 2".into()));
+        return Err(CliError::Input(
+            "--p-max = 0; allowed: 1 ..= samples / 2".into(),
+        ));
     }
     if a.continuation.is_some() {
         // A walk goes through the values in order.
         values.sort_by(f64::total_cmp);
         if a.scale.run_dir.is_some() || a.scale.shard.is_some() {
             return Err(CliError::Input(
-                "--continuation walks values in sequence; allowed without --run-dir and --shard".into(),
+                "--continuation walks values in sequence; allowed without --run-dir and --shard"
+                    .into(),
             ));
         }
     }
@@ -404,7 +447,8 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
     spec.validate().map_err(CliError::input)?;
     for (flag, path) in [("--out", &a.out), ("--summary", &a.summary)] {
         if let Some(p) = path {
-            check_output_path(flag, p, &["csv", "npy"], "a .csv or .npy file").map_err(CliError::input)?;
+            check_output_path(flag, p, &["csv", "npy"], "a .csv or .npy file")
+                .map_err(CliError::input)?;
         }
     }
     if let Some(p) = &a.density_out {
@@ -415,18 +459,27 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
             "nothing to write: give --out FILE, --summary FILE or --density WxH --density-out FILE.npy".into(),
         ));
     }
-    if a.png.png.is_some() && a.density.is_none() && !a.out.as_ref().is_some_and(|p| !is_npy(p)) {
-        return Err(CliError::Input("--png of a bifurcation needs --out samples.csv or --density WxH".into()));
+    if a.png.png.is_some() && a.density.is_none() && a.out.as_ref().is_none_or(|p| is_npy(p)) {
+        return Err(CliError::Input(
+            "--png of a bifurcation needs --out samples.csv or --density WxH".into(),
+        ));
     }
     let density = match a.density {
         Some(size) => {
             if a.scale.run_dir.is_some() {
-                return Err(CliError::Input("--density with --run-dir: allowed: one of them".into()));
+                return Err(CliError::Input(
+                    "--density with --run-dir: allowed: one of them".into(),
+                ));
             }
             if a.density_out.is_none() && a.png.png.is_none() {
-                return Err(CliError::Input("--density needs --density-out FILE.npy or --png FILE.png".into()));
+                return Err(CliError::Input(
+                    "--density needs --density-out FILE.npy or --png FILE.png".into(),
+                ));
             }
-            if size.width == 0 || size.height == 0 || u64::from(size.width) * u64::from(size.height) > 1 << 28 {
+            if size.width == 0
+                || size.height == 0
+                || u64::from(size.width) * u64::from(size.height) > 1 << 28
+            {
                 return Err(CliError::Input(format!(
                     "--density {}x{}: allowed: W, H >= 1 and W x H <= 2^28 bins",
                     size.width, size.height
@@ -448,7 +501,9 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
         None => None,
     };
     if a.runs == Some(0) {
-        return Err(CliError::Input("--runs = 0; allowed: 1 ..= number of values".into()));
+        return Err(CliError::Input(
+            "--runs = 0; allowed: 1 ..= number of values".into(),
+        ));
     }
     a.scale.check()?;
     let chunk = a.scale.chunk(&spec)?;
@@ -469,7 +524,16 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
     let lanes = a.scale.lanes(spec.lanes());
     let computed = lanes.len();
     match a.continuation {
-        None => run_chunks("bifurcation", &sel, &spec, lanes, chunk, &a.scale, &mut w, a.engine.quiet)?,
+        None => run_chunks(
+            "bifurcation",
+            &sel,
+            &spec,
+            lanes,
+            chunk,
+            &a.scale,
+            &mut w,
+            a.engine.quiet,
+        )?,
         Some(choice) => {
             let directions: &[Direction] = match choice {
                 ContinuationChoice::Up => &[Direction::Up],
@@ -478,8 +542,11 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
             };
             let runs = a.runs.unwrap_or_else(|| default_runs(values.len()));
             let steps = spec.schedule.total_steps();
-            let progress =
-                crate::progress::Progress::new((values.len() * directions.len()) as u64, steps, a.engine.quiet);
+            let progress = crate::progress::Progress::new(
+                (values.len() * directions.len()) as u64,
+                steps,
+                a.engine.quiet,
+            );
             for &direction in directions {
                 let c = Continuation {
                     base: spec.base,
@@ -522,29 +589,35 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
                 param_range: d.param_range,
                 x_range: d.x_range,
             };
-            plot::bifurcation_density(png, &plot_opts, &title, param.name(), &grid).map_err(CliError::runtime)?;
+            plot::bifurcation_density(png, &plot_opts, &title, param.name(), &grid)
+                .map_err(CliError::runtime)?;
         }
     } else if let Some(png) = &a.png.png {
         let samples = a.out.as_ref().filter(|p| !is_npy(p)).ok_or_else(|| {
-            CliError::Input("--png of a bifurcation needs --out samples.csv or --density WxH".into())
+            CliError::Input(
+                "--png of a bifurcation needs --out samples.csv or --density WxH".into(),
+            )
         })?;
         let points = bifurcation_points(samples)?;
         let (lo, hi) = (values[0], values[values.len() - 1]);
         let range = (lo < hi).then_some((lo.min(hi), lo.max(hi)));
-        plot::bifurcation(png, &plot_opts, &title, param.name(), &points, range).map_err(CliError::runtime)?;
+        plot::bifurcation(png, &plot_opts, &title, param.name(), &points, range)
+            .map_err(CliError::runtime)?;
     }
     let mut outputs: Vec<&Path> = a.out.iter().map(PathBuf::as_path).collect();
     outputs.extend(a.summary.as_deref());
     outputs.extend(a.density_out.as_deref());
     outputs.extend(a.png.png.as_deref());
     write_manifests(
-        "bifurcation",
-        Some(&spec),
-        Some(&sel),
-        a.scale.shard,
-        started,
-        sweeps * computed as u64 * spec.schedule.total_steps(),
-        spec.schedule.steps_per_period,
+        &RunInfo {
+            command: "bifurcation",
+            sweep: Some(&spec),
+            sel: Some(&sel),
+            shard: a.scale.shard,
+            started,
+            lane_steps: sweeps * computed as u64 * spec.schedule.total_steps(),
+            steps_per_period: spec.schedule.steps_per_period,
+        },
         &outputs,
     )
 }
@@ -611,10 +684,27 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
     let started = std::time::Instant::now();
     let sel = select_engine(&a.engine)?;
     let tol = sel.tolerance(a.p_max);
-    let mut w = SweepWriter::new(None, Some(&a.out), &[p1.name(), p2.name()], tol, a.samples, false, a.lyapunov)?;
+    let mut w = SweepWriter::new(
+        None,
+        Some(&a.out),
+        &[p1.name(), p2.name()],
+        tol,
+        a.samples,
+        false,
+        a.lyapunov,
+    )?;
     let lanes = a.scale.lanes(spec.lanes());
     let computed = lanes.len();
-    run_chunks("regime", &sel, &spec, lanes, chunk, &a.scale, &mut w, a.engine.quiet)?;
+    run_chunks(
+        "regime",
+        &sel,
+        &spec,
+        lanes,
+        chunk,
+        &a.scale,
+        &mut w,
+        a.engine.quiet,
+    )?;
     w.commit(computed)?;
     let mut outputs = vec![a.out.clone()];
     if let Some(png) = &a.png.png {
@@ -622,7 +712,11 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
         let names = ["period", "stick_fraction", "lyapunov"];
         let count = if a.lyapunov { 3 } else { 2 };
         for (k, name) in names.iter().enumerate().take(count) {
-            let path = if k == 0 { png.clone() } else { layer_path(png, name) };
+            let path = if k == 0 {
+                png.clone()
+            } else {
+                layer_path(png, name)
+            };
             let map = plot::RegimeMap {
                 p1: p1.name(),
                 v1: &spec.axes[0].values,
@@ -643,13 +737,15 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
     }
     let outputs: Vec<&Path> = outputs.iter().map(PathBuf::as_path).collect();
     write_manifests(
-        "regime",
-        Some(&spec),
-        Some(&sel),
-        a.scale.shard,
-        started,
-        computed as u64 * spec.schedule.total_steps(),
-        spec.schedule.steps_per_period,
+        &RunInfo {
+            command: "regime",
+            sweep: Some(&spec),
+            sel: Some(&sel),
+            shard: a.scale.shard,
+            started,
+            lane_steps: computed as u64 * spec.schedule.total_steps(),
+            steps_per_period: spec.schedule.steps_per_period,
+        },
         &outputs,
     )
 }
@@ -661,10 +757,18 @@ fn regime_layers(summary: &Path, lanes: usize) -> Result<[Vec<f64>; 3], CliError
     let mut layers: [Vec<f64>; 3] = std::array::from_fn(|_| vec![f64::NAN; lanes]);
     for line in text.lines().skip(1) {
         let c: Vec<&str> = line.split(',').collect();
-        let Some(lane) = c.get(2).and_then(|l| l.parse::<usize>().ok()).filter(|&l| l < lanes) else {
+        let Some(lane) = c
+            .get(2)
+            .and_then(|l| l.parse::<usize>().ok())
+            .filter(|&l| l < lanes)
+        else {
             continue;
         };
-        let num = |i: usize| c.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(f64::NAN);
+        let num = |i: usize| {
+            c.get(i)
+                .and_then(|v| v.parse::<f64>().ok())
+                .unwrap_or(f64::NAN)
+        };
         layers[0][lane] = num(3);
         layers[1][lane] = num(4);
         layers[2][lane] = num(8);
@@ -674,6 +778,9 @@ fn regime_layers(summary: &Path, lanes: usize) -> Result<[Vec<f64>; 3], CliError
 
 /// `map.png` -> `map-<layer>.png`: the file of one more regime layer.
 fn layer_path(png: &Path, layer: &str) -> PathBuf {
-    let stem = png.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let stem = png
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
     png.with_file_name(format!("{stem}-{layer}.png"))
 }

@@ -2,7 +2,6 @@
 //! pipeline cache (wgpu's `repeated_compute` pattern). Built once, reused.
 
 use super::pipeline::{PipelineKey, Pipelines};
-use crate::sweep::Precision;
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
 
@@ -242,12 +241,7 @@ impl GpuContext {
     }
 
     /// The compiled pipelines of one variant, compiled on first use.
-    pub(crate) fn pipelines(
-        &self,
-        precision: Precision,
-        events: bool,
-    ) -> Result<Arc<Pipelines>, GpuError> {
-        let key = PipelineKey { precision, events };
+    pub(crate) fn pipelines(&self, key: PipelineKey) -> Result<Arc<Pipelines>, GpuError> {
         let mut cache = self
             .pipelines
             .lock()

@@ -18,8 +18,9 @@ pub const ENTRY_ADVANCE: &str = "advance";
 
 /// Reals of lane state per lane (mirror of `STATE_REALS` in the kernel):
 /// x, y, folded stick and above partial times, this period's partial times,
-/// the stick start and the last completed stick segment.
-pub const STATE_REALS: usize = 9;
+/// the stick start, the last completed stick segment, and the tangent
+/// vector (dx, dy) of Lyapunov lanes.
+pub const STATE_REALS: usize = 11;
 /// u32 words of lane state per lane (mirror of `STATE_WORDS`): mode,
 /// status, period, step, whole stick steps, whole above steps, sampled
 /// steps, stick episodes, samples written, stuck flag, segment flag.
@@ -64,8 +65,12 @@ pub struct Uniforms {
     /// Index of the per-lane starts (x0, y0 pairs) in the descriptor, or
     /// [`AXIS_NONE`] when every lane starts from the spec's start and axes.
     pub starts: u32,
-    /// Padding.
-    pub pad: [u32; 2],
+    /// Reals per sample record: 2 (x, y), or 3 with the tangent's growth
+    /// over the period (Lyapunov lanes).
+    pub sample_reals: u32,
+    /// Most iterations of the kernel's one loop per dispatch (one function
+    /// evaluation per lane each; a step without events takes one).
+    pub iterations_per_dispatch: u32,
 }
 
 /// Size of [`Uniforms`] as WGSL lays it out (checked by a naga test).
@@ -79,26 +84,33 @@ pub struct PipelineKey {
     pub precision: Precision,
     /// Event-driven kernel (true) or the smooth benchmark kernel.
     pub events: bool,
+    /// Lanes carry a tangent vector (largest Lyapunov exponent).
+    pub lyapunov: bool,
 }
 
 /// The header that defines `Real` and the variant's constants.
-pub fn shader_header(precision: Precision, events: bool) -> String {
-    let (real, eps, min_pos) = match precision {
-        Precision::F32 => ("f32", "0x1p-23", "0x1p-126"),
-        Precision::F64 => ("f64", "0x1p-52", "0x1p-1022"),
+pub fn shader_header(key: PipelineKey) -> String {
+    let (real, eps, min_pos, max) = match key.precision {
+        Precision::F32 => ("f32", "0x1p-23", "0x1p-126", "0x1.fffffep+127"),
+        Precision::F64 => ("f64", "0x1p-52", "0x1p-1022", "0x1.fffffffffffffp+1023"),
     };
+    let PipelineKey {
+        events, lyapunov, ..
+    } = key;
     format!(
         "alias Real = {real};\n\
          const REAL_EPS: Real = {eps};\n\
          const REAL_MIN_POSITIVE: Real = {min_pos};\n\
+         const REAL_MAX: Real = {max};\n\
          const WORKGROUP_SIZE: u32 = {WORKGROUP_SIZE}u;\n\
-         const EVENTS: bool = {events};\n"
+         const EVENTS: bool = {events};\n\
+         const LYAPUNOV: bool = {lyapunov};\n"
     )
 }
 
 /// The full WGSL of one variant: header + kernel.
-pub fn shader_source(precision: Precision, events: bool) -> String {
-    format!("{}{}", shader_header(precision, events), LANE_WGSL)
+pub fn shader_source(key: PipelineKey) -> String {
+    format!("{}{}", shader_header(key), LANE_WGSL)
 }
 
 /// The kernel's pipelines and their shared bind group layout.
@@ -124,14 +136,15 @@ fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
 impl Pipelines {
     pub(crate) fn new(device: &wgpu::Device, key: PipelineKey) -> Result<Self, GpuError> {
         let variant = format!(
-            "{}, events {}",
+            "{}, events {}{}",
             key.precision.name(),
-            if key.events { "on" } else { "off" }
+            if key.events { "on" } else { "off" },
+            if key.lyapunov { ", lyapunov" } else { "" }
         );
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("sdsweep lane kernel"),
-            source: wgpu::ShaderSource::Wgsl(shader_source(key.precision, key.events).into()),
+            source: wgpu::ShaderSource::Wgsl(kernel_source(key).into()),
         });
         let mut entries = vec![wgpu::BindGroupLayoutEntry {
             binding: 0,
@@ -180,5 +193,15 @@ impl Pipelines {
             init,
             advance,
         })
+    }
+}
+
+/// The WGSL a pipeline compiles: [`shader_source`], or, for kernel work,
+/// the header plus the file named by `SDSWEEP_KERNEL_FILE` (read at
+/// pipeline creation, so a kernel edit needs no rebuild).
+fn kernel_source(key: PipelineKey) -> String {
+    match std::env::var_os("SDSWEEP_KERNEL_FILE").map(std::fs::read_to_string) {
+        Some(Ok(body)) => format!("{}{}", shader_header(key), body),
+        _ => shader_source(key),
     }
 }

@@ -5,7 +5,7 @@
 
 use super::context::{GpuContext, GpuError};
 use super::pipeline::{
-    AXIS_NONE, DESC_AXIS_VALUES, STATE_REALS, STATE_WORDS, Uniforms, WORKGROUP_SIZE,
+    AXIS_NONE, DESC_AXIS_VALUES, PipelineKey, STATE_REALS, STATE_WORDS, Uniforms, WORKGROUP_SIZE,
 };
 use crate::integrate::{LaneResult, LaneState, LaneStats, Sample, Status};
 use crate::model::Mode;
@@ -32,12 +32,15 @@ impl Default for RunOptions {
 /// Lane-steps one dispatch may take (lanes x steps): bounds the time of a
 /// dispatch on slow adapters and under display watchdogs.
 const LANE_STEPS_PER_DISPATCH: u64 = 1 << 25;
-/// Most aligned steps per dispatch on software adapters: llvmpipe/lavapipe
-/// end every loop after 65535 back-edges per invocation (per SIMD vector),
-/// silently; a step takes at most 1131 loop iterations
-/// (`WORST_STEP_LOOP_ITERATIONS` in the kernel); a step with events in a
-/// vector typically takes a few dozen, so 48 steps stay far below 65535
-pub const SOFTWARE_STEPS_PER_DISPATCH: u64 = 48;
+/// Most iterations of the kernel's loop per dispatch on software adapters:
+/// llvmpipe/lavapipe end every loop after 65535 back-edges per invocation
+/// (per SIMD vector), silently. The kernel has one loop, with this uniform
+/// trip bound, so the count stays below the cut.
+const SOFTWARE_ITERATIONS_PER_DISPATCH: u64 = 60_000;
+/// Loop iterations one aligned step may take (mirror of
+/// `WORST_STEP_ITERATIONS` in the kernel): a lane starts a step only while
+/// this many are left in the dispatch.
+const WORST_STEP_ITERATIONS: u64 = 1137;
 /// Lane-steps per queue submission.
 const LANE_STEPS_PER_SUBMIT: u64 = 1 << 28;
 
@@ -66,9 +69,9 @@ impl GpuEngine {
         self
     }
 
-    /// Sets the aligned steps one dispatch takes per lane (default: a
-    /// lane-step budget, and at most [`SOFTWARE_STEPS_PER_DISPATCH`] on
-    /// software adapters, whose loop bound must not be reached).
+    /// Sets the most aligned steps one dispatch takes per lane (default: a
+    /// lane-step budget; on software adapters the kernel's loop bound may
+    /// end a dispatch sooner).
     pub fn with_steps_per_dispatch(mut self, n: u64) -> Self {
         self.steps_per_dispatch = Some(n.max(1));
         self
@@ -79,16 +82,24 @@ impl GpuEngine {
         &self.ctx
     }
 
-    /// Lanes of one chunk for this schedule and precision: the largest count
-    /// whose buffers fit the storage binding and buffer size limits.
+    /// Lanes of one chunk for this schedule and precision (without
+    /// Lyapunov exponents): the largest count whose buffers fit the storage
+    /// binding and buffer size limits.
     pub fn chunk_lanes(&self, samples: u32, precision: Precision) -> usize {
+        self.chunk_lanes_with(samples, precision, false)
+    }
+
+    /// [`GpuEngine::chunk_lanes`], for lanes with or without a tangent.
+    pub fn chunk_lanes_with(&self, samples: u32, precision: Precision, lyapunov: bool) -> usize {
         let rs = real_size(precision) as u64;
         let limits = self.ctx.limits();
-        let cap = u64::from(limits.max_storage_buffer_binding_size).min(limits.max_buffer_size);
+        let cap = limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size);
         let per_lane = [
             STATE_REALS as u64 * rs,
             STATE_WORDS as u64 * 4,
-            2 * u64::from(samples) * rs,
+            u64::from(sample_reals(lyapunov)) * u64::from(samples) * rs,
             u64::from(samples) * 4,
         ]
         .into_iter()
@@ -129,12 +140,6 @@ impl GpuEngine {
                 spec.lanes()
             )));
         }
-        if spec.lyapunov {
-            return Err(EngineError::Gpu(
-                "Lyapunov exponents are not implemented on the GPU engine; use --backend cpu"
-                    .into(),
-            ));
-        }
         if let Some(starts) = &spec.starts
             && starts.len() != spec.lanes()
         {
@@ -155,10 +160,14 @@ impl GpuEngine {
                 sched.steps_per_period
             )));
         }
-        let pipelines = self.ctx.pipelines(precision, opts.events)?;
+        let pipelines = self.ctx.pipelines(PipelineKey {
+            precision,
+            events: opts.events,
+            lyapunov: spec.lyapunov,
+        })?;
         self.ctx.take_errors();
         let shared = SharedBuffers::new(&self.ctx, spec, precision)?;
-        let chunk = self.chunk_lanes(sched.samples, precision);
+        let chunk = self.chunk_lanes_with(sched.samples, precision, spec.lyapunov);
         let mut buffers: Option<ChunkBuffers> = None;
         let mut out = Vec::with_capacity(range.len());
         let mut start = range.start;
@@ -169,6 +178,7 @@ impl GpuEngine {
                     &self.ctx,
                     count,
                     sched.samples,
+                    sample_reals(spec.lyapunov),
                     precision,
                 )?);
             }
@@ -201,11 +211,14 @@ impl GpuEngine {
         let mut steps_per_dispatch = (LANE_STEPS_PER_DISPATCH / count as u64)
             .clamp(1, total_steps.max(1))
             .min(u64::from(u32::MAX));
-        if ctx.adapter_info().device_type == wgpu::DeviceType::Cpu {
-            steps_per_dispatch = steps_per_dispatch.min(SOFTWARE_STEPS_PER_DISPATCH);
-        }
         if let Some(n) = self.steps_per_dispatch {
             steps_per_dispatch = n.min(u64::from(u32::MAX));
+        }
+        // Iterations of the kernel's loop: the steps, and room for the
+        // events of the last one.
+        let mut iterations = (steps_per_dispatch + WORST_STEP_ITERATIONS).min(u64::from(u32::MAX));
+        if ctx.adapter_info().device_type == wgpu::DeviceType::Cpu {
+            iterations = iterations.min(SOFTWARE_ITERATIONS_PER_DISPATCH);
         }
         let groups = (count as u64).div_ceil(u64::from(WORKGROUP_SIZE));
         let max_dim = u64::from(ctx.limits().max_compute_workgroups_per_dimension).max(1);
@@ -222,6 +235,7 @@ impl GpuEngine {
         u.lane_count = count as u32;
         u.row_lanes = (gx * u64::from(WORKGROUP_SIZE)) as u32;
         u.steps_per_dispatch = steps_per_dispatch as u32;
+        u.iterations_per_dispatch = iterations as u32;
         ctx.queue
             .write_buffer(&b.uniforms, 0, bytemuck::bytes_of(&u));
         let bind = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -239,8 +253,8 @@ impl GpuEngine {
             ],
         });
         // Dispatch in batches until no lane has steps left. A dispatch may
-        // end before `steps_per_dispatch` steps (the kernel's own loop
-        // budget, see WORK_LIMIT in the kernel), so the host reads the most
+        // end before `steps_per_dispatch` steps (the kernel's loop
+        // bound, `iterations_per_dispatch`), so the host reads the most
         // steps any lane still has after each batch and sizes the next one
         // from the progress seen.
         let per_submit = (LANE_STEPS_PER_SUBMIT / (steps_per_dispatch * count as u64)).max(1);
@@ -299,6 +313,7 @@ impl GpuEngine {
     ) -> Result<Vec<LaneResult>, GpuError> {
         let rs = real_size(precision);
         let s = spec.schedule.samples as usize;
+        let sr = sample_reals(spec.lyapunov) as usize;
         let reals = read_reals(
             &self.ctx,
             b,
@@ -312,7 +327,7 @@ impl GpuEngine {
             &b.state_word,
             count * STATE_WORDS * 4,
         )?);
-        let sreal = read_reals(&self.ctx, b, &b.sample_real, count * s * 2 * rs, precision)?;
+        let sreal = read_reals(&self.ctx, b, &b.sample_real, count * s * sr * rs, precision)?;
         let smode: Vec<u32> =
             bytemuck::pod_collect_to_vec(&read_bytes(&self.ctx, b, &b.sample_mode, count * s * 4)?);
         let transient = u64::from(spec.schedule.transient);
@@ -332,21 +347,28 @@ impl GpuEngine {
                         let k = i * s + j;
                         Ok(Sample {
                             k: transient + 1 + j as u64,
-                            x: sreal[2 * k],
-                            y: sreal[2 * k + 1],
+                            x: sreal[sr * k],
+                            y: sreal[sr * k + 1],
                             mode: mode_of(smode[k])?,
                         })
                     })
                     .collect::<Result<Vec<_>, GpuError>>()?;
+                let status = Status::from_u32(w[1]).ok_or_else(|| {
+                    GpuError::Runtime(format!("kernel wrote status flag {}", w[1]))
+                })?;
+                // Mirror of integrate::LaneRun::finish: the kernel stored the
+                // tangent's growth over each sampled period (1 where the
+                // CPU skips it); the logarithms are taken here, in f64.
+                let lyapunov = (spec.lyapunov && n > 0 && status == Status::Ok).then(|| {
+                    let log_growth: f64 = (0..n).map(|j| sreal[sr * (i * s + j) + 2].ln()).sum();
+                    log_growth / (n as f64 * spec.schedule.period(&p))
+                });
                 let stats = LaneStats {
                     stick_time: f64::from(w[4]) * dt + (r[2] + r[4]),
                     above_time: f64::from(w[5]) * dt + (r[3] + r[5]),
                     sampled_time: f64::from(w[6]) * dt,
                     stick_episodes: u64::from(w[7]),
                 };
-                let status = Status::from_u32(w[1]).ok_or_else(|| {
-                    GpuError::Runtime(format!("kernel wrote status flag {}", w[1]))
-                })?;
                 Ok(LaneResult {
                     samples,
                     stats,
@@ -359,7 +381,7 @@ impl GpuEngine {
                         status,
                     },
                     trajectory: None,
-                    lyapunov: None,
+                    lyapunov,
                     last_stick: (w[10] != 0).then_some((r[7], r[8])),
                 })
             })
@@ -380,6 +402,11 @@ impl LaneEngine for GpuEngine {
     ) -> Result<Vec<LaneResult>, EngineError> {
         self.run_with(spec, range, precision, RunOptions::default())
     }
+}
+
+/// Reals per sample record (mirror of `u.sample_reals` in the kernel).
+fn sample_reals(lyapunov: bool) -> u32 {
+    if lyapunov { 3 } else { 2 }
 }
 
 fn real_size(p: Precision) -> usize {
@@ -429,6 +456,7 @@ impl SharedBuffers {
             axis1: AXIS_NONE,
             has_user_period: u32::from(sched.user_period.is_some()),
             starts: AXIS_NONE,
+            sample_reals: sample_reals(spec.lyapunov),
             ..Uniforms::default()
         };
         for (i, a) in spec.axes.iter().enumerate() {
@@ -465,7 +493,9 @@ impl SharedBuffers {
                 [a.cos(), a.sin()]
             })
             .collect();
-        let cap = u64::from(ctx.limits().max_storage_buffer_binding_size)
+        let cap = ctx
+            .limits()
+            .max_storage_buffer_binding_size
             .min(ctx.limits().max_buffer_size);
         let rs = real_size(precision) as u64;
         for (what, len) in [
@@ -515,6 +545,7 @@ impl ChunkBuffers {
         ctx: &GpuContext,
         lanes: usize,
         samples: u32,
+        sample_reals: u32,
         precision: Precision,
     ) -> Result<Self, GpuError> {
         let rs = real_size(precision) as u64;
@@ -525,7 +556,7 @@ impl ChunkBuffers {
         let sizes = [
             size(n * STATE_REALS as u64 * rs),
             size(n * STATE_WORDS as u64 * 4),
-            size(n * s * 2 * rs),
+            size(n * s * u64::from(sample_reals) * rs),
             size(n * s * 4),
         ];
         let storage = |label: &str, bytes: u64| {

@@ -285,7 +285,15 @@ fn rk4_slip(p: &Params, sign: f64, x: f64, y: f64, h: f64, q: [f64; 3]) -> (f64,
 /// on the variational equations d' = J d, J = [[0, 1], [a_x, -c]], with the
 /// stage states recomputed exactly as `rk4_slip` computes them.
 #[inline]
-fn rk4_tangent(p: &Params, sign: f64, x: f64, y: f64, d: [f64; 2], h: f64, q: [f64; 3]) -> [f64; 2] {
+fn rk4_tangent(
+    p: &Params,
+    sign: f64,
+    x: f64,
+    y: f64,
+    d: [f64; 2],
+    h: f64,
+    q: [f64; 3],
+) -> [f64; 2] {
     let jac = |x: f64, dx: f64, dy: f64| model::slip_acceleration_slope(p, x, sign) * dx - p.c * dy;
     let a1 = model::slip_acceleration(p, x, y, q[0], sign);
     let (x2, y2) = (x + 0.5 * h * y, y + 0.5 * h * a1);
@@ -295,8 +303,14 @@ fn rk4_tangent(p: &Params, sign: f64, x: f64, y: f64, d: [f64; 2], h: f64, q: [f
     let x4 = x + h * y3;
     let [dx, dy] = d;
     let (k1x, k1y) = (dy, jac(x, dx, dy));
-    let (k2x, k2y) = (dy + 0.5 * h * k1y, jac(x2, dx + 0.5 * h * k1x, dy + 0.5 * h * k1y));
-    let (k3x, k3y) = (dy + 0.5 * h * k2y, jac(x3, dx + 0.5 * h * k2x, dy + 0.5 * h * k2y));
+    let (k2x, k2y) = (
+        dy + 0.5 * h * k1y,
+        jac(x2, dx + 0.5 * h * k1x, dy + 0.5 * h * k1y),
+    );
+    let (k3x, k3y) = (
+        dy + 0.5 * h * k2y,
+        jac(x3, dx + 0.5 * h * k2x, dy + 0.5 * h * k2y),
+    );
     let (k4x, k4y) = (dy + h * k3y, jac(x4, dx + h * k3x, dy + h * k3y));
     [
         dx + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x),
@@ -413,7 +427,11 @@ impl Stepper {
                     let qs = if len == h {
                         q
                     } else {
-                        [q[0], self.forcing.at(t + 0.5 * len), self.forcing.at(t + len)]
+                        [
+                            q[0],
+                            self.forcing.at(t + 0.5 * len),
+                            self.forcing.at(t + len),
+                        ]
                     };
                     *d = rk4_tangent(&self.p, mode.slip_sign(), x_start, y_start, *d, len, qs);
                 }
@@ -477,7 +495,8 @@ impl Stepper {
             Transition::BrokeAway { to } => {
                 let sign = to.slip_sign();
                 let (g_x, g_t) = (
-                    sign * (-model::restoring_slope(p, x)) - p.mu_s * model::normal_force_slope(p, x),
+                    sign * (-model::restoring_slope(p, x))
+                        - p.mu_s * model::normal_force_slope(p, x),
                     sign * self.forcing.rate(t),
                 );
                 let dg_dt = g_x * p.v0 + g_t;
@@ -709,7 +728,10 @@ pub struct LaneOptions {
 }
 
 /// The tangent vector every Lyapunov lane starts with.
-pub const TANGENT_START: [f64; 2] = [std::f64::consts::FRAC_1_SQRT_2, std::f64::consts::FRAC_1_SQRT_2];
+pub const TANGENT_START: [f64; 2] = [
+    std::f64::consts::FRAC_1_SQRT_2,
+    std::f64::consts::FRAC_1_SQRT_2,
+];
 
 /// Largest Lyapunov exponent from the tangent's growth at each sampled
 /// period end (`growth[k]` = |d| before renormalising), over `time`.
@@ -741,7 +763,11 @@ pub const INTERLEAVE: usize = 8;
 /// Runs many lanes on this thread, each with its own parameters and start,
 /// interleaving them [`INTERLEAVE`] at a time. Same results as [`run_lane`]
 /// on each, bit for bit.
-pub fn run_lanes(lanes: &[(Params, LaneState)], sched: &Schedule, opts: LaneOptions) -> Vec<LaneResult> {
+pub fn run_lanes(
+    lanes: &[(Params, LaneState)],
+    sched: &Schedule,
+    opts: LaneOptions,
+) -> Vec<LaneResult> {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
@@ -758,12 +784,20 @@ pub fn run_lanes(lanes: &[(Params, LaneState)], sched: &Schedule, opts: LaneOpti
 /// bits as the generic build).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn run_lanes_avx2(lanes: &[(Params, LaneState)], sched: &Schedule, opts: LaneOptions) -> Vec<LaneResult> {
+unsafe fn run_lanes_avx2(
+    lanes: &[(Params, LaneState)],
+    sched: &Schedule,
+    opts: LaneOptions,
+) -> Vec<LaneResult> {
     run_lanes_generic(lanes, sched, opts)
 }
 
 #[inline(always)]
-fn run_lanes_generic(lanes: &[(Params, LaneState)], sched: &Schedule, opts: LaneOptions) -> Vec<LaneResult> {
+fn run_lanes_generic(
+    lanes: &[(Params, LaneState)],
+    sched: &Schedule,
+    opts: LaneOptions,
+) -> Vec<LaneResult> {
     let mut out = Vec::with_capacity(lanes.len());
     for group in lanes.chunks(INTERLEAVE) {
         let steppers: Vec<Stepper> = group.iter().map(|(p, _)| Stepper::new(p, sched)).collect();
@@ -845,25 +879,27 @@ impl<'a> LaneRun<'a> {
         let t_step = self.abs_time(self.s.period, self.s.step, 0.0);
         let (stuck_at, last_stick) = (&mut self.stuck_at, &mut self.last_stick);
         let mut trajectory = self.trajectory.as_mut();
-        let times = self.stepper.step_with_tangent(&mut self.s, self.tangent.as_mut(), |offset, st, tr| {
-            match tr {
-                Transition::Stuck { .. } => *stuck_at = Some(st.x),
-                Transition::BrokeAway { .. } => {
-                    if let Some(a) = stuck_at.take() {
-                        *last_stick = Some((a, st.x));
+        let times =
+            self.stepper
+                .step_with_tangent(&mut self.s, self.tangent.as_mut(), |offset, st, tr| {
+                    match tr {
+                        Transition::Stuck { .. } => *stuck_at = Some(st.x),
+                        Transition::BrokeAway { .. } => {
+                            if let Some(a) = stuck_at.take() {
+                                *last_stick = Some((a, st.x));
+                            }
+                        }
+                        _ => {}
                     }
-                }
-                _ => {}
-            }
-            if let Some(tr) = trajectory.as_deref_mut() {
-                tr.push(TrajectoryPoint {
-                    t: t_step + offset,
-                    x: st.x,
-                    y: st.y,
-                    mode: st.mode,
+                    if let Some(tr) = trajectory.as_deref_mut() {
+                        tr.push(TrajectoryPoint {
+                            t: t_step + offset,
+                            x: st.x,
+                            y: st.y,
+                            mode: st.mode,
+                        });
+                    }
                 });
-            }
-        });
         if self.s.status != Status::Ok {
             return false;
         }

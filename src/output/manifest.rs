@@ -60,7 +60,8 @@ impl Manifest {
     /// Reads a manifest.
     pub fn read(path: &Path) -> Result<Manifest, String> {
         let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        serde_json::from_str(&text).map_err(|e| format!("{}: not a sdsweep manifest: {e}", path.display()))
+        serde_json::from_str(&text)
+            .map_err(|e| format!("{}: not a sdsweep manifest: {e}", path.display()))
     }
 }
 

@@ -34,9 +34,17 @@ impl NpyWriter {
     /// Starts `path` with `cols` columns.
     pub fn create(path: &Path, cols: usize) -> Result<Self, OutputError> {
         let mut file = AtomicFile::create(path)?;
-        let io = |source| OutputError::Io { path: path.to_path_buf(), source };
+        let io = |source| OutputError::Io {
+            path: path.to_path_buf(),
+            source,
+        };
         file.writer().write_all(&header(0, cols)).map_err(io)?;
-        Ok(NpyWriter { file, path: path.to_path_buf(), cols, rows: 0 })
+        Ok(NpyWriter {
+            file,
+            path: path.to_path_buf(),
+            cols,
+            rows: 0,
+        })
     }
 
     /// Appends one row (must have `cols` values).
@@ -44,7 +52,11 @@ impl NpyWriter {
         debug_assert_eq!(values.len(), self.cols);
         let w = self.file.writer();
         for v in values {
-            w.write_all(&v.to_le_bytes()).map_err(|source| OutputError::Io { path: self.path.clone(), source })?;
+            w.write_all(&v.to_le_bytes())
+                .map_err(|source| OutputError::Io {
+                    path: self.path.clone(),
+                    source,
+                })?;
         }
         self.rows += 1;
         Ok(())
@@ -52,7 +64,10 @@ impl NpyWriter {
 
     /// Writes the final shape into the header and renames the file into place.
     pub fn commit(mut self) -> Result<(), OutputError> {
-        let io = |source| OutputError::Io { path: self.path.clone(), source };
+        let io = |source| OutputError::Io {
+            path: self.path.clone(),
+            source,
+        };
         let w = self.file.writer();
         w.flush().map_err(io)?;
         let f = w.get_mut();
@@ -64,7 +79,12 @@ impl NpyWriter {
 }
 
 /// Writes a whole `rows x cols` float64 matrix (row-major).
-pub fn write_matrix(path: &Path, rows: usize, cols: usize, data: &[f64]) -> Result<(), OutputError> {
+pub fn write_matrix(
+    path: &Path,
+    rows: usize,
+    cols: usize,
+    data: &[f64],
+) -> Result<(), OutputError> {
     let mut w = NpyWriter::create(path, cols)?;
     for r in data.chunks(cols).take(rows) {
         w.row(r)?;

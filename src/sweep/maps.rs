@@ -3,7 +3,7 @@
 
 use super::{Axis, AxisValues, EngineError, LaneEngine, Precision, SweepSpec};
 use crate::analysis;
-use crate::classify::labels::{LaneObservation, Labeller, Labelling};
+use crate::classify::labels::{Labeller, Labelling, LaneObservation};
 use crate::classify::{LaneSummary, PeriodTolerance};
 use crate::integrate::{LaneResult, Schedule};
 use crate::model::{Param, Params};
@@ -70,19 +70,27 @@ pub fn basins_fractions(
     let mut labeller = Labeller::new(match_tol);
     let mut summaries = Vec::with_capacity(spec.lanes());
     let saddle = saddle_x(&spec.base);
-    for_each_lane(engine, spec, precision, chunk, done, |lane, r: &LaneResult| {
-        let (p, _, _) = spec.lane(lane);
-        let summary = LaneSummary::new(&r.samples, &r.stats, r.status(), spec.schedule.samples, tol);
-        labeller.push(&LaneObservation {
-            summary,
-            samples: &r.samples,
-            last_stick: r.last_stick,
-            autonomous: p.f == 0.0,
-            saddle_x: saddle,
-        });
-        summaries.push(summary);
-        Ok::<(), EngineError>(())
-    })?;
+    for_each_lane(
+        engine,
+        spec,
+        precision,
+        chunk,
+        done,
+        |lane, r: &LaneResult| {
+            let (p, _, _) = spec.lane(lane);
+            let summary =
+                LaneSummary::new(&r.samples, &r.stats, r.status(), spec.schedule.samples, tol);
+            labeller.push(&LaneObservation {
+                summary,
+                samples: &r.samples,
+                last_stick: r.last_stick,
+                autonomous: p.f == 0.0,
+                saddle_x: saddle,
+            });
+            summaries.push(summary);
+            Ok::<(), EngineError>(())
+        },
+    )?;
     Ok((labeller.finish(), summaries))
 }
 
@@ -102,7 +110,8 @@ pub fn basin_map(
     done: impl FnMut(usize),
 ) -> Result<BasinMap, EngineError> {
     let spec = basin_spec(base, x.clone(), y.clone(), schedule);
-    let (labelling, summaries) = basins_fractions(engine, &spec, precision, tol, match_tol, chunk, done)?;
+    let (labelling, summaries) =
+        basins_fractions(engine, &spec, precision, tol, match_tol, chunk, done)?;
     Ok(BasinMap {
         x,
         y,
@@ -204,7 +213,9 @@ impl Continuation {
         let stages = order.iter().map(Vec::len).max().unwrap_or(0);
         let mut state: Vec<(f64, f64)> = vec![self.start; order.len()];
         for stage in 0..stages {
-            let active: Vec<usize> = (0..order.len()).filter(|&r| stage < order[r].len()).collect();
+            let active: Vec<usize> = (0..order.len())
+                .filter(|&r| stage < order[r].len())
+                .collect();
             let idx: Vec<usize> = active.iter().map(|&r| order[r][stage]).collect();
             let spec = SweepSpec {
                 base: self.base,

@@ -86,7 +86,10 @@ impl Serialize for AxisValues {
         use serde::ser::SerializeStruct;
         let v = &self.values;
         let n = v.len();
-        let even = n > 2 && v.iter().enumerate().all(|(i, &x)| x == linspace_value(v[0], v[n - 1], n, i));
+        let even = n > 2
+            && v.iter()
+                .enumerate()
+                .all(|(i, &x)| x == linspace_value(v[0], v[n - 1], n, i));
         let mut st = s.serialize_struct("AxisValues", 2)?;
         st.serialize_field("axis", &self.axis)?;
         if even {
@@ -107,7 +110,10 @@ impl TryFrom<AxisRepr> for AxisValues {
             (None, Some(v)) => v,
             _ => return Err("an axis needs exactly one of `linspace` and `values`".into()),
         };
-        Ok(AxisValues { axis: r.axis, values })
+        Ok(AxisValues {
+            axis: r.axis,
+            values,
+        })
     }
 }
 

@@ -46,7 +46,12 @@ impl LaneEngine for MultiEngine {
         format!("{} engines: {}", names.len(), names.join(" + "))
     }
 
-    fn run(&self, spec: &SweepSpec, range: Range<usize>, precision: Precision) -> Result<Vec<LaneResult>, EngineError> {
+    fn run(
+        &self,
+        spec: &SweepSpec,
+        range: Range<usize>,
+        precision: Precision,
+    ) -> Result<Vec<LaneResult>, EngineError> {
         let parts = self.split(range);
         let results: Vec<Result<Vec<LaneResult>, EngineError>> = std::thread::scope(|s| {
             let handles: Vec<_> = self
@@ -65,7 +70,11 @@ impl LaneEngine for MultiEngine {
                 .collect();
             handles
                 .into_iter()
-                .map(|h| h.join().unwrap_or_else(|_| Err(EngineError::Gpu("an engine thread panicked".into()))))
+                .map(|h| {
+                    h.join().unwrap_or_else(|_| {
+                        Err(EngineError::Gpu("an engine thread panicked".into()))
+                    })
+                })
                 .collect()
         });
         let mut out = Vec::new();

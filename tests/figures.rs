@@ -1,0 +1,394 @@
+//! `sdsweep figures`: one run of the binary writes every figure of the
+//! paper, each PNG beside the CSV it was drawn from, and an index that names
+//! them all; the Fig. 12 image itself shows the chaotic band dense and the
+//! period-1 branch thin.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+/// The size every figure is asked for.
+const WIDTH: u32 = 800;
+const HEIGHT: u32 = 600;
+
+/// The figure stems that must each have a PNG and a CSV.
+const FIGURES: &[&str] = &[
+    "fig2b",
+    "fig2c",
+    "fig3a",
+    "fig3b",
+    "fig3c",
+    "fig4a",
+    "fig4b",
+    "fig5a",
+    "fig5b",
+    "fig6a",
+    "fig6b",
+    "fig10a",
+    "fig10b",
+    "fig10c",
+    "fig10d",
+    "fig10e",
+    "fig10f",
+    "fig11",
+    "fig12",
+    "fig13a",
+    "fig13b",
+    "fig14a",
+    "fig14b",
+    "fig15a",
+    "fig15b",
+    "fig16a",
+    "fig16b",
+    "fig17a",
+    "fig17b",
+    "fig18a",
+    "fig18b",
+    "fig18c",
+    "fig19a",
+    "fig19b",
+    "fig19c",
+    "fig20a",
+    "fig20b",
+    "fig14_crossing_a",
+    "fig14_crossing_b",
+    "fig17_continuation",
+    "fig17_continuation_up",
+    "fig17_continuation_down",
+    "fig17_p8_a",
+    "fig17_p8_b",
+];
+
+/// The figure names index.md must carry.
+const INDEX_IDS: &[&str] = &[
+    "Fig. 2b",
+    "Fig. 2c",
+    "Fig. 3a",
+    "Fig. 3b",
+    "Fig. 3c",
+    "Fig. 4a",
+    "Fig. 4b",
+    "Fig. 5a",
+    "Fig. 5b",
+    "Fig. 6a",
+    "Fig. 6b",
+    "Fig. 10a",
+    "Fig. 10b",
+    "Fig. 10c",
+    "Fig. 10d",
+    "Fig. 10e",
+    "Fig. 10f",
+    "Fig. 11",
+    "Fig. 12",
+    "Fig. 13",
+    "Fig. 14",
+    "Fig. 15",
+    "Fig. 16",
+    "Fig. 17",
+    "Fig. 18",
+    "Fig. 19",
+    "Fig. 20",
+    "Fig. 14 onset",
+    "Fig. 17 continuation",
+];
+
+/// A private XDG_RUNTIME_DIR (lavapipe warns without one).
+fn xdg_dir(root: &Path) -> PathBuf {
+    let xdg = root.join("xdg");
+    std::fs::create_dir_all(&xdg).unwrap();
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&xdg, std::fs::Permissions::from_mode(0o700)).unwrap();
+    }
+    xdg
+}
+
+/// The output directory of the one `figures` run all tests share, and its
+/// wall time.
+fn figures_run() -> &'static (PathBuf, Duration) {
+    static RUN: OnceLock<(PathBuf, Duration)> = OnceLock::new();
+    RUN.get_or_init(|| {
+        // Under the target directory, replaced by each run (the figures
+        // take some 50 MB).
+        let root = Path::new(env!("CARGO_TARGET_TMPDIR")).join("figures");
+        let _ = std::fs::remove_dir_all(&root);
+        let xdg = xdg_dir(&root);
+        let out = root.join("figs");
+        let started = Instant::now();
+        let o = Command::new(env!("CARGO_BIN_EXE_sdsweep"))
+            .args(["figures", "--out"])
+            .arg(&out)
+            .args(["--backend", "cpu", "--png-size", "800x600", "--quiet"])
+            .env("XDG_RUNTIME_DIR", &xdg)
+            .output()
+            .expect("the binary runs");
+        let wall = started.elapsed();
+        assert!(
+            o.status.success(),
+            "figures failed ({:?}): {}",
+            o.status,
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        let printed = stdout.lines().last().unwrap_or("").trim().to_string();
+        assert_eq!(
+            Path::new(&printed),
+            out.join("index.md"),
+            "prints the index path last"
+        );
+        (out, wall)
+    })
+}
+
+/// An 8-bit RGB image.
+struct Image {
+    width: usize,
+    height: usize,
+    rgb: Vec<u8>,
+}
+
+impl Image {
+    fn read(path: &Path) -> Image {
+        let file = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let mut reader = png::Decoder::new(file)
+            .read_info()
+            .unwrap_or_else(|e| panic!("{}: not a PNG: {e}", path.display()));
+        let mut buf = vec![0; reader.output_buffer_size()];
+        let info = reader
+            .next_frame(&mut buf)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert_eq!(info.color_type, png::ColorType::Rgb, "{}", path.display());
+        assert_eq!(info.bit_depth, png::BitDepth::Eight, "{}", path.display());
+        buf.truncate(info.buffer_size());
+        Image {
+            width: info.width as usize,
+            height: info.height as usize,
+            rgb: buf,
+        }
+    }
+
+    fn px(&self, col: usize, row: usize) -> [u8; 3] {
+        let i = 3 * (row * self.width + col);
+        [self.rgb[i], self.rgb[i + 1], self.rgb[i + 2]]
+    }
+
+    /// Drawn data or text: darker than the light grid lines (222, 242) and
+    /// the 3D panels (246) in some channel.
+    fn ink(&self, col: usize, row: usize) -> bool {
+        self.px(col, row).iter().any(|&c| c < 200)
+    }
+
+    /// Strongly coloured (a curve, not grey text, grid or panels).
+    fn coloured(&self, col: usize, row: usize) -> bool {
+        let [r, g, b] = self.px(col, row);
+        r.max(g).max(b) - r.min(g).min(b) > 80
+    }
+
+    /// The plot area inside the black axis frame: (left, right, top, bottom)
+    /// pixel indices of the innermost frame lines, found as the columns and
+    /// rows that are pure black over more than half the image (the axis
+    /// line and the border can lie side by side). None for frameless plots
+    /// (the 3D state-space view).
+    fn frame(&self) -> Option<(usize, usize, usize, usize)> {
+        let black = |c: usize, r: usize| self.px(c, r) == [0, 0, 0];
+        let cols: Vec<usize> = (0..self.width)
+            .filter(|&c| (0..self.height).filter(|&r| black(c, r)).count() > self.height / 2)
+            .collect();
+        let rows: Vec<usize> = (0..self.height)
+            .filter(|&r| (0..self.width).filter(|&c| black(c, r)).count() > self.width / 2)
+            .collect();
+        let inner = |v: &[usize]| -> Option<(usize, usize)> {
+            let (&first, &last) = (v.first()?, v.last()?);
+            // The last line of the first run of adjacent lines, and the
+            // first line of the last run.
+            let mut lo = first;
+            while v.contains(&(lo + 1)) {
+                lo += 1;
+            }
+            let mut hi = last;
+            while hi > 0 && v.contains(&(hi - 1)) {
+                hi -= 1;
+            }
+            (hi > lo + 10).then_some((lo, hi))
+        };
+        let (l, r) = inner(&cols)?;
+        let (t, b) = inner(&rows)?;
+        Some((l, r, t, b))
+    }
+
+    /// Ink pixels in column `col` strictly inside the frame rows.
+    fn ink_in_column(&self, col: usize, top: usize, bottom: usize) -> usize {
+        (top + 1..bottom).filter(|&r| self.ink(col, r)).count()
+    }
+}
+
+#[test]
+fn figures_writes_every_png_beside_its_csv() {
+    let (out, wall) = figures_run();
+    for stem in FIGURES {
+        for ext in ["png", "csv"] {
+            let f = out.join(format!("{stem}.{ext}"));
+            let meta = std::fs::metadata(&f).unwrap_or_else(|_| panic!("{} missing", f.display()));
+            assert!(meta.len() > 100, "{} is nearly empty", f.display());
+        }
+    }
+    assert!(out.join("fig17_continuation_summary.csv").is_file());
+    // No PNG without its CSV, no leftover partial files.
+    for entry in std::fs::read_dir(out).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        assert!(!name.ends_with(".partial"), "{name} left behind");
+        if let Some(stem) = name.strip_suffix(".png") {
+            assert!(
+                out.join(format!("{stem}.csv")).is_file(),
+                "{name} has no CSV beside it"
+            );
+        }
+    }
+    // CSV numbers in round-trip precision: a header, then full-precision rows.
+    let csv = std::fs::read_to_string(out.join("fig12.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("f,lane,k,x,y,mode"));
+    let row: Vec<&str> = lines.nth(1000).unwrap().split(',').collect();
+    assert_eq!(row.len(), 6, "{row:?}");
+    assert!(row[3].parse::<f64>().is_ok() && row[3].len() > 8, "{row:?}");
+    // The whole command stays well inside its budget (10 minutes on 2 cores).
+    assert!(wall.as_secs() < 300, "figures took {wall:?}");
+}
+
+#[test]
+fn every_png_decodes_at_the_asked_size_and_is_not_blank() {
+    let (out, _) = figures_run();
+    for stem in FIGURES {
+        let path = out.join(format!("{stem}.png"));
+        let img = Image::read(&path);
+        assert_eq!(
+            (img.width, img.height),
+            (WIDTH as usize, HEIGHT as usize),
+            "{stem}"
+        );
+        let (inked, cols) = match img.frame() {
+            Some((l, r, t, b)) => (
+                (l + 1..r)
+                    .filter(|&c| img.ink_in_column(c, t, b) > 0)
+                    .count(),
+                r - l - 1,
+            ),
+            // The 3D view: coloured curves in the middle of the image.
+            None => {
+                let (l, r, t, b) = (
+                    img.width / 5,
+                    4 * img.width / 5,
+                    img.height / 5,
+                    4 * img.height / 5,
+                );
+                (
+                    (l..r)
+                        .filter(|&c| (t..b).any(|row| img.coloured(c, row)))
+                        .count(),
+                    r - l,
+                )
+            }
+        };
+        // A legend alone covers well under 40% of the columns.
+        assert!(
+            inked * 10 >= cols * 4,
+            "{stem}: only {inked} of {cols} plot-area columns have anything drawn"
+        );
+    }
+}
+
+#[test]
+fn fig12_image_is_dense_in_the_chaotic_band_and_thin_on_the_period_1_branch() {
+    let (out, _) = figures_run();
+    let img = Image::read(&out.join("fig12.png"));
+    let (l, r, t, b) = img.frame().expect("fig12 has an axis frame");
+    // The x axis spans f in [0, 1.4] exactly.
+    let col = |f: f64| l + ((f / 1.4) * (r - l) as f64).round() as usize;
+    let counts = |lo: f64, hi: f64| -> Vec<usize> {
+        (col(lo)..=col(hi))
+            .map(|c| img.ink_in_column(c, t, b))
+            .collect()
+    };
+    let chaos = counts(0.45, 0.65);
+    let mut sorted = chaos.clone();
+    sorted.sort_unstable();
+    let median = sorted[sorted.len() / 2];
+    assert!(
+        median >= 40 && sorted[sorted.len() / 10] >= 15,
+        "chaotic band f in [0.45, 0.65]: ink pixels per column {sorted:?}"
+    );
+    let period_1 = counts(0.07, 0.30);
+    let max = period_1.iter().copied().max().unwrap_or(0);
+    let mean = period_1.iter().sum::<usize>() as f64 / period_1.len() as f64;
+    assert!(
+        max <= 8 && mean <= 4.0,
+        "period-1 branch f in [0.07, 0.30]: ink pixels per column {period_1:?}"
+    );
+    assert!(
+        period_1.iter().all(|&n| n >= 1),
+        "the period-1 branch is drawn in every column: {period_1:?}"
+    );
+}
+
+#[test]
+fn index_names_every_figure_and_reports_what_we_found() {
+    let (out, _) = figures_run();
+    let index = std::fs::read_to_string(out.join("index.md")).unwrap();
+    for id in INDEX_IDS {
+        assert!(
+            index.contains(&format!("## {id}:")),
+            "index.md has no section for {id}"
+        );
+    }
+    for stem in FIGURES {
+        assert!(
+            index.contains(&format!("`{stem}.png`")),
+            "index.md does not name {stem}.png"
+        );
+    }
+    assert_eq!(
+        index.matches("**What the paper says.**").count(),
+        index.matches("**What we found.**").count()
+    );
+    for needle in [
+        "alpha* = 0.4955",
+        "mu_k* = 0.1331",
+        "f_c = 0.1200",
+        "0.066907",
+        "0.086107",
+        "0.534260",
+        "0.553460",
+        "Period 8 walking up",
+        "| 17 | 0.3734 | P8 | P4 |",
+        "| 15 | 0.35 | P2 | P2 |",
+    ] {
+        assert!(index.contains(needle), "index.md lacks {needle:?}");
+    }
+}
+
+#[test]
+fn figures_refuses_an_out_path_that_is_a_file() {
+    let root = Path::new(env!("CARGO_TARGET_TMPDIR")).join("figures-bad-out");
+    let _ = std::fs::remove_dir_all(&root);
+    let xdg = xdg_dir(&root);
+    let file = root.join("not-a-dir");
+    std::fs::write(&file, b"x").unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_sdsweep"))
+        .args(["figures", "--out"])
+        .arg(&file)
+        .args(["--backend", "cpu"])
+        .env("XDG_RUNTIME_DIR", &xdg)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--out"), "{err}");
+    assert_eq!(
+        std::fs::read(&file).unwrap(),
+        b"x",
+        "the file is left alone"
+    );
+}
