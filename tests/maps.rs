@@ -1,5 +1,5 @@
 //! Basins, continuation and Lyapunov exponents on the CPU reference engine
-//! (the GPU versions are in tests/gpu.rs), against closed forms and the
+//! (the GPU versions are in tests/gpu_maps.rs), against closed forms and the
 //! paper's cases.
 
 use sdsweep::analysis;
