@@ -372,3 +372,57 @@ fn auto_backend_says_on_stderr_where_lanes_run() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("running on"), "{err}");
 }
+
+#[test]
+fn regime_map_writes_period_stick_and_lyapunov_layers() {
+    let d = scratch("regime");
+    let (csv, png) = (d.join("r.csv"), d.join("r.png"));
+    let out = sdsweep(&[
+        "regime",
+        "--vary",
+        "f",
+        "0.06:1.3:3",
+        "--vary",
+        "c",
+        "0.04:0.048:2",
+        "--transient",
+        "200",
+        "--samples",
+        "32",
+        "--steps-per-period",
+        "250",
+        "--lyapunov",
+        "--backend",
+        "cpu",
+        "--out",
+        csv.to_str().unwrap(),
+        "--png",
+        png.to_str().unwrap(),
+        "--png-size",
+        "400x300",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("f,c,lane,period,stick_fraction,above_fraction,stick_episodes,status,lyapunov")
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 6);
+    // At c = 0.048, f = 0.06 is stick-slip P1 and f = 1.3 pure-slip P1, both with lambda < 0.
+    for r in rows
+        .iter()
+        .filter(|r| r[1] == "0.048" && (r[0] == "0.06" || r[0] == "1.3"))
+    {
+        assert_eq!(r[3], "1", "{r:?}");
+        assert!(r[8].parse::<f64>().unwrap() < 0.0, "{r:?}");
+    }
+    for layer in ["r.png", "r-stick_fraction.png", "r-lyapunov.png"] {
+        assert!(d.join(layer).exists(), "{layer}");
+    }
+}
