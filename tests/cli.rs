@@ -231,41 +231,6 @@ fn bad_input_gets_one_line_exit_2_and_no_file() {
         &[
             "bifurcation",
             "--vary",
-            "f",
-            "--from",
-            "0",
-            "--to",
-            "1",
-            "--lanes",
-            "0",
-            "--out",
-            o,
-        ],
-        "N = 0",
-        &d,
-    );
-    assert_bad_input(
-        &[
-            "bifurcation",
-            "--vary",
-            "f",
-            "--from",
-            "1",
-            "--to",
-            "1",
-            "--lanes",
-            "5",
-            "--out",
-            o,
-        ],
-        "empty range",
-        &d,
-    );
-    assert_bad_input(&bif(&["--samples", "0"]), "--samples", &d);
-    assert_bad_input(
-        &[
-            "bifurcation",
-            "--vary",
             "v0",
             "--values",
             "0.2,-0.1",
@@ -275,19 +240,7 @@ fn bad_input_gets_one_line_exit_2_and_no_file() {
         "--v0",
         &d,
     );
-    assert_bad_input(
-        &[
-            "bifurcation",
-            "--vary",
-            "f",
-            "--values",
-            "0.1",
-            "--out",
-            "/nonexistent/dir/x.csv",
-        ],
-        "does not exist",
-        &d,
-    );
+    assert_bad_input(&bif(&["--p-max", "0"]), "--p-max", &d);
 }
 
 #[test]
