@@ -93,7 +93,7 @@ struct Uniforms {
     axis_values1: u32,
     has_user_period: u32,
     starts: u32,
-    sample_reals: u32,
+    sample_reals: u32,              // 4: (x, y, mode, growth) records
     iterations_per_dispatch: u32,
 }
 
@@ -104,12 +104,17 @@ struct Uniforms {
 @group(0) @binding(2) var<storage, read> table: array<Real>;
 @group(0) @binding(3) var<storage, read_write> state_real: array<Real>;
 @group(0) @binding(4) var<storage, read_write> state_word: array<u32>;
-// (x, y) per sample, lane-major; (x, y, tangent growth) with LYAPUNOV
-@group(0) @binding(5) var<storage, read_write> sample_real: array<Real>;
-@group(0) @binding(6) var<storage, read_write> sample_mode: array<u32>;
+// one record per sample, lane-major: (x, y, mode, tangent growth), the
+// mode as a Real (0, 1, 2), the growth 1 without LYAPUNOV. One vector
+// store per sample (lavapipe stores lane by lane, and pays for a store's
+// lane loop in every iteration of the kernel's loop, sampling or not).
+@group(0) @binding(5) var<storage, read_write> sample_real: array<vec4<Real>>;
 // [0]: the most aligned steps any unfinished lane still has to take after
 // this dispatch (atomicMax; the host clears it before a batch's last one).
 @group(0) @binding(7) var<storage, read_write> progress: array<atomic<u32>, 4>;
+// per aligned step j: (cos, sin) at half step 2j, cos at 2j + 1 and 2j + 2
+// (the values of `table`, one vector load per step)
+@group(0) @binding(8) var<storage, read> step_table: array<vec4<Real>>;
 
 // mirror of model::Params
 struct Params {
@@ -215,11 +220,6 @@ fn slip_acceleration(p: Params, x: Real, y: Real, q: Real, sign: Real) -> Real {
     return q - p.c * y - x * s - sign * p.mu_k * (p.g1 - p.alpha * s);
 }
 
-// mirror of model::break_away_margin
-fn break_away_margin(p: Params, x: Real, q: Real) -> Real {
-    return abs(static_force(p, x, q)) - p.mu_s * normal_force(p, x);
-}
-
 // mirror of model::mode_on_switching_surface
 fn mode_on_switching_surface(p: Params, x: Real, q: Real) -> u32 {
     let force = static_force(p, x, q);
@@ -257,6 +257,18 @@ fn taylor_sin(a: Real) -> Real {
         + a2 * (1.0 / 355687428096000.0)))))))));
 }
 
+// The aligned forcing f cos(w (j + i/2) dt), i = 0, 1, 2, from step j's
+// table vector.
+fn forcing_aligned3(p: Params, tj: vec4<Real>) -> vec3<Real> {
+    return select(p.f * tj.xzw, vec3<Real>(p.f), p.w == 0.0);
+}
+
+// forcing_at from step j's table vector.
+fn forcing_at_cs(p: Params, tj: vec4<Real>, theta: Real) -> Real {
+    let a = p.w * theta;
+    return select(p.f * (tj.x * taylor_cos(a) - tj.y * taylor_sin(a)), p.f, p.w == 0.0);
+}
+
 // mirror of integrate::Forcing::aligned: f cos(w (j + i/2) dt).
 fn forcing_aligned(p: Params, j: u32, i: u32) -> Real {
     if p.w == 0.0 {
@@ -275,21 +287,32 @@ fn forcing_at(p: Params, j: u32, theta: Real) -> Real {
     return p.f * (table[4u * j] * taylor_cos(a) - table[4u * j + 1u] * taylor_sin(a));
 }
 
-// mirror of integrate::rk4_slip
-fn rk4_slip(p: Params, sign: Real, x: Real, y: Real, h: Real, q: vec3<Real>) -> vec2<Real> {
-    let a1 = slip_acceleration(p, x, y, q.x, sign);
+// slip_acceleration with the spring stretch at x given.
+fn slip_acceleration_s(p: Params, x: Real, y: Real, s: Real, q: Real, sign: Real) -> Real {
+    return q - p.c * y - x * s - sign * p.mu_k * (p.g1 - p.alpha * s);
+}
+
+// mirror of integrate::rk4_slip, with the first stage's stretch `s1` given
+// (carried), returning (x, y, stretch at the last stage). With `stuck` the
+// last stage is taken at `x_stick` instead (x, y are then meaningless):
+// the one stretch a stuck lane's break-away margin needs.
+fn rk4_stages(p: Params, sign: Real, x: Real, y: Real, s1: Real, h: Real, q: vec3<Real>,
+    stuck: bool, x_stick: Real) -> vec3<Real> {
+    let a1 = slip_acceleration_s(p, x, y, s1, q.x, sign);
     let x2 = x + 0.5 * h * y;
     let y2 = y + 0.5 * h * a1;
-    let a2 = slip_acceleration(p, x2, y2, q.y, sign);
+    let a2 = slip_acceleration_s(p, x2, y2, spring_stretch(p, x2), q.y, sign);
     let x3 = x + 0.5 * h * y2;
     let y3 = y + 0.5 * h * a2;
-    let a3 = slip_acceleration(p, x3, y3, q.y, sign);
-    let x4 = x + h * y3;
+    let a3 = slip_acceleration_s(p, x3, y3, spring_stretch(p, x3), q.y, sign);
+    let x4 = select(x + h * y3, x_stick, stuck);
     let y4 = y + h * a3;
-    let a4 = slip_acceleration(p, x4, y4, q.z, sign);
-    return vec2<Real>(
+    let s4 = spring_stretch(p, x4);
+    let a4 = slip_acceleration_s(p, x4, y4, s4, q.z, sign);
+    return vec3<Real>(
         x + h / 6.0 * (y + 2.0 * y2 + 2.0 * y3 + y4),
         y + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
+        s4,
     );
 }
 
@@ -380,6 +403,12 @@ fn reached(v: Real, goal: Real) -> bool {
 // lanes of one SIMD group (lavapipe runs them in lockstep) need not wait
 // for one another's event searches, and the common path (a whole step
 // with no event) costs one evaluation.
+// llvmpipe runs every branch of an `if` for all lanes (masked), so the
+// cost of one iteration is the sum of all its branches: the loop body
+// takes one table load (step_table), one RK4 stage set whose last stage
+// doubles as a stuck lane's margin, one spring stretch at the new
+// position (shared by the switch rules, the domain check and the next
+// stage set), two Taylor forcings, and event bookkeeping by selects.
 //   SUBSTEP: the rest of the current step from `offset` in the lane's mode
 //            (integrate::Stepper::stick_substep / slip_substep, first part)
 //   LOW:     break-away margin at the sub-step start (the bracket's lower end)
@@ -391,16 +420,6 @@ const PHASE_HALVE: u32 = 2u;
 const PHASE_ROOT: u32 = 3u;
 // Halvings of the lower end (mirror of the CPU's `for _ in 0..60`).
 const MAX_HALVINGS: u32 = 60u;
-
-// mirror of integrate::Stepper::domain_check (STATUS_OK when inside)
-fn domain_check(p: Params, s: Lane) -> u32 {
-    if !(abs(s.x) <= DIVERGENCE_BOUND && abs(s.y) <= DIVERGENCE_BOUND) {
-        return STATUS_DIVERGED;
-    } else if normal_force(p, s.x) <= 0.0 {
-        return STATUS_LOST_CONTACT;
-    }
-    return STATUS_OK;
-}
 
 fn add_time(t: ptr<function, StepTimes>, mode: u32, h: Real, whole: bool) {
     if mode == MODE_STICK {
@@ -416,31 +435,6 @@ fn advance_step_index(s: ptr<function, Lane>) {
         (*s).step = 0u;
         (*s).period += 1u;
     }
-}
-
-// The smooth benchmark step (EVENTS = false): slip with the friction sign
-// of the current side, no event location, no stick.
-fn step_smooth(s: ptr<function, Lane>, p: Params, dt: Real) -> StepTimes {
-    var times = StepTimes(false, false, 0.0, 0.0, 0u);
-    let j = (*s).step;
-    var sign: Real = -1.0;
-    if (*s).y >= p.v0 {
-        sign = 1.0;
-        times.above_whole = true;
-    }
-    let q = vec3<Real>(forcing_aligned(p, j, 0u), forcing_aligned(p, j, 1u), forcing_aligned(p, j, 2u));
-    if LYAPUNOV {
-        let d = rk4_tangent(p, sign, (*s).x, (*s).y, vec2<Real>((*s).dx, (*s).dy), dt, q);
-        (*s).dx = d.x;
-        (*s).dy = d.y;
-    }
-    let xy = rk4_slip(p, sign, (*s).x, (*s).y, dt, q);
-    (*s).x = xy.x;
-    (*s).y = xy.y;
-    (*s).mode = select(MODE_SLIP_MINUS, MODE_SLIP_PLUS, xy.y >= p.v0);
-    advance_step_index(s);
-    (*s).status = domain_check(p, *s);
-    return times;
 }
 
 fn lane_index(gid: vec3<u32>) -> u32 {
@@ -527,14 +521,15 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     var offset: Real = 0.0;
     var events = 0u;
     var steps = 0u;
-    // The sub-step in search (its start, length, forcing, end state).
     var phase = PHASE_SUBSTEP;
+    // The sub-step in search (its start, its start's spring stretch,
+    // length, forcing).
     var e_x0: Real = 0.0;
     var e_y0: Real = 0.0;
+    var e_s0: Real = 0.0;
     var e_h: Real = 0.0;
     var e_q = vec3<Real>(0.0, 0.0, 0.0);
-    var e_x_end: Real = 0.0;
-    // The bracket of find_root, and the state at its upper end.
+    // The bracket of find_root, and the state and forcing at its upper end.
     var lo: Real = 0.0;
     var hi: Real = 0.0;
     var f_lo: Real = 0.0;
@@ -544,8 +539,16 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     var side = 0;
     var evals = 0u;
     var x_hi: Real = 0.0;
+    var q_hi: Real = 0.0;
     var trial: Real = 0.0;
     var halvings = 0u;
+    // The forcing at `offset` (the last event's), for a partial sub-step.
+    var q_start: Real = 0.0;
+    // `offset` before the last event (the tangent's sub-step start).
+    var e_offset: Real = 0.0;
+    // spring_stretch(s.x), carried from one evaluation to the next: every
+    // RK4 stage set starts where the last one's state was checked.
+    var s_cur = spring_stretch(p, s.x);
 
     for (var it = 0u; it < u.iterations_per_dispatch; it++) {
         if phase == PHASE_SUBSTEP && events == 0u {
@@ -556,12 +559,32 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
             }
         }
         let j = s.step;
+        let tj = step_table[j];
+        let qa = forcing_aligned3(p, tj);
+        let sampling_step = s.period >= sample_from;
+        var step_done = false;
+        var found = false;         // the search ended: an event at theta_e
+        if !EVENTS {
+            // The smooth benchmark step: slip with the friction sign of
+            // the current side, no event location, no stick.
+            times = StepTimes(false, false, 0.0, 0.0, 0u);
+            let above = s.y >= p.v0;
+            let sign = select(Real(-1.0), Real(1.0), above);
+            times.above_whole = above;
+            if LYAPUNOV {
+                let d = rk4_tangent(p, sign, s.x, s.y, vec2<Real>(s.dx, s.dy), dt, qa);
+                s.dx = d.x;
+                s.dy = d.y;
+            }
+            let xy = rk4_stages(p, sign, s.x, s.y, s_cur, dt, qa, false, 0.0);
+            s.x = xy.x;
+            s.y = xy.y;
+            s.mode = select(MODE_SLIP_MINUS, MODE_SLIP_PLUS, xy.y >= p.v0);
+            s_cur = spring_stretch(p, s.x);
+            step_done = true;
+        } else {
         let stuck = s.mode == MODE_STICK;
         let sign = slip_sign(s.mode);
-        let sampling_step = s.period >= sample_from;
-        if !EVENTS {
-            times = step_smooth(&s, p, dt);
-        } else {
         // One evaluation: what it evaluates depends on the phase.
         let substep = phase == PHASE_SUBSTEP;
         let h = dt - offset;
@@ -577,44 +600,36 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
                 theta = 0.5 * (lo + hi);
             }
         }
-        // Forcing at the start, middle and end of the evaluated stretch:
-        // the table on aligned points, the Taylor rotation elsewhere.
-        var t_a = offset;
-        var t_b = offset + 0.5 * h;
-        if !substep {
-            t_a = offset + 0.5 * theta;
-            t_b = offset + theta;
-        }
-        let fa = forcing_at(p, j, t_a);
-        let fb = forcing_at(p, j, t_b);
-        var q: vec3<Real>;
+        // Forcing at the middle and end of the evaluated stretch: the
+        // table on aligned points, the Taylor rotation elsewhere.
+        let fa = forcing_at_cs(p, tj, offset + 0.5 * theta);
+        let fb = forcing_at_cs(p, tj, offset + theta);
+        let q0 = select(q_start, qa.x, whole);
+        var q = vec3<Real>(e_q.x, fa, fb);
         if substep {
-            if whole {
-                q = vec3<Real>(forcing_aligned(p, j, 0u), forcing_aligned(p, j, 1u), forcing_aligned(p, j, 2u));
-            } else {
-                q = vec3<Real>(fa, fb, forcing_aligned(p, j, 2u));
-            }
-        } else {
-            q = vec3<Real>(e_q.x, fa, fb);
+            q = vec3<Real>(q0, select(fa, qa.y, whole), qa.z);
         }
         var x0 = s.x;
         var y0 = s.y;
+        var s0 = s_cur;
         if !substep {
             x0 = e_x0;
             y0 = e_y0;
+            s0 = e_s0;
         }
-        let xy = rk4_slip(p, sign, x0, y0, theta, q);
         let x_stick = x0 + p.v0 * theta;
+        // Slip: the RK4 stage set; stuck: its last stage is the stick
+        // position, where the break-away margin is taken.
+        let xy = rk4_stages(p, sign, x0, y0, s0, theta, q, stuck, x_stick);
         var value = sign * (xy.y - p.v0);
         if stuck {
-            value = break_away_margin(p, x_stick, q.z);
+            value = abs(q.z - p.c * p.v0 - x_stick * xy.z) - p.mu_s * (p.g1 - p.alpha * xy.z);
         }
 
         // Advance the lane's machine with the value.
-        var found = false;         // the search ended: an event at theta_e
         var theta_e: Real = 0.0;
         var x_e: Real = 0.0;
-        var step_done = false;
+        var q_e: Real = 0.0;
         if substep {
             var event = events < MAX_EVENTS_PER_STEP;
             if stuck {
@@ -640,13 +655,17 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
             } else {
                 e_x0 = s.x;
                 e_y0 = s.y;
+                e_s0 = s_cur;
                 e_h = h;
                 e_q = q;
-                e_x_end = xy.x;
                 lo = 0.0;
                 hi = h;
                 f_hi = value;
                 x_hi = xy.x;
+                // upper end h: the table's end point (slip, as
+                // slip_substep) or the rotation at it (stick, as
+                // stick_substep's final forcing.at)
+                q_hi = select(q.z, fb, stuck);
                 if stuck {
                     phase = PHASE_LOW;
                 } else {
@@ -681,6 +700,7 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
                 found = true;
                 theta_e = 0.0;
                 x_e = e_x0;
+                q_e = e_q.x;
             }
         } else {
             // PHASE_ROOT: one step of the Illinois regula falsi.
@@ -689,10 +709,12 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
                 found = true;
                 theta_e = theta;
                 x_e = xy.x;
+                q_e = fb;
             } else if reached(value, goal) {
                 hi = theta;
                 f_hi = value;
                 x_hi = xy.x;
+                q_hi = fb;
                 if side == -1 {
                     f_lo *= 0.5;
                 }
@@ -710,42 +732,54 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
             found = true;
             theta_e = hi;
             x_e = x_hi;
+            q_e = q_hi;
         }
         if found {
             // The event at theta_e into the sub-step: put the lane on the
-            // surface (slip) or where it breaks away (stick), and switch.
-            let q_e = forcing_at(p, j, offset + theta_e);
-            var new_mode: u32;
+            // surface (slip) or where it breaks away (stick); the mode it
+            // switches to is set below, with the new position's stretch.
             let mode = s.mode;
             if stuck {
                 s.x = e_x0 + p.v0 * theta_e;
-                new_mode = MODE_SLIP_MINUS;
-                if static_force(p, s.x, q_e) > 0.0 {
-                    new_mode = MODE_SLIP_PLUS;
-                }
             } else {
                 s.x = x_e;
                 s.y = p.v0;
-                var q_s = q_e;
-                if theta_e == e_h {
-                    q_s = e_q.z;
-                }
-                new_mode = mode_on_switching_surface(p, x_e, q_s);
+            }
+            add_time(&times, mode, theta_e, false);
+            q_start = q_e;
+            e_offset = offset;
+            offset += theta_e;
+            events += 1u;
+            phase = PHASE_SUBSTEP;
+            step_done = !(dt - offset > 0.0);
+        }
+        // The stretch at the new position: the switch rules, the domain
+        // check and the next evaluation's first stage share it.
+        s_cur = spring_stretch(p, s.x);
+        if found {
+            let mode = s.mode;
+            let force = q_e - p.c * p.v0 - s.x * s_cur;
+            var new_mode: u32;
+            if stuck {
+                new_mode = select(MODE_SLIP_MINUS, MODE_SLIP_PLUS, force > 0.0);
+            } else if abs(force) <= p.mu_s * (p.g1 - p.alpha * s_cur) {
+                new_mode = MODE_STICK;
+            } else {
+                new_mode = select(MODE_SLIP_MINUS, MODE_SLIP_PLUS, force > 0.0);
             }
             if LYAPUNOV {
                 var d = vec2<Real>(s.dx, s.dy);
                 if !stuck && theta_e > 0.0 {
                     var qs = e_q;
                     if theta_e != e_h {
-                        qs = vec3<Real>(e_q.x, forcing_at(p, j, offset + 0.5 * theta_e), q_e);
+                        qs = vec3<Real>(e_q.x, forcing_at(p, j, e_offset + 0.5 * theta_e), q_e);
                     }
                     d = rk4_tangent(p, sign, e_x0, e_y0, d, theta_e, qs);
                 }
-                d = saltation(p, d, s.x, j, offset + theta_e, mode, new_mode);
+                d = saltation(p, d, s.x, j, offset, mode, new_mode);
                 s.dx = d.x;
                 s.dy = d.y;
             }
-            add_time(&times, mode, theta_e, false);
             if stuck {
                 // Transition::BrokeAway
                 if s.stuck {
@@ -763,27 +797,30 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
             if new_mode == MODE_STICK {
                 times.stick_entries += 1u;
             }
-            offset += theta_e;
-            events += 1u;
-            phase = PHASE_SUBSTEP;
-            let status = domain_check(p, s);
-            if status != STATUS_OK {
-                s.status = status;
-                break;
-            }
-            step_done = !(dt - offset > 0.0);
+        }
+        }
+        if !(found || step_done) {
+            continue;
+        }
+        // mirror of integrate::Stepper::domain_check, on the new state
+        var status = STATUS_OK;
+        if !(abs(s.x) <= DIVERGENCE_BOUND && abs(s.y) <= DIVERGENCE_BOUND) {
+            status = STATUS_DIVERGED;
+        } else if p.g1 - p.alpha * s_cur <= 0.0 {
+            status = STATUS_LOST_CONTACT;
+        }
+        if status != STATUS_OK && found {
+            // An event left the domain: the step stays unfinished.
+            s.status = status;
+            break;
         }
         if !step_done {
             continue;
         }
+        // The step is complete (mirror of integrate::LaneRun::advance).
         advance_step_index(&s);
-        }
-        // The step is complete (mirror of integrate::LaneRun::advance);
-        // step_smooth checked the domain itself.
-        if EVENTS {
-            s.status = domain_check(p, s);
-        }
-        if s.status != STATUS_OK {
+        if status != STATUS_OK {
+            s.status = status;
             break;
         }
         steps += 1u;
@@ -817,14 +854,7 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
                 }
             }
             if s.period > sample_from && n_samples < u.samples {
-                let k = local * u.samples + n_samples;
-                let o = u.sample_reals * k;
-                sample_real[o] = s.x;
-                sample_real[o + 1u] = s.y;
-                if LYAPUNOV {
-                    sample_real[o + 2u] = growth;
-                }
-                sample_mode[k] = s.mode;
+                sample_real[local * u.samples + n_samples] = vec4<Real>(s.x, s.y, Real(s.mode), growth);
                 n_samples += 1u;
             }
         }

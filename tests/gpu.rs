@@ -673,3 +673,115 @@ fn per_lane_starts_override_the_common_start() {
         }
     }
 }
+
+/// Kernel A/B benchmark (kernel work, not a test): each file of
+/// `SDSWEEP_BENCH_KERNELS` (comma-separated WGSL bodies, read through
+/// `SDSWEEP_KERNEL_FILE` at pipeline creation) gets its own context; the
+/// variants of `SDSWEEP_BENCH_VARIANTS` (`f32on,f32off,f64on,f64off`) run
+/// `SDSWEEP_BENCH_ROUNDS` times, the kernels alternating, so that a change
+/// and its baseline share the machine's load.
+/// `SDSWEEP_BENCH_KERNELS=a.wgsl,b.wgsl cargo test --release --test gpu
+/// -- --ignored --nocapture bench_kernels`.
+#[test]
+#[ignore]
+fn bench_kernels() {
+    quiet_lavapipe();
+    let var = |k: &str, d: &str| std::env::var(k).unwrap_or_else(|_| d.to_string());
+    let files: Vec<String> = var("SDSWEEP_BENCH_KERNELS", "")
+        .split(',')
+        .filter(|s| !s.is_empty())
+        .map(String::from)
+        .collect();
+    let variants = var("SDSWEEP_BENCH_VARIANTS", "f32on,f32off");
+    let rounds: usize = var("SDSWEEP_BENCH_ROUNDS", "2").parse().unwrap_or(2);
+    let periods: u32 = var("SDSWEEP_BENCH_PERIODS", "50").parse().unwrap_or(50);
+    let lanes: usize = var("SDSWEEP_BENCH_LANES", "8192").parse().unwrap_or(8192);
+    let fs: Vec<f64> = (0..lanes)
+        .map(|i| 0.3 + 0.2 * i as f64 / (lanes - 1).max(1) as f64)
+        .collect();
+    let spec = fig12_sweep(&fs, Schedule::new(500, periods, periods));
+    let mut engines = Vec::new();
+    for file in &files {
+        // SAFETY: this ignored bench runs alone; the variable is read only
+        // at pipeline creation, on this thread.
+        unsafe { std::env::set_var("SDSWEEP_KERNEL_FILE", file) };
+        let engine = GpuEngine::new(Arc::new(GpuContext::new(None).expect("adapter")));
+        for v in variants.split(',') {
+            let (precision, events) = bench_variant(v);
+            engine
+                .run_with(
+                    &fig12_sweep(&fs[..1], Schedule::new(500, 1, 1)),
+                    0..1,
+                    precision,
+                    RunOptions { events },
+                )
+                .expect("warm-up");
+        }
+        engines.push(engine);
+    }
+    for round in 0..rounds {
+        for v in variants.split(',') {
+            let (precision, events) = bench_variant(v);
+            for (file, engine) in files.iter().zip(&engines) {
+                let t = Instant::now();
+                engine
+                    .run_with(&spec, 0..lanes, precision, RunOptions { events })
+                    .expect("bench run");
+                let s = t.elapsed().as_secs_f64();
+                eprintln!(
+                    "KBENCH round {round} {v} {file}: {s:.3} s, {:.3e} lane-steps/s",
+                    spec.lane_steps() as f64 / s
+                );
+            }
+        }
+    }
+}
+
+fn bench_variant(v: &str) -> (Precision, bool) {
+    let precision = if v.starts_with("f64") {
+        Precision::F64
+    } else {
+        Precision::F32
+    };
+    (precision, v.ends_with("on"))
+}
+
+#[test]
+fn every_adapter_runs_and_a_multi_engine_over_them_matches_one_engine() {
+    fn send_sync<T: Send + Sync>() {}
+    send_sync::<GpuEngine>();
+    let Some(ctx) = context("multi_engine") else {
+        return;
+    };
+    let all = GpuContext::all();
+    assert!(!all.is_empty(), "GpuContext::all() found no adapter");
+    let names: Vec<String> = all.iter().map(|c| c.describe()).collect();
+    eprintln!("adapters: {names:?}");
+    // Periodic Fig. 12 lanes (f = 0.06, 0.35, 0.372, 1.3 and neighbours),
+    // where f32 on any backend stays within the f32 tolerance.
+    let fs = [0.06, 0.061, 0.35, 0.351, 0.372, 1.3, 1.29, 0.059];
+    let spec = fig12_sweep(&fs, Schedule::new(200, 40, 8));
+    let one = GpuEngine::new(ctx.clone())
+        .run(&spec, 0..fs.len(), Precision::F32)
+        .expect("one engine");
+    let multi = sdsweep::sweep::multi::MultiEngine::new(
+        all.into_iter()
+            .map(|c| {
+                (
+                    Box::new(GpuEngine::new(Arc::new(c))) as Box<dyn LaneEngine + Send + Sync>,
+                    1.0,
+                )
+            })
+            .collect(),
+    );
+    let got = multi
+        .run(&spec, 0..fs.len(), Precision::F32)
+        .expect("multi engine");
+    assert_eq!(got.len(), one.len());
+    for (lane, (g, o)) in got.iter().zip(&one).enumerate() {
+        assert_eq!(g.final_state.status, o.final_state.status, "lane {lane}");
+        assert_eq!(g.samples.len(), o.samples.len(), "lane {lane}");
+        let d = orbit_distance(g, o, 1);
+        assert!(d <= 1e-3, "lane {lane} (f = {}): {d:e}", fs[lane]);
+    }
+}

@@ -160,6 +160,25 @@ impl GpuContext {
                 .next()
                 .ok_or_else(|| GpuError::NoAdapter(String::new()))?,
         };
+        GpuContext::open(adapter)
+    }
+
+    /// One context per adapter found (best first, as [`list_adapters`]
+    /// orders them), told apart by enumeration, not by name: lavapipe
+    /// (Vulkan) and Mesa's GL llvmpipe share a name. Adapters whose device
+    /// request fails are skipped; the result may be empty.
+    pub fn all() -> Vec<GpuContext> {
+        let mut adapters = all_adapters();
+        adapters.sort_by_key(rank);
+        adapters
+            .into_iter()
+            .filter_map(|a| GpuContext::open(a).ok())
+            .collect()
+    }
+
+    /// Device and queue on `adapter`, with SHADER_F64 where it has it and
+    /// its own limits.
+    fn open(adapter: wgpu::Adapter) -> Result<GpuContext, GpuError> {
         let info = adapter.get_info();
         let f64 = adapter.features().contains(wgpu::Features::SHADER_F64);
         let required_features = if f64 {

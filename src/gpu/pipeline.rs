@@ -65,8 +65,8 @@ pub struct Uniforms {
     /// Index of the per-lane starts (x0, y0 pairs) in the descriptor, or
     /// [`AXIS_NONE`] when every lane starts from the spec's start and axes.
     pub starts: u32,
-    /// Reals per sample record: 2 (x, y), or 3 with the tangent's growth
-    /// over the period (Lyapunov lanes).
+    /// Reals per sample record: 4, (x, y, mode, the tangent's growth over
+    /// the period); the growth is 1 without Lyapunov lanes.
     pub sample_reals: u32,
     /// Most iterations of the kernel's one loop per dispatch (one function
     /// evaluation per lane each; a step without events takes one).
@@ -158,9 +158,11 @@ impl Pipelines {
         }];
         entries.push(storage_entry(1, true));
         entries.push(storage_entry(2, true));
-        for b in 3..=7 {
+        // 6 is free (it held the sample modes, now in the sample records)
+        for b in [3, 4, 5, 7] {
             entries.push(storage_entry(b, false));
         }
+        entries.push(storage_entry(8, true));
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("sdsweep lanes"),
             entries: &entries,

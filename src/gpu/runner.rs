@@ -100,7 +100,6 @@ impl GpuEngine {
             STATE_REALS as u64 * rs,
             STATE_WORDS as u64 * 4,
             u64::from(sample_reals(lyapunov)) * u64::from(samples) * rs,
-            u64::from(samples) * 4,
         ]
         .into_iter()
         .max()
@@ -248,8 +247,8 @@ impl GpuEngine {
                 entry(3, &b.state_real),
                 entry(4, &b.state_word),
                 entry(5, &b.sample_real),
-                entry(6, &b.sample_mode),
                 entry(7, &b.progress),
+                entry(8, &shared.steps),
             ],
         });
         // Dispatch in batches until no lane has steps left. A dispatch may
@@ -328,8 +327,6 @@ impl GpuEngine {
             count * STATE_WORDS * 4,
         )?);
         let sreal = read_reals(&self.ctx, b, &b.sample_real, count * s * sr * rs, precision)?;
-        let smode: Vec<u32> =
-            bytemuck::pod_collect_to_vec(&read_bytes(&self.ctx, b, &b.sample_mode, count * s * 4)?);
         let transient = u64::from(spec.schedule.transient);
         let mode_of = |v: u32| {
             Mode::from_u32(v)
@@ -349,7 +346,7 @@ impl GpuEngine {
                             k: transient + 1 + j as u64,
                             x: sreal[sr * k],
                             y: sreal[sr * k + 1],
-                            mode: mode_of(smode[k])?,
+                            mode: mode_of(real_flag(sreal[sr * k + 2]))?,
                         })
                     })
                     .collect::<Result<Vec<_>, GpuError>>()?;
@@ -360,7 +357,7 @@ impl GpuEngine {
                 // tangent's growth over each sampled period (1 where the
                 // CPU skips it); the logarithms are taken here, in f64.
                 let lyapunov = (spec.lyapunov && n > 0 && status == Status::Ok).then(|| {
-                    let log_growth: f64 = (0..n).map(|j| sreal[sr * (i * s + j) + 2].ln()).sum();
+                    let log_growth: f64 = (0..n).map(|j| sreal[sr * (i * s + j) + 3].ln()).sum();
                     log_growth / (n as f64 * spec.schedule.period(&p))
                 });
                 let stats = LaneStats {
@@ -404,9 +401,22 @@ impl LaneEngine for GpuEngine {
     }
 }
 
-/// Reals per sample record (mirror of `u.sample_reals` in the kernel).
-fn sample_reals(lyapunov: bool) -> u32 {
-    if lyapunov { 3 } else { 2 }
+/// Reals per sample record (mirror of `u.sample_reals` in the kernel):
+/// (x, y, mode, tangent growth), one vector store per sample (lavapipe
+/// pays for every store instruction in every loop iteration, masked or
+/// not), the growth 1 without Lyapunov exponents.
+fn sample_reals(_lyapunov: bool) -> u32 {
+    4
+}
+
+/// A mode flag the kernel stored as a real (0, 1, 2 exactly); anything
+/// else maps to a flag `Mode::from_u32` refuses.
+fn real_flag(v: f64) -> u32 {
+    if (0.0..=2.0).contains(&v) && v.fract() == 0.0 {
+        v as u32
+    } else {
+        u32::MAX
+    }
 }
 
 fn real_size(p: Precision) -> usize {
@@ -438,6 +448,7 @@ struct SharedBuffers {
     uniforms: Uniforms,
     desc: wgpu::Buffer,
     table: wgpu::Buffer,
+    steps: wgpu::Buffer,
 }
 
 impl SharedBuffers {
@@ -493,6 +504,19 @@ impl SharedBuffers {
                 [a.cos(), a.sin()]
             })
             .collect();
+        // The same values per aligned step j, one vec4 each: (cos, sin) at
+        // half step 2j, cos at 2j + 1 and 2j + 2, so that a step's forcing
+        // is one (vector) load in the kernel.
+        let steps: Vec<f64> = (0..sched.steps_per_period as usize)
+            .flat_map(|j| {
+                [
+                    table[4 * j],
+                    table[4 * j + 1],
+                    table[4 * j + 2],
+                    table[4 * j + 4],
+                ]
+            })
+            .collect();
         let cap = ctx
             .limits()
             .max_storage_buffer_binding_size
@@ -501,6 +525,7 @@ impl SharedBuffers {
         for (what, len) in [
             ("sweep descriptor", desc.len()),
             ("forcing table", table.len()),
+            ("step forcing table", steps.len()),
         ] {
             if len as u64 * rs > cap {
                 return Err(GpuError::Runtime(format!(
@@ -520,6 +545,7 @@ impl SharedBuffers {
             uniforms: u,
             desc: make("sdsweep descriptor", &desc),
             table: make("sdsweep forcing table", &table),
+            steps: make("sdsweep step forcing table", &steps),
         })
     }
 }
@@ -531,7 +557,6 @@ struct ChunkBuffers {
     state_real: wgpu::Buffer,
     state_word: wgpu::Buffer,
     sample_real: wgpu::Buffer,
-    sample_mode: wgpu::Buffer,
     staging: wgpu::Buffer,
     progress: wgpu::Buffer,
     progress_staging: wgpu::Buffer,
@@ -557,7 +582,6 @@ impl ChunkBuffers {
             size(n * STATE_REALS as u64 * rs),
             size(n * STATE_WORDS as u64 * 4),
             size(n * s * u64::from(sample_reals) * rs),
-            size(n * s * 4),
         ];
         let storage = |label: &str, bytes: u64| {
             ctx.device.create_buffer(&wgpu::BufferDescriptor {
@@ -578,8 +602,7 @@ impl ChunkBuffers {
             }),
             state_real: storage("sdsweep state (real)", sizes[0]),
             state_word: storage("sdsweep state (u32)", sizes[1]),
-            sample_real: storage("sdsweep samples (x, y)", sizes[2]),
-            sample_mode: storage("sdsweep samples (mode)", sizes[3]),
+            sample_real: storage("sdsweep samples (x, y, mode, growth)", sizes[2]),
             staging: ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("sdsweep staging"),
                 size: sizes.into_iter().max().unwrap_or(16),
