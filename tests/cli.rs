@@ -379,3 +379,57 @@ fn regime_map_writes_period_stick_and_lyapunov_layers() {
         assert!(d.join(layer).exists(), "{layer}");
     }
 }
+
+#[test]
+fn adapter_all_splits_lanes_across_every_adapter() {
+    let d = scratch("all");
+    let (all, one) = (d.join("all.csv"), d.join("one.csv"));
+    let run = |adapter: &str, path: &Path| {
+        let mut args = vec![
+            "bifurcation",
+            "--vary",
+            "f",
+            "--values",
+            "0.06,0.35,0.372,1.3",
+            "--transient",
+            "200",
+            "--samples",
+            "16",
+            "--precision",
+            "f32",
+            "--summary",
+            path.to_str().unwrap(),
+            "--out",
+        ];
+        let samples = d.join(format!("s-{adapter}.csv"));
+        let s = samples.to_str().unwrap().to_string();
+        args.push(&s);
+        if adapter == "all" {
+            args.extend(["--adapter", "all"]);
+        }
+        sdsweep(&args)
+    };
+    let o = run("all", &all);
+    if !o.status.success() {
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("no GPU adapter")
+                && std::env::var("SDSWEEP_REQUIRE_GPU").as_deref() != Ok("1"),
+            "{err}"
+        );
+        eprintln!("SKIPPED adapter_all: {err}");
+        return;
+    }
+    assert!(String::from_utf8_lossy(&o.stderr).contains("engines:"));
+    assert!(run("one", &one).status.success());
+    let periods = |p: &Path| -> Vec<String> {
+        std::fs::read_to_string(p)
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(2).unwrap().to_string())
+            .collect()
+    };
+    assert_eq!(periods(&all), vec!["1", "2", "4", "1"]);
+    assert_eq!(periods(&all), periods(&one));
+}

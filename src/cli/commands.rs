@@ -266,6 +266,12 @@ impl Selected {
 
 /// The engine `--backend` asks for, and the precision its lanes run in.
 pub(super) fn select_engine(e: &EngineArgs) -> Result<Selected, CliError> {
+    if e.adapter
+        .as_deref()
+        .is_some_and(|a| a.eq_ignore_ascii_case("all"))
+    {
+        return all_adapters(e);
+    }
     let want_gpu = e.backend != BackendChoice::Cpu;
     if want_gpu {
         match gpu_engine(e.adapter.as_deref()) {
@@ -332,6 +338,52 @@ pub(super) struct RunInfo<'a> {
     pub lane_steps: u64,
     /// Steps per period.
     pub steps_per_period: u32,
+}
+
+/// `--adapter all`: every GPU adapter of the machine, lanes split across
+/// them. f64 only if every adapter has it.
+fn all_adapters(e: &EngineArgs) -> Result<Selected, CliError> {
+    if e.backend == BackendChoice::Cpu {
+        return Err(CliError::Input(
+            "--adapter all with --backend cpu; allowed: --backend gpu or auto".into(),
+        ));
+    }
+    let contexts = crate::gpu::GpuContext::all();
+    if contexts.is_empty() {
+        return Err(CliError::Runtime(
+            "--adapter all: no GPU adapter found".into(),
+        ));
+    }
+    let all_f64 = contexts.iter().all(|c| c.supports_f64());
+    let precision = match e.precision {
+        PrecisionChoice::F64 if !all_f64 => {
+            return Err(CliError::Input(
+                "--precision f64 with --adapter all: not every adapter has SHADER_F64; allowed: f32 or auto".into(),
+            ));
+        }
+        PrecisionChoice::F64 => Precision::F64,
+        PrecisionChoice::Auto if all_f64 => Precision::F64,
+        _ => Precision::F32,
+    };
+    let engines: Vec<(Box<dyn LaneEngine + Send + Sync>, f64)> = contexts
+        .into_iter()
+        .map(|ctx| {
+            let engine: Box<dyn LaneEngine + Send + Sync> =
+                Box::new(crate::gpu::GpuEngine::new(std::sync::Arc::new(ctx)));
+            (engine, 1.0)
+        })
+        .collect();
+    let multi = crate::sweep::multi::MultiEngine::new(engines);
+    eprintln!(
+        "sdsweep: running on {} ({})",
+        multi.describe(),
+        precision.name()
+    );
+    Ok(Selected {
+        engine: Box::new(multi),
+        precision,
+        backend: "gpu",
+    })
 }
 
 /// Writes the run's manifest beside each of its outputs.

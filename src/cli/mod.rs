@@ -190,7 +190,8 @@ pub struct EngineArgs {
     /// Float width of the lanes.
     #[arg(long, value_enum, default_value_t = PrecisionChoice::Auto)]
     pub precision: PrecisionChoice,
-    /// Use the first adapter whose name contains this (case-insensitive).
+    /// Use the first adapter whose name contains this (case-insensitive);
+    /// `all` splits the lanes across every adapter.
     #[arg(long)]
     pub adapter: Option<String>,
     /// No progress bar.
