@@ -293,7 +293,10 @@ fn f_sweep_of_2000_lanes_gives_the_cpu_periods() {
     let engine = GpuEngine::new(ctx.clone());
     let n = 2000;
     let fs: Vec<f64> = (0..n).map(|i| 1.4 * i as f64 / (n - 1) as f64).collect();
-    let spec = fig12_sweep(&fs, Schedule::new(250, 300, 64));
+    // A long transient: near the period doublings (f ~ 0.34, 1.22) f32
+    // lanes settle more slowly than the f64 reference (98.05% agree after
+    // 300 periods, 98.55% after 600 on lavapipe).
+    let spec = fig12_sweep(&fs, Schedule::new(250, 600, 64));
     let (gpu, cpu) = run_both(&spec, &engine, Precision::F32);
     let pc: Vec<u32> = cpu
         .iter()
