@@ -201,9 +201,26 @@ impl Pipelines {
 /// The WGSL a pipeline compiles: [`shader_source`], or, for kernel work,
 /// the header plus the file named by `SDSWEEP_KERNEL_FILE` (read at
 /// pipeline creation, so a kernel edit needs no rebuild).
+/// The override is loud: results then come from another kernel than the
+/// one built in, and a manifest would not say so otherwise.
 fn kernel_source(key: PipelineKey) -> String {
-    match std::env::var_os("SDSWEEP_KERNEL_FILE").map(std::fs::read_to_string) {
-        Some(Ok(body)) => format!("{}{}", shader_header(key), body),
-        _ => shader_source(key),
+    let Some(path) = std::env::var_os("SDSWEEP_KERNEL_FILE") else {
+        return shader_source(key);
+    };
+    match std::fs::read_to_string(&path) {
+        Ok(body) => {
+            eprintln!(
+                "sdsweep: SDSWEEP_KERNEL_FILE={}: compiling this kernel instead of the built-in one",
+                path.to_string_lossy()
+            );
+            format!("{}{}", shader_header(key), body)
+        }
+        Err(e) => {
+            eprintln!(
+                "sdsweep: SDSWEEP_KERNEL_FILE={} unreadable ({e}); using the built-in kernel",
+                path.to_string_lossy()
+            );
+            shader_source(key)
+        }
     }
 }
