@@ -99,6 +99,32 @@ fn a_killed_run_resumes_to_byte_identical_output() {
 }
 
 #[test]
+fn a_lost_device_fails_clearly_and_leaves_a_resumable_run_directory() {
+    let d = scratch("lost");
+    let (a, b) = (d.join("a.csv"), d.join("b.csv"));
+    let run = d.join("run");
+    assert!(sweep(&["--out", p(&a)], &[]).status.success());
+    let lost = sweep(
+        &["--out", p(&b), "--run-dir", p(&run)],
+        &[("SDSWEEP_FAIL_ENGINE_AT_CHUNK", "3")],
+    );
+    assert_eq!(lost.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&lost.stderr);
+    assert!(
+        err.contains("device lost") && err.contains("--resume"),
+        "{err}"
+    );
+    assert!(!b.exists());
+    let resumed = sweep(&["--out", p(&b), "--run-dir", p(&run), "--resume"], &[]);
+    assert!(
+        resumed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&resumed.stderr)
+    );
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+}
+
+#[test]
 fn resume_recomputes_a_corrupted_chunk_and_refuses_another_sweep() {
     let d = scratch("corrupt");
     let (a, b) = (d.join("a.csv"), d.join("b.csv"));

@@ -184,6 +184,11 @@ impl RunDir {
         Ok(rd)
     }
 
+    /// The directory.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
     /// The chunking (from the earlier run when resuming).
     pub fn plan(&self) -> &ChunkPlan {
         &self.state.plan

@@ -387,7 +387,15 @@ fn run_chunks(
             progress.advance(range.len() as u64);
             continue;
         }
-        let results = sel.engine.run(spec, range.clone(), sel.precision)?;
+        let results = fail_hook(c)
+            .map_or_else(|| sel.engine.run(spec, range.clone(), sel.precision), Err)
+            .map_err(|e| match &rundir {
+                Some(rd) => CliError::Runtime(format!(
+                    "{e} (chunk {c}); the finished chunks are kept: rerun with --resume to continue {}",
+                    rd.dir().display()
+                )),
+                None => CliError::from(e),
+            })?;
         for (lane, r) in range.clone().zip(&results) {
             w.lane(&spec.lane_coords(lane), lane, r, None);
         }
@@ -412,6 +420,15 @@ fn run_chunks(
         }
     }
     Ok(())
+}
+
+/// A test hook: the engine fails at chunk `SDSWEEP_FAIL_ENGINE_AT_CHUNK`,
+/// as a lost device would.
+fn fail_hook(chunk: usize) -> Option<crate::sweep::EngineError> {
+    let k = std::env::var("SDSWEEP_FAIL_ENGINE_AT_CHUNK").ok()?;
+    (k.trim().parse::<usize>().ok()? == chunk).then(|| {
+        crate::sweep::EngineError::Gpu("device lost (SDSWEEP_FAIL_ENGINE_AT_CHUNK)".into())
+    })
 }
 
 /// `bifurcation`.
