@@ -13,17 +13,12 @@ use sdsweep::classify::{PeriodTolerance, period};
 use sdsweep::gpu::GpuEngine;
 use sdsweep::integrate::{LaneResult, Schedule, Status};
 use sdsweep::model::{Param, Params};
-use sdsweep::sweep::maps::{BasinMap, basin_map};
+use sdsweep::sweep::maps::basin_map;
 use sdsweep::sweep::{Axis, AxisValues, CpuEngine, LaneEngine, Precision, SweepSpec};
 use std::time::Instant;
 
 mod common;
-use common::{FIG12_START, context, precisions};
-
-fn grid(a: f64, b: f64, n: usize, inclusive: bool) -> Vec<f64> {
-    let d = if inclusive { (n - 1) as f64 } else { n as f64 };
-    (0..n).map(|i| a + (b - a) * i as f64 / d).collect()
-}
+use common::{FIG12_START, context, grid, precisions, unforced_basin_agreement};
 
 fn lyapunov_of(r: &LaneResult, what: &str) -> f64 {
     assert_eq!(r.status(), Status::Ok, "{what}");
@@ -186,61 +181,6 @@ fn gpu_lyapunov_is_none_without_samples_or_off_the_domain() {
     spec.schedule = Schedule::new(100, 3, 3);
     let r = engine.run(&spec, 0..2, Precision::F32).expect("gpu run");
     assert!(r.iter().all(|l| l.lyapunov.is_none()), "not asked for");
-}
-
-/// Share of the n x n cells over x0 in [-2, 2], y0 in [-1.5, v0) whose label
-/// class (pure slip or stick-slip) on the GPU agrees with the closed-form
-/// chi_s, cells cut by the chi_s boundary excepted; and the map (mirror of
-/// tests/maps.rs `unforced_basin_agreement`).
-fn unforced_basin_agreement(
-    engine: &GpuEngine,
-    precision: Precision,
-    v0: f64,
-    n: usize,
-    sched: Schedule,
-) -> (f64, BasinMap) {
-    let p = Params::unforced(v0);
-    let e = analysis::energies(&p).expect("energies");
-    let xs = grid(-2.0, 2.0, n, true);
-    let ys = grid(-1.5, v0, n, false);
-    let (dx, dy) = (xs[1] - xs[0], ys[1] - ys[0]);
-    let map = basin_map(
-        engine,
-        p,
-        xs.clone(),
-        ys.clone(),
-        sched,
-        precision,
-        &PeriodTolerance::for_precision(precision == Precision::F32),
-        DEFAULT_MATCH_TOLERANCE,
-        1 << 20,
-        |_| {},
-    )
-    .expect("gpu basin map");
-    let (mut agree, mut counted) = (0usize, 0usize);
-    for (j, &y) in ys.iter().enumerate() {
-        for (i, &x) in xs.iter().enumerate() {
-            let inside = |x: f64, y: f64| e.contains_pure_slip(&p, x, y);
-            let corners = [
-                inside(x - dx / 2.0, y - dy / 2.0),
-                inside(x + dx / 2.0, y - dy / 2.0),
-                inside(x - dx / 2.0, y + dy / 2.0),
-                inside(x + dx / 2.0, y + dy / 2.0),
-                inside(x, y),
-            ];
-            if corners.iter().any(|&c| c != corners[0]) {
-                continue; // cut by the boundary
-            }
-            let label = map.labelling.labels[i + n * j];
-            assert!(label >= 0, "cell ({x}, {y}) lost");
-            let kind = map.labelling.attractors[label as usize].kind;
-            counted += 1;
-            if (kind == AttractorKind::PureSlipLevelSets) == corners[0] {
-                agree += 1;
-            }
-        }
-    }
-    (agree as f64 / counted as f64, map)
 }
 
 #[test]

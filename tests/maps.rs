@@ -3,72 +3,26 @@
 //! paper's cases.
 
 use sdsweep::analysis;
-use sdsweep::classify::labels::{AttractorKind, DEFAULT_MATCH_TOLERANCE};
+use sdsweep::classify::labels::AttractorKind;
 use sdsweep::classify::{LaneSummary, PeriodTolerance};
 use sdsweep::integrate::{LaneOptions, LaneState, Schedule, Stepper};
 use sdsweep::model::{Param, Params};
-use sdsweep::sweep::maps::{Continuation, Direction, basin_map};
+use sdsweep::sweep::maps::{Continuation, Direction};
 use sdsweep::sweep::{CpuEngine, Precision};
 
-fn grid(a: f64, b: f64, n: usize, inclusive: bool) -> Vec<f64> {
-    let d = if inclusive { (n - 1) as f64 } else { n as f64 };
-    (0..n).map(|i| a + (b - a) * i as f64 / d).collect()
-}
-
-/// Share of the 200 x 200 cells over x0 in [-2, 2], y0 in [-1.5, v0) whose
-/// label class (pure slip or stick-slip) agrees with the closed-form chi_s,
-/// cells cut by the chi_s boundary excepted; and the labelling.
-fn unforced_basin_agreement(v0: f64, n: usize) -> (f64, sdsweep::sweep::maps::BasinMap) {
-    let p = Params::unforced(v0);
-    let e = analysis::energies(&p).unwrap();
-    let xs = grid(-2.0, 2.0, n, true);
-    let ys = grid(-1.5, v0, n, false);
-    let (dx, dy) = (xs[1] - xs[0], ys[1] - ys[0]);
-    let sched = Schedule::new(200, 10, 10);
-    let map = basin_map(
-        &CpuEngine,
-        p,
-        xs.clone(),
-        ys.clone(),
-        sched,
-        Precision::F64,
-        &PeriodTolerance::default(),
-        DEFAULT_MATCH_TOLERANCE,
-        4096,
-        |_| {},
-    )
-    .unwrap();
-    let (mut agree, mut counted) = (0usize, 0usize);
-    for (j, &y) in ys.iter().enumerate() {
-        for (i, &x) in xs.iter().enumerate() {
-            let inside = |x: f64, y: f64| e.contains_pure_slip(&p, x, y);
-            let corners = [
-                inside(x - dx / 2.0, y - dy / 2.0),
-                inside(x + dx / 2.0, y - dy / 2.0),
-                inside(x - dx / 2.0, y + dy / 2.0),
-                inside(x + dx / 2.0, y + dy / 2.0),
-                inside(x, y),
-            ];
-            if corners.iter().any(|&c| c != corners[0]) {
-                continue; // cut by the boundary
-            }
-            let label = map.labelling.labels[i + n * j];
-            assert!(label >= 0, "cell ({x}, {y}) lost");
-            let kind = map.labelling.attractors[label as usize].kind;
-            counted += 1;
-            let pure = kind == AttractorKind::PureSlipLevelSets;
-            if pure == corners[0] {
-                agree += 1;
-            }
-        }
-    }
-    (agree as f64 / counted as f64, map)
-}
+mod common;
+use common::{grid, unforced_basin_agreement};
 
 #[test]
 fn unforced_basins_agree_with_the_closed_form_chi_s_on_99_percent_of_cells() {
     for v0 in [0.9, 0.5, 0.2] {
-        let (share, map) = unforced_basin_agreement(v0, 200);
+        let (share, map) = unforced_basin_agreement(
+            &CpuEngine,
+            Precision::F64,
+            v0,
+            200,
+            Schedule::new(200, 10, 10),
+        );
         eprintln!(
             "v0 = {v0}: {:.4} of cells agree with chi_s, {} labels",
             share,
@@ -81,7 +35,13 @@ fn unforced_basins_agree_with_the_closed_form_chi_s_on_99_percent_of_cells() {
 #[test]
 fn at_v0_0_2_both_stick_slip_orbits_are_labels_with_closed_form_segments() {
     let p = Params::unforced(0.2);
-    let (_, map) = unforced_basin_agreement(0.2, 60);
+    let (_, map) = unforced_basin_agreement(
+        &CpuEngine,
+        Precision::F64,
+        0.2,
+        60,
+        Schedule::new(200, 10, 10),
+    );
     let orbits = analysis::stick_slip_orbits(&p).unwrap();
     assert_eq!(orbits.len(), 2);
     for o in &orbits {

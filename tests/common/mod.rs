@@ -52,3 +52,65 @@ pub fn precisions(ctx: &GpuContext, test: &str) -> Vec<Precision> {
         vec![Precision::F32]
     }
 }
+
+/// `n` values from `a` to `b`: inclusive of `b`, or stopping one step short.
+pub fn grid(a: f64, b: f64, n: usize, inclusive: bool) -> Vec<f64> {
+    let d = if inclusive { (n - 1) as f64 } else { n as f64 };
+    (0..n).map(|i| a + (b - a) * i as f64 / d).collect()
+}
+
+/// Share of the n x n cells over x0 in [-2, 2], y0 in [-1.5, v0) whose label
+/// class (pure slip or stick-slip) on `engine` agrees with the closed-form
+/// chi_s (Params::unforced(v0)), cells cut by the chi_s boundary excepted;
+/// and the map.
+pub fn unforced_basin_agreement(
+    engine: &dyn sdsweep::sweep::LaneEngine,
+    precision: Precision,
+    v0: f64,
+    n: usize,
+    sched: sdsweep::integrate::Schedule,
+) -> (f64, sdsweep::sweep::maps::BasinMap) {
+    use sdsweep::classify::labels::{AttractorKind, DEFAULT_MATCH_TOLERANCE};
+    let p = sdsweep::model::Params::unforced(v0);
+    let e = sdsweep::analysis::energies(&p).expect("energies");
+    let xs = grid(-2.0, 2.0, n, true);
+    let ys = grid(-1.5, v0, n, false);
+    let (dx, dy) = (xs[1] - xs[0], ys[1] - ys[0]);
+    let map = sdsweep::sweep::maps::basin_map(
+        engine,
+        p,
+        xs.clone(),
+        ys.clone(),
+        sched,
+        precision,
+        &sdsweep::classify::PeriodTolerance::for_precision(precision == Precision::F32),
+        DEFAULT_MATCH_TOLERANCE,
+        1 << 20,
+        |_| {},
+    )
+    .expect("basin map");
+    let (mut agree, mut counted) = (0usize, 0usize);
+    for (j, &y) in ys.iter().enumerate() {
+        for (i, &x) in xs.iter().enumerate() {
+            let inside = |x: f64, y: f64| e.contains_pure_slip(&p, x, y);
+            let corners = [
+                inside(x - dx / 2.0, y - dy / 2.0),
+                inside(x + dx / 2.0, y - dy / 2.0),
+                inside(x - dx / 2.0, y + dy / 2.0),
+                inside(x + dx / 2.0, y + dy / 2.0),
+                inside(x, y),
+            ];
+            if corners.iter().any(|&c| c != corners[0]) {
+                continue; // cut by the boundary
+            }
+            let label = map.labelling.labels[i + n * j];
+            assert!(label >= 0, "cell ({x}, {y}) lost");
+            let kind = map.labelling.attractors[label as usize].kind;
+            counted += 1;
+            if (kind == AttractorKind::PureSlipLevelSets) == corners[0] {
+                agree += 1;
+            }
+        }
+    }
+    (agree as f64 / counted as f64, map)
+}
