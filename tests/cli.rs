@@ -4,16 +4,12 @@
 use sdsweep::analysis;
 use sdsweep::model::Params;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
+
+mod common;
 
 fn sdsweep(args: &[&str]) -> Output {
-    let dir = std::env::temp_dir().join("sdsweep-xdg");
-    std::fs::create_dir_all(&dir).unwrap();
-    Command::new(env!("CARGO_BIN_EXE_sdsweep"))
-        .args(args)
-        .env("XDG_RUNTIME_DIR", &dir)
-        .output()
-        .expect("runs")
+    common::run_binary(args, &[])
 }
 
 fn json(args: &[&str]) -> serde_json::Value {
@@ -27,10 +23,7 @@ fn json(args: &[&str]) -> serde_json::Value {
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("sdsweep-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::scratch("cli", name)
 }
 
 /// Asserts a bad-input exit: code 2, one stderr line naming `flag`, and no

@@ -2,24 +2,16 @@
 //! memory, and one clear error per bad-input class.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
+
+mod common;
 
 fn sdsweep(args: &[&str], env: &[(&str, &str)]) -> Output {
-    let xdg = std::env::temp_dir().join("sdsweep-xdg");
-    std::fs::create_dir_all(&xdg).unwrap();
-    let mut c = Command::new(env!("CARGO_BIN_EXE_sdsweep"));
-    c.args(args).env("XDG_RUNTIME_DIR", &xdg);
-    for (k, v) in env {
-        c.env(k, v);
-    }
-    c.output().expect("runs")
+    common::run_binary(args, env)
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("sdsweep-scale-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::scratch("scale", name)
 }
 
 fn p(path: &Path) -> &str {

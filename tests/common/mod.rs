@@ -114,3 +114,23 @@ pub fn unforced_basin_agreement(
     }
     (agree as f64 / counted as f64, map)
 }
+
+/// Runs the `sdsweep` binary with `args` and extra environment `env`, lavapipe
+/// quieted through a private XDG_RUNTIME_DIR.
+pub fn run_binary(args: &[&str], env: &[(&str, &str)]) -> std::process::Output {
+    quiet_lavapipe();
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_sdsweep"));
+    c.args(args);
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    c.output().expect("the sdsweep binary runs")
+}
+
+/// A fresh empty directory for one test: `<tmp>/sdsweep-<tag>-<pid>-<name>`.
+pub fn scratch(tag: &str, name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("sdsweep-{tag}-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("scratch directory");
+    d
+}
