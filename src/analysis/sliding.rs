@@ -40,6 +40,20 @@ pub fn sliding_boundaries(p: &Params, t: f64, x_range: (f64, f64)) -> (Vec<f64>,
     )
 }
 
+/// Sigma_s sampled on `nx` x-nodes over `x_range` (ends included) and `nt`
+/// t-nodes t_j = j T / nt over one forcing period: `mask[j * nx + i]` (x
+/// fastest), for drawing; the topology reads its own grid.
+pub fn sliding_region_mask(p: &Params, x_range: (f64, f64), nx: usize, nt: usize) -> Vec<bool> {
+    let period = p.forcing_period().unwrap_or(f64::NAN);
+    let dx = (x_range.1 - x_range.0) / (nx.max(2) - 1) as f64;
+    (0..nt)
+        .flat_map(|j| {
+            let t = period * j as f64 / nt as f64;
+            (0..nx).map(move |i| in_sliding_region(p, x_range.0 + dx * i as f64, t))
+        })
+        .collect()
+}
+
 /// The (x, t) grid the topology is read on: `nx` nodes over
 /// [`x_min`, `x_max`], `nt` nodes over one period [0, T), periodic in t.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]

@@ -648,19 +648,7 @@ fn sliding_region(a: &SlidingRegionArgs) -> Result<(), CliError> {
     }
     if let Some(png) = &a.png.png {
         let period = std::f64::consts::TAU / p.w;
-        let inside: Vec<bool> = (0..a.nt)
-            .flat_map(|j| {
-                let t = period * j as f64 / a.nt as f64;
-                (0..a.nx).map(move |i| (i, t))
-            })
-            .map(|(i, t)| {
-                analysis::in_sliding_region(
-                    &p,
-                    x_lo + (x_hi - x_lo) * i as f64 / (a.nx - 1) as f64,
-                    t,
-                )
-            })
-            .collect();
+        let inside = analysis::sliding_region_mask(&p, (x_lo, x_hi), a.nx, a.nt);
         let region = plot::SlidingRegion {
             x_range: (x_lo, x_hi),
             t_range: (0.0, period),

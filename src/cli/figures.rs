@@ -1216,13 +1216,7 @@ fn fig10_11(fx: &mut Figures) -> Result<(), CliError> {
             }
         }
         let (nx, nt) = (800, 400);
-        let xs = linspace(range.0, range.1, nx);
-        let ts = linspace(0.0, period, nt);
-        let inside: Vec<bool> = ts
-            .iter()
-            .flat_map(|&t| xs.iter().map(move |&x| (x, t)))
-            .map(|(x, t)| analysis::in_sliding_region(&p, x, t))
-            .collect();
+        let inside = analysis::sliding_region_mask(&p, range, nx, nt);
         let region = plot::SlidingRegion {
             x_range: range,
             t_range: (0.0, period),
@@ -1339,13 +1333,7 @@ fn fig10_11(fx: &mut Figures) -> Result<(), CliError> {
     }
     // Grey: the stick region of f = 1, for orientation.
     let (nx, nt) = (1200, 400);
-    let xs = linspace(range11.0, range11.1, nx);
-    let p1 = Params::fig12(1.0);
-    let inside: Vec<bool> = linspace(0.0, period, nt)
-        .into_iter()
-        .flat_map(|t| xs.iter().map(move |&x| (x, t)))
-        .map(|(x, t)| analysis::in_sliding_region(&p1, x, t))
-        .collect();
+    let inside = analysis::sliding_region_mask(&Params::fig12(1.0), range11, nx, nt);
     let region = plot::SlidingRegion {
         x_range: range11,
         t_range: (0.0, period),
