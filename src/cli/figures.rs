@@ -24,6 +24,7 @@ use crate::output::{AtomicFile, push_f64};
 use crate::plot::{
     self, BifPoint, Branch, Curve, EnergyLevel, Mark, PlotError, PlotOptions, Rgb, StatePoint,
 };
+use crate::sweep::linspace;
 use crate::sweep::maps::{Continuation, Direction, for_each_lane};
 use crate::sweep::{Precision, SweepSpec};
 
@@ -282,18 +283,6 @@ impl Csv {
         self.text.push('\n');
         self.fresh = true;
     }
-}
-
-fn linspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
-    (0..n)
-        .map(|i| {
-            if i + 1 == n {
-                hi
-            } else {
-                lo + (hi - lo) * i as f64 / (n - 1).max(1) as f64
-            }
-        })
-        .collect()
 }
 
 /// Bisection for a sign change of `g` in [a, b] (g(a) < 0 <= g(b) or the
