@@ -34,6 +34,8 @@ const MAX_EVENTS_PER_STEP: u32 = 8u;
 // mirror of integrate::events::MAX_ITERATIONS
 const MAX_ITERATIONS: u32 = 80u;
 const TAU: Real = 6.283185307179586476925286766559;
+const PI: Real = 3.1415926535897932384626433832795;
+const SQRT_HALF: Real = 0.70710678118654752440084436210485;
 
 // Iterations of the kernel's loop one aligned step may take: a sub-step
 // per event plus one (MAX_EVENTS_PER_STEP + 1), and per event one margin,
@@ -100,8 +102,6 @@ struct Uniforms {
 @group(0) @binding(0) var<uniform> u: Uniforms;
 // base params [0, 8), start x0 y0 [8, 10), user period [10], axis values
 @group(0) @binding(1) var<storage, read> desc: array<Real>;
-// (cos(pi i / N), sin(pi i / N)) interleaved, i = 0 ..= 2N
-@group(0) @binding(2) var<storage, read> table: array<Real>;
 @group(0) @binding(3) var<storage, read_write> state_real: array<Real>;
 @group(0) @binding(4) var<storage, read_write> state_word: array<u32>;
 // one record per sample, lane-major: (x, y, mode, tangent growth), the
@@ -112,9 +112,6 @@ struct Uniforms {
 // [0]: the most aligned steps any unfinished lane still has to take after
 // this dispatch (atomicMax; the host clears it before a batch's last one).
 @group(0) @binding(7) var<storage, read_write> progress: array<atomic<u32>, 4>;
-// per aligned step j: (cos, sin) at half step 2j, cos at 2j + 1 and 2j + 2
-// (the values of `table`, one vector load per step)
-@group(0) @binding(8) var<storage, read> step_table: array<vec4<Real>>;
 
 // mirror of model::Params
 struct Params {
@@ -242,9 +239,13 @@ fn slip_sign(mode: u32) -> Real {
 }
 
 // cos and sin of a small angle (|a| <= 2 pi / 16) by Taylor series, exact
-// to f64 rounding: the last terms kept are a^16/16! and a^17/17!.
+// to the rounding of Real: the last terms kept are a^16/16! and a^17/17!
+// in f64, a^8/8! and a^9/9! in f32 (the first left out is below 3e-11).
 fn taylor_cos(a: Real) -> Real {
     let a2 = a * a;
+    if !REAL_IS_F64 {
+        return 1.0 + a2 * (-1.0 / 2.0 + a2 * (1.0 / 24.0 + a2 * (-1.0 / 720.0 + a2 * (1.0 / 40320.0))));
+    }
     return 1.0 + a2 * (-1.0 / 2.0 + a2 * (1.0 / 24.0 + a2 * (-1.0 / 720.0 + a2 * (1.0 / 40320.0
         + a2 * (-1.0 / 3628800.0 + a2 * (1.0 / 479001600.0 + a2 * (-1.0 / 87178291200.0
         + a2 * (1.0 / 20922789888000.0))))))));
@@ -252,39 +253,77 @@ fn taylor_cos(a: Real) -> Real {
 
 fn taylor_sin(a: Real) -> Real {
     let a2 = a * a;
+    if !REAL_IS_F64 {
+        return a * (1.0 + a2 * (-1.0 / 6.0 + a2 * (1.0 / 120.0 + a2 * (-1.0 / 5040.0 + a2 * (1.0 / 362880.0)))));
+    }
     return a * (1.0 + a2 * (-1.0 / 6.0 + a2 * (1.0 / 120.0 + a2 * (-1.0 / 5040.0 + a2 * (1.0 / 362880.0
         + a2 * (-1.0 / 39916800.0 + a2 * (1.0 / 6227020800.0 + a2 * (-1.0 / 1307674368000.0
         + a2 * (1.0 / 355687428096000.0)))))))));
 }
 
+// The forcing grid of one period: N aligned steps, w dt = 2 pi / N for
+// every lane, so the unit forcing at step j is cos(2 pi j / N) whatever w.
+struct Grid {
+    n: u32,
+    eighths: Real,          // 8 / N
+    octant: Real,           // 2 pi / (8 N): the angle of one unit of 8 j
+    half: vec2<Real>,       // (cos, sin) of a half step, pi / N
+    full: vec2<Real>,       // (cos, sin) of a step, 2 pi / N
+}
+
+fn grid_new(n: u32) -> Grid {
+    let nr = Real(n);
+    let half = PI / nr;
+    let full = 2.0 * half;
+    return Grid(n, 8.0 / nr, 0.25 * half,
+        vec2<Real>(taylor_cos(half), taylor_sin(half)),
+        vec2<Real>(taylor_cos(full), taylor_sin(full)));
+}
+
+// Step j's forcing vector: (cos, sin) of 2 pi j / N, and the cos at the
+// next half step and step, computed, not loaded (a storage load indexed by
+// lane is a loop over the SIMD lanes on CPU adapters): the angle is reduced
+// to the nearest eighth of a turn q (exactly, in integers: 8 j - q N), its
+// rest |a| <= pi / 8 goes through the Taylor series, and the eighth is put
+// back by a rotation. Within a few ulps of the host's cos and sin.
+fn step_forcing(g: Grid, j: u32) -> vec4<Real> {
+    let q = u32(round(Real(j) * g.eighths));
+    let a = Real(i32(8u * j) - i32(q * g.n)) * g.octant;
+    var c = taylor_cos(a);
+    var s = taylor_sin(a);
+    if (q & 1u) != 0u {
+        // + pi / 4
+        let c1 = SQRT_HALF * (c - s);
+        s = SQRT_HALF * (c + s);
+        c = c1;
+    }
+    // + (q / 2) pi / 2
+    let quarter = (q >> 1u) & 3u;
+    if quarter == 1u {
+        let c1 = -s;
+        s = c;
+        c = c1;
+    } else if quarter == 2u {
+        c = -c;
+        s = -s;
+    } else if quarter == 3u {
+        let c1 = s;
+        s = -c;
+        c = c1;
+    }
+    return vec4<Real>(c, s, c * g.half.x - s * g.half.y, c * g.full.x - s * g.full.y);
+}
+
 // The aligned forcing f cos(w (j + i/2) dt), i = 0, 1, 2, from step j's
-// table vector.
+// forcing vector.
 fn forcing_aligned3(p: Params, tj: vec4<Real>) -> vec3<Real> {
     return select(p.f * tj.xzw, vec3<Real>(p.f), p.w == 0.0);
 }
 
-// forcing_at from step j's table vector.
+// forcing_at from step j's forcing vector.
 fn forcing_at_cs(p: Params, tj: vec4<Real>, theta: Real) -> Real {
     let a = p.w * theta;
     return select(p.f * (tj.x * taylor_cos(a) - tj.y * taylor_sin(a)), p.f, p.w == 0.0);
-}
-
-// mirror of integrate::Forcing::aligned: f cos(w (j + i/2) dt).
-fn forcing_aligned(p: Params, j: u32, i: u32) -> Real {
-    if p.w == 0.0 {
-        return p.f;
-    }
-    return p.f * table[2u * (2u * j + i)];
-}
-
-// mirror of integrate::Forcing::at, at offset `theta` inside step j:
-// cos(w (t_j + theta)) = C_j cos(w theta) - S_j sin(w theta).
-fn forcing_at(p: Params, j: u32, theta: Real) -> Real {
-    if p.w == 0.0 {
-        return p.f;
-    }
-    let a = p.w * theta;
-    return p.f * (table[4u * j] * taylor_cos(a) - table[4u * j + 1u] * taylor_sin(a));
 }
 
 // slip_acceleration with the spring stretch at x given.
@@ -357,28 +396,28 @@ fn rk4_tangent(p: Params, sign: Real, x: Real, y: Real, d: vec2<Real>, h: Real, 
     );
 }
 
-// d/dt f cos(w t) = -f w sin(w t) at offset `theta` inside step j (mirror
-// of integrate::Forcing::rate):
+// d/dt f cos(w t) = -f w sin(w t) at offset `theta` inside step j, from
+// its forcing vector (mirror of integrate::Forcing::rate):
 // sin(w (t_j + theta)) = S_j cos(w theta) + C_j sin(w theta).
-fn forcing_rate(p: Params, j: u32, theta: Real) -> Real {
+fn forcing_rate(p: Params, tj: vec4<Real>, theta: Real) -> Real {
     if p.w == 0.0 {
         return 0.0;
     }
     let a = p.w * theta;
-    return -p.f * p.w * (table[4u * j + 1u] * taylor_cos(a) + table[4u * j] * taylor_sin(a));
+    return -p.f * p.w * (tj.y * taylor_cos(a) + tj.x * taylor_sin(a));
 }
 
 // mirror of integrate::Stepper::saltation: the tangent across a switch
 // from mode `from_mode` to `to_mode` at x (on the switching surface), offset `theta`
-// inside step j.
-fn saltation(p: Params, d: vec2<Real>, x: Real, j: u32, theta: Real, from_mode: u32, to_mode: u32) -> vec2<Real> {
-    let q = forcing_at(p, j, theta);
+// inside the step whose forcing vector is `tj`.
+fn saltation(p: Params, d: vec2<Real>, x: Real, tj: vec4<Real>, theta: Real, from_mode: u32, to_mode: u32) -> vec2<Real> {
+    let q = forcing_at_cs(p, tj, theta);
     var out = d;
     if from_mode == MODE_STICK {
         // Transition::BrokeAway
         let sign = slip_sign(to_mode);
         let g_x = sign * (-restoring_slope(p, x)) - p.mu_s * normal_force_slope(p, x);
-        let g_t = sign * forcing_rate(p, j, theta);
+        let g_t = sign * forcing_rate(p, tj, theta);
         let dg_dt = g_x * p.v0 + g_t;
         if dg_dt != 0.0 {
             out.y += slip_acceleration(p, x, p.v0, q, sign) * g_x / dg_dt * d.x;
@@ -429,12 +468,98 @@ fn add_time(t: ptr<function, StepTimes>, mode: u32, h: Real, whole: bool) {
     }
 }
 
-fn advance_step_index(s: ptr<function, Lane>) {
+// The uniforms the loops read, read once (a uniform read inside a loop is
+// a gather lane by lane on CPU adapters).
+struct Run {
+    steps_per_period: u32,
+    transient: u32,
+    samples: u32,
+    end_period: u32,
+    steps_per_dispatch: u32,
+    iterations: u32,
+}
+
+fn advance_step_index(s: ptr<function, Lane>, run: Run) {
     (*s).step += 1u;
-    if (*s).step == u.steps_per_period {
+    if (*s).step == run.steps_per_period {
         (*s).step = 0u;
         (*s).period += 1u;
     }
+}
+
+// The lane's statistics over the sampled window (mirror of
+// integrate::LaneStats, with f32-exact whole-step counts), its samples
+// written, and the steps taken in this dispatch.
+struct Acc {
+    stick_frac: Real,
+    above_frac: Real,
+    stick_period: Real,
+    above_period: Real,
+    stick_steps: u32,
+    above_steps: u32,
+    sampled_steps: u32,
+    episodes: u32,
+    n_samples: u32,
+    steps: u32,
+}
+
+// mirror of integrate::Stepper::domain_check, on a new state whose spring
+// stretch is `s_cur`.
+fn domain_status(p: Params, s: Lane, s_cur: Real) -> u32 {
+    if !(abs(s.x) <= DIVERGENCE_BOUND && abs(s.y) <= DIVERGENCE_BOUND) {
+        return STATUS_DIVERGED;
+    } else if p.g1 - p.alpha * s_cur <= 0.0 {
+        return STATUS_LOST_CONTACT;
+    }
+    return STATUS_OK;
+}
+
+// A completed step (mirror of integrate::LaneRun::advance): the step index
+// moves on, the step's times are counted in the sampled window, and at a
+// period end the period's partial times are folded and a sample written.
+// Returns false when the new state left the domain (`status`, now the
+// lane's).
+fn end_step(s: ptr<function, Lane>, a: ptr<function, Acc>, times: StepTimes, status: u32,
+    local: u32, run: Run) -> bool {
+    let sampling_step = (*s).period >= run.transient;
+    advance_step_index(s, run);
+    if status != STATUS_OK {
+        (*s).status = status;
+        return false;
+    }
+    (*a).steps += 1u;
+    if sampling_step {
+        (*a).stick_period += times.stick;
+        (*a).above_period += times.above;
+        (*a).stick_steps += select(0u, 1u, times.stick_whole);
+        (*a).above_steps += select(0u, 1u, times.above_whole);
+        (*a).sampled_steps += 1u;
+        (*a).episodes += times.stick_entries;
+    }
+    if (*s).step == 0u {
+        // Period end: fold the period's partial times into the totals.
+        (*a).stick_frac += (*a).stick_period;
+        (*a).above_frac += (*a).above_period;
+        (*a).stick_period = 0.0;
+        (*a).above_period = 0.0;
+        // Renormalise the tangent once a period (mirror of
+        // integrate::LaneRun::advance); its growth is stored with the
+        // sample, the host takes the logarithm (no ln on the device).
+        var growth: Real = 1.0;
+        if LYAPUNOV {
+            let norm = sqrt((*s).dx * (*s).dx + (*s).dy * (*s).dy);
+            if norm > 0.0 && norm <= REAL_MAX {
+                (*s).dx /= norm;
+                (*s).dy /= norm;
+                growth = norm;
+            }
+        }
+        if (*s).period > run.transient && (*a).n_samples < run.samples {
+            sample_real[local * run.samples + (*a).n_samples] = vec4<Real>((*s).x, (*s).y, Real((*s).mode), growth);
+            (*a).n_samples += 1u;
+        }
+    }
+    return true;
 }
 
 fn lane_index(gid: vec3<u32>) -> u32 {
@@ -453,7 +578,8 @@ fn init_lanes(@builtin(global_invocation_id) gid: vec3<u32>) {
     lane_setup(u.lane_offset + local, &p, &start);
     var mode = MODE_SLIP_MINUS;
     if start.y == p.v0 {
-        mode = mode_on_switching_surface(p, start.x, forcing_aligned(p, 0u, 0u));
+        // the forcing at t = 0 is f cos(0) = f, for every w
+        mode = mode_on_switching_surface(p, start.x, p.f);
     } else if start.y >= p.v0 {
         mode = MODE_SLIP_PLUS;
     }
@@ -498,6 +624,9 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
         state_real[r + SR_LAST_STUCK], state_real[r + SR_LAST_BROKE], state_word[w + SU_HAS_LAST] != 0u,
         state_real[r + SR_DX], state_real[r + SR_DY]);
     let end_period = u.transient + u.samples;
+    let run = Run(u.steps_per_period, u.transient, u.samples, end_period, u.steps_per_dispatch,
+        u.iterations_per_dispatch);
+    let grid = grid_new(u.steps_per_period);
     if s.status != STATUS_OK || s.period >= end_period {
         return;
     }
@@ -505,22 +634,16 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     var start: vec2<Real>;
     lane_setup(u.lane_offset + local, &p, &start);
     let dt = lane_dt(p);
-    let sample_from = u.transient;
-    var stick_frac = state_real[r + SR_STICK_FRAC];
-    var above_frac = state_real[r + SR_ABOVE_FRAC];
-    var stick_period = state_real[r + SR_STICK_PERIOD];
-    var above_period = state_real[r + SR_ABOVE_PERIOD];
-    var stick_steps = state_word[w + SU_STICK_STEPS];
-    var above_steps = state_word[w + SU_ABOVE_STEPS];
-    var sampled_steps = state_word[w + SU_SAMPLED_STEPS];
-    var episodes = state_word[w + SU_EPISODES];
-    var n_samples = state_word[w + SU_SAMPLES];
+    var acc = Acc(state_real[r + SR_STICK_FRAC], state_real[r + SR_ABOVE_FRAC],
+        state_real[r + SR_STICK_PERIOD], state_real[r + SR_ABOVE_PERIOD],
+        state_word[w + SU_STICK_STEPS], state_word[w + SU_ABOVE_STEPS],
+        state_word[w + SU_SAMPLED_STEPS], state_word[w + SU_EPISODES],
+        state_word[w + SU_SAMPLES], 0u);
 
     // The current step (integrate::Stepper::step's locals).
     var times = StepTimes(false, false, 0.0, 0.0, 0u);
     var offset: Real = 0.0;
     var events = 0u;
-    var steps = 0u;
     var phase = PHASE_SUBSTEP;
     // The sub-step in search (its start, its start's spring stretch,
     // length, forcing).
@@ -549,322 +672,343 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     // spring_stretch(s.x), carried from one evaluation to the next: every
     // RK4 stage set starts where the last one's state was checked.
     var s_cur = spring_stretch(p, s.x);
+    // Iterations taken (both loops), and whether the lane stopped.
+    var it = 0u;
+    var done = false;
 
-    for (var it = 0u; it < u.iterations_per_dispatch; it++) {
-        if phase == PHASE_SUBSTEP && events == 0u {
-            // On a step boundary: stop here when done or out of budget.
-            if s.period >= end_period || steps >= u.steps_per_dispatch
-                || u.iterations_per_dispatch - it < WORST_STEP_ITERATIONS {
+    loop {
+        // Fast loop: whole steps from a step boundary, no event inside. A
+        // step that has one is left untaken (`event`) and, once any lane of
+        // the subgroup has one, every lane goes on in the event loop below.
+        loop {
+            if s.period >= end_period || acc.steps >= run.steps_per_dispatch
+                || run.iterations - it < WORST_STEP_ITERATIONS {
+                done = true;
+                break;
+            }
+            it += 1u;
+            let tj = step_forcing(grid, s.step);
+            let qa = forcing_aligned3(p, tj);
+            var step_times = StepTimes(false, false, 0.0, 0.0, 0u);
+            var event = false;
+            if !EVENTS {
+                // The smooth benchmark step: slip with the friction sign of
+                // the current side, no event location, no stick.
+                let above = s.y >= p.v0;
+                let sign = select(Real(-1.0), Real(1.0), above);
+                step_times.above_whole = above;
+                if LYAPUNOV {
+                    let d = rk4_tangent(p, sign, s.x, s.y, vec2<Real>(s.dx, s.dy), dt, qa);
+                    s.dx = d.x;
+                    s.dy = d.y;
+                }
+                let xy = rk4_stages(p, sign, s.x, s.y, s_cur, dt, qa, false, 0.0);
+                s.x = xy.x;
+                s.y = xy.y;
+                s.mode = select(MODE_SLIP_MINUS, MODE_SLIP_PLUS, xy.y >= p.v0);
+            } else {
+                // The event loop's first evaluation of a whole step, and
+                // its event test (the `substep` phase with offset 0).
+                let stuck = s.mode == MODE_STICK;
+                let sign = slip_sign(s.mode);
+                let x_stick = s.x + p.v0 * dt;
+                let xy = rk4_stages(p, sign, s.x, s.y, s_cur, dt, qa, stuck, x_stick);
+                if stuck {
+                    event = !(abs(qa.z - p.c * p.v0 - x_stick * xy.z) - p.mu_s * (p.g1 - p.alpha * xy.z) <= 0.0);
+                } else {
+                    event = !(sign * (xy.y - p.v0) > 0.0);
+                }
+                if !event {
+                    if LYAPUNOV && !stuck {
+                        let d = rk4_tangent(p, sign, s.x, s.y, vec2<Real>(s.dx, s.dy), dt, qa);
+                        s.dx = d.x;
+                        s.dy = d.y;
+                    }
+                    s.x = select(xy.x, x_stick, stuck);
+                    s.y = select(xy.y, s.y, stuck);
+                    add_time(&step_times, s.mode, dt, true);
+                }
+            }
+            if !event {
+                s_cur = spring_stretch(p, s.x);
+                if !end_step(&s, &acc, step_times, domain_status(p, s, s_cur), local, run) {
+                    done = true;
+                    break;
+                }
+            }
+            if any_lane(event) {
                 break;
             }
         }
-        let j = s.step;
-        let tj = step_table[j];
-        let qa = forcing_aligned3(p, tj);
-        let sampling_step = s.period >= sample_from;
-        var step_done = false;
-        var found = false;         // the search ended: an event at theta_e
-        if !EVENTS {
-            // The smooth benchmark step: slip with the friction sign of
-            // the current side, no event location, no stick.
-            times = StepTimes(false, false, 0.0, 0.0, 0u);
-            let above = s.y >= p.v0;
-            let sign = select(Real(-1.0), Real(1.0), above);
-            times.above_whole = above;
-            if LYAPUNOV {
-                let d = rk4_tangent(p, sign, s.x, s.y, vec2<Real>(s.dx, s.dy), dt, qa);
-                s.dx = d.x;
-                s.dy = d.y;
+        if done {
+            break;
+        }
+        // Event loop: one evaluation of the lane's machine per iteration,
+        // while any lane of the subgroup is inside a step; the others take
+        // whole steps here too, so no lane waits.
+        loop {
+            if phase == PHASE_SUBSTEP && events == 0u {
+                // On a step boundary: stop here when done or out of budget.
+                if s.period >= end_period || acc.steps >= run.steps_per_dispatch
+                    || run.iterations - it < WORST_STEP_ITERATIONS {
+                    done = true;
+                    break;
+                }
             }
-            let xy = rk4_stages(p, sign, s.x, s.y, s_cur, dt, qa, false, 0.0);
-            s.x = xy.x;
-            s.y = xy.y;
-            s.mode = select(MODE_SLIP_MINUS, MODE_SLIP_PLUS, xy.y >= p.v0);
-            s_cur = spring_stretch(p, s.x);
-            step_done = true;
-        } else {
-        let stuck = s.mode == MODE_STICK;
-        let sign = slip_sign(s.mode);
-        // One evaluation: what it evaluates depends on the phase.
-        let substep = phase == PHASE_SUBSTEP;
-        let h = dt - offset;
-        let whole = offset == 0.0;
-        var theta = h;
-        if phase == PHASE_LOW {
-            theta = 0.0;
-        } else if phase == PHASE_HALVE {
-            theta = 0.5 * trial;
-        } else if phase == PHASE_ROOT {
-            theta = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
-            if !(theta > lo && theta < hi) {
-                theta = 0.5 * (lo + hi);
+            it += 1u;
+            let j = s.step;
+            let tj = step_forcing(grid, j);
+            let qa = forcing_aligned3(p, tj);
+            var step_done = false;
+            var found = false;         // the search ended: an event at theta_e
+            let stuck = s.mode == MODE_STICK;
+            let sign = slip_sign(s.mode);
+            // One evaluation: what it evaluates depends on the phase.
+            let substep = phase == PHASE_SUBSTEP;
+            let h = dt - offset;
+            let whole = offset == 0.0;
+            var theta = h;
+            if phase == PHASE_LOW {
+                theta = 0.0;
+            } else if phase == PHASE_HALVE {
+                theta = 0.5 * trial;
+            } else if phase == PHASE_ROOT {
+                theta = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
+                if !(theta > lo && theta < hi) {
+                    theta = 0.5 * (lo + hi);
+                }
             }
-        }
-        // Forcing at the middle and end of the evaluated stretch: the
-        // table on aligned points, the Taylor rotation elsewhere.
-        let fa = forcing_at_cs(p, tj, offset + 0.5 * theta);
-        let fb = forcing_at_cs(p, tj, offset + theta);
-        let q0 = select(q_start, qa.x, whole);
-        var q = vec3<Real>(e_q.x, fa, fb);
-        if substep {
-            q = vec3<Real>(q0, select(fa, qa.y, whole), qa.z);
-        }
-        var x0 = s.x;
-        var y0 = s.y;
-        var s0 = s_cur;
-        if !substep {
-            x0 = e_x0;
-            y0 = e_y0;
-            s0 = e_s0;
-        }
-        let x_stick = x0 + p.v0 * theta;
-        // Slip: the RK4 stage set; stuck: its last stage is the stick
-        // position, where the break-away margin is taken.
-        let xy = rk4_stages(p, sign, x0, y0, s0, theta, q, stuck, x_stick);
-        var value = sign * (xy.y - p.v0);
-        if stuck {
-            value = abs(q.z - p.c * p.v0 - x_stick * xy.z) - p.mu_s * (p.g1 - p.alpha * xy.z);
-        }
-
-        // Advance the lane's machine with the value.
-        var theta_e: Real = 0.0;
-        var x_e: Real = 0.0;
-        var q_e: Real = 0.0;
-        if substep {
-            var event = events < MAX_EVENTS_PER_STEP;
+            // Forcing at the middle and end of the evaluated stretch: the
+            // table on aligned points, the Taylor rotation elsewhere.
+            let fa = forcing_at_cs(p, tj, offset + 0.5 * theta);
+            let fb = forcing_at_cs(p, tj, offset + theta);
+            let q0 = select(q_start, qa.x, whole);
+            var q = vec3<Real>(e_q.x, fa, fb);
+            if substep {
+                q = vec3<Real>(q0, select(fa, qa.y, whole), qa.z);
+            }
+            var x0 = s.x;
+            var y0 = s.y;
+            var s0 = s_cur;
+            if !substep {
+                x0 = e_x0;
+                y0 = e_y0;
+                s0 = e_s0;
+            }
+            let x_stick = x0 + p.v0 * theta;
+            // Slip: the RK4 stage set; stuck: its last stage is the stick
+            // position, where the break-away margin is taken.
+            let xy = rk4_stages(p, sign, x0, y0, s0, theta, q, stuck, x_stick);
+            var value = sign * (xy.y - p.v0);
             if stuck {
-                event = event && !(value <= 0.0);
-            } else {
-                event = event && !(value > 0.0);
+                value = abs(q.z - p.c * p.v0 - x_stick * xy.z) - p.mu_s * (p.g1 - p.alpha * xy.z);
             }
-            if !event {
-                // No event: the sub-step completes the step.
-                if LYAPUNOV && !stuck {
-                    let d = rk4_tangent(p, sign, s.x, s.y, vec2<Real>(s.dx, s.dy), h, q);
+
+            // Advance the lane's machine with the value.
+            var theta_e: Real = 0.0;
+            var x_e: Real = 0.0;
+            var q_e: Real = 0.0;
+            if substep {
+                var event = events < MAX_EVENTS_PER_STEP;
+                if stuck {
+                    event = event && !(value <= 0.0);
+                } else {
+                    event = event && !(value > 0.0);
+                }
+                if !event {
+                    // No event: the sub-step completes the step.
+                    if LYAPUNOV && !stuck {
+                        let d = rk4_tangent(p, sign, s.x, s.y, vec2<Real>(s.dx, s.dy), h, q);
+                        s.dx = d.x;
+                        s.dy = d.y;
+                    }
+                    if stuck {
+                        s.x = x_stick;
+                    } else {
+                        s.x = xy.x;
+                        s.y = xy.y;
+                    }
+                    add_time(&times, s.mode, h, whole);
+                    step_done = true;
+                } else {
+                    e_x0 = s.x;
+                    e_y0 = s.y;
+                    e_s0 = s_cur;
+                    e_h = h;
+                    e_q = q;
+                    lo = 0.0;
+                    hi = h;
+                    f_hi = value;
+                    x_hi = xy.x;
+                    // upper end h: the table's end point (slip, as
+                    // slip_substep) or the rotation at it (stick, as
+                    // stick_substep's final forcing.at)
+                    q_hi = select(q.z, fb, stuck);
+                    if stuck {
+                        phase = PHASE_LOW;
+                    } else {
+                        // g(0) = sign (y0 - v0): a sub-step of length 0 is the
+                        // start itself.
+                        f_lo = sign * (s.y - p.v0);
+                        if f_lo <= 0.0 {
+                            phase = PHASE_HALVE;
+                            trial = h;
+                            halvings = 0u;
+                        } else {
+                            phase = PHASE_ROOT;
+                        }
+                    }
+                    goal = f_hi;
+                    tol = 2.0 * REAL_EPS * max(abs(hi), REAL_MIN_POSITIVE);
+                    side = 0;
+                    evals = 0u;
+                }
+            } else if phase == PHASE_LOW {
+                f_lo = min(value, 0.0);
+                phase = PHASE_ROOT;
+            } else if phase == PHASE_HALVE {
+                trial = theta;
+                halvings += 1u;
+                if value > 0.0 {
+                    lo = trial;
+                    f_lo = value;
+                    phase = PHASE_ROOT;
+                } else if halvings >= MAX_HALVINGS {
+                    // It never left the surface: the switch is at the start.
+                    found = true;
+                    theta_e = 0.0;
+                    x_e = e_x0;
+                    q_e = e_q.x;
+                }
+            } else {
+                // PHASE_ROOT: one step of the Illinois regula falsi.
+                evals += 1u;
+                if value == 0.0 {
+                    found = true;
+                    theta_e = theta;
+                    x_e = xy.x;
+                    q_e = fb;
+                } else if reached(value, goal) {
+                    hi = theta;
+                    f_hi = value;
+                    x_hi = xy.x;
+                    q_hi = fb;
+                    if side == -1 {
+                        f_lo *= 0.5;
+                    }
+                    side = -1;
+                } else {
+                    lo = theta;
+                    f_lo = value;
+                    if side == 1 {
+                        f_hi *= 0.5;
+                    }
+                    side = 1;
+                }
+            }
+            if !found && phase == PHASE_ROOT && (evals >= MAX_ITERATIONS || hi - lo <= tol) {
+                found = true;
+                theta_e = hi;
+                x_e = x_hi;
+                q_e = q_hi;
+            }
+            if found {
+                // The event at theta_e into the sub-step: put the lane on the
+                // surface (slip) or where it breaks away (stick); the mode it
+                // switches to is set below, with the new position's stretch.
+                let mode = s.mode;
+                if stuck {
+                    s.x = e_x0 + p.v0 * theta_e;
+                } else {
+                    s.x = x_e;
+                    s.y = p.v0;
+                }
+                add_time(&times, mode, theta_e, false);
+                q_start = q_e;
+                e_offset = offset;
+                offset += theta_e;
+                events += 1u;
+                phase = PHASE_SUBSTEP;
+                step_done = !(dt - offset > 0.0);
+            }
+            // The stretch at the new position: the switch rules, the domain
+            // check and the next evaluation's first stage share it.
+            s_cur = spring_stretch(p, s.x);
+            if found {
+                let mode = s.mode;
+                let force = q_e - p.c * p.v0 - s.x * s_cur;
+                var new_mode: u32;
+                if stuck {
+                    new_mode = select(MODE_SLIP_MINUS, MODE_SLIP_PLUS, force > 0.0);
+                } else if abs(force) <= p.mu_s * (p.g1 - p.alpha * s_cur) {
+                    new_mode = MODE_STICK;
+                } else {
+                    new_mode = select(MODE_SLIP_MINUS, MODE_SLIP_PLUS, force > 0.0);
+                }
+                if LYAPUNOV {
+                    var d = vec2<Real>(s.dx, s.dy);
+                    if !stuck && theta_e > 0.0 {
+                        var qs = e_q;
+                        if theta_e != e_h {
+                            qs = vec3<Real>(e_q.x, forcing_at_cs(p, tj, e_offset + 0.5 * theta_e), q_e);
+                        }
+                        d = rk4_tangent(p, sign, e_x0, e_y0, d, theta_e, qs);
+                    }
+                    d = saltation(p, d, s.x, tj, offset, mode, new_mode);
                     s.dx = d.x;
                     s.dy = d.y;
                 }
                 if stuck {
-                    s.x = x_stick;
-                } else {
-                    s.x = xy.x;
-                    s.y = xy.y;
+                    // Transition::BrokeAway
+                    if s.stuck {
+                        s.last_stuck = s.stuck_at;
+                        s.last_broke = s.x;
+                        s.has_last = true;
+                        s.stuck = false;
+                    }
+                } else if new_mode == MODE_STICK {
+                    // Transition::Stuck
+                    s.stuck_at = s.x;
+                    s.stuck = true;
                 }
-                add_time(&times, s.mode, h, whole);
-                step_done = true;
-            } else {
-                e_x0 = s.x;
-                e_y0 = s.y;
-                e_s0 = s_cur;
-                e_h = h;
-                e_q = q;
-                lo = 0.0;
-                hi = h;
-                f_hi = value;
-                x_hi = xy.x;
-                // upper end h: the table's end point (slip, as
-                // slip_substep) or the rotation at it (stick, as
-                // stick_substep's final forcing.at)
-                q_hi = select(q.z, fb, stuck);
-                if stuck {
-                    phase = PHASE_LOW;
-                } else {
-                    // g(0) = sign (y0 - v0): a sub-step of length 0 is the
-                    // start itself.
-                    f_lo = sign * (s.y - p.v0);
-                    if f_lo <= 0.0 {
-                        phase = PHASE_HALVE;
-                        trial = h;
-                        halvings = 0u;
-                    } else {
-                        phase = PHASE_ROOT;
+                s.mode = new_mode;
+                if new_mode == MODE_STICK {
+                    times.stick_entries += 1u;
+                }
+            }
+            if found || step_done {
+                let status = domain_status(p, s, s_cur);
+                if found && status != STATUS_OK {
+                    // An event left the domain: the step stays unfinished.
+                    s.status = status;
+                    done = true;
+                    break;
+                }
+                if step_done {
+                    let ok = end_step(&s, &acc, times, status, local, run);
+                    times = StepTimes(false, false, 0.0, 0.0, 0u);
+                    offset = 0.0;
+                    events = 0u;
+                    if !ok {
+                        done = true;
+                        break;
                     }
                 }
-                goal = f_hi;
-                tol = 2.0 * REAL_EPS * max(abs(hi), REAL_MIN_POSITIVE);
-                side = 0;
-                evals = 0u;
             }
-        } else if phase == PHASE_LOW {
-            f_lo = min(value, 0.0);
-            phase = PHASE_ROOT;
-        } else if phase == PHASE_HALVE {
-            trial = theta;
-            halvings += 1u;
-            if value > 0.0 {
-                lo = trial;
-                f_lo = value;
-                phase = PHASE_ROOT;
-            } else if halvings >= MAX_HALVINGS {
-                // It never left the surface: the switch is at the start.
-                found = true;
-                theta_e = 0.0;
-                x_e = e_x0;
-                q_e = e_q.x;
-            }
-        } else {
-            // PHASE_ROOT: one step of the Illinois regula falsi.
-            evals += 1u;
-            if value == 0.0 {
-                found = true;
-                theta_e = theta;
-                x_e = xy.x;
-                q_e = fb;
-            } else if reached(value, goal) {
-                hi = theta;
-                f_hi = value;
-                x_hi = xy.x;
-                q_hi = fb;
-                if side == -1 {
-                    f_lo *= 0.5;
-                }
-                side = -1;
-            } else {
-                lo = theta;
-                f_lo = value;
-                if side == 1 {
-                    f_hi *= 0.5;
-                }
-                side = 1;
+            if !any_lane(!(phase == PHASE_SUBSTEP && events == 0u)) {
+                break;
             }
         }
-        if !found && phase == PHASE_ROOT && (evals >= MAX_ITERATIONS || hi - lo <= tol) {
-            found = true;
-            theta_e = hi;
-            x_e = x_hi;
-            q_e = q_hi;
-        }
-        if found {
-            // The event at theta_e into the sub-step: put the lane on the
-            // surface (slip) or where it breaks away (stick); the mode it
-            // switches to is set below, with the new position's stretch.
-            let mode = s.mode;
-            if stuck {
-                s.x = e_x0 + p.v0 * theta_e;
-            } else {
-                s.x = x_e;
-                s.y = p.v0;
-            }
-            add_time(&times, mode, theta_e, false);
-            q_start = q_e;
-            e_offset = offset;
-            offset += theta_e;
-            events += 1u;
-            phase = PHASE_SUBSTEP;
-            step_done = !(dt - offset > 0.0);
-        }
-        // The stretch at the new position: the switch rules, the domain
-        // check and the next evaluation's first stage share it.
-        s_cur = spring_stretch(p, s.x);
-        if found {
-            let mode = s.mode;
-            let force = q_e - p.c * p.v0 - s.x * s_cur;
-            var new_mode: u32;
-            if stuck {
-                new_mode = select(MODE_SLIP_MINUS, MODE_SLIP_PLUS, force > 0.0);
-            } else if abs(force) <= p.mu_s * (p.g1 - p.alpha * s_cur) {
-                new_mode = MODE_STICK;
-            } else {
-                new_mode = select(MODE_SLIP_MINUS, MODE_SLIP_PLUS, force > 0.0);
-            }
-            if LYAPUNOV {
-                var d = vec2<Real>(s.dx, s.dy);
-                if !stuck && theta_e > 0.0 {
-                    var qs = e_q;
-                    if theta_e != e_h {
-                        qs = vec3<Real>(e_q.x, forcing_at(p, j, e_offset + 0.5 * theta_e), q_e);
-                    }
-                    d = rk4_tangent(p, sign, e_x0, e_y0, d, theta_e, qs);
-                }
-                d = saltation(p, d, s.x, j, offset, mode, new_mode);
-                s.dx = d.x;
-                s.dy = d.y;
-            }
-            if stuck {
-                // Transition::BrokeAway
-                if s.stuck {
-                    s.last_stuck = s.stuck_at;
-                    s.last_broke = s.x;
-                    s.has_last = true;
-                    s.stuck = false;
-                }
-            } else if new_mode == MODE_STICK {
-                // Transition::Stuck
-                s.stuck_at = s.x;
-                s.stuck = true;
-            }
-            s.mode = new_mode;
-            if new_mode == MODE_STICK {
-                times.stick_entries += 1u;
-            }
-        }
-        }
-        if !(found || step_done) {
-            continue;
-        }
-        // mirror of integrate::Stepper::domain_check, on the new state
-        var status = STATUS_OK;
-        if !(abs(s.x) <= DIVERGENCE_BOUND && abs(s.y) <= DIVERGENCE_BOUND) {
-            status = STATUS_DIVERGED;
-        } else if p.g1 - p.alpha * s_cur <= 0.0 {
-            status = STATUS_LOST_CONTACT;
-        }
-        if status != STATUS_OK && found {
-            // An event left the domain: the step stays unfinished.
-            s.status = status;
+        if done {
             break;
-        }
-        if !step_done {
-            continue;
-        }
-        // The step is complete (mirror of integrate::LaneRun::advance).
-        advance_step_index(&s);
-        if status != STATUS_OK {
-            s.status = status;
-            break;
-        }
-        steps += 1u;
-        if sampling_step {
-            stick_period += times.stick;
-            above_period += times.above;
-            stick_steps += select(0u, 1u, times.stick_whole);
-            above_steps += select(0u, 1u, times.above_whole);
-            sampled_steps += 1u;
-            episodes += times.stick_entries;
-        }
-        times = StepTimes(false, false, 0.0, 0.0, 0u);
-        offset = 0.0;
-        events = 0u;
-        if s.step == 0u {
-            // Period end: fold the period's partial times into the totals.
-            stick_frac += stick_period;
-            above_frac += above_period;
-            stick_period = 0.0;
-            above_period = 0.0;
-            // Renormalise the tangent once a period (mirror of
-            // integrate::LaneRun::advance); its growth is stored with the
-            // sample, the host takes the logarithm (no ln on the device).
-            var growth: Real = 1.0;
-            if LYAPUNOV {
-                let norm = sqrt(s.dx * s.dx + s.dy * s.dy);
-                if norm > 0.0 && norm <= REAL_MAX {
-                    s.dx /= norm;
-                    s.dy /= norm;
-                    growth = norm;
-                }
-            }
-            if s.period > sample_from && n_samples < u.samples {
-                sample_real[local * u.samples + n_samples] = vec4<Real>(s.x, s.y, Real(s.mode), growth);
-                n_samples += 1u;
-            }
         }
     }
     state_real[r + SR_X] = s.x;
     state_real[r + SR_Y] = s.y;
-    state_real[r + SR_STICK_FRAC] = stick_frac;
-    state_real[r + SR_ABOVE_FRAC] = above_frac;
-    state_real[r + SR_STICK_PERIOD] = stick_period;
-    state_real[r + SR_ABOVE_PERIOD] = above_period;
+    state_real[r + SR_STICK_FRAC] = acc.stick_frac;
+    state_real[r + SR_ABOVE_FRAC] = acc.above_frac;
+    state_real[r + SR_STICK_PERIOD] = acc.stick_period;
+    state_real[r + SR_ABOVE_PERIOD] = acc.above_period;
     state_real[r + SR_STUCK_AT] = s.stuck_at;
     state_real[r + SR_LAST_STUCK] = s.last_stuck;
     state_real[r + SR_LAST_BROKE] = s.last_broke;
@@ -876,11 +1020,11 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     state_word[w + SU_STATUS] = s.status;
     state_word[w + SU_PERIOD] = s.period;
     state_word[w + SU_STEP] = s.step;
-    state_word[w + SU_STICK_STEPS] = stick_steps;
-    state_word[w + SU_ABOVE_STEPS] = above_steps;
-    state_word[w + SU_SAMPLED_STEPS] = sampled_steps;
-    state_word[w + SU_EPISODES] = episodes;
-    state_word[w + SU_SAMPLES] = n_samples;
+    state_word[w + SU_STICK_STEPS] = acc.stick_steps;
+    state_word[w + SU_ABOVE_STEPS] = acc.above_steps;
+    state_word[w + SU_SAMPLED_STEPS] = acc.sampled_steps;
+    state_word[w + SU_EPISODES] = acc.episodes;
+    state_word[w + SU_SAMPLES] = acc.n_samples;
     if s.status == STATUS_OK && s.period < end_period {
         // Steps still to take, saturated at u32::MAX.
         let periods_left = end_period - s.period;

@@ -90,11 +90,18 @@ fn ks_distance(a: &mut [f64], b: &mut [f64]) -> f64 {
 fn shader_parses_and_validates_for_f32_and_f64_and_layout_matches() {
     use gpu::naga_check::*;
     for (precision, real) in [(Precision::F32, 4u32), (Precision::F64, 8)] {
-        for (events, lyapunov) in [(true, false), (false, false), (true, true), (false, true)] {
+        for (events, lyapunov, subgroups) in [
+            (true, false, true),
+            (true, false, false),
+            (false, false, true),
+            (true, true, true),
+            (false, true, false),
+        ] {
             let src = gpu::shader_source(gpu::PipelineKey {
                 precision,
                 events,
                 lyapunov,
+                subgroups,
             });
             let module = parse_and_validate(&src, precision)
                 .unwrap_or_else(|e| panic!("{}: {e}", precision.name()));

@@ -119,6 +119,7 @@ pub struct GpuContext {
     info: wgpu::AdapterInfo,
     limits: wgpu::Limits,
     f64: bool,
+    subgroups: bool,
     pipelines: Mutex<HashMap<PipelineKey, Arc<Pipelines>>>,
     errors: Arc<Mutex<Vec<String>>>,
 }
@@ -181,11 +182,10 @@ impl GpuContext {
     fn open(adapter: wgpu::Adapter) -> Result<GpuContext, GpuError> {
         let info = adapter.get_info();
         let f64 = adapter.features().contains(wgpu::Features::SHADER_F64);
-        let required_features = if f64 {
-            wgpu::Features::SHADER_F64
-        } else {
-            wgpu::Features::empty()
-        };
+        let subgroups = adapter.features().contains(wgpu::Features::SUBGROUP);
+        let mut required_features = wgpu::Features::empty();
+        required_features.set(wgpu::Features::SHADER_F64, f64);
+        required_features.set(wgpu::Features::SUBGROUP, subgroups);
         // The adapter's own limits: the defaults would cap storage bindings
         // at 128 MiB and buffers at 256 MiB even on large GPUs.
         let limits = adapter.limits();
@@ -214,6 +214,7 @@ impl GpuContext {
             info,
             limits,
             f64,
+            subgroups,
             pipelines: Mutex::new(HashMap::new()),
             errors,
         })
@@ -246,6 +247,11 @@ impl GpuContext {
     /// Whether f64 lanes can run (SHADER_F64).
     pub fn supports_f64(&self) -> bool {
         self.f64
+    }
+
+    /// Whether the device has subgroup operations (Features::SUBGROUP).
+    pub fn supports_subgroups(&self) -> bool {
+        self.subgroups
     }
 
     /// `llvmpipe (...) [vulkan, cpu, f64]` style description.

@@ -6,13 +6,14 @@ use crate::sweep::Precision;
 use wgpu::naga;
 
 /// Parses and validates one variant's WGSL; f64 variants with the FLOAT64
-/// capability (what SHADER_F64 grants), f32 variants without it.
+/// capability (what SHADER_F64 grants), f32 variants without it; subgroup
+/// operations allowed (what SUBGROUP grants).
 pub fn parse_and_validate(src: &str, precision: Precision) -> Result<naga::Module, String> {
     let module = naga::front::wgsl::parse_str(src).map_err(|e| e.emit_to_string(src))?;
-    let caps = match precision {
-        Precision::F32 => naga::valid::Capabilities::default(),
-        Precision::F64 => naga::valid::Capabilities::default() | naga::valid::Capabilities::FLOAT64,
-    };
+    let mut caps = naga::valid::Capabilities::default() | naga::valid::Capabilities::SUBGROUP;
+    if precision == Precision::F64 {
+        caps |= naga::valid::Capabilities::FLOAT64;
+    }
     naga::valid::Validator::new(naga::valid::ValidationFlags::all(), caps)
         .validate(&module)
         .map_err(|e| e.emit_to_string(src))?;

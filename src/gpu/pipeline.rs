@@ -86,6 +86,10 @@ pub struct PipelineKey {
     pub events: bool,
     /// Lanes carry a tangent vector (largest Lyapunov exponent).
     pub lyapunov: bool,
+    /// The device has subgroup operations (Features::SUBGROUP): the
+    /// kernel's fast loop then runs while no lane of the subgroup is inside
+    /// an event search, and the event loop only while one is.
+    pub subgroups: bool,
 }
 
 /// The header that defines `Real` and the variant's constants.
@@ -95,8 +99,18 @@ pub fn shader_header(key: PipelineKey) -> String {
         Precision::F64 => ("f64", "0x1p-52", "0x1p-1022", "0x1.fffffffffffffp+1023"),
     };
     let PipelineKey {
-        events, lyapunov, ..
+        events,
+        lyapunov,
+        subgroups,
+        ..
     } = key;
+    // any_lane: whether the condition holds on any active lane of the
+    // subgroup; without subgroups, on this lane (the loops then wait for
+    // every lane of a SIMD group instead of leaving together).
+    // (naga takes subgroup built-ins without `enable subgroups;`, which it
+    // rejects as not yet implemented.)
+    let is_f64 = key.precision == Precision::F64;
+    let any_lane = if subgroups { "subgroupAny(b)" } else { "b" };
     format!(
         "alias Real = {real};\n\
          const REAL_EPS: Real = {eps};\n\
@@ -104,7 +118,9 @@ pub fn shader_header(key: PipelineKey) -> String {
          const REAL_MAX: Real = {max};\n\
          const WORKGROUP_SIZE: u32 = {WORKGROUP_SIZE}u;\n\
          const EVENTS: bool = {events};\n\
-         const LYAPUNOV: bool = {lyapunov};\n"
+         const LYAPUNOV: bool = {lyapunov};\n\
+         const REAL_IS_F64: bool = {is_f64};\n\
+         fn any_lane(b: bool) -> bool {{ return {any_lane}; }}\n"
     )
 }
 
@@ -136,10 +152,11 @@ fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
 impl Pipelines {
     pub(crate) fn new(device: &wgpu::Device, key: PipelineKey) -> Result<Self, GpuError> {
         let variant = format!(
-            "{}, events {}{}",
+            "{}, events {}{}{}",
             key.precision.name(),
             if key.events { "on" } else { "off" },
-            if key.lyapunov { ", lyapunov" } else { "" }
+            if key.lyapunov { ", lyapunov" } else { "" },
+            if key.subgroups { ", subgroups" } else { "" }
         );
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -157,12 +174,11 @@ impl Pipelines {
             count: None,
         }];
         entries.push(storage_entry(1, true));
-        entries.push(storage_entry(2, true));
-        // 6 is free (it held the sample modes, now in the sample records)
+        // 2, 6 and 8 are free (they held the forcing tables and the sample
+        // modes)
         for b in [3, 4, 5, 7] {
             entries.push(storage_entry(b, false));
         }
-        entries.push(storage_entry(8, true));
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("sdsweep lanes"),
             entries: &entries,

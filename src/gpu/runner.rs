@@ -163,6 +163,7 @@ impl GpuEngine {
             precision,
             events: opts.events,
             lyapunov: spec.lyapunov,
+            subgroups: self.ctx.supports_subgroups(),
         })?;
         self.ctx.take_errors();
         let shared = SharedBuffers::new(&self.ctx, spec, precision)?;
@@ -243,12 +244,10 @@ impl GpuEngine {
             entries: &[
                 entry(0, &b.uniforms),
                 entry(1, &shared.desc),
-                entry(2, &shared.table),
                 entry(3, &b.state_real),
                 entry(4, &b.state_word),
                 entry(5, &b.sample_real),
                 entry(7, &b.progress),
-                entry(8, &shared.steps),
             ],
         });
         // Dispatch in batches until no lane has steps left. A dispatch may
@@ -442,13 +441,11 @@ fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
     }
 }
 
-/// Buffers every chunk of a run reads: the uniform template, the sweep
-/// descriptor and the forcing table.
+/// Buffers every chunk of a run reads: the uniform template and the sweep
+/// descriptor (the kernel computes the forcing of each aligned step itself).
 struct SharedBuffers {
     uniforms: Uniforms,
     desc: wgpu::Buffer,
-    table: wgpu::Buffer,
-    steps: wgpu::Buffer,
 }
 
 impl SharedBuffers {
@@ -494,44 +491,16 @@ impl SharedBuffers {
             u.starts = desc.len() as u32;
             desc.extend(starts.iter().flat_map(|&(x, y)| [x, y]));
         }
-        // The unit forcing angle at half step i is w i dt / 2 = pi i / N for
-        // every lane (w dt = 2 pi / N): one table serves all lanes, computed
-        // here in f64 so that no transcendental runs on the device.
-        let n = f64::from(sched.steps_per_period);
-        let table: Vec<f64> = (0..=2 * sched.steps_per_period as usize)
-            .flat_map(|i| {
-                let a = std::f64::consts::PI * i as f64 / n;
-                [a.cos(), a.sin()]
-            })
-            .collect();
-        // The same values per aligned step j, one vec4 each: (cos, sin) at
-        // half step 2j, cos at 2j + 1 and 2j + 2, so that a step's forcing
-        // is one (vector) load in the kernel.
-        let steps: Vec<f64> = (0..sched.steps_per_period as usize)
-            .flat_map(|j| {
-                [
-                    table[4 * j],
-                    table[4 * j + 1],
-                    table[4 * j + 2],
-                    table[4 * j + 4],
-                ]
-            })
-            .collect();
         let cap = ctx
             .limits()
             .max_storage_buffer_binding_size
             .min(ctx.limits().max_buffer_size);
         let rs = real_size(precision) as u64;
-        for (what, len) in [
-            ("sweep descriptor", desc.len()),
-            ("forcing table", table.len()),
-            ("step forcing table", steps.len()),
-        ] {
-            if len as u64 * rs > cap {
-                return Err(GpuError::Runtime(format!(
-                    "{what} of {len} values exceeds the adapter's {cap}-byte buffer limit"
-                )));
-            }
+        let len = desc.len();
+        if len as u64 * rs > cap {
+            return Err(GpuError::Runtime(format!(
+                "sweep descriptor of {len} values exceeds the adapter's {cap}-byte buffer limit"
+            )));
         }
         let make = |label: &str, data: &[f64]| {
             ctx.device
@@ -544,8 +513,6 @@ impl SharedBuffers {
         Ok(SharedBuffers {
             uniforms: u,
             desc: make("sdsweep descriptor", &desc),
-            table: make("sdsweep forcing table", &table),
-            steps: make("sdsweep step forcing table", &steps),
         })
     }
 }
