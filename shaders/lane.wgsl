@@ -331,11 +331,11 @@ fn slip_acceleration_s(p: Params, x: Real, y: Real, s: Real, q: Real, sign: Real
     return q - p.c * y - x * s - sign * p.mu_k * (p.g1 - p.alpha * s);
 }
 
-// mirror of integrate::rk4_slip, with the first stage's stretch `s1` given
-// (carried), returning (x, y, stretch at the last stage). With `stuck` the
+// mirror of integrate::rk4_slip, with the first stage's stretch `s1` and
+// h / 6 (`h6`, a division saved per whole step) given, returning (x, y, stretch at the last stage). With `stuck` the
 // last stage is taken at `x_stick` instead (x, y are then meaningless):
 // the one stretch a stuck lane's break-away margin needs.
-fn rk4_stages(p: Params, sign: Real, x: Real, y: Real, s1: Real, h: Real, q: vec3<Real>,
+fn rk4_stages(p: Params, sign: Real, x: Real, y: Real, s1: Real, h: Real, h6: Real, q: vec3<Real>,
     stuck: bool, x_stick: Real) -> vec3<Real> {
     let a1 = slip_acceleration_s(p, x, y, s1, q.x, sign);
     let x2 = x + 0.5 * h * y;
@@ -349,8 +349,8 @@ fn rk4_stages(p: Params, sign: Real, x: Real, y: Real, s1: Real, h: Real, q: vec
     let s4 = spring_stretch(p, x4);
     let a4 = slip_acceleration_s(p, x4, y4, s4, q.z, sign);
     return vec3<Real>(
-        x + h / 6.0 * (y + 2.0 * y2 + 2.0 * y3 + y4),
-        y + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
+        x + h6 * (y + 2.0 * y2 + 2.0 * y3 + y4),
+        y + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
         s4,
     );
 }
@@ -457,6 +457,11 @@ const PHASE_SUBSTEP: u32 = 0u;
 const PHASE_LOW: u32 = 1u;
 const PHASE_HALVE: u32 = 2u;
 const PHASE_ROOT: u32 = 3u;
+// Whole steps per lane between two subgroup votes of the fast loop: on
+// lavapipe a vote and a pass of a loop cost about as much as a step, so
+// they are shared by 16 steps; a blocked lane waits 7.5 of them on average,
+// three times a period (2 events and a sample), 4.5% of 500 steps.
+const FAST_BATCH: u32 = 16u;
 // Halvings of the lower end (mirror of the CPU's `for _ in 0..60`).
 const MAX_HALVINGS: u32 = 60u;
 
@@ -501,6 +506,10 @@ struct Acc {
     episodes: u32,
     n_samples: u32,
     steps: u32,
+    // a period ended: its sample (the lane's state and `growth`) is to be
+    // written (write_sample), outside the fast loop
+    due: bool,
+    growth: Real,
 }
 
 // mirror of integrate::Stepper::domain_check, on a new state whose spring
@@ -516,11 +525,11 @@ fn domain_status(p: Params, s: Lane, s_cur: Real) -> u32 {
 
 // A completed step (mirror of integrate::LaneRun::advance): the step index
 // moves on, the step's times are counted in the sampled window, and at a
-// period end the period's partial times are folded and a sample written.
+// period end the period's partial times are folded and a sample is due.
 // Returns false when the new state left the domain (`status`, now the
 // lane's).
 fn end_step(s: ptr<function, Lane>, a: ptr<function, Acc>, times: StepTimes, status: u32,
-    local: u32, run: Run) -> bool {
+    run: Run) -> bool {
     let sampling_step = (*s).period >= run.transient;
     advance_step_index(s, run);
     if status != STATUS_OK {
@@ -554,12 +563,19 @@ fn end_step(s: ptr<function, Lane>, a: ptr<function, Acc>, times: StepTimes, sta
                 growth = norm;
             }
         }
-        if (*s).period > run.transient && (*a).n_samples < run.samples {
-            sample_real[local * run.samples + (*a).n_samples] = vec4<Real>((*s).x, (*s).y, Real((*s).mode), growth);
-            (*a).n_samples += 1u;
-        }
+        (*a).growth = growth;
+        (*a).due = (*s).period > run.transient && (*a).n_samples < run.samples;
     }
     return true;
+}
+
+// Writes the due sample: the lane's state, unchanged since its period ended.
+// (A store is a loop over the SIMD lanes on CPU adapters, paid by every
+// iteration of the loop it sits in, so the fast loop leaves it to here.)
+fn write_sample(a: ptr<function, Acc>, s: Lane, local: u32, run: Run) {
+    sample_real[local * run.samples + (*a).n_samples] = vec4<Real>(s.x, s.y, Real(s.mode), (*a).growth);
+    (*a).n_samples += 1u;
+    (*a).due = false;
 }
 
 fn lane_index(gid: vec3<u32>) -> u32 {
@@ -634,11 +650,12 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     var start: vec2<Real>;
     lane_setup(u.lane_offset + local, &p, &start);
     let dt = lane_dt(p);
+    let dt6 = dt / 6.0;
     var acc = Acc(state_real[r + SR_STICK_FRAC], state_real[r + SR_ABOVE_FRAC],
         state_real[r + SR_STICK_PERIOD], state_real[r + SR_ABOVE_PERIOD],
         state_word[w + SU_STICK_STEPS], state_word[w + SU_ABOVE_STEPS],
         state_word[w + SU_SAMPLED_STEPS], state_word[w + SU_EPISODES],
-        state_word[w + SU_SAMPLES], 0u);
+        state_word[w + SU_SAMPLES], 0u, false, 1.0);
 
     // The current step (integrate::Stepper::step's locals).
     var times = StepTimes(false, false, 0.0, 0.0, 0u);
@@ -677,68 +694,83 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     var done = false;
 
     loop {
-        // Fast loop: whole steps from a step boundary, no event inside. A
-        // step that has one is left untaken (`event`) and, once any lane of
-        // the subgroup has one, every lane goes on in the event loop below.
+        // Fast loop: whole steps from a step boundary, no event inside, in
+        // batches of FAST_BATCH. A lane whose step has an event leaves it
+        // untaken, and one whose period ended has a sample due: either
+        // blocks the lane, and after the batch every lane of the subgroup
+        // leaves together (a subgroup vote per batch, not per step) for
+        // the sample store and the event loop below.
+        var blocked = false;
         loop {
-            if s.period >= end_period || acc.steps >= run.steps_per_dispatch
-                || run.iterations - it < WORST_STEP_ITERATIONS {
-                done = true;
-                break;
-            }
-            it += 1u;
-            let tj = step_forcing(grid, s.step);
-            let qa = forcing_aligned3(p, tj);
-            var step_times = StepTimes(false, false, 0.0, 0.0, 0u);
-            var event = false;
-            if !EVENTS {
-                // The smooth benchmark step: slip with the friction sign of
-                // the current side, no event location, no stick.
-                let above = s.y >= p.v0;
-                let sign = select(Real(-1.0), Real(1.0), above);
-                step_times.above_whole = above;
-                if LYAPUNOV {
-                    let d = rk4_tangent(p, sign, s.x, s.y, vec2<Real>(s.dx, s.dy), dt, qa);
-                    s.dx = d.x;
-                    s.dy = d.y;
+            for (var k = 0u; k < FAST_BATCH; k++) {
+                if blocked {
+                    break;
                 }
-                let xy = rk4_stages(p, sign, s.x, s.y, s_cur, dt, qa, false, 0.0);
-                s.x = xy.x;
-                s.y = xy.y;
-                s.mode = select(MODE_SLIP_MINUS, MODE_SLIP_PLUS, xy.y >= p.v0);
-            } else {
-                // The event loop's first evaluation of a whole step, and
-                // its event test (the `substep` phase with offset 0).
-                let stuck = s.mode == MODE_STICK;
-                let sign = slip_sign(s.mode);
-                let x_stick = s.x + p.v0 * dt;
-                let xy = rk4_stages(p, sign, s.x, s.y, s_cur, dt, qa, stuck, x_stick);
-                if stuck {
-                    event = !(abs(qa.z - p.c * p.v0 - x_stick * xy.z) - p.mu_s * (p.g1 - p.alpha * xy.z) <= 0.0);
-                } else {
-                    event = !(sign * (xy.y - p.v0) > 0.0);
+                if s.period >= end_period || acc.steps >= run.steps_per_dispatch
+                    || run.iterations - it < WORST_STEP_ITERATIONS {
+                    done = true;
+                    break;
                 }
-                if !event {
-                    if LYAPUNOV && !stuck {
+                it += 1u;
+                let tj = step_forcing(grid, s.step);
+                let qa = forcing_aligned3(p, tj);
+                var step_times = StepTimes(false, false, 0.0, 0.0, 0u);
+                var event = false;
+                if !EVENTS {
+                    // The smooth benchmark step: slip with the friction sign
+                    // of the current side, no event location, no stick.
+                    let above = s.y >= p.v0;
+                    let sign = select(Real(-1.0), Real(1.0), above);
+                    step_times.above_whole = above;
+                    if LYAPUNOV {
                         let d = rk4_tangent(p, sign, s.x, s.y, vec2<Real>(s.dx, s.dy), dt, qa);
                         s.dx = d.x;
                         s.dy = d.y;
                     }
-                    s.x = select(xy.x, x_stick, stuck);
-                    s.y = select(xy.y, s.y, stuck);
-                    add_time(&step_times, s.mode, dt, true);
+                    let xy = rk4_stages(p, sign, s.x, s.y, s_cur, dt, dt6, qa, false, 0.0);
+                    s.x = xy.x;
+                    s.y = xy.y;
+                    s.mode = select(MODE_SLIP_MINUS, MODE_SLIP_PLUS, xy.y >= p.v0);
+                } else {
+                    // The event loop's first evaluation of a whole step, and
+                    // its event test (the `substep` phase with offset 0).
+                    let stuck = s.mode == MODE_STICK;
+                    let sign = slip_sign(s.mode);
+                    let x_stick = s.x + p.v0 * dt;
+                    let xy = rk4_stages(p, sign, s.x, s.y, s_cur, dt, dt6, qa, stuck, x_stick);
+                    if stuck {
+                        event = !(abs(qa.z - p.c * p.v0 - x_stick * xy.z) - p.mu_s * (p.g1 - p.alpha * xy.z) <= 0.0);
+                    } else {
+                        event = !(sign * (xy.y - p.v0) > 0.0);
+                    }
+                    if !event {
+                        if LYAPUNOV && !stuck {
+                            let d = rk4_tangent(p, sign, s.x, s.y, vec2<Real>(s.dx, s.dy), dt, qa);
+                            s.dx = d.x;
+                            s.dy = d.y;
+                        }
+                        s.x = select(xy.x, x_stick, stuck);
+                        s.y = select(xy.y, s.y, stuck);
+                        add_time(&step_times, s.mode, dt, true);
+                    }
+                }
+                if event {
+                    blocked = true;
+                } else {
+                    s_cur = spring_stretch(p, s.x);
+                    if !end_step(&s, &acc, step_times, domain_status(p, s, s_cur), run) {
+                        done = true;
+                        break;
+                    }
+                    blocked = acc.due;
                 }
             }
-            if !event {
-                s_cur = spring_stretch(p, s.x);
-                if !end_step(&s, &acc, step_times, domain_status(p, s, s_cur), local, run) {
-                    done = true;
-                    break;
-                }
-            }
-            if any_lane(event) {
+            if done || any_lane(blocked) {
                 break;
             }
+        }
+        if acc.due {
+            write_sample(&acc, s, local, run);
         }
         if done {
             break;
@@ -798,7 +830,7 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
             let x_stick = x0 + p.v0 * theta;
             // Slip: the RK4 stage set; stuck: its last stage is the stick
             // position, where the break-away margin is taken.
-            let xy = rk4_stages(p, sign, x0, y0, s0, theta, q, stuck, x_stick);
+            let xy = rk4_stages(p, sign, x0, y0, s0, theta, theta / 6.0, q, stuck, x_stick);
             var value = sign * (xy.y - p.v0);
             if stuck {
                 value = abs(q.z - p.c * p.v0 - x_stick * xy.z) - p.mu_s * (p.g1 - p.alpha * xy.z);
@@ -985,7 +1017,10 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
                     break;
                 }
                 if step_done {
-                    let ok = end_step(&s, &acc, times, status, local, run);
+                    let ok = end_step(&s, &acc, times, status, run);
+                    if acc.due {
+                        write_sample(&acc, s, local, run);
+                    }
                     times = StepTimes(false, false, 0.0, 0.0, 0u);
                     offset = 0.0;
                     events = 0u;
