@@ -701,6 +701,9 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
         // leaves together (a subgroup vote per batch, not per step) for
         // the sample store and the event loop below.
         var blocked = false;
+        // Step j's forcing vector, and the next step's, computed while this
+        // step's RK4 runs (it depends on j only): off the critical path.
+        var tj = step_forcing(grid, s.step);
         loop {
             for (var k = 0u; k < FAST_BATCH; k++) {
                 if blocked {
@@ -712,7 +715,8 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
                     break;
                 }
                 it += 1u;
-                let tj = step_forcing(grid, s.step);
+                let next = s.step + 1u;
+                let tj_next = step_forcing(grid, select(next, 0u, next == run.steps_per_period));
                 let qa = forcing_aligned3(p, tj);
                 var step_times = StepTimes(false, false, 0.0, 0.0, 0u);
                 var event = false;
@@ -758,6 +762,7 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
                     blocked = true;
                 } else {
                     s_cur = spring_stretch(p, s.x);
+                    tj = tj_next;
                     if !end_step(&s, &acc, step_times, domain_status(p, s, s_cur), run) {
                         done = true;
                         break;
