@@ -168,13 +168,19 @@ impl GpuEngine {
         self.ctx.take_errors();
         let shared = SharedBuffers::new(&self.ctx, spec, precision)?;
         let chunk = self.chunk_lanes_with(sched.samples, precision, spec.lyapunov);
-        let mut buffers: Option<ChunkBuffers> = None;
+        // Two sets of chunk buffers, used in turn: a chunk's results are
+        // copied out and decoded on the host while the next chunk runs.
+        let mut slots: [Option<ChunkBuffers>; 2] = [None, None];
+        let mut pending: Option<Readback> = None;
         let mut out = Vec::with_capacity(range.len());
         let mut start = range.start;
-        while start < range.end {
+        for slot in (0..2).cycle() {
+            if start >= range.end {
+                break;
+            }
             let count = chunk.min(range.end - start);
-            if buffers.as_ref().is_none_or(|b| b.lanes < count) {
-                buffers = Some(ChunkBuffers::new(
+            if slots[slot].as_ref().is_none_or(|b| b.lanes < count) {
+                slots[slot] = Some(ChunkBuffers::new(
                     &self.ctx,
                     count,
                     sched.samples,
@@ -182,20 +188,39 @@ impl GpuEngine {
                     precision,
                 )?);
             }
-            let b = buffers
+            let b = slots[slot]
                 .as_ref()
                 .ok_or_else(|| GpuError::Runtime("no buffers".into()))?;
-            self.run_chunk(spec, &shared, b, &pipelines, start, count)?;
-            out.extend(self.read_chunk(spec, b, start, count, precision)?);
+            let previous = pending.take();
+            self.run_chunk(spec, &shared, b, &pipelines, start, count, || {
+                if let Some(rb) = previous {
+                    let pb = slots[rb.slot]
+                        .as_ref()
+                        .ok_or_else(|| GpuError::Runtime("no buffers".into()))?;
+                    out.extend(self.finish_readback(spec, pb, rb, precision)?);
+                }
+                Ok(())
+            })?;
+            pending = Some(self.begin_readback(spec, b, slot, start, count)?);
             let errors = self.ctx.take_errors();
             if !errors.is_empty() {
                 return Err(EngineError::Gpu(errors.join("; ")));
             }
             start += count;
         }
+        if let Some(rb) = pending {
+            let pb = slots[rb.slot]
+                .as_ref()
+                .ok_or_else(|| GpuError::Runtime("no buffers".into()))?;
+            out.extend(self.finish_readback(spec, pb, rb, precision)?);
+        }
         Ok(out)
     }
 
+    /// Runs one chunk to the end of the schedule; `after_first_submit` runs
+    /// once the chunk's first batch is queued (the previous chunk's
+    /// readback, overlapping this chunk's work).
+    #[allow(clippy::too_many_arguments)]
     fn run_chunk(
         &self,
         spec: &SweepSpec,
@@ -204,6 +229,7 @@ impl GpuEngine {
         pipelines: &super::pipeline::Pipelines,
         start: usize,
         count: usize,
+        after_first_submit: impl FnOnce() -> Result<(), GpuError>,
     ) -> Result<(), GpuError> {
         let ctx = &self.ctx;
         let sched = &spec.schedule;
@@ -256,6 +282,7 @@ impl GpuEngine {
         // steps any lane still has after each batch and sizes the next one
         // from the progress seen.
         let per_submit = (LANE_STEPS_PER_SUBMIT / (steps_per_dispatch * count as u64)).max(1);
+        let mut hook = Some(after_first_submit);
         let mut remaining = total_steps;
         let mut rate = steps_per_dispatch; // steps per dispatch, as observed
         let mut first = true;
@@ -289,6 +316,9 @@ impl GpuEngine {
             first = false;
             enc.copy_buffer_to_buffer(&b.progress, 0, &b.progress_staging, 0, PROGRESS_BYTES);
             ctx.queue.submit(Some(enc.finish()));
+            if let Some(f) = hook.take() {
+                f()?;
+            }
             let left = u64::from(read_progress(ctx, b)?);
             if remaining > 0 && left >= remaining {
                 return Err(GpuError::Runtime(format!(
@@ -301,31 +331,91 @@ impl GpuEngine {
         Ok(())
     }
 
-    fn read_chunk(
+    /// Queues the copy of a finished chunk's state and samples into its
+    /// readback buffer and asks for the map; does not wait.
+    fn begin_readback(
         &self,
         spec: &SweepSpec,
         b: &ChunkBuffers,
+        slot: usize,
         start: usize,
         count: usize,
+    ) -> Result<Readback, GpuError> {
+        let rs = real_size(b.precision);
+        let lens = [
+            (count * STATE_REALS * rs) as u64,
+            (count * STATE_WORDS * 4) as u64,
+            (count * spec.schedule.samples as usize * sample_reals(spec.lyapunov) as usize * rs)
+                as u64,
+        ];
+        let mut enc = self
+            .ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("sdsweep readback"),
+            });
+        for ((src, &off), &len) in [&b.state_real, &b.state_word, &b.sample_real]
+            .into_iter()
+            .zip(&b.readback_offsets)
+            .zip(&lens)
+        {
+            if len > 0 {
+                enc.copy_buffer_to_buffer(src, 0, &b.readback, off, len);
+            }
+        }
+        let index = self.ctx.queue.submit(Some(enc.finish()));
+        let (tx, rx) = std::sync::mpsc::channel();
+        b.readback.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = tx.send(r);
+        });
+        Ok(Readback {
+            slot,
+            start,
+            count,
+            lens,
+            index,
+            mapped: rx,
+        })
+    }
+
+    /// Waits for a readback (its copies only, not later work) and decodes
+    /// the chunk's lanes.
+    fn finish_readback(
+        &self,
+        spec: &SweepSpec,
+        b: &ChunkBuffers,
+        rb: Readback,
         precision: Precision,
     ) -> Result<Vec<LaneResult>, GpuError> {
-        let rs = real_size(precision);
+        self.ctx
+            .device
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(rb.index),
+                timeout: None,
+            })
+            .map_err(|e| GpuError::Runtime(format!("device poll: {e}")))?;
+        rb.mapped
+            .recv()
+            .map_err(|_| GpuError::Runtime("buffer map callback dropped".into()))?
+            .map_err(|e| GpuError::Runtime(format!("buffer map: {e}")))?;
+        let region = |i: usize| {
+            let (off, len) = (b.readback_offsets[i], rb.lens[i]);
+            if len == 0 {
+                return Ok(Vec::new());
+            }
+            b.readback
+                .get_mapped_range(off..off + len)
+                .map(|v| v.to_vec())
+                .map_err(|e| GpuError::Runtime(format!("mapped range: {e}")))
+        };
+        let (reals, words, sreal) = (region(0)?, region(1)?, region(2)?);
+        b.readback.unmap();
+        let reals = bytes_to_reals(&reals, precision);
+        let words: Vec<u32> = bytemuck::pod_collect_to_vec(&words);
+        let sreal = bytes_to_reals(&sreal, precision);
+        let (start, count) = (rb.start, rb.count);
         let s = spec.schedule.samples as usize;
         let sr = sample_reals(spec.lyapunov) as usize;
-        let reals = read_reals(
-            &self.ctx,
-            b,
-            &b.state_real,
-            count * STATE_REALS * rs,
-            precision,
-        )?;
-        let words: Vec<u32> = bytemuck::pod_collect_to_vec(&read_bytes(
-            &self.ctx,
-            b,
-            &b.state_word,
-            count * STATE_WORDS * 4,
-        )?);
-        let sreal = read_reals(&self.ctx, b, &b.sample_real, count * s * sr * rs, precision)?;
         let transient = u64::from(spec.schedule.transient);
         let mode_of = |v: u32| {
             Mode::from_u32(v)
@@ -517,14 +607,30 @@ impl SharedBuffers {
     }
 }
 
-/// Per-chunk buffers: lane state, samples, and one staging buffer.
+/// A chunk's results on their way to the host: the copies into its
+/// readback buffer (submission `index`) and the map request.
+struct Readback {
+    slot: usize,
+    start: usize,
+    count: usize,
+    /// Bytes of state reals, state words and samples.
+    lens: [u64; 3],
+    index: wgpu::SubmissionIndex,
+    mapped: std::sync::mpsc::Receiver<Result<(), wgpu::BufferAsyncError>>,
+}
+
+/// Per-chunk buffers: lane state, samples, and a readback buffer that holds
+/// a copy of all three (mapped once per chunk).
 struct ChunkBuffers {
     lanes: usize,
+    precision: Precision,
     uniforms: wgpu::Buffer,
     state_real: wgpu::Buffer,
     state_word: wgpu::Buffer,
     sample_real: wgpu::Buffer,
-    staging: wgpu::Buffer,
+    readback: wgpu::Buffer,
+    /// Where state reals, state words and samples start in `readback`.
+    readback_offsets: [u64; 3],
     progress: wgpu::Buffer,
     progress_staging: wgpu::Buffer,
 }
@@ -558,9 +664,12 @@ impl ChunkBuffers {
                 mapped_at_creation: false,
             })
         };
+        let readback_offsets = [0, sizes[0], sizes[0] + sizes[1]];
         let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let b = ChunkBuffers {
             lanes,
+            precision,
+            readback_offsets,
             uniforms: ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("sdsweep uniforms"),
                 size: super::pipeline::UNIFORMS_SIZE as u64,
@@ -570,9 +679,9 @@ impl ChunkBuffers {
             state_real: storage("sdsweep state (real)", sizes[0]),
             state_word: storage("sdsweep state (u32)", sizes[1]),
             sample_real: storage("sdsweep samples (x, y, mode, growth)", sizes[2]),
-            staging: ctx.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("sdsweep staging"),
-                size: sizes.into_iter().max().unwrap_or(16),
+            readback: ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("sdsweep readback"),
+                size: sizes.iter().sum(),
                 usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             }),
@@ -600,45 +709,6 @@ impl ChunkBuffers {
     }
 }
 
-/// Copies `len` bytes of `src` to the staging buffer, maps, reads, unmaps.
-fn read_bytes(
-    ctx: &GpuContext,
-    b: &ChunkBuffers,
-    src: &wgpu::Buffer,
-    len: usize,
-) -> Result<Vec<u8>, GpuError> {
-    if len == 0 {
-        return Ok(Vec::new());
-    }
-    let len = len as u64;
-    let mut enc = ctx
-        .device
-        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("sdsweep readback"),
-        });
-    enc.copy_buffer_to_buffer(src, 0, &b.staging, 0, len);
-    ctx.queue.submit(Some(enc.finish()));
-    let (tx, rx) = std::sync::mpsc::channel();
-    b.staging.map_async(wgpu::MapMode::Read, 0..len, move |r| {
-        let _ = tx.send(r);
-    });
-    ctx.device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| GpuError::Runtime(format!("device poll: {e}")))?;
-    rx.recv()
-        .map_err(|_| GpuError::Runtime("buffer map callback dropped".into()))?
-        .map_err(|e| GpuError::Runtime(format!("buffer map: {e}")))?;
-    let data = {
-        let view = b
-            .staging
-            .get_mapped_range(0..len)
-            .map_err(|e| GpuError::Runtime(format!("mapped range: {e}")))?;
-        view.to_vec()
-    };
-    b.staging.unmap();
-    Ok(data)
-}
-
 /// Waits for the submitted batch and reads `progress[0]`.
 fn read_progress(ctx: &GpuContext, b: &ChunkBuffers) -> Result<u32, GpuError> {
     let (tx, rx) = std::sync::mpsc::channel();
@@ -663,19 +733,12 @@ fn read_progress(ctx: &GpuContext, b: &ChunkBuffers) -> Result<u32, GpuError> {
     Ok(left)
 }
 
-fn read_reals(
-    ctx: &GpuContext,
-    b: &ChunkBuffers,
-    src: &wgpu::Buffer,
-    len: usize,
-    p: Precision,
-) -> Result<Vec<f64>, GpuError> {
-    let bytes = read_bytes(ctx, b, src, len)?;
-    Ok(match p {
-        Precision::F32 => bytemuck::pod_collect_to_vec::<u8, f32>(&bytes)
+fn bytes_to_reals(bytes: &[u8], p: Precision) -> Vec<f64> {
+    match p {
+        Precision::F32 => bytemuck::pod_collect_to_vec::<u8, f32>(bytes)
             .into_iter()
             .map(f64::from)
             .collect(),
-        Precision::F64 => bytemuck::pod_collect_to_vec::<u8, f64>(&bytes),
-    })
+        Precision::F64 => bytemuck::pod_collect_to_vec::<u8, f64>(bytes),
+    }
 }
