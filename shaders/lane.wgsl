@@ -12,10 +12,15 @@
 //                                exponent); samples get a third real, the
 //                                tangent's growth over the period
 //   const REAL_MAX: Real;        largest finite Real
+//   const REAL_IS_F64: bool;     Real is f64 (longer Taylor series)
+//   fn any_lane(b: bool) -> bool whether b holds on any active lane of the
+//                                subgroup (subgroupAny), or on this lane
+//                                where the device has no subgroups
 //
 // No transcendental function is called anywhere (SPEC 6: lavapipe's f64
-// cos/sin/exp are wrong): the forcing comes from a host table of
-// cos(pi i / N), sin(pi i / N) and a Taylor series for sub-step offsets.
+// cos/sin/exp are wrong): the forcing at step j is cos(2 pi j / N) by an
+// exact octant reduction and a Taylor series (step_forcing), and a Taylor
+// rotation gives it at sub-step offsets.
 
 // Mode flags (mirror of model::Mode).
 const MODE_SLIP_PLUS: u32 = 0u;
@@ -37,7 +42,7 @@ const TAU: Real = 6.283185307179586476925286766559;
 const PI: Real = 3.1415926535897932384626433832795;
 const SQRT_HALF: Real = 0.70710678118654752440084436210485;
 
-// Iterations of the kernel's loop one aligned step may take: a sub-step
+// Iterations of the kernel's loops one aligned step may take: a sub-step
 // per event plus one (MAX_EVENTS_PER_STEP + 1), and per event one margin,
 // up to 60 halvings and MAX_ITERATIONS root evaluations.
 const WORST_STEP_ITERATIONS: u32 = 1137u;
@@ -107,7 +112,8 @@ struct Uniforms {
 // one record per sample, lane-major: (x, y, mode, tangent growth), the
 // mode as a Real (0, 1, 2), the growth 1 without LYAPUNOV. One vector
 // store per sample (lavapipe stores lane by lane, and pays for a store's
-// lane loop in every iteration of the kernel's loop, sampling or not).
+// lane loop in every iteration of the loop it sits in, sampling or not:
+// write_sample runs outside the fast loop).
 @group(0) @binding(5) var<storage, read_write> sample_real: array<vec4<Real>>;
 // [0]: the most aligned steps any unfinished lane still has to take after
 // this dispatch (atomicMax; the host clears it before a batch's last one).
@@ -436,18 +442,22 @@ fn reached(v: Real, goal: Real) -> bool {
     return (v <= 0.0) == (goal <= 0.0);
 }
 
-// Phases of the per-lane event machine. The kernel has one loop: each of
-// its iterations makes one evaluation per lane (an RK4 sub-step, or a
-// break-away margin), and each lane advances its own machine, so that
-// lanes of one SIMD group (lavapipe runs them in lockstep) need not wait
-// for one another's event searches, and the common path (a whole step
-// with no event) costs one evaluation.
-// llvmpipe runs every branch of an `if` for all lanes (masked), so the
-// cost of one iteration is the sum of all its branches: the loop body
-// takes one table load (step_table), one RK4 stage set whose last stage
-// doubles as a stuck lane's margin, one spring stretch at the new
-// position (shared by the switch rules, the domain check and the next
-// stage set), two Taylor forcings, and event bookkeeping by selects.
+// The kernel's two loops. llvmpipe runs every branch of an `if` for all
+// lanes of a SIMD group (masked), so an iteration costs the sum of all its
+// branches, and only a loop's exit is a real jump. Hence:
+// - the fast loop: whole steps from a step boundary with no event inside
+//   (one RK4 stage set, the event test, the new position's stretch), the
+//   common case, in batches between subgroup votes;
+// - the event loop, entered only while some lane of the subgroup is inside
+//   a step: each of its iterations makes one evaluation per lane (an RK4
+//   sub-step, or a break-away margin) and each lane advances its own event
+//   machine, so that lanes need not wait for one another's searches; lanes
+//   on a step boundary take whole steps in it too. Its iteration takes one
+//   RK4 stage set whose last stage doubles as a stuck lane's margin, one
+//   spring stretch at the new position (shared by the switch rules, the
+//   domain check and the next stage set), two Taylor forcings, and event
+//   bookkeeping by selects.
+// Phases of the per-lane event machine:
 //   SUBSTEP: the rest of the current step from `offset` in the lane's mode
 //            (integrate::Stepper::stick_substep / slip_substep, first part)
 //   LOW:     break-away margin at the sub-step start (the bracket's lower end)
@@ -621,11 +631,12 @@ fn init_lanes(@builtin(global_invocation_id) gid: vec3<u32>) {
 
 // Runs the lanes on with the sampling rules of integrate::Stepper::run:
 // at most `steps_per_dispatch` aligned steps per lane, and at most
-// `iterations_per_dispatch` iterations of the kernel's one loop (lavapipe
-// ends loops silently after 65535 back-edges per SIMD group; one loop with a
-// uniform trip bound keeps the count known). A lane starts a step only
-// while the iterations left cover the worst step, so that it always stops
-// on a step boundary, where its state is complete.
+// `iterations_per_dispatch` evaluations per lane over both loops (lavapipe
+// ends loops silently after 65535 back-edges per SIMD group; every loop
+// here takes at most that many passes, each costing every active lane at
+// least one of its iterations). A lane starts a step only while the
+// iterations left cover the worst step, so that it always stops on a step
+// boundary, where its state is complete.
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     let local = lane_index(gid);
@@ -815,8 +826,9 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
                     theta = 0.5 * (lo + hi);
                 }
             }
-            // Forcing at the middle and end of the evaluated stretch: the
-            // table on aligned points, the Taylor rotation elsewhere.
+            // Forcing at the middle and end of the evaluated stretch: step
+            // j's forcing vector on aligned points, the Taylor rotation
+            // elsewhere.
             let fa = forcing_at_cs(p, tj, offset + 0.5 * theta);
             let fb = forcing_at_cs(p, tj, offset + theta);
             let q0 = select(q_start, qa.x, whole);
@@ -877,7 +889,7 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
                     hi = h;
                     f_hi = value;
                     x_hi = xy.x;
-                    // upper end h: the table's end point (slip, as
+                    // upper end h: the aligned end point (slip, as
                     // slip_substep) or the rotation at it (stick, as
                     // stick_substep's final forcing.at)
                     q_hi = select(q.z, fb, stuck);

@@ -68,8 +68,8 @@ pub struct Uniforms {
     /// Reals per sample record: 4, (x, y, mode, the tangent's growth over
     /// the period); the growth is 1 without Lyapunov lanes.
     pub sample_reals: u32,
-    /// Most iterations of the kernel's one loop per dispatch (one function
-    /// evaluation per lane each; a step without events takes one).
+    /// Most evaluations (RK4 stage sets or margins) per lane per dispatch,
+    /// over the kernel's loops; a step without events takes one.
     pub iterations_per_dispatch: u32,
 }
 

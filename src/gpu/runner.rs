@@ -32,10 +32,10 @@ impl Default for RunOptions {
 /// Lane-steps one dispatch may take (lanes x steps): bounds the time of a
 /// dispatch on slow adapters and under display watchdogs.
 const LANE_STEPS_PER_DISPATCH: u64 = 1 << 25;
-/// Most iterations of the kernel's loop per dispatch on software adapters:
+/// Most evaluations per lane per dispatch on software adapters:
 /// llvmpipe/lavapipe end every loop after 65535 back-edges per invocation
-/// (per SIMD vector), silently. The kernel has one loop, with this uniform
-/// trip bound, so the count stays below the cut.
+/// (per SIMD vector), silently. Each pass of any of the kernel's loops
+/// costs every active lane at least one of these, so no loop reaches the cut.
 const SOFTWARE_ITERATIONS_PER_DISPATCH: u64 = 60_000;
 /// Loop iterations one aligned step may take (mirror of
 /// `WORST_STEP_ITERATIONS` in the kernel): a lane starts a step only while
