@@ -4,7 +4,7 @@
 use super::report::{Format, render};
 use super::{BenchArgs, CliError};
 use crate::integrate::Schedule;
-use crate::integrate::{LaneOptions, LaneState, run_lanes};
+use crate::integrate::{LaneOptions, LaneState, run_lanes_in};
 use crate::model::{Param, Params};
 use crate::sweep::{CpuEngine, LaneEngine, Precision, SweepSpec};
 use serde::Serialize;
@@ -79,42 +79,58 @@ pub fn bench(a: &BenchArgs) -> Result<(), CliError> {
     let cpu_spec = workload(a.cpu_lanes, a.steps_per_period, a.transient, a.samples);
     cpu_spec.validate().map_err(CliError::input)?;
 
-    // The reference, one core, lanes one after another.
+    // The reference, one core, lanes one after another (interleaved), in
+    // f64 (the rate every row is compared with) and in f32.
     let lanes: Vec<_> = (0..cpu_spec.lanes())
         .map(|lane| {
             let (p, x0, y0) = cpu_spec.lane(lane);
             (p, LaneState::start(&p, x0, y0))
         })
         .collect();
-    let t = Instant::now();
-    std::hint::black_box(run_lanes(
-        &lanes,
-        &cpu_spec.schedule,
-        LaneOptions::default(),
-    ));
+    let reference_seconds = |precision: Precision| {
+        let (sched, opts) = (&cpu_spec.schedule, LaneOptions::default());
+        let t = Instant::now();
+        match precision {
+            Precision::F64 => std::hint::black_box(run_lanes_in::<f64>(&lanes, sched, opts)),
+            Precision::F32 => std::hint::black_box(run_lanes_in::<f32>(&lanes, sched, opts)),
+        };
+        t.elapsed().as_secs_f64()
+    };
+    let reference = "cpu reference (1 thread)";
     let ref_rate = rate_row(
         &mut rows,
-        "cpu reference (1 thread)".into(),
+        reference.into(),
         Precision::F64,
         true,
         &cpu_spec,
-        t.elapsed().as_secs_f64(),
+        reference_seconds(Precision::F64),
         None,
     );
-
-    let t = Instant::now();
-    CpuEngine
-        .run(&cpu_spec, 0..cpu_spec.lanes(), Precision::F64)
-        .map_err(CliError::runtime)?;
     rate_row(
         &mut rows,
-        CpuEngine.describe(),
-        Precision::F64,
+        reference.into(),
+        Precision::F32,
         true,
         &cpu_spec,
-        t.elapsed().as_secs_f64(),
+        reference_seconds(Precision::F32),
         Some(ref_rate),
     );
+
+    for precision in [Precision::F64, Precision::F32] {
+        let t = Instant::now();
+        CpuEngine
+            .run(&cpu_spec, 0..cpu_spec.lanes(), precision)
+            .map_err(CliError::runtime)?;
+        rate_row(
+            &mut rows,
+            CpuEngine.describe(),
+            precision,
+            true,
+            &cpu_spec,
+            t.elapsed().as_secs_f64(),
+            Some(ref_rate),
+        );
+    }
 
     if !a.cpu_only {
         gpu_rows(a, &mut rows, ref_rate)?;

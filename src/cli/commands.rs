@@ -307,16 +307,20 @@ pub(super) fn select_engine(e: &EngineArgs) -> Result<Selected, CliError> {
             }
         }
     }
-    if e.precision == PrecisionChoice::F32 {
-        eprintln!(
-            "sdsweep: the CPU path runs the f64 reference; --precision f32 applies to GPU lanes only"
-        );
-    }
+    // The CPU has f64 everywhere: auto means the reference itself.
+    let precision = match e.precision {
+        PrecisionChoice::F32 => Precision::F32,
+        PrecisionChoice::F64 | PrecisionChoice::Auto => Precision::F64,
+    };
     let cpu = CpuEngine;
-    eprintln!("sdsweep: running on {}", cpu.describe());
+    eprintln!(
+        "sdsweep: running on {} ({})",
+        cpu.describe(),
+        precision.name()
+    );
     Ok(Selected {
         engine: Box::new(cpu),
-        precision: Precision::F64,
+        precision,
         backend: "cpu",
     })
 }

@@ -166,14 +166,14 @@ pub enum BackendChoice {
     Auto,
     /// A GPU adapter (the software adapter counts); fail if none.
     Gpu,
-    /// The native CPU path (the f64 reference integrator on every core).
+    /// The native CPU path (the reference integrator on every core).
     Cpu,
 }
 
-/// Float width of GPU lanes.
+/// Float width of the lanes, on a GPU or on the CPU.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum PrecisionChoice {
-    /// f64 where the adapter has SHADER_F64, else f32.
+    /// f64 where the adapter has SHADER_F64, else f32; f64 on the CPU.
     Auto,
     /// f32 lanes.
     F32,

@@ -3,11 +3,19 @@
 //! stick, steps aligned so that every Poincaré instant kT is a step boundary,
 //! time kept as (period index, step index, offset in the step).
 //!
+//! The lane arithmetic is generic over the lane float [`Real`]: f64 is the
+//! reference, f32 runs the same algorithm in f32 (what f32 GPU lanes do),
+//! with the parameters, the forcing table and the start rounded to f32 once
+//! per lane. What comes in (parameters, start) and goes out
+//! ([`LaneResult`]) is f64 either way. The types default to f64, so
+//! `Stepper::new(&p, &sched)` is the reference.
+//!
 //! The GPU kernel (`shaders/lane.wgsl`) runs the same algorithm; its
 //! functions carry the names used here.
 
 mod events;
 
+pub use crate::model::Real;
 pub use events::{RootBracket, find_root};
 
 use crate::model::{self, Mode, Params};
@@ -144,14 +152,15 @@ impl Schedule {
     }
 }
 
-/// The state of one lane between steps. Time is (period, step, offset 0):
-/// between steps a lane always sits on an aligned step boundary.
+/// The state of one lane between steps, in the lane float `R`. Time is
+/// (period, step, offset 0): between steps a lane always sits on an aligned
+/// step boundary.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct LaneState {
+pub struct LaneState<R: Real = f64> {
     /// Position x.
-    pub x: f64,
-    /// Velocity x'; equals v0 bit for bit while `mode` is `Stick`.
-    pub y: f64,
+    pub x: R,
+    /// Velocity x'; equals v0 (in `R`) bit for bit while `mode` is `Stick`.
+    pub y: R,
     /// Which vector field the lane follows.
     pub mode: Mode,
     /// Period index k: the lane is at t = k T + step dt.
@@ -182,6 +191,20 @@ impl LaneState {
     }
 }
 
+impl<R: Real> LaneState<R> {
+    /// The same state in the lane float `S` (x and y rounded once).
+    pub fn cast<S: Real>(&self) -> LaneState<S> {
+        LaneState {
+            x: S::from_f64(self.x.to_f64()),
+            y: S::from_f64(self.y.to_f64()),
+            mode: self.mode,
+            period: self.period,
+            step: self.step,
+            status: self.status,
+        }
+    }
+}
+
 /// What changed a lane's mode inside a step (diffsol-style explicit reasons).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Transition {
@@ -206,57 +229,59 @@ impl Transition {
     }
 }
 
-/// Time spent in each mode during one step.
+/// Time spent in each mode during one step, in the lane float.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct StepTimes {
+pub struct StepTimes<R: Real = f64> {
     /// Time stuck.
-    pub stick: f64,
+    pub stick: R,
     /// Time in slip+ (x' > v0).
-    pub above: f64,
+    pub above: R,
     /// Entries into stick.
     pub stick_entries: u32,
 }
 
 /// The forcing f cos(w t) at the aligned half steps of one period, read from
-/// a table (the GPU kernel takes the same table), and by `cos` off the grid.
+/// a table (the GPU kernel takes the same table), and by `cos` off the grid,
+/// in the lane float.
 #[derive(Clone, Debug)]
-pub struct Forcing {
-    f: f64,
-    w: f64,
-    /// f cos(w i dt / 2), i = 0 ..= 2 steps_per_period.
-    half_steps: Vec<f64>,
+pub struct Forcing<R: Real = f64> {
+    f: R,
+    w: R,
+    /// f cos(w i dt / 2), i = 0 ..= 2 steps_per_period, computed in f64 and
+    /// rounded to `R`.
+    half_steps: Vec<R>,
 }
 
-impl Forcing {
+impl<R: Real> Forcing<R> {
     /// The table for one period of `sched`.
     pub fn new(p: &Params, sched: &Schedule) -> Self {
         let dt = sched.dt(p);
         let n = 2 * sched.steps_per_period as usize;
         let half_steps = (0..=n)
-            .map(|i| model::forcing(p, i as f64 * 0.5 * dt))
+            .map(|i| R::from_f64(model::forcing(p, i as f64 * 0.5 * dt)))
             .collect();
         Forcing {
-            f: p.f,
-            w: p.w,
+            f: R::from_f64(p.f),
+            w: R::from_f64(p.w),
             half_steps,
         }
     }
 
     /// f cos(w t) at phase `t` in [0, T].
     #[inline]
-    pub fn at(&self, t: f64) -> f64 {
+    pub fn at(&self, t: R) -> R {
         self.f * (self.w * t).cos()
     }
 
     /// d/dt f cos(w t) = -f w sin(w t) at phase `t`.
     #[inline]
-    pub fn rate(&self, t: f64) -> f64 {
+    pub fn rate(&self, t: R) -> R {
         -self.f * self.w * (self.w * t).sin()
     }
 
     /// f cos(w (j + i/2) dt) for i = 0, 1, 2.
     #[inline]
-    fn aligned(&self, step: u32, i: usize) -> f64 {
+    fn aligned(&self, step: u32, i: usize) -> R {
         self.half_steps[2 * step as usize + i]
     }
 }
@@ -264,20 +289,21 @@ impl Forcing {
 /// One RK4 step of size h in slip mode with friction sign `sign`, from phase
 /// t, with the forcing at t, t + h/2, t + h given (`q`).
 #[inline]
-fn rk4_slip(p: &Params, sign: f64, x: f64, y: f64, h: f64, q: [f64; 3]) -> (f64, f64) {
+fn rk4_slip<R: Real>(p: &Params<R>, sign: R, x: R, y: R, h: R, q: [R; 3]) -> (R, R) {
+    let (half, two, six) = (R::from_f64(0.5), R::from_f64(2.0), R::from_f64(6.0));
     let a1 = model::slip_acceleration(p, x, y, q[0], sign);
-    let x2 = x + 0.5 * h * y;
-    let y2 = y + 0.5 * h * a1;
+    let x2 = x + half * h * y;
+    let y2 = y + half * h * a1;
     let a2 = model::slip_acceleration(p, x2, y2, q[1], sign);
-    let x3 = x + 0.5 * h * y2;
-    let y3 = y + 0.5 * h * a2;
+    let x3 = x + half * h * y2;
+    let y3 = y + half * h * a2;
     let a3 = model::slip_acceleration(p, x3, y3, q[1], sign);
     let x4 = x + h * y3;
     let y4 = y + h * a3;
     let a4 = model::slip_acceleration(p, x4, y4, q[2], sign);
     (
-        x + h / 6.0 * (y + 2.0 * y2 + 2.0 * y3 + y4),
-        y + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
+        x + h / six * (y + two * y2 + two * y3 + y4),
+        y + h / six * (a1 + two * a2 + two * a3 + a4),
     )
 }
 
@@ -285,48 +311,45 @@ fn rk4_slip(p: &Params, sign: f64, x: f64, y: f64, h: f64, q: [f64; 3]) -> (f64,
 /// on the variational equations d' = J d, J = [[0, 1], [a_x, -c]], with the
 /// stage states recomputed exactly as `rk4_slip` computes them.
 #[inline]
-fn rk4_tangent(
-    p: &Params,
-    sign: f64,
-    x: f64,
-    y: f64,
-    d: [f64; 2],
-    h: f64,
-    q: [f64; 3],
-) -> [f64; 2] {
-    let jac = |x: f64, dx: f64, dy: f64| model::slip_acceleration_slope(p, x, sign) * dx - p.c * dy;
+fn rk4_tangent<R: Real>(p: &Params<R>, sign: R, x: R, y: R, d: [R; 2], h: R, q: [R; 3]) -> [R; 2] {
+    let (half, two, six) = (R::from_f64(0.5), R::from_f64(2.0), R::from_f64(6.0));
+    let jac = |x: R, dx: R, dy: R| model::slip_acceleration_slope(p, x, sign) * dx - p.c * dy;
     let a1 = model::slip_acceleration(p, x, y, q[0], sign);
-    let (x2, y2) = (x + 0.5 * h * y, y + 0.5 * h * a1);
+    let (x2, y2) = (x + half * h * y, y + half * h * a1);
     let a2 = model::slip_acceleration(p, x2, y2, q[1], sign);
-    let x3 = x + 0.5 * h * y2;
-    let y3 = y + 0.5 * h * a2;
+    let x3 = x + half * h * y2;
+    let y3 = y + half * h * a2;
     let x4 = x + h * y3;
     let [dx, dy] = d;
     let (k1x, k1y) = (dy, jac(x, dx, dy));
     let (k2x, k2y) = (
-        dy + 0.5 * h * k1y,
-        jac(x2, dx + 0.5 * h * k1x, dy + 0.5 * h * k1y),
+        dy + half * h * k1y,
+        jac(x2, dx + half * h * k1x, dy + half * h * k1y),
     );
     let (k3x, k3y) = (
-        dy + 0.5 * h * k2y,
-        jac(x3, dx + 0.5 * h * k2x, dy + 0.5 * h * k2y),
+        dy + half * h * k2y,
+        jac(x3, dx + half * h * k2x, dy + half * h * k2y),
     );
     let (k4x, k4y) = (dy + h * k3y, jac(x4, dx + h * k3x, dy + h * k3y));
     [
-        dx + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x),
-        dy + h / 6.0 * (k1y + 2.0 * k2y + 2.0 * k3y + k4y),
+        dx + h / six * (k1x + two * k2x + two * k3x + k4x),
+        dy + h / six * (k1y + two * k2y + two * k3y + k4y),
     ]
 }
 
 /// The event-driven stepper of one parameter set: takes aligned steps of
-/// dt = T / steps_per_period, splitting them at mode switches.
+/// dt = T / steps_per_period, splitting them at mode switches, computing in
+/// the lane float `R` (f64: the reference).
 #[derive(Clone, Debug)]
-pub struct Stepper {
-    p: Params,
+pub struct Stepper<R: Real = f64> {
+    /// The parameters as given.
+    params: Params,
+    /// The parameters in the lane float.
+    p: Params<R>,
     sched: Schedule,
     period: f64,
-    dt: f64,
-    forcing: Forcing,
+    dt: R,
+    forcing: Forcing<R>,
 }
 
 /// One point of a dense trajectory.
@@ -343,20 +366,29 @@ pub struct TrajectoryPoint {
 }
 
 impl Stepper {
-    /// A stepper for `p` on `sched`.
+    /// The reference stepper (f64 lanes) for `p` on `sched`.
     pub fn new(p: &Params, sched: &Schedule) -> Self {
+        Stepper::with_lane_float(p, sched)
+    }
+}
+
+impl<R: Real> Stepper<R> {
+    /// A stepper for `p` on `sched` whose lanes compute in `R`: the
+    /// parameters, dt and the forcing table are rounded to `R` once here.
+    pub fn with_lane_float(p: &Params, sched: &Schedule) -> Self {
         Stepper {
-            p: *p,
+            params: *p,
+            p: p.cast(),
             sched: *sched,
             period: sched.period(p),
-            dt: sched.dt(p),
+            dt: R::from_f64(sched.dt(p)),
             forcing: Forcing::new(p, sched),
         }
     }
 
     /// The parameters.
     pub fn params(&self) -> &Params {
-        &self.p
+        &self.params
     }
 
     /// The schedule.
@@ -371,9 +403,9 @@ impl Stepper {
     #[inline(always)]
     pub fn step(
         &self,
-        s: &mut LaneState,
-        on_event: impl FnMut(f64, &LaneState, Transition),
-    ) -> StepTimes {
+        s: &mut LaneState<R>,
+        on_event: impl FnMut(R, &LaneState<R>, Transition),
+    ) -> StepTimes<R> {
         self.step_with_tangent(s, None, on_event)
     }
 
@@ -385,21 +417,22 @@ impl Stepper {
     #[inline(always)]
     pub fn step_with_tangent(
         &self,
-        s: &mut LaneState,
-        mut tangent: Option<&mut [f64; 2]>,
-        mut on_event: impl FnMut(f64, &LaneState, Transition),
-    ) -> StepTimes {
+        s: &mut LaneState<R>,
+        mut tangent: Option<&mut [R; 2]>,
+        mut on_event: impl FnMut(R, &LaneState<R>, Transition),
+    ) -> StepTimes<R> {
+        let half = R::from_f64(0.5);
         let dt = self.dt;
-        let t0 = f64::from(s.step) * dt;
+        let t0 = R::from_f64(f64::from(s.step)) * dt;
         let mut times = StepTimes::default();
-        let mut offset = 0.0; // time already taken inside this step
+        let mut offset = R::ZERO; // time already taken inside this step
         let mut events = 0;
         loop {
             let h = dt - offset;
-            if h <= 0.0 {
+            if h <= R::ZERO {
                 break;
             }
-            let whole = offset == 0.0;
+            let whole = offset == R::ZERO;
             // Forcing at the start, middle and end of the remaining step.
             let q = if whole {
                 [
@@ -410,7 +443,7 @@ impl Stepper {
             } else {
                 [
                     self.forcing.at(t0 + offset),
-                    self.forcing.at(t0 + offset + 0.5 * h),
+                    self.forcing.at(t0 + offset + half * h),
                     self.forcing.aligned(s.step, 2),
                 ]
             };
@@ -423,17 +456,18 @@ impl Stepper {
             if let Some(d) = tangent.as_deref_mut() {
                 let t = t0 + offset;
                 let len = event.map_or(h, |(theta, _)| theta);
-                if mode != Mode::Stick && len > 0.0 {
+                if mode != Mode::Stick && len > R::ZERO {
                     let qs = if len == h {
                         q
                     } else {
                         [
                             q[0],
-                            self.forcing.at(t + 0.5 * len),
+                            self.forcing.at(t + half * len),
                             self.forcing.at(t + len),
                         ]
                     };
-                    *d = rk4_tangent(&self.p, mode.slip_sign(), x_start, y_start, *d, len, qs);
+                    let sign = mode.slip_sign();
+                    *d = rk4_tangent(&self.p, sign, x_start, y_start, *d, len, qs);
                 }
                 if let Some((_, transition)) = event {
                     self.saltation(d, s.x, t + len, mode, transition);
@@ -481,26 +515,26 @@ impl Stepper {
 
     /// Applies the saltation matrix of `transition` (from `from`, at
     /// position x on the switching surface, phase t) to the tangent `d`.
-    fn saltation(&self, d: &mut [f64; 2], x: f64, t: f64, from: Mode, transition: Transition) {
+    fn saltation(&self, d: &mut [R; 2], x: R, t: R, from: Mode, transition: Transition) {
         let p = &self.p;
         let q = self.forcing.at(t);
         let accel = |m: Mode| model::slip_acceleration(p, x, p.v0, q, m.slip_sign());
         match transition {
             // S = I + (f_stick - f_slip) n^T / (n . f_slip), n = (0, 1).
-            Transition::Stuck { .. } => d[1] = 0.0,
+            Transition::Stuck { .. } => d[1] = R::ZERO,
             // S = diag(1, a_new / a_old).
             Transition::Crossed { to, .. } => d[1] *= accel(to) / accel(from),
             // g = |F| - mu_s fn crosses zero in time along the stuck motion:
             // S = I + (f_slip - f_stick) grad g^T / (dg/dt), dg/dt = g_x v0 + g_t.
             Transition::BrokeAway { to } => {
-                let sign = to.slip_sign();
+                let sign: R = to.slip_sign();
                 let (g_x, g_t) = (
                     sign * (-model::restoring_slope(p, x))
                         - p.mu_s * model::normal_force_slope(p, x),
                     sign * self.forcing.rate(t),
                 );
                 let dg_dt = g_x * p.v0 + g_t;
-                if dg_dt != 0.0 {
+                if dg_dt != R::ZERO {
                     d[1] += accel(to) * g_x / dg_dt * d[0];
                 }
             }
@@ -510,10 +544,11 @@ impl Stepper {
 
     /// The status a lane at `s` must take, if it left the domain.
     #[inline(always)]
-    fn domain_check(&self, s: &LaneState) -> Option<Status> {
-        if !(s.x.abs() <= DIVERGENCE_BOUND && s.y.abs() <= DIVERGENCE_BOUND) {
+    fn domain_check(&self, s: &LaneState<R>) -> Option<Status> {
+        let bound = R::from_f64(DIVERGENCE_BOUND);
+        if !(s.x.abs() <= bound && s.y.abs() <= bound) {
             Some(Status::Diverged)
-        } else if model::normal_force(&self.p, s.x) <= 0.0 {
+        } else if model::normal_force(&self.p, s.x) <= R::ZERO {
             Some(Status::LostContact)
         } else {
             None
@@ -526,20 +561,20 @@ impl Stepper {
     #[inline(always)]
     fn stick_substep(
         &self,
-        s: &mut LaneState,
-        t: f64,
-        h: f64,
-        q_end: f64,
+        s: &mut LaneState<R>,
+        t: R,
+        h: R,
+        q_end: R,
         detect: bool,
-    ) -> Option<(f64, Transition)> {
+    ) -> Option<(R, Transition)> {
         let p = &self.p;
         let x_start = s.x;
         let x_end = x_start + p.v0 * h;
-        if !detect || model::break_away_margin(p, x_end, q_end) <= 0.0 {
+        if !detect || model::break_away_margin(p, x_end, q_end) <= R::ZERO {
             s.x = x_end;
             return None;
         }
-        let margin = |theta: f64| {
+        let margin = |theta: R| {
             let q = if theta == h {
                 q_end
             } else {
@@ -550,15 +585,15 @@ impl Stepper {
         let theta = find_root(
             margin,
             RootBracket {
-                lo: 0.0,
+                lo: R::ZERO,
                 hi: h,
-                f_lo: margin(0.0).min(0.0),
+                f_lo: margin(R::ZERO).min(R::ZERO),
                 f_hi: margin(h),
             },
         );
         s.x = x_start + p.v0 * theta;
         let q = self.forcing.at(t + theta);
-        let to = if model::static_force(p, s.x, q) > 0.0 {
+        let to = if model::static_force(p, s.x, q) > R::ZERO {
             Mode::SlipPlus
         } else {
             Mode::SlipMinus
@@ -572,51 +607,52 @@ impl Stepper {
     #[inline(always)]
     fn slip_substep(
         &self,
-        s: &mut LaneState,
+        s: &mut LaneState<R>,
         mode: Mode,
-        t: f64,
-        h: f64,
-        q: [f64; 3],
+        t: R,
+        h: R,
+        q: [R; 3],
         detect: bool,
-    ) -> Option<(f64, Transition)> {
+    ) -> Option<(R, Transition)> {
         let p = &self.p;
+        let half = R::from_f64(0.5);
         let sign = mode.slip_sign();
         let (x_end, y_end) = rk4_slip(p, sign, s.x, s.y, h, q);
         // Relative velocity, signed so that it is > 0 on this mode's side.
-        let side = |y: f64| sign * (y - p.v0);
-        if !detect || side(y_end) > 0.0 {
+        let side = |y: R| sign * (y - p.v0);
+        if !detect || side(y_end) > R::ZERO {
             s.x = x_end;
             s.y = y_end;
             return None;
         }
         let (x0, y0) = (s.x, s.y);
-        let substep = |theta: f64| {
+        let substep = |theta: R| {
             if theta == h {
                 (x_end, y_end)
             } else {
-                let qm = self.forcing.at(t + 0.5 * theta);
+                let qm = self.forcing.at(t + half * theta);
                 let qe = self.forcing.at(t + theta);
                 rk4_slip(p, sign, x0, y0, theta, [q[0], qm, qe])
             }
         };
-        let g = |theta: f64| side(substep(theta).1);
+        let g = |theta: R| side(substep(theta).1);
         // Right after a break-away or a graze the lane starts on the surface
         // (g(0) = 0): move the lower end into the open side first.
-        let mut lo = 0.0;
-        let mut g_lo = g(0.0);
-        if g_lo <= 0.0 {
+        let mut lo = R::ZERO;
+        let mut g_lo = g(R::ZERO);
+        if g_lo <= R::ZERO {
             let mut trial = h;
             for _ in 0..60 {
-                trial *= 0.5;
+                trial *= half;
                 let gt = g(trial);
-                if gt > 0.0 {
+                if gt > R::ZERO {
                     lo = trial;
                     g_lo = gt;
                     break;
                 }
             }
         }
-        let theta = if g_lo > 0.0 {
+        let theta = if g_lo > R::ZERO {
             find_root(
                 g,
                 RootBracket {
@@ -628,9 +664,9 @@ impl Stepper {
             )
         } else {
             // It never left the surface: the switch is at the start.
-            0.0
+            R::ZERO
         };
-        let (x_e, _) = if theta == 0.0 {
+        let (x_e, _) = if theta == R::ZERO {
             (x0, y0)
         } else {
             substep(theta)
@@ -688,9 +724,9 @@ impl LaneStats {
         ratio(self.above_time, self.sampled_time)
     }
 
-    fn add(&mut self, t: &StepTimes, dt: f64) {
-        self.stick_time += t.stick;
-        self.above_time += t.above;
+    fn add<R: Real>(&mut self, t: &StepTimes<R>, dt: f64) {
+        self.stick_time += t.stick.to_f64();
+        self.above_time += t.above.to_f64();
         self.sampled_time += dt;
         self.stick_episodes += u64::from(t.stick_entries);
     }
@@ -768,15 +804,26 @@ pub fn run_lanes(
     sched: &Schedule,
     opts: LaneOptions,
 ) -> Vec<LaneResult> {
+    run_lanes_in::<f64>(lanes, sched, opts)
+}
+
+/// [`run_lanes`] with the lanes computing in the lane float `R`
+/// (`run_lanes_in::<f32>`: f32 lanes on the CPU). Parameters and starts are
+/// rounded to `R` once per lane; the results are f64.
+pub fn run_lanes_in<R: Real>(
+    lanes: &[(Params, LaneState)],
+    sched: &Schedule,
+    opts: LaneOptions,
+) -> Vec<LaneResult> {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: the CPU has the features the clone is compiled for.
-            return unsafe { run_lanes_avx2(lanes, sched, opts) };
+            return unsafe { run_lanes_avx2::<R>(lanes, sched, opts) };
         }
     }
-    run_lanes_generic(lanes, sched, opts)
+    run_lanes_generic::<R>(lanes, sched, opts)
 }
 
 /// [`run_lanes_generic`] compiled for AVX2 (VEX encoding, better scheduling
@@ -784,24 +831,27 @@ pub fn run_lanes(
 /// bits as the generic build).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn run_lanes_avx2(
+unsafe fn run_lanes_avx2<R: Real>(
     lanes: &[(Params, LaneState)],
     sched: &Schedule,
     opts: LaneOptions,
 ) -> Vec<LaneResult> {
-    run_lanes_generic(lanes, sched, opts)
+    run_lanes_generic::<R>(lanes, sched, opts)
 }
 
 #[inline(always)]
-fn run_lanes_generic(
+fn run_lanes_generic<R: Real>(
     lanes: &[(Params, LaneState)],
     sched: &Schedule,
     opts: LaneOptions,
 ) -> Vec<LaneResult> {
     let mut out = Vec::with_capacity(lanes.len());
     for group in lanes.chunks(INTERLEAVE) {
-        let steppers: Vec<Stepper> = group.iter().map(|(p, _)| Stepper::new(p, sched)).collect();
-        let mut runs: Vec<LaneRun> = steppers
+        let steppers: Vec<Stepper<R>> = group
+            .iter()
+            .map(|(p, _)| Stepper::with_lane_float(p, sched))
+            .collect();
+        let mut runs: Vec<LaneRun<R>> = steppers
             .iter()
             .zip(group)
             .map(|(st, (_, start))| LaneRun::new(st, *start, opts))
@@ -818,14 +868,15 @@ fn run_lanes_generic(
     out
 }
 
-/// One lane being run: its state, samples, statistics, trajectory.
-struct LaneRun<'a> {
-    stepper: &'a Stepper,
-    s: LaneState,
+/// One lane being run: its state and tangent in the lane float; samples,
+/// statistics and trajectory in f64.
+struct LaneRun<'a, R: Real> {
+    stepper: &'a Stepper<R>,
+    s: LaneState<R>,
     samples: Vec<Sample>,
     stats: LaneStats,
     trajectory: Option<Vec<TrajectoryPoint>>,
-    tangent: Option<[f64; 2]>,
+    tangent: Option<[R; 2]>,
     log_growth: f64,
     stuck_at: Option<f64>,
     last_stick: Option<(f64, f64)>,
@@ -833,37 +884,33 @@ struct LaneRun<'a> {
     sample_from: u64,
 }
 
-impl<'a> LaneRun<'a> {
-    fn new(stepper: &'a Stepper, start: LaneState, opts: LaneOptions) -> Self {
+impl<'a, R: Real> LaneRun<'a, R> {
+    fn new(stepper: &'a Stepper<R>, start: LaneState, opts: LaneOptions) -> Self {
         let sched = &stepper.sched;
         let mut run = LaneRun {
             stepper,
-            s: start,
+            s: start.cast(),
             samples: Vec::with_capacity(sched.samples as usize),
             stats: LaneStats::default(),
             trajectory: opts.trajectory.then(Vec::new),
-            tangent: opts.lyapunov.then_some(TANGENT_START),
+            tangent: opts.lyapunov.then_some(TANGENT_START.map(R::from_f64)),
             log_growth: 0.0,
             stuck_at: None,
             last_stick: None,
             end_period: start.period + sched.total_periods(),
             sample_from: start.period + u64::from(sched.transient),
         };
-        run.record_point(0.0);
+        run.record_point();
         run
     }
 
-    fn abs_time(&self, period: u64, step: u32, offset: f64) -> f64 {
-        period as f64 * self.stepper.period + f64::from(step) * self.stepper.dt + offset
-    }
-
-    fn record_point(&mut self, offset: f64) {
-        let t = self.abs_time(self.s.period, self.s.step, offset);
+    /// Keeps the lane's state on its step boundary as a trajectory point.
+    fn record_point(&mut self) {
         if let Some(tr) = self.trajectory.as_mut() {
             tr.push(TrajectoryPoint {
-                t,
-                x: self.s.x,
-                y: self.s.y,
+                t: self.stepper.abs_time(&self.s, R::ZERO),
+                x: self.s.x.to_f64(),
+                y: self.s.y.to_f64(),
                 mode: self.s.mode,
             });
         }
@@ -876,54 +923,53 @@ impl<'a> LaneRun<'a> {
             return false;
         }
         let sampling = self.s.period >= self.sample_from;
-        let t_step = self.abs_time(self.s.period, self.s.step, 0.0);
+        let stepper = self.stepper;
         let (stuck_at, last_stick) = (&mut self.stuck_at, &mut self.last_stick);
         let mut trajectory = self.trajectory.as_mut();
         let times =
-            self.stepper
-                .step_with_tangent(&mut self.s, self.tangent.as_mut(), |offset, st, tr| {
-                    match tr {
-                        Transition::Stuck { .. } => *stuck_at = Some(st.x),
-                        Transition::BrokeAway { .. } => {
-                            if let Some(a) = stuck_at.take() {
-                                *last_stick = Some((a, st.x));
-                            }
+            stepper.step_with_tangent(&mut self.s, self.tangent.as_mut(), |offset, st, tr| {
+                match tr {
+                    Transition::Stuck { .. } => *stuck_at = Some(st.x.to_f64()),
+                    Transition::BrokeAway { .. } => {
+                        if let Some(a) = stuck_at.take() {
+                            *last_stick = Some((a, st.x.to_f64()));
                         }
-                        _ => {}
                     }
-                    if let Some(tr) = trajectory.as_deref_mut() {
-                        tr.push(TrajectoryPoint {
-                            t: t_step + offset,
-                            x: st.x,
-                            y: st.y,
-                            mode: st.mode,
-                        });
-                    }
-                });
+                    _ => {}
+                }
+                if let Some(tr) = trajectory.as_deref_mut() {
+                    tr.push(TrajectoryPoint {
+                        t: stepper.abs_time(st, offset),
+                        x: st.x.to_f64(),
+                        y: st.y.to_f64(),
+                        mode: st.mode,
+                    });
+                }
+            });
         if self.s.status != Status::Ok {
             return false;
         }
         if sampling {
-            self.stats.add(&times, self.stepper.dt);
+            self.stats.add(&times, self.stepper.dt.to_f64());
         }
-        self.record_point(0.0);
+        self.record_point();
         if self.s.step == 0 {
             if let Some(d) = self.tangent.as_mut() {
                 // Renormalise once a period; the growth counts when sampled.
                 let norm = d[0].hypot(d[1]);
-                if norm > 0.0 && norm.is_finite() {
+                if norm > R::ZERO && norm.is_finite() {
                     d[0] /= norm;
                     d[1] /= norm;
                     if self.s.period > self.sample_from {
-                        self.log_growth += norm.ln();
+                        self.log_growth += norm.to_f64().ln();
                     }
                 }
             }
             if self.s.period > self.sample_from {
                 self.samples.push(Sample {
                     k: self.s.period,
-                    x: self.s.x,
-                    y: self.s.y,
+                    x: self.s.x.to_f64(),
+                    y: self.s.y.to_f64(),
                     mode: self.s.mode,
                 });
             }
@@ -941,7 +987,7 @@ impl<'a> LaneRun<'a> {
         LaneResult {
             samples: self.samples,
             stats: self.stats,
-            final_state: self.s,
+            final_state: self.s.cast(),
             trajectory: self.trajectory,
             lyapunov,
             last_stick: self.last_stick,
@@ -949,8 +995,15 @@ impl<'a> LaneRun<'a> {
     }
 }
 
-impl Stepper {
-    /// Runs one lane from `start` for the whole schedule with these options.
+impl<R: Real> Stepper<R> {
+    /// Absolute time k T + step dt + offset of a lane at `s`, `offset` into
+    /// its step, in f64 (dt as the lane has it). Only the trajectory asks.
+    fn abs_time(&self, s: &LaneState<R>, offset: R) -> f64 {
+        s.period as f64 * self.period + f64::from(s.step) * self.dt.to_f64() + offset.to_f64()
+    }
+
+    /// Runs one lane from `start` (rounded to the lane float) for the whole
+    /// schedule with these options.
     pub fn run(&self, start: LaneState, opts: LaneOptions) -> LaneResult {
         let mut run = LaneRun::new(self, start, opts);
         while run.advance() {}

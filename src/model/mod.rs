@@ -2,38 +2,54 @@
 //! vector field of each mode.
 //!
 //! Every function here has a WGSL mirror of the same name in
-//! `shaders/model.wgsl`; the GPU-vs-CPU tests bind the two.
+//! `shaders/model.wgsl`; the GPU-vs-CPU tests bind the two. The forces are
+//! generic over the lane float [`Real`] (f64 for the reference, f32 for f32
+//! lanes), with the parameters converted to it once per lane
+//! ([`Params::cast`]).
+
+mod real;
+
+pub use real::Real;
 
 use bytemuck::{Pod, Zeroable};
 use serde::{Deserialize, Serialize};
 
-/// Parameters of eq. 34, in the order the GPU reads them.
+/// Parameters of eq. 34, in the order the GPU reads them, in the lane float
+/// `R` (f64 unless a lane computes in f32: see [`Params::cast`]).
 ///
 /// `Params::default()` is the paper's Fig. 12 case (alpha 0.4, g1 2,
 /// mu_s 0.1, mu_k 0.05, v0 0.2, c 0.048, w 1.08) with the forcing off, the
 /// one set every figure of section 5 starts from.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable, Serialize, Deserialize)]
-pub struct Params {
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Params<R: Real = f64> {
     /// H/L: height of the spring anchor above the belt over spring length.
-    pub alpha: f64,
+    pub alpha: R,
     /// g/(L w0^2): weight over spring stiffness.
-    pub g1: f64,
+    pub g1: R,
     /// Static friction coefficient (the stick limit).
-    pub mu_s: f64,
+    pub mu_s: R,
     /// Kinetic friction coefficient (the slip force).
-    pub mu_k: f64,
+    pub mu_k: R,
     /// Belt speed.
-    pub v0: f64,
+    pub v0: R,
     /// Viscous damping.
-    pub c: f64,
+    pub c: R,
     /// Forcing amplitude.
-    pub f: f64,
+    pub f: R,
     /// Forcing frequency (omega).
-    pub w: f64,
+    pub w: R,
 }
 
 const _: () = assert!(std::mem::size_of::<Params>() == 64);
+const _: () = assert!(std::mem::size_of::<Params<f32>>() == 32);
+
+// SAFETY: `#[repr(C)]` with eight fields of one Pod type: no padding, every
+// bit pattern (zero included) valid. Written by hand because bytemuck's
+// derive does not take generic structs.
+unsafe impl<R: Real> Zeroable for Params<R> {}
+// SAFETY: as for Zeroable.
+unsafe impl<R: Real> Pod for Params<R> {}
 
 impl Default for Params {
     fn default() -> Self {
@@ -235,6 +251,23 @@ impl Params {
     }
 }
 
+impl<R: Real> Params<R> {
+    /// The same parameters in the lane float `S`, each rounded once.
+    pub fn cast<S: Real>(&self) -> Params<S> {
+        let cast = |v: R| S::from_f64(v.to_f64());
+        Params {
+            alpha: cast(self.alpha),
+            g1: cast(self.g1),
+            mu_s: cast(self.mu_s),
+            mu_k: cast(self.mu_k),
+            v0: cast(self.v0),
+            c: cast(self.c),
+            f: cast(self.f),
+            w: cast(self.w),
+        }
+    }
+}
+
 /// The CLI flag that sets a parameter (`mu-k`).
 pub fn cli_flag(p: Param) -> &'static str {
     match p {
@@ -287,12 +320,13 @@ impl Mode {
         }
     }
 
-    /// Sign of the relative velocity in this slip mode (+1 above the belt).
-    pub fn slip_sign(self) -> f64 {
+    /// Sign of the relative velocity in this slip mode (+1 above the belt),
+    /// in the lane float.
+    pub fn slip_sign<R: Real>(self) -> R {
         match self {
-            Mode::SlipPlus => 1.0,
-            Mode::SlipMinus => -1.0,
-            Mode::Stick => 0.0,
+            Mode::SlipPlus => R::ONE,
+            Mode::SlipMinus => -R::ONE,
+            Mode::Stick => R::ZERO,
         }
     }
 
@@ -314,19 +348,19 @@ impl std::fmt::Display for Mode {
 
 /// Restoring force of the inclined spring, x (1 - 1/r), r = sqrt(x^2 + alpha^2).
 #[inline]
-pub fn restoring_force(p: &Params, x: f64) -> f64 {
+pub fn restoring_force<R: Real>(p: &Params<R>, x: R) -> R {
     x * spring_stretch(p, x)
 }
 
 /// Normal force fn(x) = g1 - alpha (1 - 1/r); contact is lost where it is <= 0.
 #[inline]
-pub fn normal_force(p: &Params, x: f64) -> f64 {
+pub fn normal_force<R: Real>(p: &Params<R>, x: R) -> R {
     p.g1 - p.alpha * spring_stretch(p, x)
 }
 
 /// The forcing f cos(w t).
 #[inline]
-pub fn forcing(p: &Params, t: f64) -> f64 {
+pub fn forcing<R: Real>(p: &Params<R>, t: R) -> R {
     p.f * (p.w * t).cos()
 }
 
@@ -334,36 +368,36 @@ pub fn forcing(p: &Params, t: f64) -> f64 {
 /// friction must balance while the mass sticks (eq. 2, 41), given the forcing
 /// value `q = f cos(w t)`.
 #[inline]
-pub fn static_force(p: &Params, x: f64, q: f64) -> f64 {
+pub fn static_force<R: Real>(p: &Params<R>, x: R, q: R) -> R {
     q - p.c * p.v0 - restoring_force(p, x)
 }
 
 /// The spring's pull 1 - 1/r at x; both the restoring force (x times it) and
 /// the normal force (g1 - alpha times it) are built from it, one sqrt for both.
 #[inline]
-pub fn spring_stretch(p: &Params, x: f64) -> f64 {
-    1.0 - 1.0 / (x * x + p.alpha * p.alpha).sqrt()
+pub fn spring_stretch<R: Real>(p: &Params<R>, x: R) -> R {
+    R::ONE - R::ONE / (x * x + p.alpha * p.alpha).sqrt()
 }
 
 /// Acceleration x'' in a slip mode (`sign` = +1 for slip+, -1 for slip-), given
 /// the forcing value `q = f cos(w t)`:
 /// q - c y - x (1 - 1/r) - sign mu_k (g1 - alpha (1 - 1/r)).
 #[inline]
-pub fn slip_acceleration(p: &Params, x: f64, y: f64, q: f64, sign: f64) -> f64 {
+pub fn slip_acceleration<R: Real>(p: &Params<R>, x: R, y: R, q: R, sign: R) -> R {
     let s = spring_stretch(p, x);
     q - p.c * y - x * s - sign * p.mu_k * (p.g1 - p.alpha * s)
 }
 
 /// d/dx of the restoring force: 1 - alpha^2 / r^3.
 #[inline]
-pub fn restoring_slope(p: &Params, x: f64) -> f64 {
+pub fn restoring_slope<R: Real>(p: &Params<R>, x: R) -> R {
     let r2 = x * x + p.alpha * p.alpha;
-    1.0 - p.alpha * p.alpha / (r2 * r2.sqrt())
+    R::ONE - p.alpha * p.alpha / (r2 * r2.sqrt())
 }
 
 /// d/dx of the normal force: -alpha x / r^3.
 #[inline]
-pub fn normal_force_slope(p: &Params, x: f64) -> f64 {
+pub fn normal_force_slope<R: Real>(p: &Params<R>, x: R) -> R {
     let r2 = x * x + p.alpha * p.alpha;
     -p.alpha * x / (r2 * r2.sqrt())
 }
@@ -371,13 +405,13 @@ pub fn normal_force_slope(p: &Params, x: f64) -> f64 {
 /// d/dx of the slip acceleration (the Jacobian entry a_x of the tangent
 /// dynamics; d/dy is -c).
 #[inline]
-pub fn slip_acceleration_slope(p: &Params, x: f64, sign: f64) -> f64 {
+pub fn slip_acceleration_slope<R: Real>(p: &Params<R>, x: R, sign: R) -> R {
     -restoring_slope(p, x) - sign * p.mu_k * normal_force_slope(p, x)
 }
 
 /// Break-away margin |F| - mu_s fn: the mass stays stuck while it is <= 0.
 #[inline]
-pub fn break_away_margin(p: &Params, x: f64, q: f64) -> f64 {
+pub fn break_away_margin<R: Real>(p: &Params<R>, x: R, q: R) -> R {
     static_force(p, x, q).abs() - p.mu_s * normal_force(p, x)
 }
 
@@ -385,11 +419,11 @@ pub fn break_away_margin(p: &Params, x: f64, q: f64) -> f64 {
 /// position x with forcing value q: stick while |F| <= mu_s fn, else the slip
 /// mode the net static force pushes it into (crossing regions, eq. 40, 42).
 #[inline]
-pub fn mode_on_switching_surface(p: &Params, x: f64, q: f64) -> Mode {
+pub fn mode_on_switching_surface<R: Real>(p: &Params<R>, x: R, q: R) -> Mode {
     let force = static_force(p, x, q);
     if force.abs() <= p.mu_s * normal_force(p, x) {
         Mode::Stick
-    } else if force > 0.0 {
+    } else if force > R::ZERO {
         Mode::SlipPlus
     } else {
         Mode::SlipMinus

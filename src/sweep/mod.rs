@@ -5,7 +5,7 @@
 pub mod maps;
 pub mod multi;
 
-use crate::integrate::{LaneOptions, LaneResult, LaneState, Schedule, ScheduleError, run_lanes};
+use crate::integrate::{LaneOptions, LaneResult, LaneState, Schedule, ScheduleError, run_lanes_in};
 use crate::model::{Param, ParamError, Params};
 use serde::{Deserialize, Serialize};
 use std::ops::Range;
@@ -319,16 +319,16 @@ pub enum EngineError {
     Gpu(String),
 }
 
-/// The native CPU path: the f64 reference integrator, one lane per rayon
-/// task. f32 lanes on the CPU run the same f64 code (the reference has one
-/// precision; f32 is a GPU storage choice).
+/// The native CPU path: the reference integrator on rayon, groups of
+/// interleaved lanes per task, in f64 (the reference itself) or in f32 (the
+/// same algorithm in f32 arithmetic, as f32 GPU lanes run it).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct CpuEngine;
 
 impl LaneEngine for CpuEngine {
     fn describe(&self) -> String {
         format!(
-            "cpu (f64 reference, {} threads)",
+            "cpu (reference integrator, {} threads)",
             rayon::current_num_threads()
         )
     }
@@ -337,7 +337,7 @@ impl LaneEngine for CpuEngine {
         &self,
         spec: &SweepSpec,
         range: Range<usize>,
-        _precision: Precision,
+        precision: Precision,
     ) -> Result<Vec<LaneResult>, EngineError> {
         use rayon::prelude::*;
         let lanes: Vec<(Params, LaneState)> = range
@@ -350,14 +350,14 @@ impl LaneEngine for CpuEngine {
         Ok(lanes
             .par_chunks(4 * crate::integrate::INTERLEAVE)
             .flat_map_iter(|group| {
-                run_lanes(
-                    group,
-                    &spec.schedule,
-                    LaneOptions {
-                        trajectory: false,
-                        lyapunov: spec.lyapunov,
-                    },
-                )
+                let opts = LaneOptions {
+                    trajectory: false,
+                    lyapunov: spec.lyapunov,
+                };
+                match precision {
+                    Precision::F32 => run_lanes_in::<f32>(group, &spec.schedule, opts),
+                    Precision::F64 => run_lanes_in::<f64>(group, &spec.schedule, opts),
+                }
             })
             .collect())
     }
