@@ -53,6 +53,8 @@ const DESC_START_Y: u32 = 9u;
 const DESC_USER_PERIOD: u32 = 10u;
 // Axis code meaning "no axis".
 const AXIS_NONE: u32 = 0xffffffffu;
+// A lane outside the density grid's columns (mirror of gpu::runner::NO_BIN).
+const NO_BIN: u32 = 0xffffffffu;
 
 // Per-lane state words (mirror of gpu::runner::STATE_*).
 const SR_X: u32 = 0u;
@@ -102,11 +104,19 @@ struct Uniforms {
     starts: u32,
     sample_reals: u32,              // 4: (x, y, mode, growth) records
     iterations_per_dispatch: u32,
+    // bin_samples: the density grid's columns and rows, where its x range
+    // (lo, hi) sits in `desc`, and this chunk's first lane in `param_bin`
+    density_nx: u32,
+    density_ny: u32,
+    density_desc: u32,
+    density_lane0: u32,
 }
 
 @group(0) @binding(0) var<uniform> u: Uniforms;
 // base params [0, 8), start x0 y0 [8, 10), user period [10], axis values
 @group(0) @binding(1) var<storage, read> desc: array<Real>;
+// bin_samples: each lane's density column (NO_BIN: outside the grid)
+@group(0) @binding(2) var<storage, read> param_bin: array<u32>;
 @group(0) @binding(3) var<storage, read_write> state_real: array<Real>;
 @group(0) @binding(4) var<storage, read_write> state_word: array<u32>;
 // one record per sample, lane-major: (x, y, mode, tangent growth), the
@@ -115,6 +125,9 @@ struct Uniforms {
 // lane loop in every iteration of the loop it sits in, sampling or not:
 // write_sample runs outside the fast loop).
 @group(0) @binding(5) var<storage, read_write> sample_real: array<vec4<Real>>;
+// bin_samples: sample counts per (column, row) bin, row-major, then the
+// counts of stuck samples in the same layout
+@group(0) @binding(6) var<storage, read_write> density: array<atomic<u32>>;
 // [0]: the most aligned steps any unfinished lane still has to take after
 // this dispatch (atomicMax; the host clears it before a batch's last one).
 @group(0) @binding(7) var<storage, read_write> progress: array<atomic<u32>, 4>;
@@ -1085,5 +1098,38 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
             left = periods_left * u.steps_per_period - s.step;
         }
         atomicMax(&progress[0], left);
+    }
+}
+
+// Counts the samples of every lane that ended `ok` into the density grid
+// (mirror of sweep::density::DensityGrid::add_lane, with its bin rule), so
+// that a density-only sweep reads back no sample.
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn bin_samples(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let local = lane_index(gid);
+    if local >= u.lane_count {
+        return;
+    }
+    let column = param_bin[u.density_lane0 + local];
+    let w = local * STATE_WORDS;
+    if column == NO_BIN || state_word[w + SU_STATUS] != STATUS_OK {
+        return;
+    }
+    let nx = u.density_nx;
+    let ny = u.density_ny;
+    let lo = desc[u.density_desc];
+    let hi = desc[u.density_desc + 1u];
+    let span = select(Real(1.0), hi - lo, hi > lo);
+    let n = min(state_word[w + SU_SAMPLES], u.samples);
+    for (var k = 0u; k < n; k++) {
+        let sample = sample_real[local * u.samples + k];
+        let f = (sample.x - lo) / span;
+        if f >= 0.0 && f <= 1.0 {
+            let cell = min(u32(f * Real(ny)), ny - 1u) * nx + column;
+            atomicAdd(&density[cell], 1u);
+            if sample.z == Real(MODE_STICK) {
+                atomicAdd(&density[nx * ny + cell], 1u);
+            }
+        }
     }
 }

@@ -115,7 +115,7 @@ fn shader_parses_and_validates_for_f32_and_f64_and_layout_matches() {
                 8 * 8,
                 "Params is the f64 host mirror of the kernel's Params"
             );
-            for entry in [gpu::ENTRY_INIT, gpu::ENTRY_ADVANCE] {
+            for entry in [gpu::ENTRY_INIT, gpu::ENTRY_ADVANCE, gpu::ENTRY_BIN] {
                 let ep = module
                     .entry_points
                     .iter()

@@ -15,6 +15,7 @@ use crate::integrate::{LaneResult, Status};
 use crate::output::npy::{NpyWriter, write_matrix};
 use crate::output::{AtomicFile, check_output_path, push_f64};
 use crate::plot;
+use crate::sweep::density::DensityGrid;
 use crate::sweep::maps::{Continuation, Direction};
 use crate::sweep::{Axis, AxisValues, SweepSpec};
 use std::path::{Path, PathBuf};
@@ -95,38 +96,9 @@ struct SweepWriter {
     continuation: bool,
     lyapunov: bool,
     not_ok: usize,
-    density: Option<Density>,
-}
-
-/// Samples binned into a (parameter bin, x bin) count grid.
-struct Density {
-    nx: usize,
-    ny: usize,
-    param_range: (f64, f64),
-    x_range: (f64, f64),
-    counts: Vec<u32>,
-    stuck: Vec<u32>,
-}
-
-impl Density {
-    fn add(&mut self, param: f64, x: f64, stuck: bool) {
-        let bin = |v: f64, (lo, hi): (f64, f64), n: usize| {
-            let span = if hi > lo { hi - lo } else { 1.0 };
-            let f = (v - lo) / span;
-            (0.0..=1.0)
-                .contains(&f)
-                .then(|| ((f * n as f64) as usize).min(n - 1))
-        };
-        if let (Some(i), Some(j)) = (
-            bin(param, self.param_range, self.nx),
-            bin(x, self.x_range, self.ny),
-        ) {
-            self.counts[j * self.nx + i] += 1;
-            if stuck {
-                self.stuck[j * self.nx + i] += 1;
-            }
-        }
-    }
+    /// The density grid (`--density`), filled by the engine
+    /// ([`LaneEngine::run_density`]) or, for continuation runs, lane by lane.
+    density: Option<DensityGrid>,
 }
 
 impl SweepWriter {
@@ -198,13 +170,6 @@ impl SweepWriter {
             .unwrap_or_default();
         if status != Status::Ok {
             self.not_ok += 1;
-        }
-        if let Some(d) = self.density.as_mut()
-            && status == Status::Ok
-        {
-            for s in &r.samples {
-                d.add(coords[0], s.x, s.mode == crate::model::Mode::Stick);
-            }
         }
         if let Some((_, _, buf)) = self.samples.as_mut()
             && status == Status::Ok
@@ -387,8 +352,20 @@ fn run_chunks(
             progress.advance(range.len() as u64);
             continue;
         }
+        // Samples are read back only where something writes them or
+        // classifies them (the summary's period).
+        let keep_samples = w.samples.is_some() || w.summary.is_some();
         let results = fail_hook(c)
-            .map_or_else(|| sel.engine.run(spec, range.clone(), sel.precision), Err)
+            .map_or_else(
+                || match w.density.as_mut() {
+                    Some(grid) => {
+                        sel.engine
+                            .run_density(spec, range.clone(), sel.precision, grid, keep_samples)
+                    }
+                    None => sel.engine.run(spec, range.clone(), sel.precision),
+                },
+                Err,
+            )
             .map_err(|e| match &rundir {
                 Some(rd) => CliError::Runtime(format!(
                     "{e} (chunk {c}); the finished chunks are kept: rerun with --resume to continue {}",
@@ -506,14 +483,7 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
             let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
             let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             let (nx, ny) = (size.width as usize, size.height as usize);
-            Some(Density {
-                nx,
-                ny,
-                param_range: (lo, hi),
-                x_range,
-                counts: vec![0; nx * ny],
-                stuck: vec![0; nx * ny],
-            })
+            Some(DensityGrid::new(nx, ny, (lo, hi), x_range))
         }
         None => None,
     };
@@ -576,6 +546,9 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
                     lyapunov: a.lyapunov,
                 };
                 c.run(sel.engine.as_ref(), sel.precision, |i, r| {
+                    if let Some(d) = w.density.as_mut() {
+                        d.add_lane(values[i], r);
+                    }
                     w.lane(&[values[i]], i, r, Some(direction));
                     progress.advance(1);
                     Ok::<(), CliError>(())

@@ -16,7 +16,7 @@ mod runner;
 
 pub use context::{AdapterRow, GpuContext, GpuError, list_adapters, require_gpu};
 pub use pipeline::{
-    ENTRY_ADVANCE, ENTRY_INIT, LANE_WGSL, PipelineKey, STATE_REALS, STATE_WORDS, UNIFORMS_SIZE,
-    Uniforms, WORKGROUP_SIZE, shader_header, shader_source,
+    ENTRY_ADVANCE, ENTRY_BIN, ENTRY_INIT, LANE_WGSL, PipelineKey, STATE_REALS, STATE_WORDS,
+    UNIFORMS_SIZE, Uniforms, WORKGROUP_SIZE, shader_header, shader_source,
 };
 pub use runner::{GpuEngine, RunOptions};

@@ -15,6 +15,9 @@ pub const WORKGROUP_SIZE: u32 = 64;
 pub const ENTRY_INIT: &str = "init_lanes";
 /// The kernel's entry point that advances lanes by a bounded number of steps.
 pub const ENTRY_ADVANCE: &str = "advance";
+/// The kernel's entry point that counts finished lanes' samples into the
+/// density grid.
+pub const ENTRY_BIN: &str = "bin_samples";
 
 /// Reals of lane state per lane (mirror of `STATE_REALS` in the kernel):
 /// x, y, folded stick and above partial times, this period's partial times,
@@ -32,7 +35,7 @@ pub const DESC_AXIS_VALUES: usize = 11;
 pub const AXIS_NONE: u32 = u32::MAX;
 
 /// The uniform block (mirror of `struct Uniforms` in the kernel): scalar
-/// u32 fields only, explicit padding to 64 bytes.
+/// u32 fields only, 80 bytes.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
 pub struct Uniforms {
@@ -71,10 +74,18 @@ pub struct Uniforms {
     /// Most evaluations (RK4 stage sets or margins) per lane per dispatch,
     /// over the kernel's loops; a step without events takes one.
     pub iterations_per_dispatch: u32,
+    /// Density grid columns (parameter bins), for `bin_samples`.
+    pub density_nx: u32,
+    /// Density grid rows (x bins).
+    pub density_ny: u32,
+    /// Index of the grid's x range (lo, hi) in the descriptor.
+    pub density_desc: u32,
+    /// Index of this chunk's first lane in the per-lane column buffer.
+    pub density_lane0: u32,
 }
 
 /// Size of [`Uniforms`] as WGSL lays it out (checked by a naga test).
-pub const UNIFORMS_SIZE: usize = 64;
+pub const UNIFORMS_SIZE: usize = 80;
 const _: () = assert!(std::mem::size_of::<Uniforms>() == UNIFORMS_SIZE);
 
 /// One compiled variant.
@@ -134,6 +145,7 @@ pub(crate) struct Pipelines {
     pub(crate) layout: wgpu::BindGroupLayout,
     pub(crate) init: wgpu::ComputePipeline,
     pub(crate) advance: wgpu::ComputePipeline,
+    pub(crate) bin: wgpu::ComputePipeline,
 }
 
 fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
@@ -174,9 +186,8 @@ impl Pipelines {
             count: None,
         }];
         entries.push(storage_entry(1, true));
-        // 2, 6 and 8 are free (they held the forcing tables and the sample
-        // modes)
-        for b in [3, 4, 5, 7] {
+        entries.push(storage_entry(2, true));
+        for b in [3, 4, 5, 6, 7] {
             entries.push(storage_entry(b, false));
         }
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -200,6 +211,7 @@ impl Pipelines {
         };
         let init = make(ENTRY_INIT);
         let advance = make(ENTRY_ADVANCE);
+        let bin = make(ENTRY_BIN);
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(GpuError::Pipeline {
                 variant,
@@ -210,6 +222,7 @@ impl Pipelines {
             layout,
             init,
             advance,
+            bin,
         })
     }
 }

@@ -9,6 +9,7 @@ use super::pipeline::{
 };
 use crate::integrate::{LaneResult, LaneState, LaneStats, Sample, Status};
 use crate::model::Mode;
+use crate::sweep::density::DensityGrid;
 use crate::sweep::{EngineError, LaneEngine, Precision, SweepSpec};
 use std::ops::Range;
 use std::sync::Arc;
@@ -124,6 +125,20 @@ impl GpuEngine {
         precision: Precision,
         opts: RunOptions,
     ) -> Result<Vec<LaneResult>, EngineError> {
+        self.run_inner(spec, range, precision, opts, None)
+    }
+
+    /// [`GpuEngine::run_with`], and with a density grid: after each chunk a
+    /// bin pass counts its finished lanes' samples on the device; the
+    /// samples are read back only with `keep_samples`.
+    fn run_inner(
+        &self,
+        spec: &SweepSpec,
+        range: Range<usize>,
+        precision: Precision,
+        opts: RunOptions,
+        mut density: Option<(&mut DensityGrid, bool)>,
+    ) -> Result<Vec<LaneResult>, EngineError> {
         if precision == Precision::F64 && !self.ctx.supports_f64() {
             return Err(EngineError::Precision("f64", self.ctx.describe()));
         }
@@ -166,7 +181,14 @@ impl GpuEngine {
             subgroups: self.ctx.supports_subgroups(),
         })?;
         self.ctx.take_errors();
-        let shared = SharedBuffers::new(&self.ctx, spec, precision)?;
+        let keep_samples = density.as_ref().is_none_or(|(_, keep)| *keep);
+        let shared = SharedBuffers::new(
+            &self.ctx,
+            spec,
+            precision,
+            &range,
+            density.as_ref().map(|(g, _)| &**g),
+        )?;
         let chunk = self.chunk_lanes_with(sched.samples, precision, spec.lyapunov);
         // Two sets of chunk buffers, used in turn: a chunk's results are
         // copied out and decoded on the host while the next chunk runs.
@@ -192,16 +214,25 @@ impl GpuEngine {
                 .as_ref()
                 .ok_or_else(|| GpuError::Runtime("no buffers".into()))?;
             let previous = pending.take();
-            self.run_chunk(spec, &shared, b, &pipelines, start, count, || {
-                if let Some(rb) = previous {
-                    let pb = slots[rb.slot]
-                        .as_ref()
-                        .ok_or_else(|| GpuError::Runtime("no buffers".into()))?;
-                    out.extend(self.finish_readback(spec, pb, rb, precision)?);
-                }
-                Ok(())
-            })?;
-            pending = Some(self.begin_readback(spec, b, slot, start, count)?);
+            let range_start = range.start;
+            self.run_chunk(
+                spec,
+                &shared,
+                b,
+                &pipelines,
+                start - range_start,
+                count,
+                || {
+                    if let Some(rb) = previous {
+                        let pb = slots[rb.slot]
+                            .as_ref()
+                            .ok_or_else(|| GpuError::Runtime("no buffers".into()))?;
+                        out.extend(self.finish_readback(spec, pb, rb, precision)?);
+                    }
+                    Ok(())
+                },
+            )?;
+            pending = Some(self.begin_readback(spec, b, slot, start, count, keep_samples)?);
             let errors = self.ctx.take_errors();
             if !errors.is_empty() {
                 return Err(EngineError::Gpu(errors.join("; ")));
@@ -214,12 +245,23 @@ impl GpuEngine {
                 .ok_or_else(|| GpuError::Runtime("no buffers".into()))?;
             out.extend(self.finish_readback(spec, pb, rb, precision)?);
         }
+        if let Some((grid, _)) = density.as_mut() {
+            let words: Vec<u32> = bytemuck::pod_collect_to_vec(&read_buffer(
+                &self.ctx,
+                &shared.density,
+                (2 * grid.nx * grid.ny * 4) as u64,
+            )?);
+            let (counts, stuck) = words.split_at(grid.nx * grid.ny);
+            grid.add_counts(counts, stuck);
+        }
         Ok(out)
     }
 
-    /// Runs one chunk to the end of the schedule; `after_first_submit` runs
-    /// once the chunk's first batch is queued (the previous chunk's
-    /// readback, overlapping this chunk's work).
+    /// Runs one chunk (lanes `offset..offset + count` of the run's range)
+    /// to the end of the schedule, then bins its samples when the run has a
+    /// density grid; `after_first_submit` runs once the chunk's first batch
+    /// is queued (the previous chunk's readback, overlapping this chunk's
+    /// work).
     #[allow(clippy::too_many_arguments)]
     fn run_chunk(
         &self,
@@ -227,10 +269,11 @@ impl GpuEngine {
         shared: &SharedBuffers,
         b: &ChunkBuffers,
         pipelines: &super::pipeline::Pipelines,
-        start: usize,
+        offset: usize,
         count: usize,
         after_first_submit: impl FnOnce() -> Result<(), GpuError>,
     ) -> Result<(), GpuError> {
+        let start = shared.range_start + offset;
         let ctx = &self.ctx;
         let sched = &spec.schedule;
         let total_steps = sched.total_steps();
@@ -262,6 +305,7 @@ impl GpuEngine {
         u.row_lanes = (gx * u64::from(WORKGROUP_SIZE)) as u32;
         u.steps_per_dispatch = steps_per_dispatch as u32;
         u.iterations_per_dispatch = iterations as u32;
+        u.density_lane0 = offset as u32;
         ctx.queue
             .write_buffer(&b.uniforms, 0, bytemuck::bytes_of(&u));
         let bind = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -270,9 +314,11 @@ impl GpuEngine {
             entries: &[
                 entry(0, &b.uniforms),
                 entry(1, &shared.desc),
+                entry(2, &shared.param_bin),
                 entry(3, &b.state_real),
                 entry(4, &b.state_word),
                 entry(5, &b.sample_real),
+                entry(6, &shared.density),
                 entry(7, &b.progress),
             ],
         });
@@ -328,6 +374,23 @@ impl GpuEngine {
             rate = ((remaining - left) / k).max(1);
             remaining = left;
         }
+        if shared.binning {
+            let mut enc = ctx
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("sdsweep bin samples"),
+                });
+            {
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("sdsweep bin samples"),
+                    timestamp_writes: None,
+                });
+                pass.set_bind_group(0, &bind, &[]);
+                pass.set_pipeline(&pipelines.bin);
+                pass.dispatch_workgroups(gx as u32, gy as u32, 1);
+            }
+            ctx.queue.submit(Some(enc.finish()));
+        }
         Ok(())
     }
 
@@ -340,13 +403,15 @@ impl GpuEngine {
         slot: usize,
         start: usize,
         count: usize,
+        samples: bool,
     ) -> Result<Readback, GpuError> {
         let rs = real_size(b.precision);
+        let sample_bytes =
+            count * spec.schedule.samples as usize * sample_reals(spec.lyapunov) as usize * rs;
         let lens = [
             (count * STATE_REALS * rs) as u64,
             (count * STATE_WORDS * 4) as u64,
-            (count * spec.schedule.samples as usize * sample_reals(spec.lyapunov) as usize * rs)
-                as u64,
+            if samples { sample_bytes as u64 } else { 0 },
         ];
         let mut enc = self
             .ctx
@@ -372,6 +437,7 @@ impl GpuEngine {
             slot,
             start,
             count,
+            samples,
             lens,
             index,
             mapped: rx,
@@ -390,7 +456,7 @@ impl GpuEngine {
         self.ctx
             .device
             .poll(wgpu::PollType::Wait {
-                submission_index: Some(rb.index),
+                submission_index: Some(rb.index.clone()),
                 timeout: None,
             })
             .map_err(|e| GpuError::Runtime(format!("device poll: {e}")))?;
@@ -427,7 +493,11 @@ impl GpuEngine {
                 let dt = spec.schedule.dt(&p);
                 let r = &reals[i * STATE_REALS..(i + 1) * STATE_REALS];
                 let w = &words[i * STATE_WORDS..(i + 1) * STATE_WORDS];
-                let n = (w[8] as usize).min(s);
+                let n = if rb.samples {
+                    (w[8] as usize).min(s)
+                } else {
+                    0
+                };
                 let samples = (0..n)
                     .map(|j| {
                         let k = i * s + j;
@@ -488,6 +558,23 @@ impl LaneEngine for GpuEngine {
     ) -> Result<Vec<LaneResult>, EngineError> {
         self.run_with(spec, range, precision, RunOptions::default())
     }
+
+    fn run_density(
+        &self,
+        spec: &SweepSpec,
+        range: Range<usize>,
+        precision: Precision,
+        grid: &mut DensityGrid,
+        keep_samples: bool,
+    ) -> Result<Vec<LaneResult>, EngineError> {
+        self.run_inner(
+            spec,
+            range,
+            precision,
+            RunOptions::default(),
+            Some((grid, keep_samples)),
+        )
+    }
 }
 
 /// Reals per sample record (mirror of `u.sample_reals` in the kernel):
@@ -532,14 +619,34 @@ fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
 }
 
 /// Buffers every chunk of a run reads: the uniform template and the sweep
-/// descriptor (the kernel computes the forcing of each aligned step itself).
+/// descriptor (the kernel computes the forcing of each aligned step
+/// itself), and for a density run each lane's grid column and the grid.
 struct SharedBuffers {
     uniforms: Uniforms,
     desc: wgpu::Buffer,
+    /// The run's first lane.
+    range_start: usize,
+    /// Per lane of the run, its density column or [`NO_BIN`] (a 16-byte
+    /// placeholder without a grid).
+    param_bin: wgpu::Buffer,
+    /// Counts, then stuck counts, per bin (a 16-byte placeholder without
+    /// a grid).
+    density: wgpu::Buffer,
+    /// Whether the run has a density grid.
+    binning: bool,
 }
 
+/// A lane outside the density grid's columns (mirror of `NO_BIN`).
+const NO_BIN: u32 = u32::MAX;
+
 impl SharedBuffers {
-    fn new(ctx: &GpuContext, spec: &SweepSpec, precision: Precision) -> Result<Self, GpuError> {
+    fn new(
+        ctx: &GpuContext,
+        spec: &SweepSpec,
+        precision: Precision,
+        range: &Range<usize>,
+        grid: Option<&DensityGrid>,
+    ) -> Result<Self, GpuError> {
         let sched = &spec.schedule;
         let b = &spec.base;
         let mut desc = vec![b.alpha, b.g1, b.mu_s, b.mu_k, b.v0, b.c, b.f, b.w];
@@ -586,6 +693,22 @@ impl SharedBuffers {
             .max_storage_buffer_binding_size
             .min(ctx.limits().max_buffer_size);
         let rs = real_size(precision) as u64;
+        let mut param_bin = vec![NO_BIN; 4];
+        if let Some(g) = grid {
+            u.density_nx = g.nx as u32;
+            u.density_ny = g.ny as u32;
+            u.density_desc = desc.len() as u32;
+            desc.extend([g.x_range.0, g.x_range.1]);
+            param_bin = range
+                .clone()
+                .map(|lane| {
+                    let param = spec.lane_coords(lane).first().copied();
+                    g.param_bin(param.unwrap_or(f64::NAN))
+                        .map_or(NO_BIN, |b| b as u32)
+                })
+                .collect();
+            param_bin.resize(param_bin.len().max(4), NO_BIN);
+        }
         let len = desc.len();
         if len as u64 * rs > cap {
             return Err(GpuError::Runtime(format!(
@@ -600,8 +723,32 @@ impl SharedBuffers {
                     usage: wgpu::BufferUsages::STORAGE,
                 })
         };
+        let density_bytes = grid.map_or(0, |g| 2 * g.nx as u64 * g.ny as u64 * 4);
+        if density_bytes > cap || param_bin.len() as u64 * 4 > cap {
+            return Err(GpuError::Runtime(format!(
+                "density grid of {density_bytes} bytes or {} lane columns exceed the adapter's {cap}-byte buffer limit",
+                param_bin.len()
+            )));
+        }
+        let density = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("sdsweep density grid"),
+            size: density_bytes.max(16).div_ceil(16) * 16,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            // wgpu zero-initializes buffers: the grid starts empty
+            mapped_at_creation: false,
+        });
         Ok(SharedBuffers {
             uniforms: u,
+            range_start: range.start,
+            param_bin: ctx
+                .device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("sdsweep density columns"),
+                    contents: bytemuck::cast_slice(&param_bin),
+                    usage: wgpu::BufferUsages::STORAGE,
+                }),
+            density,
+            binning: grid.is_some(),
             desc: make("sdsweep descriptor", &desc),
         })
     }
@@ -613,6 +760,8 @@ struct Readback {
     slot: usize,
     start: usize,
     count: usize,
+    /// Whether the samples were copied (not in a density-only run).
+    samples: bool,
     /// Bytes of state reals, state words and samples.
     lens: [u64; 3],
     index: wgpu::SubmissionIndex,
@@ -709,28 +858,49 @@ impl ChunkBuffers {
     }
 }
 
-/// Waits for the submitted batch and reads `progress[0]`.
-fn read_progress(ctx: &GpuContext, b: &ChunkBuffers) -> Result<u32, GpuError> {
-    let (tx, rx) = std::sync::mpsc::channel();
-    b.progress_staging
-        .map_async(wgpu::MapMode::Read, .., move |r| {
-            let _ = tx.send(r);
+/// Copies `len` bytes of `src` (a COPY_SRC buffer) to a new mappable buffer
+/// and reads them, waiting for all work queued before.
+fn read_buffer(ctx: &GpuContext, src: &wgpu::Buffer, len: u64) -> Result<Vec<u8>, GpuError> {
+    let staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("sdsweep readback (one-off)"),
+        size: len.div_ceil(16) * 16,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut enc = ctx
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("sdsweep readback"),
         });
+    enc.copy_buffer_to_buffer(src, 0, &staging, 0, len.div_ceil(16) * 16);
+    ctx.queue.submit(Some(enc.finish()));
+    map_and_read(ctx, &staging, len)
+}
+
+/// Maps `buffer` after the queued work and copies out its first `len` bytes.
+fn map_and_read(ctx: &GpuContext, buffer: &wgpu::Buffer, len: u64) -> Result<Vec<u8>, GpuError> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    buffer.map_async(wgpu::MapMode::Read, .., move |r| {
+        let _ = tx.send(r);
+    });
     ctx.device
         .poll(wgpu::PollType::wait_indefinitely())
         .map_err(|e| GpuError::Runtime(format!("device poll: {e}")))?;
     rx.recv()
         .map_err(|_| GpuError::Runtime("buffer map callback dropped".into()))?
         .map_err(|e| GpuError::Runtime(format!("buffer map: {e}")))?;
-    let left = {
-        let view = b
-            .progress_staging
-            .get_mapped_range(..)
-            .map_err(|e| GpuError::Runtime(format!("mapped range: {e}")))?;
-        u32::from_le_bytes([view[0], view[1], view[2], view[3]])
-    };
-    b.progress_staging.unmap();
-    Ok(left)
+    let data = buffer
+        .get_mapped_range(..len)
+        .map_err(|e| GpuError::Runtime(format!("mapped range: {e}")))?
+        .to_vec();
+    buffer.unmap();
+    Ok(data)
+}
+
+/// Waits for the submitted batch and reads `progress[0]`.
+fn read_progress(ctx: &GpuContext, b: &ChunkBuffers) -> Result<u32, GpuError> {
+    let v = map_and_read(ctx, &b.progress_staging, 4)?;
+    Ok(u32::from_le_bytes([v[0], v[1], v[2], v[3]]))
 }
 
 fn bytes_to_reals(bytes: &[u8], p: Precision) -> Vec<f64> {

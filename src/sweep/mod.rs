@@ -2,6 +2,7 @@
 //! engines that run them: the GPU lanes (`crate::gpu`) and the native CPU
 //! path here, both producing the same [`LaneResult`]s.
 
+pub mod density;
 pub mod maps;
 pub mod multi;
 
@@ -306,6 +307,30 @@ pub trait LaneEngine {
         range: Range<usize>,
         precision: Precision,
     ) -> Result<Vec<LaneResult>, EngineError>;
+
+    /// [`LaneEngine::run`], also counting every sample of the lanes that end
+    /// `ok` into `grid` (column: the lane's axis-0 value; row: x). Without
+    /// `keep_samples` the results come back without samples (a density-only
+    /// sweep). This default bins on the host; the GPU bins on the device
+    /// and then reads back no samples it is not asked for.
+    fn run_density(
+        &self,
+        spec: &SweepSpec,
+        range: Range<usize>,
+        precision: Precision,
+        grid: &mut density::DensityGrid,
+        keep_samples: bool,
+    ) -> Result<Vec<LaneResult>, EngineError> {
+        let mut results = self.run(spec, range.clone(), precision)?;
+        for (lane, r) in range.zip(results.iter_mut()) {
+            let param = spec.lane_coords(lane).first().copied();
+            grid.add_lane(param.unwrap_or(f64::NAN), r);
+            if !keep_samples {
+                r.samples = Vec::new();
+            }
+        }
+        Ok(results)
+    }
 }
 
 /// A failure of an engine while running lanes.
