@@ -547,10 +547,9 @@ fn domain_status(p: Params, s: Lane, s_cur: Real) -> u32 {
 }
 
 // A completed step (mirror of integrate::LaneRun::advance): the step index
-// moves on, the step's times are counted in the sampled window, and at a
-// period end the period's partial times are folded and a sample is due.
-// Returns false when the new state left the domain (`status`, now the
-// lane's).
+// moves on and the step's times are counted in the sampled window (a
+// period end, step index 0, is then taken by period_end). Returns false
+// when the new state left the domain (`status`, now the lane's).
 fn end_step(s: ptr<function, Lane>, a: ptr<function, Acc>, times: StepTimes, status: u32,
     run: Run) -> bool {
     let sampling_step = (*s).period >= run.transient;
@@ -568,28 +567,41 @@ fn end_step(s: ptr<function, Lane>, a: ptr<function, Acc>, times: StepTimes, sta
         (*a).sampled_steps += 1u;
         (*a).episodes += times.stick_entries;
     }
-    if (*s).step == 0u {
-        // Period end: fold the period's partial times into the totals.
-        (*a).stick_frac += (*a).stick_period;
-        (*a).above_frac += (*a).above_period;
-        (*a).stick_period = 0.0;
-        (*a).above_period = 0.0;
-        // Renormalise the tangent once a period (mirror of
-        // integrate::LaneRun::advance); its growth is stored with the
-        // sample, the host takes the logarithm (no ln on the device).
-        var growth: Real = 1.0;
-        if LYAPUNOV {
-            let norm = sqrt((*s).dx * (*s).dx + (*s).dy * (*s).dy);
-            if norm > 0.0 && norm <= REAL_MAX {
-                (*s).dx /= norm;
-                (*s).dy /= norm;
-                growth = norm;
-            }
-        }
-        (*a).growth = growth;
-        (*a).due = (*s).period > run.transient && (*a).n_samples < run.samples;
-    }
     return true;
+}
+
+// A period end (mirror of integrate::LaneRun::advance): the period's
+// partial times are folded into the totals, the tangent renormalised, and
+// a sample is due in the sampled window.
+fn period_end(s: ptr<function, Lane>, a: ptr<function, Acc>, run: Run) {
+    (*a).stick_frac += (*a).stick_period;
+    (*a).above_frac += (*a).above_period;
+    (*a).stick_period = 0.0;
+    (*a).above_period = 0.0;
+    // Renormalise the tangent once a period (mirror of
+    // integrate::LaneRun::advance); its growth is stored with the
+    // sample, the host takes the logarithm (no ln on the device).
+    var growth: Real = 1.0;
+    if LYAPUNOV {
+        let norm = sqrt((*s).dx * (*s).dx + (*s).dy * (*s).dy);
+        if norm > 0.0 && norm <= REAL_MAX {
+            (*s).dx /= norm;
+            (*s).dy /= norm;
+            growth = norm;
+        }
+    }
+    (*a).growth = growth;
+    (*a).due = (*s).period > run.transient && (*a).n_samples < run.samples;
+}
+
+// Whole steps a lane on a step boundary may still start in this dispatch:
+// within `steps_per_dispatch`, and while the evaluations left cover the
+// worst step.
+fn step_budget(steps: u32, it: u32, run: Run) -> u32 {
+    if run.iterations - it < WORST_STEP_ITERATIONS {
+        return 0u;
+    }
+    return min(run.steps_per_dispatch - steps, run.iterations - it - WORST_STEP_ITERATIONS + 1u);
 }
 
 // Writes the due sample: the lane's state, unchanged since its period ended.
@@ -725,16 +737,20 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
         // leaves together (a subgroup vote per batch, not per step) for
         // the sample store and the event loop below.
         var blocked = false;
+        var period_ended = false;
         // Step j's forcing vector, and the next step's, computed while this
         // step's RK4 runs (it depends on j only): off the critical path.
         var tj = step_forcing(grid, s.step);
+        // The lane's budget for this pass (a period end blocks it, so the
+        // end of the run needs no test per step).
+        let steps_end = acc.steps + step_budget(acc.steps, it, run);
+        done = s.period >= end_period;
         loop {
             for (var k = 0u; k < FAST_BATCH; k++) {
-                if blocked {
+                if blocked || done {
                     break;
                 }
-                if s.period >= end_period || acc.steps >= run.steps_per_dispatch
-                    || run.iterations - it < WORST_STEP_ITERATIONS {
+                if acc.steps >= steps_end {
                     done = true;
                     break;
                 }
@@ -791,18 +807,26 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
                         done = true;
                         break;
                     }
-                    blocked = acc.due;
+                    period_ended = s.step == 0u;
+                    blocked = period_ended;
                 }
             }
             if done || any_lane(blocked) {
                 break;
             }
         }
-        if acc.due {
-            write_sample(&acc, s, local, run);
+        if period_ended {
+            period_end(&s, &acc, run);
+            if acc.due {
+                write_sample(&acc, s, local, run);
+            }
         }
         if done {
             break;
+        }
+        if !EVENTS {
+            // The smooth kernel has no event, so no lane is ever inside a step.
+            continue;
         }
         // Event loop: one evaluation of the lane's machine per iteration,
         // while any lane of the subgroup is inside a step; the others take
@@ -1048,8 +1072,11 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
                 }
                 if step_done {
                     let ok = end_step(&s, &acc, times, status, run);
-                    if acc.due {
-                        write_sample(&acc, s, local, run);
+                    if ok && s.step == 0u {
+                        period_end(&s, &acc, run);
+                        if acc.due {
+                            write_sample(&acc, s, local, run);
+                        }
                     }
                     times = StepTimes(false, false, 0.0, 0.0, 0u);
                     offset = 0.0;
