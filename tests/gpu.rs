@@ -692,12 +692,12 @@ fn bench_kernels() {
         for v in variants.split(',') {
             let (precision, events) = bench_variant(v);
             for (file, engine) in files.iter().zip(&engines) {
-                let (t, cpu) = (Instant::now(), process_cpu_seconds());
+                let (t, cpu) = (Instant::now(), cpu_seconds());
                 engine
                     .run_with(&spec, 0..lanes, precision, RunOptions { events })
                     .expect("bench run");
                 let s = t.elapsed().as_secs_f64();
-                let cpu = process_cpu_seconds() - cpu;
+                let cpu = cpu_seconds() - cpu;
                 // CPU time is what a kernel costs when other work shares the
                 // cores; per core it is the rate one core would give.
                 eprintln!(
@@ -710,19 +710,8 @@ fn bench_kernels() {
     }
 }
 
-/// User + system time of this process (all threads, lavapipe's included).
-fn process_cpu_seconds() -> f64 {
-    let stat = std::fs::read_to_string("/proc/self/stat").expect("/proc/self/stat");
-    // fields after the command name: utime and stime are the 12th and 13th
-    let rest = &stat[stat.rfind(')').expect("stat") + 2..];
-    let f: Vec<f64> = rest
-        .split(' ')
-        .skip(11)
-        .take(2)
-        .map(|v| v.parse().expect("tick count"))
-        .collect();
-    // clock ticks of 1/100 s (USER_HZ on Linux)
-    (f[0] + f[1]) / 100.0
+fn cpu_seconds() -> f64 {
+    sdsweep::cli::bench::process_cpu_seconds().expect("process CPU time (Linux)")
 }
 
 fn bench_variant(v: &str) -> (Precision, bool) {

@@ -10,6 +10,41 @@ use crate::sweep::{CpuEngine, LaneEngine, Precision, SweepSpec};
 use serde::Serialize;
 use std::time::Instant;
 
+/// User + system CPU time of this process so far, all threads included
+/// (Linux: /proc/self/stat, in clock ticks of 1/100 s); `None` elsewhere.
+pub fn process_cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // the fields after the command name (which may hold spaces): utime and
+    // stime are the 12th and 13th
+    let rest = stat.get(stat.rfind(')')? + 2..)?;
+    let mut f = rest.split(' ').skip(11);
+    let (utime, stime): (f64, f64) = (f.next()?.parse().ok()?, f.next()?.parse().ok()?);
+    Some((utime + stime) / 100.0)
+}
+
+/// Wall and process CPU time of one measured span.
+struct Stopwatch {
+    wall: Instant,
+    cpu: Option<f64>,
+}
+
+impl Stopwatch {
+    fn start() -> Self {
+        Stopwatch {
+            wall: Instant::now(),
+            cpu: process_cpu_seconds(),
+        }
+    }
+
+    /// (wall seconds, CPU seconds) since start.
+    fn stop(&self) -> (f64, Option<f64>) {
+        let wall = self.wall.elapsed().as_secs_f64();
+        // (whole clock ticks: the difference is rounded to them)
+        let cpu = process_cpu_seconds().zip(self.cpu);
+        (wall, cpu.map(|(b, a)| ((b - a) * 100.0).round() / 100.0))
+    }
+}
+
 /// One measured configuration.
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchRow {
@@ -23,7 +58,12 @@ pub struct BenchRow {
     pub lanes: usize,
     /// Wall time in seconds.
     pub seconds: f64,
-    /// Aligned lane-steps per second.
+    /// CPU time of this process over the same span (all threads; a
+    /// software adapter's workers included), where the OS tells it. On a
+    /// CPU it shows whether other work shared the cores: uncontended,
+    /// `seconds` x cores.
+    pub cpu_seconds: Option<f64>,
+    /// Aligned lane-steps per second (wall clock).
     pub lane_steps_per_s: f64,
     /// Rate over the single-thread CPU reference's rate.
     pub speedup_vs_cpu_1_thread: f64,
@@ -89,12 +129,12 @@ pub fn bench(a: &BenchArgs) -> Result<(), CliError> {
         .collect();
     let reference_seconds = |precision: Precision| {
         let (sched, opts) = (&cpu_spec.schedule, LaneOptions::default());
-        let t = Instant::now();
+        let t = Stopwatch::start();
         match precision {
             Precision::F64 => std::hint::black_box(run_lanes_in::<f64>(&lanes, sched, opts)),
             Precision::F32 => std::hint::black_box(run_lanes_in::<f32>(&lanes, sched, opts)),
         };
-        t.elapsed().as_secs_f64()
+        t.stop()
     };
     let reference = "cpu reference (1 thread)";
     let ref_rate = rate_row(
@@ -117,7 +157,7 @@ pub fn bench(a: &BenchArgs) -> Result<(), CliError> {
     );
 
     for precision in [Precision::F64, Precision::F32] {
-        let t = Instant::now();
+        let t = Stopwatch::start();
         CpuEngine
             .run(&cpu_spec, 0..cpu_spec.lanes(), precision)
             .map_err(CliError::runtime)?;
@@ -127,7 +167,7 @@ pub fn bench(a: &BenchArgs) -> Result<(), CliError> {
             precision,
             true,
             &cpu_spec,
-            t.elapsed().as_secs_f64(),
+            t.stop(),
             Some(ref_rate),
         );
     }
@@ -163,7 +203,7 @@ fn rate_row(
     precision: Precision,
     events: bool,
     spec: &SweepSpec,
-    seconds: f64,
+    (seconds, cpu_seconds): (f64, Option<f64>),
     reference: Option<f64>,
 ) -> f64 {
     let rate = spec.lane_steps() as f64 / seconds.max(1e-12);
@@ -173,6 +213,7 @@ fn rate_row(
         events,
         lanes: spec.lanes(),
         seconds,
+        cpu_seconds,
         lane_steps_per_s: rate,
         speedup_vs_cpu_1_thread: reference.map_or(1.0, |r| rate / r),
     });
@@ -202,7 +243,7 @@ fn gpu_rows(a: &BenchArgs, rows: &mut Vec<BenchRow>, ref_rate: f64) -> Result<()
                 crate::gpu::RunOptions { events },
             )
             .map_err(CliError::runtime)?;
-            let t = Instant::now();
+            let t = Stopwatch::start();
             gpu.run_with(
                 &spec,
                 0..spec.lanes(),
@@ -216,7 +257,7 @@ fn gpu_rows(a: &BenchArgs, rows: &mut Vec<BenchRow>, ref_rate: f64) -> Result<()
                 precision,
                 events,
                 &spec,
-                t.elapsed().as_secs_f64(),
+                t.stop(),
                 Some(ref_rate),
             );
         }

@@ -1,7 +1,7 @@
 //! The command line: clap structs (raw flags), their validation into run
 //! specs, and one function per subcommand.
 
-mod bench;
+pub mod bench;
 mod commands;
 mod figures;
 pub mod report;
