@@ -380,6 +380,49 @@ fn f_sweep_of_2000_lanes_gives_the_cpu_periods() {
         .map(|((g, c), _)| (summary(g).stick_fraction - summary(c).stick_fraction).abs())
         .fold(0.0f64, f64::max);
     eprintln!("  largest stick-fraction gap on periodic lanes: {worst:.2e}");
+    // f64 lanes do the reference's arithmetic in another order: rounding
+    // differences of 1e-16 still grow through a chaotic transient, and where
+    // attractors coexist (period 3 and 4 near f = 1.125) the two may settle
+    // on different ones: the same rule holds, at the reference's own
+    // tolerance (98.85% agree on lavapipe: the f32 lanes' disagreements are
+    // this system's sensitivity, not an f32 artefact).
+    if !ctx.supports_f64() {
+        eprintln!("SKIPPED f64 part of f_sweep_of_2000_lanes: no SHADER_F64");
+        return;
+    }
+    let g64 = engine
+        .run(&spec, 0..n, Precision::F64)
+        .expect("gpu f64 run");
+    let period_of = |r: &LaneResult| {
+        if r.status() == Status::Ok {
+            period(&r.samples, &PeriodTolerance::default())
+        } else {
+            u32::MAX
+        }
+    };
+    let mut same = 0;
+    for i in 0..n {
+        let (g, c) = (period_of(&g64[i]), period_of(&cpu[i]));
+        if g == c {
+            same += 1;
+            continue;
+        }
+        let edge = (i.saturating_sub(5)..(i + 6).min(n)).any(|j| pc64[j] != pc64[i]);
+        eprintln!(
+            "  f64 lane {i} (f = {:.5}): GPU period {g} vs CPU {c} (edge {edge})",
+            fs[i]
+        );
+        assert!(
+            g == 0 || c == 0 || edge,
+            "f64 lane {i} (f = {}): GPU period {g} vs CPU {c}, neither chaotic nor next to a period change",
+            fs[i]
+        );
+    }
+    eprintln!(
+        "  f64 periods agree on {same}/{n} lanes ({:.2}%)",
+        100.0 * same as f64 / n as f64
+    );
+    assert!(same * 100 >= n * 98, "only {same}/{n} f64 lanes agree");
 }
 
 #[test]
