@@ -5,22 +5,15 @@
 
 use sdsweep::classify::{PeriodTolerance, period};
 use sdsweep::integrate::{LaneOptions, LaneResult, LaneState, Schedule, Status, Stepper};
-use sdsweep::model::{Mode, Param, Params, normal_force};
+use sdsweep::model::{Mode, Params};
 use sdsweep::output::manifest::Manifest;
 use sdsweep::sweep::{Axis, AxisValues, CpuEngine, LaneEngine, Precision, SweepSpec};
 
 mod common;
-use common::FIG12_START;
-
-fn fig12_sweep(fs: &[f64], sched: Schedule) -> SweepSpec {
-    SweepSpec::one_param(
-        Params::fig12(0.0),
-        FIG12_START,
-        Param::F,
-        fs.to_vec(),
-        sched,
-    )
-}
+use common::{
+    FIG12_PERIODIC, FIG12_START, assert_stick_exact, fig12_sweep, lost_contact_spec,
+    orbit_distance, start_by_f_spec,
+};
 
 /// The sweep's lanes on the CPU in f32 and in f64 (the reference).
 fn run_both(spec: &SweepSpec) -> (Vec<LaneResult>, Vec<LaneResult>) {
@@ -31,26 +24,6 @@ fn run_both(spec: &SweepSpec) -> (Vec<LaneResult>, Vec<LaneResult>) {
     };
     (run(Precision::F32), run(Precision::F64))
 }
-
-/// Largest distance between two sampled orbits, index by index, or after the
-/// cyclic shift (up to the period) that matches them best.
-fn orbit_distance(a: &LaneResult, b: &LaneResult, p: u32) -> f64 {
-    let n = a.samples.len().min(b.samples.len());
-    let dist = |shift: usize| {
-        (0..n.saturating_sub(shift))
-            .map(|i| {
-                let (s, t) = (&a.samples[i + shift], &b.samples[i]);
-                (s.x - t.x).abs().max((s.y - t.y).abs())
-            })
-            .fold(0.0f64, f64::max)
-    };
-    (0..p.max(1) as usize)
-        .map(dist)
-        .fold(f64::INFINITY, f64::min)
-}
-
-/// The Fig. 12 periodic cases: (f, period) as the f64 reference gives them.
-const FIG12_PERIODIC: [(f64, u32); 4] = [(0.06, 1), (0.35, 2), (0.372, 4), (1.3, 1)];
 
 #[test]
 fn fig12_periodic_cases_in_f32_match_the_f64_reference() {
@@ -117,23 +90,7 @@ fn fig12_periodic_cases_in_f32_match_the_f64_reference() {
 fn fig12_chaotic_cases_are_period_0_in_f32_and_f64() {
     let starts: Vec<f64> = (0..8).map(|i| FIG12_START.0 + 1e-3 * i as f64).collect();
     let fs = [0.42, 0.7];
-    let spec = SweepSpec {
-        base: Params::fig12(0.0),
-        start: FIG12_START,
-        axes: vec![
-            AxisValues {
-                axis: Axis::X0,
-                values: starts.clone(),
-            },
-            AxisValues {
-                axis: Axis::Param(Param::F),
-                values: fs.to_vec(),
-            },
-        ],
-        starts: None,
-        lyapunov: false,
-        schedule: Schedule::new(500, 300, 100),
-    };
+    let spec = start_by_f_spec(&starts, &fs, Schedule::new(500, 300, 100), false);
     let (single, reference) = run_both(&spec);
     for (lane, (g, c)) in single.iter().zip(&reference).enumerate() {
         let f = spec.lane(lane).0.f;
@@ -186,32 +143,7 @@ fn stick_is_exact_in_f32_lanes() {
         .run(&spec, 0..spec.lanes(), Precision::F32)
         .expect("cpu run");
     let v0 = f64::from(0.2f32);
-    let mut stuck = 0;
-    for r in &res {
-        let states = r
-            .samples
-            .iter()
-            .map(|s| (s.mode, s.y))
-            .chain([(r.final_state.mode, r.final_state.y)]);
-        for (mode, y) in states {
-            if mode == Mode::Stick {
-                stuck += 1;
-                assert_eq!(
-                    y.to_bits(),
-                    v0.to_bits(),
-                    "stuck sample with y = {y:e} != v0 as f32"
-                );
-            }
-        }
-        assert!(
-            r.stats.stick_time >= 0.0 && r.stats.stick_time <= r.stats.sampled_time * (1.0 + 1e-6)
-        );
-    }
-    eprintln!("  {stuck} stuck samples, all with y == v0 (f32) exactly");
-    assert!(
-        stuck > 0,
-        "no sample taken while stuck; the test sees nothing"
-    );
+    assert_stick_exact(&res, v0, "f32");
 }
 
 #[test]
@@ -247,27 +179,8 @@ fn every_event_of_an_f32_stepper_keeps_stick_exact() {
 
 #[test]
 fn lost_contact_is_a_lane_status_in_f32() {
-    // g1 < alpha: fn(x) turns negative for |x| beyond ~2.4 while fn(0) > 0;
-    // a fast start carries the mass there.
-    let base = Params {
-        alpha: 0.5,
-        g1: 0.3,
-        ..Params::fig12(0.0)
-    };
-    let ys = vec![0.5, 3.0, 4.0, 6.0];
-    let spec = SweepSpec {
-        base,
-        start: (0.0, 0.0),
-        axes: vec![AxisValues {
-            axis: Axis::Y0,
-            values: ys.clone(),
-        }],
-        starts: None,
-        lyapunov: false,
-        schedule: Schedule::new(200, 5, 10),
-    };
-    spec.validate().expect("fn(x0) > 0 at every start");
-    assert!(normal_force(&base, 0.0) > 0.0);
+    let spec = lost_contact_spec();
+    let ys = spec.axes[0].values.clone();
     let (single, reference) = run_both(&spec);
     let lost = reference
         .iter()

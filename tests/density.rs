@@ -7,10 +7,10 @@ use sdsweep::gpu::GpuEngine;
 use sdsweep::integrate::{LaneResult, Schedule, Status};
 use sdsweep::model::{Param, Params};
 use sdsweep::sweep::density::DensityGrid;
-use sdsweep::sweep::{Axis, AxisValues, CpuEngine, LaneEngine, Precision, SweepSpec};
+use sdsweep::sweep::{CpuEngine, LaneEngine, Precision, SweepSpec};
 
 mod common;
-use common::{FIG12_START, context, grid, precisions};
+use common::{FIG12_START, context, grid, lost_contact_spec, precisions};
 
 /// The Fig. 12 f sweep over [0, 1.4]: periodic windows, stick-slip chaos.
 fn f_sweep(lanes: usize) -> SweepSpec {
@@ -133,24 +133,7 @@ fn gpu_density_grid_is_the_host_binning_of_the_same_lanes() {
 
 #[test]
 fn lanes_that_lose_contact_add_no_sample_to_the_grid() {
-    // g1 < alpha: fn(x) turns negative for |x| beyond ~2.4; the fast starts
-    // lose contact, the slow ones do not (as in tests/gpu.rs).
-    let base = Params {
-        alpha: 0.5,
-        g1: 0.3,
-        ..Params::fig12(0.0)
-    };
-    let spec = SweepSpec {
-        base,
-        start: (0.0, 0.0),
-        axes: vec![AxisValues {
-            axis: Axis::Y0,
-            values: vec![0.5, 3.0, 4.0, 6.0],
-        }],
-        starts: None,
-        lyapunov: false,
-        schedule: Schedule::new(200, 5, 10),
-    };
+    let spec = lost_contact_spec();
     let mut cpu_grid = DensityGrid::new(4, 50, (0.5, 6.0), (-10.0, 10.0));
     let cpu = CpuEngine
         .run_density(&spec, 0..4, Precision::F64, &mut cpu_grid, true)

@@ -6,26 +6,19 @@
 use sdsweep::classify::{LaneSummary, PeriodTolerance, period};
 use sdsweep::gpu::{self, GpuContext, GpuEngine, RunOptions};
 use sdsweep::integrate::{LaneResult, Schedule, Status};
-use sdsweep::model::{Mode, Param, Params, normal_force};
-use sdsweep::sweep::{Axis, AxisValues, CpuEngine, EngineError, LaneEngine, Precision, SweepSpec};
+use sdsweep::model::Params;
+use sdsweep::sweep::{CpuEngine, EngineError, LaneEngine, Precision, SweepSpec};
 use std::sync::Arc;
 use std::time::Instant;
 
 mod common;
-use common::{FIG12_START, context, precisions, quiet_lavapipe};
+use common::{
+    FIG12_PERIODIC, FIG12_START, assert_stick_exact, context, fig12_sweep, lost_contact_spec,
+    orbit_distance, precisions, quiet_lavapipe, start_by_f_spec,
+};
 
 fn tolerance(p: Precision) -> PeriodTolerance {
     PeriodTolerance::for_precision(p == Precision::F32)
-}
-
-fn fig12_sweep(fs: &[f64], sched: Schedule) -> SweepSpec {
-    SweepSpec::one_param(
-        Params::fig12(0.0),
-        FIG12_START,
-        Param::F,
-        fs.to_vec(),
-        sched,
-    )
 }
 
 fn run_both(
@@ -49,23 +42,6 @@ fn run_both(
         t.elapsed()
     );
     (gpu, cpu)
-}
-
-/// Largest distance between two sampled orbits, index by index, or after the
-/// cyclic shift (up to the period) that matches them best.
-fn orbit_distance(a: &LaneResult, b: &LaneResult, p: u32) -> f64 {
-    let n = a.samples.len().min(b.samples.len());
-    let dist = |shift: usize| {
-        (0..n.saturating_sub(shift))
-            .map(|i| {
-                let (s, t) = (&a.samples[i + shift], &b.samples[i]);
-                (s.x - t.x).abs().max((s.y - t.y).abs())
-            })
-            .fold(0.0f64, f64::max)
-    };
-    (0..p.max(1) as usize)
-        .map(dist)
-        .fold(f64::INFINITY, f64::min)
 }
 
 /// Two-sample Kolmogorov-Smirnov distance.
@@ -149,9 +125,6 @@ fn shader_parses_and_validates_for_f32_and_f64_and_layout_matches() {
     }
 }
 
-/// The Fig. 12 periodic cases: (f, period) as the CPU reference gives them.
-const FIG12_PERIODIC: [(f64, u32); 4] = [(0.06, 1), (0.35, 2), (0.372, 4), (1.3, 1)];
-
 #[test]
 fn fig12_periodic_cases_match_the_cpu_reference_in_f32_and_f64() {
     let Some(ctx) = context("fig12_periodic_cases") else {
@@ -228,23 +201,7 @@ fn fig12_chaotic_cases_are_period_0_with_the_cpu_distribution() {
     // each: 2000 samples of x(kT) per amplitude.
     let starts: Vec<f64> = (0..20).map(|i| FIG12_START.0 + 1e-3 * i as f64).collect();
     let fs = [0.42, 0.7];
-    let spec = SweepSpec {
-        base: Params::fig12(0.0),
-        start: FIG12_START,
-        axes: vec![
-            AxisValues {
-                axis: Axis::X0,
-                values: starts.clone(),
-            },
-            AxisValues {
-                axis: Axis::Param(Param::F),
-                values: fs.to_vec(),
-            },
-        ],
-        starts: None,
-        lyapunov: false,
-        schedule: Schedule::new(500, 300, 100),
-    };
+    let spec = start_by_f_spec(&starts, &fs, Schedule::new(500, 300, 100), false);
     for precision in precisions(&ctx, "fig12_chaotic_cases") {
         let (gpu, cpu) = run_both(&spec, &engine, precision);
         for (i1, f) in fs.iter().enumerate() {
@@ -441,38 +398,7 @@ fn stick_is_exact_on_the_gpu() {
             Precision::F32 => f64::from(0.2f32),
             Precision::F64 => 0.2,
         };
-        let mut stuck = 0;
-        for r in &res {
-            let states = r
-                .samples
-                .iter()
-                .map(|s| (s.mode, s.y))
-                .chain([(r.final_state.mode, r.final_state.y)]);
-            for (mode, y) in states {
-                if mode == Mode::Stick {
-                    stuck += 1;
-                    assert_eq!(
-                        y.to_bits(),
-                        v0.to_bits(),
-                        "stuck sample with y = {y:e} != v0 ({})",
-                        precision.name()
-                    );
-                }
-            }
-            assert!(
-                r.stats.stick_time >= 0.0
-                    && r.stats.stick_time <= r.stats.sampled_time * (1.0 + 1e-6)
-            );
-        }
-        eprintln!(
-            "  {} stuck samples, all with y == v0 exactly ({})",
-            stuck,
-            precision.name()
-        );
-        assert!(
-            stuck > 0,
-            "no sample taken while stuck; the test sees nothing"
-        );
+        assert_stick_exact(&res, v0, precision.name());
     }
 }
 
@@ -482,27 +408,8 @@ fn lost_contact_is_reported_as_the_lane_status() {
         return;
     };
     let engine = GpuEngine::new(ctx.clone());
-    // g1 < alpha: fn(x) turns negative for |x| beyond ~2.4 while fn(0) > 0;
-    // a fast start carries the mass there.
-    let base = Params {
-        alpha: 0.5,
-        g1: 0.3,
-        ..Params::fig12(0.0)
-    };
-    let ys = vec![0.5, 3.0, 4.0, 6.0];
-    let spec = SweepSpec {
-        base,
-        start: (0.0, 0.0),
-        axes: vec![AxisValues {
-            axis: Axis::Y0,
-            values: ys.clone(),
-        }],
-        starts: None,
-        lyapunov: false,
-        schedule: Schedule::new(200, 5, 10),
-    };
-    spec.validate().expect("fn(x0) > 0 at every start");
-    assert!(normal_force(&base, 0.0) > 0.0);
+    let spec = lost_contact_spec();
+    let ys = spec.axes[0].values.clone();
     let cpu = CpuEngine
         .run(&spec, 0..spec.lanes(), Precision::F64)
         .expect("cpu run");

@@ -18,7 +18,7 @@ use sdsweep::sweep::{Axis, AxisValues, CpuEngine, LaneEngine, Precision, SweepSp
 use std::time::Instant;
 
 mod common;
-use common::{FIG12_START, context, grid, precisions, unforced_basin_agreement};
+use common::{FIG12_START, context, grid, precisions, start_by_f_spec, unforced_basin_agreement};
 
 fn lyapunov_of(r: &LaneResult, what: &str) -> f64 {
     assert_eq!(r.status(), Status::Ok, "{what}");
@@ -52,23 +52,7 @@ fn gpu_lyapunov_exponents_match_the_cpu_on_the_fig12_cases() {
         .map(|i| FIG12_START.0 + 5e-4 * i as f64)
         .collect();
     let fs: Vec<f64> = FIG12_LYAPUNOV.iter().map(|c| c.0).collect();
-    let spec = SweepSpec {
-        base: Params::fig12(0.0),
-        start: FIG12_START,
-        axes: vec![
-            AxisValues {
-                axis: Axis::X0,
-                values: starts.clone(),
-            },
-            AxisValues {
-                axis: Axis::Param(Param::F),
-                values: fs.clone(),
-            },
-        ],
-        starts: None,
-        lyapunov: true,
-        schedule: Schedule::new(500, 300, 300),
-    };
+    let spec = start_by_f_spec(&starts, &fs, Schedule::new(500, 300, 300), true);
     let t = Instant::now();
     let cpu = CpuEngine
         .run(&spec, 0..spec.lanes(), Precision::F64)

@@ -4,7 +4,9 @@
 #![allow(dead_code)]
 
 use sdsweep::gpu::{self, GpuContext};
-use sdsweep::sweep::Precision;
+use sdsweep::integrate::{LaneResult, Schedule};
+use sdsweep::model::{Mode, Param, Params, normal_force};
+use sdsweep::sweep::{Axis, AxisValues, Precision, SweepSpec};
 use std::sync::{Arc, Once};
 
 /// The paper's start (x, x') = (0.12, 0.01).
@@ -133,4 +135,120 @@ pub fn scratch(tag: &str, name: &str) -> std::path::PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).expect("scratch directory");
     d
+}
+
+/// Four lanes over the start velocity x'0 = 0.5, 3, 4, 6 with g1 < alpha:
+/// fn(x) turns negative for |x| beyond ~2.4 while fn(0) > 0, and the fast
+/// starts carry the mass there (lost contact); the slow one stays.
+pub fn lost_contact_spec() -> SweepSpec {
+    let base = Params {
+        alpha: 0.5,
+        g1: 0.3,
+        ..Params::fig12(0.0)
+    };
+    let spec = SweepSpec {
+        base,
+        start: (0.0, 0.0),
+        axes: vec![AxisValues {
+            axis: Axis::Y0,
+            values: vec![0.5, 3.0, 4.0, 6.0],
+        }],
+        starts: None,
+        lyapunov: false,
+        schedule: Schedule::new(200, 5, 10),
+    };
+    spec.validate().expect("fn(x0) > 0 at every start");
+    assert!(normal_force(&base, 0.0) > 0.0);
+    spec
+}
+
+/// Fig. 12 lanes over (x0, f): every start in `starts` (x'0 as the paper's)
+/// for every forcing amplitude in `fs`, x0 the fast axis.
+pub fn start_by_f_spec(
+    starts: &[f64],
+    fs: &[f64],
+    schedule: Schedule,
+    lyapunov: bool,
+) -> SweepSpec {
+    SweepSpec {
+        base: Params::fig12(0.0),
+        start: FIG12_START,
+        axes: vec![
+            AxisValues {
+                axis: Axis::X0,
+                values: starts.to_vec(),
+            },
+            AxisValues {
+                axis: Axis::Param(Param::F),
+                values: fs.to_vec(),
+            },
+        ],
+        starts: None,
+        lyapunov,
+        schedule,
+    }
+}
+
+/// The Fig. 12 periodic cases: (f, period) as the f64 reference gives them.
+pub const FIG12_PERIODIC: [(f64, u32); 4] = [(0.06, 1), (0.35, 2), (0.372, 4), (1.3, 1)];
+
+/// The Fig. 12 parameters with f over `fs`, from the paper's start.
+pub fn fig12_sweep(fs: &[f64], sched: Schedule) -> SweepSpec {
+    SweepSpec::one_param(
+        Params::fig12(0.0),
+        FIG12_START,
+        Param::F,
+        fs.to_vec(),
+        sched,
+    )
+}
+
+/// Largest distance between two sampled orbits, index by index, or after the
+/// cyclic shift (up to the period) that matches them best.
+pub fn orbit_distance(a: &LaneResult, b: &LaneResult, p: u32) -> f64 {
+    let n = a.samples.len().min(b.samples.len());
+    let dist = |shift: usize| {
+        (0..n.saturating_sub(shift))
+            .map(|i| {
+                let (s, t) = (&a.samples[i + shift], &b.samples[i]);
+                (s.x - t.x).abs().max((s.y - t.y).abs())
+            })
+            .fold(0.0f64, f64::max)
+    };
+    (0..p.max(1) as usize)
+        .map(dist)
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Checks that every stuck sample and stuck final state of `res` has x'
+/// equal to `v0` bit for bit, and that stick times lie in the sampled time;
+/// returns how many stuck states were seen.
+pub fn assert_stick_exact(res: &[LaneResult], v0: f64, what: &str) -> usize {
+    let mut stuck = 0;
+    for r in res {
+        let states = r
+            .samples
+            .iter()
+            .map(|s| (s.mode, s.y))
+            .chain([(r.final_state.mode, r.final_state.y)]);
+        for (mode, y) in states {
+            if mode == Mode::Stick {
+                stuck += 1;
+                assert_eq!(
+                    y.to_bits(),
+                    v0.to_bits(),
+                    "stuck sample with y = {y:e} != v0 ({what})"
+                );
+            }
+        }
+        assert!(
+            r.stats.stick_time >= 0.0 && r.stats.stick_time <= r.stats.sampled_time * (1.0 + 1e-6)
+        );
+    }
+    eprintln!("  {stuck} stuck samples, all with y == v0 exactly ({what})");
+    assert!(
+        stuck > 0,
+        "no sample taken while stuck; the test sees nothing ({what})"
+    );
+    stuck
 }
