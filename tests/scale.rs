@@ -504,3 +504,70 @@ fn npy_outputs_and_the_density_grid_hold_the_same_samples_as_the_csv() {
         "every sample in range is counted once"
     );
 }
+
+#[test]
+fn density_grids_of_shards_merge_by_addition_to_the_unsharded_grid() {
+    let d = scratch("density-shards");
+    let grid = |path: &Path| {
+        [
+            "--density",
+            "30x20",
+            "--density-out",
+            path.to_str().unwrap(),
+            "--x-range",
+            "-3:3",
+        ]
+        .map(String::from)
+    };
+    let whole = d.join("whole.npy");
+    let o = sweep(&grid(&whole).each_ref().map(String::as_str), &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let shard = |i: usize| d.join(format!("d{i}.npy"));
+    for i in 0..3 {
+        let spec = format!("{i}/3");
+        let mut args: Vec<String> = grid(&shard(i)).to_vec();
+        args.extend(["--shard".to_string(), spec]);
+        let o = sweep(&args.iter().map(String::as_str).collect::<Vec<_>>(), &[]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let merged = d.join("merged.npy");
+    let o = sdsweep(
+        &[
+            "merge",
+            "--out",
+            p(&merged),
+            p(&shard(2)),
+            p(&shard(0)),
+            p(&shard(1)),
+        ],
+        &[],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let ((h, w), sum) = read_npy(&merged);
+    assert_eq!((h, w), (20, 30), "a grid, not the shards' rows joined");
+    let (_, one) = read_npy(&whole);
+    assert!(one.iter().sum::<f64>() > 0.0);
+    assert_eq!(sum, one, "the shards' grids add up to the whole run's");
+    // A density grid and a samples file of the same sweep do not merge.
+    let samples = d.join("s1.csv");
+    let o = sweep(&["--out", p(&samples), "--shard", "1/3"], &[]);
+    assert!(o.status.success());
+    let o = sdsweep(
+        &[
+            "merge",
+            "--out",
+            p(&d.join("bad.npy")),
+            p(&shard(0)),
+            p(&samples),
+            p(&shard(2)),
+        ],
+        &[],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("density grid"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(!d.join("bad.npy").exists());
+}

@@ -212,6 +212,7 @@ fn orbit(a: &OrbitArgs) -> Result<(), CliError> {
             started,
             lane_steps: r.final_state.period * u64::from(sched.steps_per_period),
             steps_per_period: sched.steps_per_period,
+            density: None,
         },
         &outputs,
     )?;
@@ -342,6 +343,8 @@ pub(super) struct RunInfo<'a> {
     pub lane_steps: u64,
     /// Steps per period.
     pub steps_per_period: u32,
+    /// The density grid written, if any.
+    pub density: Option<&'a crate::output::manifest::DensityOutput>,
 }
 
 /// `--adapter all`: every GPU adapter of the machine, lanes split across
@@ -400,6 +403,7 @@ pub(super) fn write_manifests(run: &RunInfo, outputs: &[&std::path::Path]) -> Re
         started,
         lane_steps,
         steps_per_period,
+        density,
     } = *run;
     let wall = started.elapsed().as_secs_f64();
     let m = Manifest {
@@ -421,6 +425,7 @@ pub(super) fn write_manifests(run: &RunInfo, outputs: &[&std::path::Path]) -> Re
         lane_steps_per_s: lane_steps as f64 / wall.max(1e-9),
         outputs: outputs.iter().map(|p| p.to_path_buf()).collect(),
         shard,
+        density: density.cloned(),
     };
     for out in outputs {
         m.write_beside(out).map_err(CliError::runtime)?;
@@ -522,6 +527,7 @@ fn basin(a: &BasinArgs) -> Result<(), CliError> {
             started,
             lane_steps: spec.lane_steps(),
             steps_per_period: spec.schedule.steps_per_period,
+            density: None,
         },
         &outputs,
     )?;

@@ -305,11 +305,43 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(), CliError> {
             "merge: shard {missing}/{count} is missing; allowed: all of 0..{count} exactly once"
         )));
     }
+    let files: Vec<&PathBuf> = seen.iter().flatten().copied().collect();
+    // A density grid (named so by its manifest) is a sum over the shards,
+    // not a table whose rows join.
+    let density = |(_, path, m): &(Shard, &PathBuf, Manifest)| {
+        m.density
+            .as_ref()
+            .filter(|d| d.file.file_name() == path.file_name())
+            .cloned()
+    };
+    let grids: Vec<_> = parts.iter().map(density).collect();
+    let shape =
+        |g: &crate::output::manifest::DensityOutput| (g.width, g.height, g.param_range, g.x_range);
+    if let Some(first_grid) = &grids[0] {
+        if let Some(i) = grids
+            .iter()
+            .position(|g| g.as_ref().map(shape) != Some(shape(first_grid)))
+        {
+            return Err(CliError::Input(format!(
+                "merge: {} is not a density grid of {}'s shape and ranges; allowed: the density grids of one sweep's shards",
+                parts[i].1.display(),
+                parts[0].1.display()
+            )));
+        }
+        return merge_density(out, &files, first_grid);
+    }
+    if let Some(i) = grids.iter().position(Option::is_some) {
+        return Err(CliError::Input(format!(
+            "merge: {} is a density grid and {} is not; allowed: files of one kind",
+            parts[i].1.display(),
+            parts[0].1.display()
+        )));
+    }
     if out
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("npy"))
     {
-        return merge_npy(out, &seen.iter().flatten().copied().collect::<Vec<_>>());
+        return merge_npy(out, &files);
     }
     let mut text = String::new();
     for (i, path) in seen.iter().flatten().enumerate() {
@@ -354,6 +386,30 @@ fn read_npy(path: &Path) -> Result<(usize, Vec<u8>), CliError> {
         .and_then(|c| c.trim().parse().ok())
         .ok_or_else(bad)?;
     Ok((cols, b[10 + hlen..].to_vec()))
+}
+
+/// Adds the density grids of shards (each H x W counts as float64).
+fn merge_density(
+    out: &Path,
+    shards: &[&PathBuf],
+    grid: &crate::output::manifest::DensityOutput,
+) -> Result<(), CliError> {
+    let mut sum = vec![0.0f64; grid.width * grid.height];
+    for path in shards {
+        let (cols, data) = read_npy(path)?;
+        if cols != grid.width || data.len() != 8 * sum.len() {
+            return Err(CliError::Input(format!(
+                "merge: {} is not a {}x{} density grid; allowed: the density grids of one sweep's shards",
+                path.display(),
+                grid.width,
+                grid.height
+            )));
+        }
+        for (s, c) in sum.iter_mut().zip(data.chunks_exact(8)) {
+            *s += f64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]);
+        }
+    }
+    crate::output::npy::write_matrix(out, grid.height, grid.width, &sum).map_err(CliError::runtime)
 }
 
 /// Joins .npy shards: the same columns, rows in shard order.

@@ -598,6 +598,16 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
     outputs.extend(a.summary.as_deref());
     outputs.extend(a.density_out.as_deref());
     outputs.extend(a.png.png.as_deref());
+    let density_output = density
+        .as_ref()
+        .zip(a.density_out.as_ref())
+        .map(|(d, file)| crate::output::manifest::DensityOutput {
+            file: file.clone(),
+            width: d.nx,
+            height: d.ny,
+            param_range: d.param_range,
+            x_range: d.x_range,
+        });
     write_manifests(
         &RunInfo {
             command: "bifurcation",
@@ -607,6 +617,7 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
             started,
             lane_steps: sweeps * computed as u64 * spec.schedule.total_steps(),
             steps_per_period: spec.schedule.steps_per_period,
+            density: density_output.as_ref(),
         },
         &outputs,
     )
@@ -735,6 +746,7 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
             started,
             lane_steps: computed as u64 * spec.schedule.total_steps(),
             steps_per_period: spec.schedule.steps_per_period,
+            density: None,
         },
         &outputs,
     )

@@ -35,6 +35,25 @@ pub struct Manifest {
     /// The shard this run computed (`--shard i/N`), if any.
     #[serde(default)]
     pub shard: Option<crate::cli::rundir::Shard>,
+    /// The density grid the run wrote (`--density WxH --density-out`), if
+    /// any: `merge` adds the grids of shards instead of joining rows.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub density: Option<DensityOutput>,
+}
+
+/// A density grid output: its file, shape and the ranges it bins.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DensityOutput {
+    /// The .npy file (rows: x bins, columns: parameter bins).
+    pub file: PathBuf,
+    /// Parameter bins.
+    pub width: usize,
+    /// x bins.
+    pub height: usize,
+    /// Parameter range of the columns.
+    pub param_range: (f64, f64),
+    /// x range of the rows.
+    pub x_range: (f64, f64),
 }
 
 impl Manifest {
