@@ -571,3 +571,50 @@ fn density_grids_of_shards_merge_by_addition_to_the_unsharded_grid() {
     );
     assert!(!d.join("bad.npy").exists());
 }
+
+#[test]
+fn a_killed_density_run_resumes_to_the_same_grid() {
+    let d = scratch("density-resume");
+    let (plain, resumed) = (d.join("plain.npy"), d.join("resumed.npy"));
+    let run = d.join("run");
+    let grid = ["--density", "30x20", "--x-range", "-3:3", "--density-out"];
+    let with = |out: &Path, more: &[&str]| {
+        let mut args: Vec<&str> = grid.to_vec();
+        args.push(p(out));
+        args.extend_from_slice(more);
+        args.iter().map(|s| s.to_string()).collect::<Vec<_>>()
+    };
+    let args = with(&plain, &[]);
+    let o = sweep(&args.iter().map(String::as_str).collect::<Vec<_>>(), &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let args = with(&resumed, &["--run-dir", p(&run)]);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let killed = sweep(&args, &[("SDSWEEP_ABORT_AFTER_CHUNK", "4")]);
+    assert_eq!(killed.status.code(), Some(1));
+    assert!(!resumed.exists(), "no grid from a killed run");
+    let mut again = args.clone();
+    again.push("--resume");
+    let o = sweep(&again, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let ((h, w), counts) = read_npy(&resumed);
+    assert_eq!((h, w), (20, 30));
+    assert!(counts.iter().sum::<f64>() > 0.0);
+    assert_eq!(
+        std::fs::read(&plain).unwrap(),
+        std::fs::read(&resumed).unwrap(),
+        "the resumed grid is the uninterrupted run's, byte for byte"
+    );
+    // Resuming with another grid is refused, and writes nothing.
+    let other = d.join("other.npy");
+    let mut args: Vec<&str> = vec!["--density", "10x10", "--x-range", "-3:3"];
+    args.extend(["--density-out", p(&other), "--run-dir", p(&run), "--resume"]);
+    let o = sweep(&args, &[]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("density grid"));
+    assert!(!other.exists());
+}

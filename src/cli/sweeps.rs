@@ -300,6 +300,9 @@ impl ScaleArgs {
     }
 }
 
+/// The run-directory file kind of a chunk's density grid.
+const DENSITY_KIND: &str = "density";
+
 /// Runs `lanes` of `spec` chunk by chunk into `w`: straight into the files,
 /// or through a run directory (`--run-dir`) whose finished chunks are kept,
 /// skipped on `--resume`, and joined into the files at the end.
@@ -315,6 +318,12 @@ fn run_chunks(
     quiet: bool,
 ) -> Result<(), CliError> {
     let mut plan = ChunkPlan { lanes, chunk };
+    // A run directory keeps each chunk's density grid as one more file kind
+    // (its text names the grid's shape and ranges), summed at the end.
+    let mut kinds = w.kinds();
+    if w.density.is_some() {
+        kinds.push(DENSITY_KIND.to_string());
+    }
     let mut rundir = match &scale.run_dir {
         Some(dir) => {
             let state = RunState {
@@ -327,7 +336,7 @@ fn run_chunks(
                     sel.engine.describe(),
                     sel.precision.name()
                 ),
-                files: w.kinds(),
+                files: kinds.clone(),
                 done: Vec::new(),
             };
             let rd = RunDir::open(dir, state, scale.resume)?;
@@ -355,9 +364,14 @@ fn run_chunks(
         // Samples are read back only where something writes them or
         // classifies them (the summary's period).
         let keep_samples = w.samples.is_some() || w.summary.is_some();
+        let mut chunk_grid = w
+            .density
+            .as_ref()
+            .filter(|_| rundir.is_some())
+            .map(DensityGrid::empty_like);
         let results = fail_hook(c)
             .map_or_else(
-                || match w.density.as_mut() {
+                || match chunk_grid.as_mut().or(w.density.as_mut()) {
                     Some(grid) => {
                         sel.engine
                             .run_density(spec, range.clone(), sel.precision, grid, keep_samples)
@@ -378,7 +392,8 @@ fn run_chunks(
         }
         match rundir.as_mut() {
             Some(rd) => {
-                let texts = w.take();
+                let mut texts = w.take();
+                texts.extend(chunk_grid.as_ref().map(DensityGrid::to_text));
                 rd.write_chunk(c, &texts.iter().map(String::as_str).collect::<Vec<_>>())?;
             }
             None => w.flush()?,
@@ -387,12 +402,20 @@ fn run_chunks(
     }
     progress.finish();
     if let Some(rd) = &rundir {
-        let kinds = w.kinds();
         for c in 0..plan.count() {
-            let texts = kinds
+            let mut texts = kinds
                 .iter()
                 .map(|k| rd.read_chunk(c, k))
                 .collect::<Result<Vec<_>, _>>()?;
+            if let Some(grid) = w.density.as_mut() {
+                let text = texts.pop().unwrap_or_default();
+                grid.add_text(&text).map_err(|e| {
+                    CliError::Input(format!(
+                        "--resume {}: chunk {c} holds a {e}; allowed: the run's own --density and --x-range",
+                        rd.dir().display()
+                    ))
+                })?;
+            }
             w.append(&texts)?;
         }
     }
@@ -460,11 +483,6 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
     }
     let density = match a.density {
         Some(size) => {
-            if a.scale.run_dir.is_some() {
-                return Err(CliError::Input(
-                    "--density with --run-dir: allowed: one of them".into(),
-                ));
-            }
             if a.density_out.is_none() && a.png.png.is_none() {
                 return Err(CliError::Input(
                     "--density needs --density-out FILE.npy or --png FILE.png".into(),

@@ -90,4 +90,65 @@ impl DensityGrid {
     pub fn total(&self) -> u64 {
         self.counts.iter().map(|&c| u64::from(c)).sum()
     }
+
+    /// An empty grid of the same shape and ranges.
+    pub fn empty_like(&self) -> Self {
+        Self::new(self.nx, self.ny, self.param_range, self.x_range)
+    }
+
+    /// The grid as text (a run directory's chunk file): a header line with
+    /// its shape and ranges, then `cell,count,stuck` per non-empty bin.
+    pub fn to_text(&self) -> String {
+        let mut t = self.header();
+        for (cell, (&c, &s)) in self.counts.iter().zip(&self.stuck).enumerate() {
+            if c > 0 {
+                t.push_str(&format!("{cell},{c},{s}\n"));
+            }
+        }
+        t
+    }
+
+    /// Adds a grid [`DensityGrid::to_text`] wrote; refuses one of another
+    /// shape or range, or a malformed line.
+    pub fn add_text(&mut self, text: &str) -> Result<(), String> {
+        let (header, cells) = text.split_once('\n').unwrap_or((text, ""));
+        let mine = self.header();
+        if header != mine.trim_end() {
+            return Err(format!(
+                "density grid `{header}`, expected `{}`",
+                mine.trim_end()
+            ));
+        }
+        for line in cells.lines() {
+            let v: Vec<usize> = line
+                .split(',')
+                .map(str::parse)
+                .collect::<Result<_, _>>()
+                .map_err(|_| format!("density grid line `{line}`"))?;
+            match v[..] {
+                [cell, c, s] if cell < self.counts.len() && s <= c => {
+                    let (c, s) = (u32::try_from(c), u32::try_from(s));
+                    let (Ok(c), Ok(s)) = (c, s) else {
+                        return Err(format!("density grid line `{line}`"));
+                    };
+                    self.counts[cell] += c;
+                    self.stuck[cell] += s;
+                }
+                _ => return Err(format!("density grid line `{line}`")),
+            }
+        }
+        Ok(())
+    }
+
+    fn header(&self) -> String {
+        format!(
+            "density {}x{} param {}:{} x {}:{}\n",
+            self.nx,
+            self.ny,
+            self.param_range.0,
+            self.param_range.1,
+            self.x_range.0,
+            self.x_range.1
+        )
+    }
 }
