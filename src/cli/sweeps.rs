@@ -353,6 +353,21 @@ fn run_chunks(
         }
         None => None,
     };
+    let density_mismatch = |rd: &RunDir, c: usize, e: String| {
+        CliError::Input(format!(
+            "--resume {}: chunk {c} holds a {e}; allowed: the run's own --density and --x-range",
+            rd.dir().display()
+        ))
+    };
+    // A resumed run's chunk grids must be of this run's grid: checked on the
+    // first finished chunk before any lane runs.
+    if let (Some(rd), Some(grid)) = (&rundir, &w.density)
+        && let Some(c) = (0..plan.count()).find(|&c| rd.has(c))
+    {
+        grid.empty_like()
+            .add_text(&rd.read_chunk(c, DENSITY_KIND)?)
+            .map_err(|e| density_mismatch(rd, c, e))?;
+    }
     let progress =
         crate::progress::Progress::new(plan.lanes.len() as u64, spec.schedule.total_steps(), quiet);
     for c in 0..plan.count() {
@@ -409,12 +424,8 @@ fn run_chunks(
                 .collect::<Result<Vec<_>, _>>()?;
             if let Some(grid) = w.density.as_mut() {
                 let text = texts.pop().unwrap_or_default();
-                grid.add_text(&text).map_err(|e| {
-                    CliError::Input(format!(
-                        "--resume {}: chunk {c} holds a {e}; allowed: the run's own --density and --x-range",
-                        rd.dir().display()
-                    ))
-                })?;
+                grid.add_text(&text)
+                    .map_err(|e| density_mismatch(rd, c, e))?;
             }
             w.append(&texts)?;
         }
