@@ -16,6 +16,12 @@
 //   fn any_lane(b: bool) -> bool whether b holds on any active lane of the
 //                                subgroup (subgroupAny), or on this lane
 //                                where the device has no subgroups
+//   fn group_max(v: u32) -> u32  the largest v over the active lanes of the
+//                                subgroup (subgroupMax), or v
+//   const TEST_CUT_AT: u32;      0; a test hook otherwise: every pass of
+//                                `advance` ends, without its clean exit,
+//                                once its subgroup made that many loop
+//                                passes, as a driver's loop limit would
 //
 // No transcendental function is called anywhere (SPEC 6: lavapipe's f64
 // cos/sin/exp are wrong): the forcing at step j is cos(2 pi j / N) by an
@@ -42,10 +48,12 @@ const TAU: Real = 6.283185307179586476925286766559;
 const PI: Real = 3.1415926535897932384626433832795;
 const SQRT_HALF: Real = 0.70710678118654752440084436210485;
 
-// Iterations of the kernel's loops one aligned step may take: a sub-step
-// per event plus one (MAX_EVENTS_PER_STEP + 1), and per event one margin,
-// up to 60 halvings and MAX_ITERATIONS root evaluations.
-const WORST_STEP_ITERATIONS: u32 = 1137u;
+// Loop passes one aligned step may take: a sub-step per event plus one
+// (MAX_EVENTS_PER_STEP + 1), per event one margin, up to 60 halvings and
+// MAX_ITERATIONS root evaluations; and the passes of the enclosing loops
+// (the fast loop's batch, its outer loops) that may run before the lane's
+// next budget test.
+const WORST_STEP_ITERATIONS: u32 = 1137u + 8u;
 
 // Layout of the descriptor buffer `desc` (mirror of gpu::runner::DESC_*).
 const DESC_START_X: u32 = 8u;
@@ -53,6 +61,8 @@ const DESC_START_Y: u32 = 9u;
 const DESC_USER_PERIOD: u32 = 10u;
 // Axis code meaning "no axis".
 const AXIS_NONE: u32 = 0xffffffffu;
+// Samples one bin_samples invocation counts (mirror of gpu::runner::BIN_BLOCK).
+const BIN_BLOCK: u32 = 16384u;
 // A lane outside the density grid's columns (mirror of gpu::runner::NO_BIN).
 const NO_BIN: u32 = 0xffffffffu;
 
@@ -68,7 +78,9 @@ const SR_LAST_STUCK: u32 = 7u;      // last completed stick segment: from
 const SR_LAST_BROKE: u32 = 8u;      //   ... to (x at break-away)
 const SR_DX: u32 = 9u;              // tangent vector (LYAPUNOV)
 const SR_DY: u32 = 10u;
-const STATE_REALS: u32 = 11u;
+const SR_STICK_COMP: u32 = 11u;     // compensation of SR_STICK_FRAC's sum
+const SR_ABOVE_COMP: u32 = 12u;     //   and SR_ABOVE_FRAC's (Kahan)
+const STATE_REALS: u32 = 13u;
 
 // mirror of integrate::TANGENT_START
 const TANGENT_START: Real = 0.70710678118654752440084436210485;
@@ -84,7 +96,11 @@ const SU_EPISODES: u32 = 7u;
 const SU_SAMPLES: u32 = 8u;         // samples written
 const SU_STUCK: u32 = 9u;           // 1: SR_STUCK_AT holds a stick start
 const SU_HAS_LAST: u32 = 10u;       // 1: SR_LAST_* hold a segment
-const STATE_WORDS: u32 = 11u;
+// 1: a pass of `advance` ended without its clean exit (a driver's loop
+// limit, TEST_CUT_AT): the lane's state may be inside a step, so the host
+// recomputes the chunk. Sticky: only init_lanes clears it.
+const SU_CUT: u32 = 11u;
+const STATE_WORDS: u32 = 12u;
 
 // mirror of gpu::runner::Uniforms (all u32; 64 bytes)
 struct Uniforms {
@@ -488,6 +504,51 @@ const FAST_BATCH: u32 = 16u;
 // Halvings of the lower end (mirror of the CPU's `for _ in 0..60`).
 const MAX_HALVINGS: u32 = 60u;
 
+// One evaluation of a lane's sub-step: from (x0, y0), spring stretch s0,
+// over h (h6 = h / 6) with the forcing q at its start, middle and end, in
+// the lane's mode. Slipping: the RK4 stage set; stuck: the exact stick
+// motion, the stage set's last stage taken at the stick position for the
+// stretch there. `value` is the event function at the end: sign (y - v0)
+// slipping, the break-away margin |F| - mu_s fn stuck. This and
+// take_substep are the one definition of a step's arithmetic: the fast
+// loop's whole steps and the event loop's sub-steps both call them.
+struct Eval {
+    x: Real,
+    y: Real,
+    value: Real,
+}
+
+fn eval_substep(p: Params, stuck: bool, sign: Real, x0: Real, y0: Real, s0: Real, h: Real, h6: Real,
+    q: vec3<Real>) -> Eval {
+    let x_stick = x0 + p.v0 * h;
+    let xy = rk4_stages(p, sign, x0, y0, s0, h, h6, q, stuck, x_stick);
+    var value = sign * (xy.y - p.v0);
+    if stuck {
+        value = abs(q.z - p.c * p.v0 - x_stick * xy.z) - p.mu_s * (p.g1 - p.alpha * xy.z);
+    }
+    return Eval(select(xy.x, x_stick, stuck), select(xy.y, y0, stuck), value);
+}
+
+// Whether the evaluated sub-step ends in its mode: still above (below) the
+// belt speed slipping, still held stuck.
+fn ends_without_event(stuck: bool, value: Real) -> bool {
+    return select(value > 0.0, value <= 0.0, stuck);
+}
+
+// The sub-step `e` evaluated, taken: the tangent carried over it (slip), the
+// lane moved to its end, its time counted in the lane's mode.
+fn take_substep(s: ptr<function, Lane>, t: ptr<function, StepTimes>, p: Params, e: Eval, stuck: bool,
+    sign: Real, h: Real, q: vec3<Real>, whole: bool) {
+    if LYAPUNOV && !stuck {
+        let d = rk4_tangent(p, sign, (*s).x, (*s).y, vec2<Real>((*s).dx, (*s).dy), h, q);
+        (*s).dx = d.x;
+        (*s).dy = d.y;
+    }
+    (*s).x = e.x;
+    (*s).y = e.y;
+    add_time(t, (*s).mode, h, whole);
+}
+
 fn add_time(t: ptr<function, StepTimes>, mode: u32, h: Real, whole: bool) {
     if mode == MODE_STICK {
         if whole { (*t).stick_whole = true; } else { (*t).stick += h; }
@@ -521,6 +582,10 @@ fn advance_step_index(s: ptr<function, Lane>, run: Run) {
 struct Acc {
     stick_frac: Real,
     above_frac: Real,
+    // Kahan compensations of the two sums (f32 lanes sum 1e5 periods and
+    // more; without them increments below an ulp of the total are lost)
+    stick_comp: Real,
+    above_comp: Real,
     stick_period: Real,
     above_period: Real,
     stick_steps: u32,
@@ -533,6 +598,8 @@ struct Acc {
     // written (write_sample), outside the fast loop
     due: bool,
     growth: Real,
+    // the due sample's index j in the sampled window (period transient + 1 + j)
+    sample_index: u32,
 }
 
 // mirror of integrate::Stepper::domain_check, on a new state whose spring
@@ -570,12 +637,24 @@ fn end_step(s: ptr<function, Lane>, a: ptr<function, Acc>, times: StepTimes, sta
     return true;
 }
 
+// sum += v with Kahan's compensation `comp` (the low part lost so far,
+// negated): the total is sum - comp.
+fn kahan_add(sum: Real, comp: Real, v: Real) -> vec2<Real> {
+    let y = v - comp;
+    let t = sum + y;
+    return vec2<Real>(t, (t - sum) - y);
+}
+
 // A period end (mirror of integrate::LaneRun::advance): the period's
 // partial times are folded into the totals, the tangent renormalised, and
 // a sample is due in the sampled window.
 fn period_end(s: ptr<function, Lane>, a: ptr<function, Acc>, run: Run) {
-    (*a).stick_frac += (*a).stick_period;
-    (*a).above_frac += (*a).above_period;
+    let stick = kahan_add((*a).stick_frac, (*a).stick_comp, (*a).stick_period);
+    let above = kahan_add((*a).above_frac, (*a).above_comp, (*a).above_period);
+    (*a).stick_frac = stick.x;
+    (*a).stick_comp = stick.y;
+    (*a).above_frac = above.x;
+    (*a).above_comp = above.y;
     (*a).stick_period = 0.0;
     (*a).above_period = 0.0;
     // Renormalise the tangent once a period (mirror of
@@ -592,23 +671,27 @@ fn period_end(s: ptr<function, Lane>, a: ptr<function, Acc>, run: Run) {
     }
     (*a).growth = growth;
     (*a).due = (*s).period > run.transient && (*a).n_samples < run.samples;
+    (*a).sample_index = (*s).period - run.transient - 1u;
 }
 
-// Whole steps a lane on a step boundary may still start in this dispatch:
-// within `steps_per_dispatch`, and while the evaluations left cover the
-// worst step.
-fn step_budget(steps: u32, it: u32, run: Run) -> u32 {
-    if run.iterations - it < WORST_STEP_ITERATIONS {
-        return 0u;
-    }
-    return min(run.steps_per_dispatch - steps, run.iterations - it - WORST_STEP_ITERATIONS + 1u);
+// Whether a lane on a step boundary, `steps` steps into this dispatch and
+// `it` loop passes into it (its subgroup's passes, see `advance`), stops
+// here: its schedule ended, its steps per dispatch are taken, or the passes
+// left do not cover the worst step.
+fn out_of_budget(s: Lane, steps: u32, it: u32, run: Run) -> bool {
+    return s.period >= run.end_period || steps >= run.steps_per_dispatch
+        || it + WORST_STEP_ITERATIONS > run.iterations;
 }
 
-// Writes the due sample: the lane's state, unchanged since its period ended.
+// Writes the due sample: the lane's state, unchanged since its period ended,
+// with its mode and index j in one real, mode + 4 j (exact: the host
+// limits j below 2^22 in f32), which the host checks against the record's
+// place.
 // (A store is a loop over the SIMD lanes on CPU adapters, paid by every
 // iteration of the loop it sits in, so the fast loop leaves it to here.)
 fn write_sample(a: ptr<function, Acc>, s: Lane, local: u32, run: Run) {
-    sample_real[local * run.samples + (*a).n_samples] = vec4<Real>(s.x, s.y, Real(s.mode), (*a).growth);
+    let tag = Real(s.mode) + 4.0 * Real((*a).sample_index);
+    sample_real[local * run.samples + (*a).n_samples] = vec4<Real>(s.x, s.y, tag, (*a).growth);
     (*a).n_samples += 1u;
     (*a).due = false;
 }
@@ -627,13 +710,11 @@ fn init_lanes(@builtin(global_invocation_id) gid: vec3<u32>) {
     var p: Params;
     var start: vec2<Real>;
     lane_setup(u.lane_offset + local, &p, &start);
-    var mode = MODE_SLIP_MINUS;
-    if start.y == p.v0 {
-        // the forcing at t = 0 is f cos(0) = f, for every w
-        mode = mode_on_switching_surface(p, start.x, p.f);
-    } else if start.y >= p.v0 {
-        mode = MODE_SLIP_PLUS;
-    }
+    // The start's mode comes from the host, decided in f64 as the
+    // reference decides it (integrate::LaneState::start): an f32 comparison
+    // of y0 with v0 could see equal values that differ.
+    let w = local * STATE_WORDS;
+    let mode = state_word[w + SU_MODE];
     let r = local * STATE_REALS;
     state_real[r + SR_X] = start.x;
     state_real[r + SR_Y] = start.y;
@@ -646,7 +727,8 @@ fn init_lanes(@builtin(global_invocation_id) gid: vec3<u32>) {
     state_real[r + SR_LAST_BROKE] = 0.0;
     state_real[r + SR_DX] = TANGENT_START;
     state_real[r + SR_DY] = TANGENT_START;
-    let w = local * STATE_WORDS;
+    state_real[r + SR_STICK_COMP] = 0.0;
+    state_real[r + SR_ABOVE_COMP] = 0.0;
     state_word[w + SU_MODE] = mode;
     state_word[w + SU_STATUS] = STATUS_OK;
     for (var i = SU_PERIOD; i < STATE_WORDS; i++) {
@@ -688,10 +770,11 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     let dt = lane_dt(p);
     let dt6 = dt / 6.0;
     var acc = Acc(state_real[r + SR_STICK_FRAC], state_real[r + SR_ABOVE_FRAC],
+        state_real[r + SR_STICK_COMP], state_real[r + SR_ABOVE_COMP],
         state_real[r + SR_STICK_PERIOD], state_real[r + SR_ABOVE_PERIOD],
         state_word[w + SU_STICK_STEPS], state_word[w + SU_ABOVE_STEPS],
         state_word[w + SU_SAMPLED_STEPS], state_word[w + SU_EPISODES],
-        state_word[w + SU_SAMPLES], 0u, false, 1.0);
+        state_word[w + SU_SAMPLES], 0u, false, 1.0, 0u);
 
     // The current step (integrate::Stepper::step's locals).
     var times = StepTimes(false, false, 0.0, 0.0, 0u);
@@ -725,11 +808,21 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     // spring_stretch(s.x), carried from one evaluation to the next: every
     // RK4 stage set starts where the last one's state was checked.
     var s_cur = spring_stretch(p, s.x);
-    // Iterations taken (both loops), and whether the lane stopped.
+    // Loop passes of this invocation's subgroup so far, over every loop:
+    // each loop counts a pass at its top, and where lanes leave a loop at
+    // different passes but stay in the one around it (the fast batch), the
+    // count is made the subgroup's maximum again (group_max). Every lane
+    // still in a loop then holds the number of back-edges its SIMD group
+    // took, which a driver may bound (lavapipe ends all loops of an
+    // invocation after 65535 back-edges in all, silently). `done`: the lane
+    // stopped on a step boundary (or left the domain), its clean exit;
+    // `cut`: the TEST_CUT_AT hook ended the pass as such a limit would.
     var it = 0u;
     var done = false;
+    var cut = false;
 
     loop {
+        it += 1u;
         // Fast loop: whole steps from a step boundary, no event inside, in
         // batches of FAST_BATCH. A lane whose step has an event leaves it
         // untaken, and one whose period ended has a sample due: either
@@ -741,20 +834,21 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
         // Step j's forcing vector, and the next step's, computed while this
         // step's RK4 runs (it depends on j only): off the critical path.
         var tj = step_forcing(grid, s.step);
-        // The lane's budget for this pass (a period end blocks it, so the
-        // end of the run needs no test per step).
-        let steps_end = acc.steps + step_budget(acc.steps, it, run);
-        done = s.period >= end_period;
         loop {
+            it += 1u;
             for (var k = 0u; k < FAST_BATCH; k++) {
+                it += 1u;
                 if blocked || done {
                     break;
                 }
-                if acc.steps >= steps_end {
+                if TEST_CUT_AT != 0u && it >= TEST_CUT_AT {
+                    cut = true;
+                    break;
+                }
+                if out_of_budget(s, acc.steps, it, run) {
                     done = true;
                     break;
                 }
-                it += 1u;
                 let next = s.step + 1u;
                 let tj_next = step_forcing(grid, select(next, 0u, next == run.steps_per_period));
                 let qa = forcing_aligned3(p, tj);
@@ -776,26 +870,14 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
                     s.y = xy.y;
                     s.mode = select(MODE_SLIP_MINUS, MODE_SLIP_PLUS, xy.y >= p.v0);
                 } else {
-                    // The event loop's first evaluation of a whole step, and
-                    // its event test (the `substep` phase with offset 0).
+                    // The event loop's evaluation of a whole step (the
+                    // `substep` phase with offset 0), by the same functions.
                     let stuck = s.mode == MODE_STICK;
                     let sign = slip_sign(s.mode);
-                    let x_stick = s.x + p.v0 * dt;
-                    let xy = rk4_stages(p, sign, s.x, s.y, s_cur, dt, dt6, qa, stuck, x_stick);
-                    if stuck {
-                        event = !(abs(qa.z - p.c * p.v0 - x_stick * xy.z) - p.mu_s * (p.g1 - p.alpha * xy.z) <= 0.0);
-                    } else {
-                        event = !(sign * (xy.y - p.v0) > 0.0);
-                    }
+                    let e = eval_substep(p, stuck, sign, s.x, s.y, s_cur, dt, dt6, qa);
+                    event = !ends_without_event(stuck, e.value);
                     if !event {
-                        if LYAPUNOV && !stuck {
-                            let d = rk4_tangent(p, sign, s.x, s.y, vec2<Real>(s.dx, s.dy), dt, qa);
-                            s.dx = d.x;
-                            s.dy = d.y;
-                        }
-                        s.x = select(xy.x, x_stick, stuck);
-                        s.y = select(xy.y, s.y, stuck);
-                        add_time(&step_times, s.mode, dt, true);
+                        take_substep(&s, &step_times, p, e, stuck, sign, dt, qa, true);
                     }
                 }
                 if event {
@@ -811,7 +893,10 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
                     blocked = period_ended;
                 }
             }
-            if done || any_lane(blocked) {
+            // Lanes left the batch at different passes: the count is the
+            // subgroup's again.
+            it = group_max(it);
+            if done || cut || any_lane(blocked) {
                 break;
             }
         }
@@ -821,7 +906,7 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
                 write_sample(&acc, s, local, run);
             }
         }
-        if done {
+        if done || cut {
             break;
         }
         if !EVENTS {
@@ -832,15 +917,18 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
         // while any lane of the subgroup is inside a step; the others take
         // whole steps here too, so no lane waits.
         loop {
+            it += 1u;
+            if TEST_CUT_AT != 0u && it >= TEST_CUT_AT {
+                cut = true;
+                break;
+            }
             if phase == PHASE_SUBSTEP && events == 0u {
                 // On a step boundary: stop here when done or out of budget.
-                if s.period >= end_period || acc.steps >= run.steps_per_dispatch
-                    || run.iterations - it < WORST_STEP_ITERATIONS {
+                if out_of_budget(s, acc.steps, it, run) {
                     done = true;
                     break;
                 }
             }
-            it += 1u;
             let j = s.step;
             let tj = step_forcing(grid, j);
             let qa = forcing_aligned3(p, tj);
@@ -881,40 +969,18 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
                 y0 = e_y0;
                 s0 = e_s0;
             }
-            let x_stick = x0 + p.v0 * theta;
-            // Slip: the RK4 stage set; stuck: its last stage is the stick
-            // position, where the break-away margin is taken.
-            let xy = rk4_stages(p, sign, x0, y0, s0, theta, theta / 6.0, q, stuck, x_stick);
-            var value = sign * (xy.y - p.v0);
-            if stuck {
-                value = abs(q.z - p.c * p.v0 - x_stick * xy.z) - p.mu_s * (p.g1 - p.alpha * xy.z);
-            }
+            let e = eval_substep(p, stuck, sign, x0, y0, s0, theta, theta / 6.0, q);
+            let value = e.value;
 
             // Advance the lane's machine with the value.
             var theta_e: Real = 0.0;
             var x_e: Real = 0.0;
             var q_e: Real = 0.0;
             if substep {
-                var event = events < MAX_EVENTS_PER_STEP;
-                if stuck {
-                    event = event && !(value <= 0.0);
-                } else {
-                    event = event && !(value > 0.0);
-                }
+                let event = events < MAX_EVENTS_PER_STEP && !ends_without_event(stuck, value);
                 if !event {
                     // No event: the sub-step completes the step.
-                    if LYAPUNOV && !stuck {
-                        let d = rk4_tangent(p, sign, s.x, s.y, vec2<Real>(s.dx, s.dy), h, q);
-                        s.dx = d.x;
-                        s.dy = d.y;
-                    }
-                    if stuck {
-                        s.x = x_stick;
-                    } else {
-                        s.x = xy.x;
-                        s.y = xy.y;
-                    }
-                    add_time(&times, s.mode, h, whole);
+                    take_substep(&s, &times, p, e, stuck, sign, h, q, whole);
                     step_done = true;
                 } else {
                     e_x0 = s.x;
@@ -925,7 +991,7 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
                     lo = 0.0;
                     hi = h;
                     f_hi = value;
-                    x_hi = xy.x;
+                    x_hi = e.x;
                     // upper end h: the aligned end point (slip, as
                     // slip_substep) or the rotation at it (stick, as
                     // stick_substep's final forcing.at)
@@ -972,12 +1038,12 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
                 if value == 0.0 {
                     found = true;
                     theta_e = theta;
-                    x_e = xy.x;
+                    x_e = e.x;
                     q_e = fb;
                 } else if reached(value, goal) {
                     hi = theta;
                     f_hi = value;
-                    x_hi = xy.x;
+                    x_hi = e.x;
                     q_hi = fb;
                     if side == -1 {
                         f_lo *= 0.5;
@@ -1091,14 +1157,20 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
                 break;
             }
         }
-        if done {
+        if done || cut {
             break;
         }
+    }
+    if !done {
+        // No clean exit: the host recomputes the chunk.
+        state_word[w + SU_CUT] = 1u;
     }
     state_real[r + SR_X] = s.x;
     state_real[r + SR_Y] = s.y;
     state_real[r + SR_STICK_FRAC] = acc.stick_frac;
     state_real[r + SR_ABOVE_FRAC] = acc.above_frac;
+    state_real[r + SR_STICK_COMP] = acc.stick_comp;
+    state_real[r + SR_ABOVE_COMP] = acc.above_comp;
     state_real[r + SR_STICK_PERIOD] = acc.stick_period;
     state_real[r + SR_ABOVE_PERIOD] = acc.above_period;
     state_real[r + SR_STUCK_AT] = s.stuck_at;
@@ -1147,14 +1219,16 @@ fn bin_samples(@builtin(global_invocation_id) gid: vec3<u32>) {
     let lo = desc[u.density_desc];
     let hi = desc[u.density_desc + 1u];
     let span = select(Real(1.0), hi - lo, hi > lo);
-    let n = min(state_word[w + SU_SAMPLES], u.samples);
-    for (var k = 0u; k < n; k++) {
+    // This invocation's block of samples (gid.z): a loop of at most
+    // BIN_BLOCK passes, far below a driver's loop limit.
+    let n = min(min(state_word[w + SU_SAMPLES], u.samples), (gid.z + 1u) * BIN_BLOCK);
+    for (var k = gid.z * BIN_BLOCK; k < n; k++) {
         let sample = sample_real[local * u.samples + k];
         let f = (sample.x - lo) / span;
         if f >= 0.0 && f <= 1.0 {
             let cell = min(u32(f * Real(ny)), ny - 1u) * nx + column;
             atomicAdd(&density[cell], 1u);
-            if sample.z == Real(MODE_STICK) {
+            if (u32(sample.z) & 3u) == MODE_STICK {
                 atomicAdd(&density[nx * ny + cell], 1u);
             }
         }

@@ -20,6 +20,13 @@ pub enum GpuError {
     /// A failure while running (buffer, dispatch, map).
     #[error("{0}")]
     Runtime(String),
+    /// Kernel passes ended without their clean exit (a driver's loop limit,
+    /// a lost device): the lanes' state may be inside a step. The runner
+    /// recomputes the chunk with smaller dispatches, then reports this.
+    #[error(
+        "GPU kernel passes ended early for {lanes} of the lanes from lane {first} (a driver's loop limit or a lost device); their state is not trusted"
+    )]
+    Cut { first: usize, lanes: usize },
 }
 
 impl From<GpuError> for crate::sweep::EngineError {

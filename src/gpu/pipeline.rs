@@ -21,13 +21,19 @@ pub const ENTRY_BIN: &str = "bin_samples";
 
 /// Reals of lane state per lane (mirror of `STATE_REALS` in the kernel):
 /// x, y, folded stick and above partial times, this period's partial times,
-/// the stick start, the last completed stick segment, and the tangent
-/// vector (dx, dy) of Lyapunov lanes.
-pub const STATE_REALS: usize = 11;
+/// the stick start, the last completed stick segment, the tangent vector
+/// (dx, dy) of Lyapunov lanes, and the Kahan compensations of the two
+/// folded sums.
+pub const STATE_REALS: usize = 13;
 /// u32 words of lane state per lane (mirror of `STATE_WORDS`): mode,
 /// status, period, step, whole stick steps, whole above steps, sampled
-/// steps, stick episodes, samples written, stuck flag, segment flag.
-pub const STATE_WORDS: usize = 11;
+/// steps, stick episodes, samples written, stuck flag, segment flag, and
+/// the cut mark (a pass of `advance` ended without its clean exit).
+pub const STATE_WORDS: usize = 12;
+/// Index of the mode word in a lane's state words.
+pub const SU_MODE: usize = 0;
+/// Index of the cut mark in a lane's state words.
+pub const SU_CUT: usize = 11;
 /// Descriptor layout: base params at [0, 8), start at 8, 9, the user period
 /// at 10, then the axis values (mirror of `DESC_*`).
 pub const DESC_AXIS_VALUES: usize = 11;
@@ -101,6 +107,10 @@ pub struct PipelineKey {
     /// kernel's fast loop then runs while no lane of the subgroup is inside
     /// an event search, and the event loop only while one is.
     pub subgroups: bool,
+    /// Test hook (0: off): every pass of `advance` ends without its clean
+    /// exit once its subgroup made this many loop passes, as a driver's
+    /// loop limit would (`SDSWEEP_TEST_CUT_AT`).
+    pub test_cut_at: u32,
 }
 
 /// The header that defines `Real` and the variant's constants.
@@ -113,6 +123,7 @@ pub fn shader_header(key: PipelineKey) -> String {
         events,
         lyapunov,
         subgroups,
+        test_cut_at,
         ..
     } = key;
     // any_lane: whether the condition holds on any active lane of the
@@ -122,6 +133,7 @@ pub fn shader_header(key: PipelineKey) -> String {
     // rejects as not yet implemented.)
     let is_f64 = key.precision == Precision::F64;
     let any_lane = if subgroups { "subgroupAny(b)" } else { "b" };
+    let group_max = if subgroups { "subgroupMax(v)" } else { "v" };
     format!(
         "alias Real = {real};\n\
          const REAL_EPS: Real = {eps};\n\
@@ -131,7 +143,9 @@ pub fn shader_header(key: PipelineKey) -> String {
          const EVENTS: bool = {events};\n\
          const LYAPUNOV: bool = {lyapunov};\n\
          const REAL_IS_F64: bool = {is_f64};\n\
-         fn any_lane(b: bool) -> bool {{ return {any_lane}; }}\n"
+         const TEST_CUT_AT: u32 = {test_cut_at}u;\n\
+         fn any_lane(b: bool) -> bool {{ return {any_lane}; }}\n\
+         fn group_max(v: u32) -> u32 {{ return {group_max}; }}\n"
     )
 }
 
@@ -170,6 +184,11 @@ impl Pipelines {
             if key.lyapunov { ", lyapunov" } else { "" },
             if key.subgroups { ", subgroups" } else { "" }
         );
+        let variant = if key.test_cut_at > 0 {
+            format!("{variant}, cut at {}", key.test_cut_at)
+        } else {
+            variant
+        };
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("sdsweep lane kernel"),

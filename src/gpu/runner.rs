@@ -5,7 +5,8 @@
 
 use super::context::{GpuContext, GpuError};
 use super::pipeline::{
-    AXIS_NONE, DESC_AXIS_VALUES, PipelineKey, STATE_REALS, STATE_WORDS, Uniforms, WORKGROUP_SIZE,
+    AXIS_NONE, DESC_AXIS_VALUES, PipelineKey, STATE_REALS, STATE_WORDS, SU_CUT, SU_MODE, Uniforms,
+    WORKGROUP_SIZE,
 };
 use crate::integrate::{LaneResult, LaneState, LaneStats, Sample, Status};
 use crate::model::Mode;
@@ -33,15 +34,24 @@ impl Default for RunOptions {
 /// Lane-steps one dispatch may take (lanes x steps): bounds the time of a
 /// dispatch on slow adapters and under display watchdogs.
 const LANE_STEPS_PER_DISPATCH: u64 = 1 << 25;
-/// Most evaluations per lane per dispatch on software adapters:
-/// llvmpipe/lavapipe end every loop after 65535 back-edges per invocation
-/// (per SIMD vector), silently. Each pass of any of the kernel's loops
-/// costs every active lane at least one of these, so no loop reaches the cut.
+/// Most loop passes per subgroup per dispatch on software adapters:
+/// llvmpipe/lavapipe count the back-edges of all loops of an invocation
+/// (one SIMD vector of lanes) together and end every loop silently after
+/// 65535. The kernel counts its subgroup's passes over all its loops and
+/// stops each lane on a step boundary before this many.
 const SOFTWARE_ITERATIONS_PER_DISPATCH: u64 = 60_000;
-/// Loop iterations one aligned step may take (mirror of
+/// Loop passes one aligned step may take (mirror of
 /// `WORST_STEP_ITERATIONS` in the kernel): a lane starts a step only while
 /// this many are left in the dispatch.
-const WORST_STEP_ITERATIONS: u64 = 1137;
+const WORST_STEP_ITERATIONS: u64 = 1137 + 8;
+/// Times a run recomputes a chunk whose kernel passes were cut (each time
+/// with half the loop passes per dispatch) before it reports the cut.
+const MAX_CUT_RETRIES: u32 = 4;
+/// Samples one `bin_samples` invocation counts (mirror of `BIN_BLOCK`).
+const BIN_BLOCK: u32 = 16384;
+/// Most samples per lane in f32: the kernel stores a sample's mode and
+/// index j as one real, mode + 4 j, exact in f32 below 2^24.
+pub const MAX_F32_SAMPLES: u32 = 1 << 22;
 /// Lane-steps per queue submission.
 const LANE_STEPS_PER_SUBMIT: u64 = 1 << 28;
 
@@ -51,6 +61,8 @@ pub struct GpuEngine {
     ctx: Arc<GpuContext>,
     max_chunk_lanes: Option<usize>,
     steps_per_dispatch: Option<u64>,
+    iterations_per_dispatch: Option<u64>,
+    retried: Arc<std::sync::atomic::AtomicU64>,
 }
 
 impl GpuEngine {
@@ -60,7 +72,23 @@ impl GpuEngine {
             ctx,
             max_chunk_lanes: None,
             steps_per_dispatch: None,
+            iterations_per_dispatch: None,
+            retried: Arc::default(),
         }
+    }
+
+    /// Caps the kernel's loop passes per subgroup per dispatch below the
+    /// default (tests make the cap bind with it; below the worst step, no
+    /// lane can progress and the run fails).
+    pub fn with_iterations_per_dispatch(mut self, n: u64) -> Self {
+        self.iterations_per_dispatch = Some(n.max(1));
+        self
+    }
+
+    /// Chunks this engine recomputed because their kernel passes were cut
+    /// (see [`GpuError::Cut`]), over its lifetime.
+    pub fn retried_chunks(&self) -> u64 {
+        self.retried.load(std::sync::atomic::Ordering::Relaxed)
     }
 
     /// Caps the lanes of one chunk below what the buffer limits allow (tests
@@ -167,6 +195,12 @@ impl GpuEngine {
             return Ok(Vec::new());
         }
         let sched = &spec.schedule;
+        if precision == Precision::F32 && sched.samples > MAX_F32_SAMPLES {
+            return Err(EngineError::Gpu(format!(
+                "{} samples per lane; allowed in f32 on a GPU: at most {MAX_F32_SAMPLES}",
+                sched.samples
+            )));
+        }
         let periods = sched.total_periods();
         if periods >= u64::from(u32::MAX) || sched.steps_per_period == 0 {
             return Err(EngineError::Gpu(format!(
@@ -179,6 +213,7 @@ impl GpuEngine {
             events: opts.events,
             lyapunov: spec.lyapunov,
             subgroups: self.ctx.supports_subgroups(),
+            test_cut_at: test_cut_at(),
         })?;
         self.ctx.take_errors();
         let keep_samples = density.as_ref().is_none_or(|(_, keep)| *keep);
@@ -196,9 +231,36 @@ impl GpuEngine {
         let mut pending: Option<Readback> = None;
         let mut out = Vec::with_capacity(range.len());
         let mut start = range.start;
-        for slot in (0..2).cycle() {
+        let mut slot = 0;
+        // A chunk whose kernel passes were cut runs again, with half the
+        // loop passes per dispatch each time (its lanes then stop on step
+        // boundaries before the cut); `out` holds the lanes before it.
+        let mut cap_shift = 0u32;
+        let retry = |e: GpuError, cap_shift: &mut u32| match e {
+            GpuError::Cut { first, .. } if *cap_shift < MAX_CUT_RETRIES => {
+                *cap_shift += 1;
+                self.retried
+                    .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                Ok(first)
+            }
+            e => Err(EngineError::from(e)),
+        };
+        loop {
             if start >= range.end {
-                break;
+                let Some(rb) = pending.take() else { break };
+                let pb = slots[rb.slot]
+                    .as_ref()
+                    .ok_or_else(|| GpuError::Runtime("no buffers".into()))?;
+                match self.finish_readback(spec, pb, rb, precision) {
+                    Ok(lanes) => {
+                        out.extend(lanes);
+                        break;
+                    }
+                    Err(e) => {
+                        start = retry(e, &mut cap_shift)?;
+                        continue;
+                    }
+                }
             }
             let count = chunk.min(range.end - start);
             if slots[slot].as_ref().is_none_or(|b| b.lanes < count) {
@@ -214,14 +276,14 @@ impl GpuEngine {
                 .as_ref()
                 .ok_or_else(|| GpuError::Runtime("no buffers".into()))?;
             let previous = pending.take();
-            let range_start = range.start;
-            self.run_chunk(
+            let ran = self.run_chunk(
                 spec,
                 &shared,
                 b,
                 &pipelines,
-                start - range_start,
+                start - range.start,
                 count,
+                cap_shift,
                 || {
                     if let Some(rb) = previous {
                         let pb = slots[rb.slot]
@@ -231,19 +293,21 @@ impl GpuEngine {
                     }
                     Ok(())
                 },
-            )?;
+            );
+            if let Err(e) = ran {
+                // The previous chunk was cut (its readback runs inside this
+                // chunk's first batch): this chunk's queued work is
+                // abandoned and both run again.
+                start = retry(e, &mut cap_shift)?;
+                continue;
+            }
             pending = Some(self.begin_readback(spec, b, slot, start, count, keep_samples)?);
             let errors = self.ctx.take_errors();
             if !errors.is_empty() {
                 return Err(EngineError::Gpu(errors.join("; ")));
             }
             start += count;
-        }
-        if let Some(rb) = pending {
-            let pb = slots[rb.slot]
-                .as_ref()
-                .ok_or_else(|| GpuError::Runtime("no buffers".into()))?;
-            out.extend(self.finish_readback(spec, pb, rb, precision)?);
+            slot ^= 1;
         }
         if let Some((grid, _)) = density.as_mut() {
             let words: Vec<u32> = bytemuck::pod_collect_to_vec(&read_buffer(
@@ -271,6 +335,7 @@ impl GpuEngine {
         pipelines: &super::pipeline::Pipelines,
         offset: usize,
         count: usize,
+        cap_shift: u32,
         after_first_submit: impl FnOnce() -> Result<(), GpuError>,
     ) -> Result<(), GpuError> {
         let start = shared.range_start + offset;
@@ -289,6 +354,12 @@ impl GpuEngine {
         if ctx.adapter_info().device_type == wgpu::DeviceType::Cpu {
             iterations = iterations.min(SOFTWARE_ITERATIONS_PER_DISPATCH);
         }
+        if let Some(n) = self.iterations_per_dispatch {
+            iterations = iterations.min(n);
+        }
+        // After a cut: fewer passes per dispatch (never below two worst
+        // steps, so that lanes still progress).
+        iterations = (iterations >> cap_shift).max(2 * WORST_STEP_ITERATIONS.min(iterations));
         let groups = (count as u64).div_ceil(u64::from(WORKGROUP_SIZE));
         let max_dim = u64::from(ctx.limits().max_compute_workgroups_per_dimension).max(1);
         let gx = groups.min(max_dim);
@@ -308,6 +379,15 @@ impl GpuEngine {
         u.density_lane0 = offset as u32;
         ctx.queue
             .write_buffer(&b.uniforms, 0, bytemuck::bytes_of(&u));
+        // Each lane's starting mode, decided in f64 as the reference decides
+        // it (LaneState::start); init_lanes takes it from the state words.
+        let mut words = vec![0u32; count * STATE_WORDS];
+        for (i, w) in words.chunks_exact_mut(STATE_WORDS).enumerate() {
+            let (p, x0, y0) = spec.lane(start + i);
+            w[SU_MODE] = LaneState::start(&p, x0, y0).mode.as_u32();
+        }
+        ctx.queue
+            .write_buffer(&b.state_word, 0, bytemuck::cast_slice(&words));
         let bind = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("sdsweep lanes"),
             layout: &pipelines.layout,
@@ -387,7 +467,7 @@ impl GpuEngine {
                 });
                 pass.set_bind_group(0, &bind, &[]);
                 pass.set_pipeline(&pipelines.bin);
-                pass.dispatch_workgroups(gx as u32, gy as u32, 1);
+                pass.dispatch_workgroups(gx as u32, gy as u32, sched.samples.div_ceil(BIN_BLOCK));
             }
             ctx.queue.submit(Some(enc.finish()));
         }
@@ -480,19 +560,50 @@ impl GpuEngine {
         let words: Vec<u32> = bytemuck::pod_collect_to_vec(&words);
         let sreal = bytes_to_reals(&sreal, precision);
         let (start, count) = (rb.start, rb.count);
+        // A pass that ended without its clean exit leaves lanes that may be
+        // inside a step: the chunk is not trusted (run_inner recomputes it).
+        let cut = (0..count)
+            .filter(|i| words[i * STATE_WORDS + SU_CUT] != 0)
+            .count();
+        if cut > 0 {
+            return Err(GpuError::Cut {
+                first: start,
+                lanes: cut,
+            });
+        }
         let s = spec.schedule.samples as usize;
         let sr = sample_reals(spec.lyapunov) as usize;
-        let transient = u64::from(spec.schedule.transient);
+        let sched = &spec.schedule;
+        let transient = u64::from(sched.transient);
+        let end_period = sched.total_periods();
+        let sampled_steps = u64::from(sched.samples) * u64::from(sched.steps_per_period);
         let mode_of = |v: u32| {
             Mode::from_u32(v)
                 .ok_or_else(|| GpuError::Runtime(format!("kernel wrote mode flag {v}")))
         };
         (0..count)
             .map(|i| {
-                let (p, _, _) = spec.lane(start + i);
-                let dt = spec.schedule.dt(&p);
+                let lane = start + i;
+                let (p, _, _) = spec.lane(lane);
+                let dt = sched.dt(&p);
                 let r = &reals[i * STATE_REALS..(i + 1) * STATE_REALS];
                 let w = &words[i * STATE_WORDS..(i + 1) * STATE_WORDS];
+                let status = Status::from_u32(w[1]).ok_or_else(|| {
+                    GpuError::Runtime(format!("kernel wrote status flag {}", w[1]))
+                })?;
+                // Every lane that stayed in the domain took exactly the
+                // steps of its schedule and wrote every sample.
+                if status == Status::Ok
+                    && (u64::from(w[2]) != end_period
+                        || w[3] != 0
+                        || w[8] as usize != s
+                        || u64::from(w[6]) != sampled_steps)
+                {
+                    return Err(GpuError::Runtime(format!(
+                        "lane {lane} ended at period {} step {} with {} samples and {} sampled steps; its schedule is {end_period} periods, {s} samples, {sampled_steps} sampled steps",
+                        w[2], w[3], w[8], w[6]
+                    )));
+                }
                 let n = if rb.samples {
                     (w[8] as usize).min(s)
                 } else {
@@ -501,27 +612,36 @@ impl GpuEngine {
                 let samples = (0..n)
                     .map(|j| {
                         let k = i * s + j;
+                        let (mode, index) = sample_tag(sreal[sr * k + 2]).ok_or_else(|| {
+                            GpuError::Runtime(format!(
+                                "lane {lane} sample {j}: the kernel wrote the tag {}",
+                                sreal[sr * k + 2]
+                            ))
+                        })?;
+                        if index != j as u64 {
+                            return Err(GpuError::Runtime(format!(
+                                "lane {lane}: the kernel wrote sample {index} in place {j}"
+                            )));
+                        }
                         Ok(Sample {
                             k: transient + 1 + j as u64,
                             x: sreal[sr * k],
                             y: sreal[sr * k + 1],
-                            mode: mode_of(real_flag(sreal[sr * k + 2]))?,
+                            mode: mode_of(mode)?,
                         })
                     })
                     .collect::<Result<Vec<_>, GpuError>>()?;
-                let status = Status::from_u32(w[1]).ok_or_else(|| {
-                    GpuError::Runtime(format!("kernel wrote status flag {}", w[1]))
-                })?;
                 // Mirror of integrate::LaneRun::finish: the kernel stored the
                 // tangent's growth over each sampled period (1 where the
                 // CPU skips it); the logarithms are taken here, in f64.
                 let lyapunov = (spec.lyapunov && n > 0 && status == Status::Ok).then(|| {
                     let log_growth: f64 = (0..n).map(|j| sreal[sr * (i * s + j) + 3].ln()).sum();
-                    log_growth / (n as f64 * spec.schedule.period(&p))
+                    log_growth / (n as f64 * sched.period(&p))
                 });
+                // The folded partial times are Kahan sums: total = sum - comp.
                 let stats = LaneStats {
-                    stick_time: f64::from(w[4]) * dt + (r[2] + r[4]),
-                    above_time: f64::from(w[5]) * dt + (r[3] + r[5]),
+                    stick_time: f64::from(w[4]) * dt + ((r[2] - r[11]) + r[4]),
+                    above_time: f64::from(w[5]) * dt + ((r[3] - r[12]) + r[5]),
                     sampled_time: f64::from(w[6]) * dt,
                     stick_episodes: u64::from(w[7]),
                 };
@@ -585,14 +705,24 @@ fn sample_reals(_lyapunov: bool) -> u32 {
     4
 }
 
-/// A mode flag the kernel stored as a real (0, 1, 2 exactly); anything
-/// else maps to a flag `Mode::from_u32` refuses.
-fn real_flag(v: f64) -> u32 {
-    if (0.0..=2.0).contains(&v) && v.fract() == 0.0 {
-        v as u32
-    } else {
-        u32::MAX
+/// A sample's tag as the kernel stores it, mode + 4 j (an exact integer):
+/// its mode flag and index j; None for anything else.
+fn sample_tag(v: f64) -> Option<(u32, u64)> {
+    if !(v >= 0.0 && v.fract() == 0.0 && v < 2f64.powi(53)) {
+        return None;
     }
+    let t = v as u64;
+    Some(((t & 3) as u32, t >> 2))
+}
+
+/// The kernel's test hook `TEST_CUT_AT` (0: off), from
+/// `SDSWEEP_TEST_CUT_AT`: every kernel pass then ends without its clean
+/// exit after that many loop passes, as a driver's loop limit would.
+fn test_cut_at() -> u32 {
+    std::env::var("SDSWEEP_TEST_CUT_AT")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0)
 }
 
 fn real_size(p: Precision) -> usize {
@@ -809,7 +939,9 @@ impl ChunkBuffers {
             ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
                 size: bytes,
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                usage: wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_SRC
+                    | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             })
         };
