@@ -13,7 +13,7 @@ use std::time::Instant;
 
 mod common;
 use common::{
-    FIG12_PERIODIC, FIG12_START, assert_stick_exact, context, fig12_sweep, lost_contact_spec,
+    FIG12_PERIODIC, FIG12_START, assert_stick_exact, context, fig12_sweep, lane_bits, lost_contact_spec,
     orbit_distance, precisions, quiet_lavapipe, start_by_f_spec,
 };
 
@@ -464,38 +464,10 @@ fn a_sweep_over_many_chunks_is_byte_identical_to_one_chunk() {
         let b = many
             .run(&spec, 0..spec.lanes(), precision)
             .expect("many chunks");
-        let bits = |r: &[LaneResult]| -> Vec<u64> {
-            r.iter()
-                .flat_map(|l| {
-                    let s = &l.stats;
-                    let f = &l.final_state;
-                    let mut v = vec![
-                        s.stick_time.to_bits(),
-                        s.above_time.to_bits(),
-                        s.sampled_time.to_bits(),
-                        s.stick_episodes,
-                    ];
-                    v.extend([
-                        f.x.to_bits(),
-                        f.y.to_bits(),
-                        f.mode as u64,
-                        f.period,
-                        u64::from(f.step),
-                        f.status as u64,
-                    ]);
-                    v.extend(
-                        l.samples
-                            .iter()
-                            .flat_map(|s| [s.k, s.x.to_bits(), s.y.to_bits(), s.mode as u64]),
-                    );
-                    v
-                })
-                .collect()
-        };
-        assert_eq!(bits(&a), bits(&b), "{}", precision.name());
+        assert_eq!(lane_bits(&a), lane_bits(&b), "{}", precision.name());
         // A sub-range gives the same lanes as the whole sweep.
         let c = many.run(&spec, 13..31, precision).expect("sub-range");
-        assert_eq!(bits(&a[13..31]), bits(&c));
+        assert_eq!(lane_bits(&a[13..31]), lane_bits(&c));
     }
 }
 

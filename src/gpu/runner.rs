@@ -62,6 +62,7 @@ pub struct GpuEngine {
     max_chunk_lanes: Option<usize>,
     steps_per_dispatch: Option<u64>,
     iterations_per_dispatch: Option<u64>,
+    test_cut_at: Option<u32>,
     retried: Arc<std::sync::atomic::AtomicU64>,
 }
 
@@ -73,6 +74,7 @@ impl GpuEngine {
             max_chunk_lanes: None,
             steps_per_dispatch: None,
             iterations_per_dispatch: None,
+            test_cut_at: None,
             retried: Arc::default(),
         }
     }
@@ -82,6 +84,15 @@ impl GpuEngine {
     /// lane can progress and the run fails).
     pub fn with_iterations_per_dispatch(mut self, n: u64) -> Self {
         self.iterations_per_dispatch = Some(n.max(1));
+        self
+    }
+
+    /// Test hook: every kernel pass ends without its clean exit once its
+    /// subgroup made `n` loop passes, as a driver's loop limit would (0:
+    /// off; default: `SDSWEEP_TEST_CUT_AT`, else off). The runner must see
+    /// it and recompute or fail, never return the cut lanes.
+    pub fn with_test_cut_at(mut self, n: u32) -> Self {
+        self.test_cut_at = Some(n);
         self
     }
 
@@ -213,7 +224,7 @@ impl GpuEngine {
             events: opts.events,
             lyapunov: spec.lyapunov,
             subgroups: self.ctx.supports_subgroups(),
-            test_cut_at: test_cut_at(),
+            test_cut_at: self.test_cut_at.unwrap_or_else(test_cut_at),
         })?;
         self.ctx.take_errors();
         let keep_samples = density.as_ref().is_none_or(|(_, keep)| *keep);

@@ -252,3 +252,42 @@ pub fn assert_stick_exact(res: &[LaneResult], v0: f64, what: &str) -> usize {
     );
     stuck
 }
+
+/// Every number of a lane's result as bits, lane after lane: samples
+/// (k, x, y, mode), time shares, final state, Lyapunov exponent and last
+/// stick segment. Equal vectors mean byte-identical lanes.
+pub fn lane_bits(r: &[LaneResult]) -> Vec<u64> {
+    r.iter()
+        .flat_map(|l| {
+            let s = &l.stats;
+            let f = &l.final_state;
+            let mut v = vec![
+                s.stick_time.to_bits(),
+                s.above_time.to_bits(),
+                s.sampled_time.to_bits(),
+                s.stick_episodes,
+                f.x.to_bits(),
+                f.y.to_bits(),
+                f.mode as u64,
+                f.period,
+                u64::from(f.step),
+                f.status as u64,
+                l.lyapunov.map_or(u64::MAX, f64::to_bits),
+            ];
+            let (a, b) = l.last_stick.unwrap_or((f64::NAN, f64::NAN));
+            v.extend([a.to_bits(), b.to_bits(), l.samples.len() as u64]);
+            v.extend(
+                l.samples
+                    .iter()
+                    .flat_map(|s| [s.k, s.x.to_bits(), s.y.to_bits(), s.mode as u64]),
+            );
+            v
+        })
+        .collect()
+}
+
+/// The first lane where two runs differ, for a failure message.
+pub fn first_difference(a: &[LaneResult], b: &[LaneResult]) -> Option<usize> {
+    (0..a.len().max(b.len()))
+        .find(|&i| a.get(i).map(|l| lane_bits(std::slice::from_ref(l))) != b.get(i).map(|l| lane_bits(std::slice::from_ref(l))))
+}
