@@ -163,3 +163,44 @@ fn lanes_that_lose_contact_add_no_sample_to_the_grid() {
         }
     }
 }
+
+#[test]
+fn gpu_density_grid_is_the_cpu_reference_grid_on_periodic_lanes() {
+    let Some(ctx) = context("gpu_density_grid_is_the_cpu_reference_grid") else {
+        return;
+    };
+    // Robustly periodic windows of the Fig. 12 sweep: stick-slip period-1
+    // (f in [0.03, 0.09]) and pure-slip period-1 (f in [1.25, 1.4]).
+    let mut fs = grid(0.03, 0.09, 100, true);
+    fs.extend(grid(1.25, 1.4, 100, true));
+    let spec = SweepSpec::one_param(
+        Params::fig12(0.0),
+        FIG12_START,
+        Param::F,
+        fs,
+        Schedule::new(200, 200, 50),
+    );
+    let (nx, ny) = (100, 80);
+    let mut reference = empty_grid(&spec, nx, ny);
+    CpuEngine
+        .run_density(&spec, 0..spec.lanes(), Precision::F64, &mut reference, false)
+        .expect("cpu density run");
+    assert_eq!(reference.total(), 200 * 50, "every sample inside the grid");
+    for precision in precisions(&ctx, "gpu_density_grid_is_the_cpu_reference_grid") {
+        let mut device = empty_grid(&spec, nx, ny);
+        GpuEngine::new(ctx.clone())
+            .run_density(&spec, 0..spec.lanes(), precision, &mut device, false)
+            .expect("gpu density run");
+        let (cells, samples) = differences(&device, &reference);
+        eprintln!(
+            "  {}: {cells} cells, {samples} samples differ from the CPU reference grid",
+            precision.name()
+        );
+        // f64 orbits lie within 1e-12 of the reference: the same bins; f32
+        // ones within 4e-5: a sample on a bin edge may move (at most 1%).
+        match precision {
+            Precision::F64 => assert_eq!((cells, samples), (0, 0)),
+            Precision::F32 => assert!(samples * 100 <= reference.total(), "{samples}"),
+        }
+    }
+}

@@ -136,10 +136,12 @@ fn fig12_periodic_cases_match_the_cpu_reference_in_f32_and_f64() {
     let spec = fig12_sweep(&fs, Schedule::new(500, 400, 200));
     for precision in precisions(&ctx, "fig12_periodic_cases") {
         let (gpu, cpu) = run_both(&spec, &engine, precision);
-        let point_tol = if precision == Precision::F32 {
-            1e-4
+        // Observed on lavapipe: f32 points 4.1e-6 and time shares 1.6e-6
+        // from the f64 reference; f64 points 1.6e-14, shares 6.5e-13.
+        let (point_tol, share_tol) = if precision == Precision::F32 {
+            (4e-5, 2e-5)
         } else {
-            1e-9
+            (1e-12, 1e-11)
         };
         for (lane, &(f, expected)) in FIG12_PERIODIC.iter().enumerate() {
             let (g, c) = (&gpu[lane], &cpu[lane]);
@@ -158,8 +160,11 @@ fn fig12_periodic_cases_match_the_cpu_reference_in_f32_and_f64() {
             let (sg, sc) = (g.stats.stick_fraction(), c.stats.stick_fraction());
             let (ag, ac) = (g.stats.above_fraction(), c.stats.above_fraction());
             eprintln!(
-                "  f = {f}: period {pg}, orbit distance {d:.3e}, stick {sg:.6} vs {sc:.6}, above {ag:.6} vs {ac:.6}, episodes {} vs {}",
-                g.stats.stick_episodes, c.stats.stick_episodes
+                "  f = {f}: period {pg}, orbit distance {d:.3e}, stick {sg:.6} ({:.1e} off), above {ag:.6} ({:.1e} off), episodes {} vs {}",
+                (sg - sc).abs(),
+                (ag - ac).abs(),
+                g.stats.stick_episodes,
+                c.stats.stick_episodes
             );
             assert!(
                 d <= point_tol,
@@ -167,7 +172,7 @@ fn fig12_periodic_cases_match_the_cpu_reference_in_f32_and_f64() {
                 precision.name()
             );
             assert!(
-                (sg - sc).abs() <= 1e-3,
+                (sg - sc).abs() <= share_tol,
                 "f = {f}: stick fraction {sg} vs {sc}"
             );
             match (g.last_stick, c.last_stick) {
@@ -182,7 +187,7 @@ fn fig12_periodic_cases_match_the_cpu_reference_in_f32_and_f64() {
                 ),
             }
             assert!(
-                (ag - ac).abs() <= 1e-3,
+                (ag - ac).abs() <= share_tol,
                 "f = {f}: above fraction {ag} vs {ac}"
             );
             assert!(

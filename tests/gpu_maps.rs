@@ -99,8 +99,17 @@ fn gpu_lyapunov_exponents_match_the_cpu_on_the_fig12_cases() {
                 );
             }
             assert_eq!(lg > 0.0, chaotic, "f = {f}: sign of {lg}");
+            // Periodic cases: the exponent of one orbit, 1e-3 relative in
+            // f32 and 1e-12 in f64 (observed: 5.7e-5 and 9.7e-14); chaotic
+            // ones: an ensemble mean of a statistic, 10%.
+            let rel = match (chaotic, precision) {
+                (true, _) => 0.1,
+                (false, Precision::F32) => 1e-3,
+                (false, Precision::F64) => 1e-12,
+            };
+            eprintln!("    relative difference {:.2e}", (lg - lc).abs() / lc.abs());
             assert!(
-                (lg - lc).abs() <= 0.1 * lc.abs(),
+                (lg - lc).abs() <= rel * lc.abs(),
                 "f = {f} ({}): gpu {lg} vs cpu {lc}",
                 precision.name()
             );
