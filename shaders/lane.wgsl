@@ -78,9 +78,7 @@ const SR_LAST_STUCK: u32 = 7u;      // last completed stick segment: from
 const SR_LAST_BROKE: u32 = 8u;      //   ... to (x at break-away)
 const SR_DX: u32 = 9u;              // tangent vector (LYAPUNOV)
 const SR_DY: u32 = 10u;
-const SR_STICK_COMP: u32 = 11u;     // compensation of SR_STICK_FRAC's sum
-const SR_ABOVE_COMP: u32 = 12u;     //   and SR_ABOVE_FRAC's (Kahan)
-const STATE_REALS: u32 = 13u;
+const STATE_REALS: u32 = 11u;
 
 // mirror of integrate::TANGENT_START
 const TANGENT_START: Real = 0.70710678118654752440084436210485;
@@ -100,7 +98,15 @@ const SU_HAS_LAST: u32 = 10u;       // 1: SR_LAST_* hold a segment
 // limit, TEST_CUT_AT): the lane's state may be inside a step, so the host
 // recomputes the chunk. Sticky: only init_lanes clears it.
 const SU_CUT: u32 = 11u;
-const STATE_WORDS: u32 = 12u;
+// f32 lanes: the folded partial stick and above times as 64-bit fixed-point
+// counts (low, high words) of 2^-20 dt; f32 sums of 1e5 periods would lose
+// increments, and a compensated sum is undone by compilers that
+// reassociate (lavapipe's does). f64 lanes sum in SR_*_FRAC.
+const SU_STICK_Q: u32 = 12u;
+const SU_ABOVE_Q: u32 = 14u;
+const STATE_WORDS: u32 = 16u;
+// 2^20: fixed-point units per step of the f32 folded times.
+const FIXED_UNITS_PER_STEP: Real = 1048576.0;
 
 // mirror of gpu::runner::Uniforms (all u32; 64 bytes)
 struct Uniforms {
@@ -582,10 +588,11 @@ fn advance_step_index(s: ptr<function, Lane>, run: Run) {
 struct Acc {
     stick_frac: Real,
     above_frac: Real,
-    // Kahan compensations of the two sums (f32 lanes sum 1e5 periods and
-    // more; without them increments below an ulp of the total are lost)
-    stick_comp: Real,
-    above_comp: Real,
+    // f32 lanes: the folded times in fixed point (SU_STICK_Q, SU_ABOVE_Q)
+    stick_q: vec2<u32>,
+    above_q: vec2<u32>,
+    // fixed-point units per unit of time, 2^20 / dt
+    fixed_scale: Real,
     stick_period: Real,
     above_period: Real,
     stick_steps: u32,
@@ -637,24 +644,24 @@ fn end_step(s: ptr<function, Lane>, a: ptr<function, Acc>, times: StepTimes, sta
     return true;
 }
 
-// sum += v with Kahan's compensation `comp` (the low part lost so far,
-// negated): the total is sum - comp.
-fn kahan_add(sum: Real, comp: Real, v: Real) -> vec2<Real> {
-    let y = v - comp;
-    let t = sum + y;
-    return vec2<Real>(t, (t - sum) - y);
+// A 64-bit count (low, high words) plus v time units of `scale` per unit of
+// time, rounded: integer sums lose nothing and no compiler reorders them.
+fn fixed_add(q: vec2<u32>, v: Real, scale: Real) -> vec2<u32> {
+    let lo = q.x + u32(round(v * scale));
+    return vec2<u32>(lo, q.y + select(0u, 1u, lo < q.x));
 }
 
 // A period end (mirror of integrate::LaneRun::advance): the period's
 // partial times are folded into the totals, the tangent renormalised, and
 // a sample is due in the sampled window.
 fn period_end(s: ptr<function, Lane>, a: ptr<function, Acc>, run: Run) {
-    let stick = kahan_add((*a).stick_frac, (*a).stick_comp, (*a).stick_period);
-    let above = kahan_add((*a).above_frac, (*a).above_comp, (*a).above_period);
-    (*a).stick_frac = stick.x;
-    (*a).stick_comp = stick.y;
-    (*a).above_frac = above.x;
-    (*a).above_comp = above.y;
+    if REAL_IS_F64 {
+        (*a).stick_frac += (*a).stick_period;
+        (*a).above_frac += (*a).above_period;
+    } else {
+        (*a).stick_q = fixed_add((*a).stick_q, (*a).stick_period, (*a).fixed_scale);
+        (*a).above_q = fixed_add((*a).above_q, (*a).above_period, (*a).fixed_scale);
+    }
     (*a).stick_period = 0.0;
     (*a).above_period = 0.0;
     // Renormalise the tangent once a period (mirror of
@@ -727,8 +734,6 @@ fn init_lanes(@builtin(global_invocation_id) gid: vec3<u32>) {
     state_real[r + SR_LAST_BROKE] = 0.0;
     state_real[r + SR_DX] = TANGENT_START;
     state_real[r + SR_DY] = TANGENT_START;
-    state_real[r + SR_STICK_COMP] = 0.0;
-    state_real[r + SR_ABOVE_COMP] = 0.0;
     state_word[w + SU_MODE] = mode;
     state_word[w + SU_STATUS] = STATUS_OK;
     for (var i = SU_PERIOD; i < STATE_WORDS; i++) {
@@ -770,7 +775,9 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     let dt = lane_dt(p);
     let dt6 = dt / 6.0;
     var acc = Acc(state_real[r + SR_STICK_FRAC], state_real[r + SR_ABOVE_FRAC],
-        state_real[r + SR_STICK_COMP], state_real[r + SR_ABOVE_COMP],
+        vec2<u32>(state_word[w + SU_STICK_Q], state_word[w + SU_STICK_Q + 1u]),
+        vec2<u32>(state_word[w + SU_ABOVE_Q], state_word[w + SU_ABOVE_Q + 1u]),
+        FIXED_UNITS_PER_STEP / dt,
         state_real[r + SR_STICK_PERIOD], state_real[r + SR_ABOVE_PERIOD],
         state_word[w + SU_STICK_STEPS], state_word[w + SU_ABOVE_STEPS],
         state_word[w + SU_SAMPLED_STEPS], state_word[w + SU_EPISODES],
@@ -1169,8 +1176,10 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     state_real[r + SR_Y] = s.y;
     state_real[r + SR_STICK_FRAC] = acc.stick_frac;
     state_real[r + SR_ABOVE_FRAC] = acc.above_frac;
-    state_real[r + SR_STICK_COMP] = acc.stick_comp;
-    state_real[r + SR_ABOVE_COMP] = acc.above_comp;
+    state_word[w + SU_STICK_Q] = acc.stick_q.x;
+    state_word[w + SU_STICK_Q + 1u] = acc.stick_q.y;
+    state_word[w + SU_ABOVE_Q] = acc.above_q.x;
+    state_word[w + SU_ABOVE_Q + 1u] = acc.above_q.y;
     state_real[r + SR_STICK_PERIOD] = acc.stick_period;
     state_real[r + SR_ABOVE_PERIOD] = acc.above_period;
     state_real[r + SR_STUCK_AT] = s.stuck_at;

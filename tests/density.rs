@@ -183,7 +183,13 @@ fn gpu_density_grid_is_the_cpu_reference_grid_on_periodic_lanes() {
     let (nx, ny) = (100, 80);
     let mut reference = empty_grid(&spec, nx, ny);
     CpuEngine
-        .run_density(&spec, 0..spec.lanes(), Precision::F64, &mut reference, false)
+        .run_density(
+            &spec,
+            0..spec.lanes(),
+            Precision::F64,
+            &mut reference,
+            false,
+        )
         .expect("cpu density run");
     assert_eq!(reference.total(), 200 * 50, "every sample inside the grid");
     for precision in precisions(&ctx, "gpu_density_grid_is_the_cpu_reference_grid") {

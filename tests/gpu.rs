@@ -13,8 +13,8 @@ use std::time::Instant;
 
 mod common;
 use common::{
-    FIG12_PERIODIC, FIG12_START, assert_stick_exact, context, fig12_sweep, lane_bits, lost_contact_spec,
-    orbit_distance, precisions, quiet_lavapipe, start_by_f_spec,
+    FIG12_PERIODIC, FIG12_START, assert_stick_exact, context, fig12_sweep, lane_bits,
+    lost_contact_spec, orbit_distance, precisions, quiet_lavapipe, start_by_f_spec,
 };
 
 fn tolerance(p: Precision) -> PeriodTolerance {
@@ -688,5 +688,76 @@ fn every_adapter_runs_and_a_multi_engine_over_them_matches_one_engine() {
         assert_eq!(g.samples.len(), o.samples.len(), "lane {lane}");
         let d = orbit_distance(g, o, 1);
         assert!(d <= 1e-3, "lane {lane} (f = {}): {d:e}", fs[lane]);
+    }
+}
+
+#[test]
+fn f32_time_shares_keep_their_increments_over_200000_sampled_periods() {
+    let Some(ctx) = context("f32_time_shares_long_run") else {
+        return;
+    };
+    // Periodic stick-slip orbits (f = 0.06: period 1, stuck 14% of the
+    // time; f = 0.372: period 4, stuck and above): the share of a long
+    // window is the share of a short one. 200,000 sampled periods at 20
+    // steps a period fold partial times up to 1e5, where an f32 ulp is
+    // 0.008 (seen: 3.1e-5 lost from the stick share); the kernel folds them
+    // as fixed-point integers, so nothing is lost (seen: 3.6e-10).
+    let fs = [0.06, 0.372];
+    let engine = GpuEngine::new(ctx.clone());
+    let run = |samples: u32| {
+        let spec = fig12_sweep(&fs, Schedule::new(20, 400, samples));
+        engine
+            .run(&spec, 0..fs.len(), Precision::F32)
+            .expect("gpu run")
+    };
+    let (long, short) = (run(200_000), run(400));
+    for (lane, (l, s)) in long.iter().zip(&short).enumerate() {
+        let ds = (l.stats.stick_fraction() - s.stats.stick_fraction()).abs();
+        let da = (l.stats.above_fraction() - s.stats.above_fraction()).abs();
+        eprintln!(
+            "  f = {}: stick {:.9} vs {:.9} ({ds:.1e}), above {:.9} vs {:.9} ({da:.1e})",
+            fs[lane],
+            l.stats.stick_fraction(),
+            s.stats.stick_fraction(),
+            l.stats.above_fraction(),
+            s.stats.above_fraction()
+        );
+        assert!(l.stats.stick_fraction() > 0.01, "f = {} sticks", fs[lane]);
+        assert!(ds <= 4e-9 && da <= 4e-9, "f = {}: {ds:e}, {da:e}", fs[lane]);
+    }
+}
+
+#[test]
+fn start_modes_on_the_gpu_are_decided_in_f64_as_the_reference_does() {
+    let Some(ctx) = context("start_modes_f64") else {
+        return;
+    };
+    // Starts within an f32 rounding of the belt speed v0 = 0.2: above,
+    // below and on it. f32 sees all three as y0 == v0 (on the surface,
+    // where the static force at x0 would hold the mass stuck).
+    let v0 = Params::fig12(0.0).v0;
+    let ys = [v0 + 1e-12, v0 - 1e-12, v0];
+    let mut spec = fig12_sweep(&[0.06, 0.06, 0.06], Schedule::new(500, 0, 3));
+    spec.starts = Some(ys.iter().map(|&y| (0.12, y)).collect());
+    for precision in precisions(&ctx, "start_modes_f64") {
+        let gpu = GpuEngine::new(ctx.clone())
+            .run(&spec, 0..3, precision)
+            .expect("gpu run");
+        let cpu = CpuEngine.run(&spec, 0..3, precision).expect("cpu run");
+        for lane in 0..3 {
+            let (g, c) = (&gpu[lane], &cpu[lane]);
+            let d = orbit_distance(g, c, 1);
+            let ds = (g.stats.stick_fraction() - c.stats.stick_fraction()).abs();
+            eprintln!(
+                "  {} y0 = v0 {:+e}: samples {d:.1e} apart, stick {ds:.1e}",
+                precision.name(),
+                ys[lane] - v0
+            );
+            assert!(
+                d <= 4e-5 && ds <= 2e-5,
+                "lane {lane} ({}): {d:e}, {ds:e}",
+                precision.name()
+            );
+        }
     }
 }

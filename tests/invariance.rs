@@ -218,9 +218,7 @@ fn cpu_lanes_are_independent_of_engine_calls_and_threads() {
         let spec = short_sweep(lyapunov);
         let n = spec.lanes();
         for precision in [Precision::F32, Precision::F64] {
-            let reference = CpuEngine
-                .run(&spec, 0..n, precision)
-                .expect("cpu run");
+            let reference = CpuEngine.run(&spec, 0..n, precision).expect("cpu run");
             for piece in [1, 7, 333, 500] {
                 assert_same(
                     &format!("cpu {} in calls of {piece}", precision.name()),
@@ -242,9 +240,7 @@ fn cpu_lanes_are_independent_of_engine_calls_and_threads() {
     }
     let spec = hard_sweep(true);
     let n = spec.lanes();
-    let reference = CpuEngine
-        .run(&spec, 0..n, Precision::F64)
-        .expect("cpu run");
+    let reference = CpuEngine.run(&spec, 0..n, Precision::F64).expect("cpu run");
     assert_same(
         "cpu hard sweep in calls of 7",
         &reference,

@@ -20,16 +20,20 @@ pub const ENTRY_ADVANCE: &str = "advance";
 pub const ENTRY_BIN: &str = "bin_samples";
 
 /// Reals of lane state per lane (mirror of `STATE_REALS` in the kernel):
-/// x, y, folded stick and above partial times, this period's partial times,
-/// the stick start, the last completed stick segment, the tangent vector
-/// (dx, dy) of Lyapunov lanes, and the Kahan compensations of the two
-/// folded sums.
-pub const STATE_REALS: usize = 13;
+/// x, y, folded stick and above partial times (f64 lanes), this period's
+/// partial times, the stick start, the last completed stick segment, and
+/// the tangent vector (dx, dy) of Lyapunov lanes.
+pub const STATE_REALS: usize = 11;
 /// u32 words of lane state per lane (mirror of `STATE_WORDS`): mode,
 /// status, period, step, whole stick steps, whole above steps, sampled
-/// steps, stick episodes, samples written, stuck flag, segment flag, and
-/// the cut mark (a pass of `advance` ended without its clean exit).
-pub const STATE_WORDS: usize = 12;
+/// steps, stick episodes, samples written, stuck flag, segment flag, the
+/// cut mark (a pass of `advance` ended without its clean exit), and the
+/// folded partial stick and above times of f32 lanes as 64-bit counts of
+/// 2^-20 steps (low, high words).
+pub const STATE_WORDS: usize = 16;
+/// Fixed-point units per step of the f32 lanes' folded times (mirror of
+/// `FIXED_UNITS_PER_STEP`).
+pub const FIXED_UNITS_PER_STEP: f64 = 1048576.0;
 /// Index of the mode word in a lane's state words.
 pub const SU_MODE: usize = 0;
 /// Index of the cut mark in a lane's state words.

@@ -5,8 +5,8 @@
 
 use super::context::{GpuContext, GpuError};
 use super::pipeline::{
-    AXIS_NONE, DESC_AXIS_VALUES, PipelineKey, STATE_REALS, STATE_WORDS, SU_CUT, SU_MODE, Uniforms,
-    WORKGROUP_SIZE,
+    AXIS_NONE, DESC_AXIS_VALUES, FIXED_UNITS_PER_STEP, PipelineKey, STATE_REALS, STATE_WORDS,
+    SU_CUT, SU_MODE, Uniforms, WORKGROUP_SIZE,
 };
 use crate::integrate::{LaneResult, LaneState, LaneStats, Sample, Status};
 use crate::model::Mode;
@@ -649,10 +649,14 @@ impl GpuEngine {
                     let log_growth: f64 = (0..n).map(|j| sreal[sr * (i * s + j) + 3].ln()).sum();
                     log_growth / (n as f64 * sched.period(&p))
                 });
-                // The folded partial times are Kahan sums: total = sum - comp.
+                // Folded partial times: reals in f64 lanes, fixed-point
+                // counts of 2^-20 steps in f32 lanes (one of the two is 0).
+                let fixed = |lo: u32, hi: u32| {
+                    ((u64::from(hi) << 32) | u64::from(lo)) as f64 / FIXED_UNITS_PER_STEP * dt
+                };
                 let stats = LaneStats {
-                    stick_time: f64::from(w[4]) * dt + ((r[2] - r[11]) + r[4]),
-                    above_time: f64::from(w[5]) * dt + ((r[3] - r[12]) + r[5]),
+                    stick_time: f64::from(w[4]) * dt + (r[2] + fixed(w[12], w[13]) + r[4]),
+                    above_time: f64::from(w[5]) * dt + (r[3] + fixed(w[14], w[15]) + r[5]),
                     sampled_time: f64::from(w[6]) * dt,
                     stick_episodes: u64::from(w[7]),
                 };

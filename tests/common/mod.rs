@@ -288,6 +288,8 @@ pub fn lane_bits(r: &[LaneResult]) -> Vec<u64> {
 
 /// The first lane where two runs differ, for a failure message.
 pub fn first_difference(a: &[LaneResult], b: &[LaneResult]) -> Option<usize> {
-    (0..a.len().max(b.len()))
-        .find(|&i| a.get(i).map(|l| lane_bits(std::slice::from_ref(l))) != b.get(i).map(|l| lane_bits(std::slice::from_ref(l))))
+    (0..a.len().max(b.len())).find(|&i| {
+        a.get(i).map(|l| lane_bits(std::slice::from_ref(l)))
+            != b.get(i).map(|l| lane_bits(std::slice::from_ref(l)))
+    })
 }
