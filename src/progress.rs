@@ -1,45 +1,108 @@
 //! Progress of long sweeps on stderr: lanes done, lane-steps per second, ETA.
 //! Quiet when stderr is not a terminal or with --quiet.
+//!
+//! Engines report lane-steps as they go (`sweep::progress`), so the bar
+//! moves within an engine call, not only between chunks.
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
+use std::sync::Arc;
+use crate::sweep::progress::lane_steps_reported;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 /// A bar over the lanes of a sweep.
 pub struct Progress {
     bar: ProgressBar,
     steps_per_lane: u64,
     start: std::time::Instant,
+    /// Lanes finished (engine calls returned), exactly.
+    lanes_done: Arc<AtomicU64>,
+    stop: Arc<AtomicBool>,
+    ticker: Option<std::thread::JoinHandle<()>>,
 }
 
 impl Progress {
     /// A bar for `lanes` lanes of `steps_per_lane` steps each; hidden when
-    /// `quiet` or when stderr is not a terminal.
+    /// `quiet` or when stderr is not a terminal. While visible, a ticker
+    /// redraws it five times a second from the lane-steps engines report.
     pub fn new(lanes: u64, steps_per_lane: u64, quiet: bool) -> Self {
         let bar = ProgressBar::with_draw_target(Some(lanes), ProgressDrawTarget::stderr());
-        if quiet || !std::io::stderr().is_terminal() {
+        let visible = !quiet && std::io::stderr().is_terminal();
+        if !visible {
             bar.set_draw_target(ProgressDrawTarget::hidden());
         }
         bar.set_style(
             ProgressStyle::with_template("{bar:40} {pos}/{len} lanes  {msg}  ETA {eta}")
                 .unwrap_or_else(|_| ProgressStyle::default_bar()),
         );
+        let start = std::time::Instant::now();
+        let lanes_done = Arc::new(AtomicU64::new(0));
+        let stop = Arc::new(AtomicBool::new(false));
+        let ticker = visible.then(|| {
+            let (bar, lanes_done, stop) = (bar.clone(), lanes_done.clone(), stop.clone());
+            let base = lane_steps_reported();
+            std::thread::spawn(move || {
+                while !stop.load(Ordering::Relaxed) {
+                    std::thread::sleep(std::time::Duration::from_millis(200));
+                    let steps = lane_steps_reported().saturating_sub(base);
+                    show(&bar, &lanes_done, steps, steps_per_lane, start);
+                }
+            })
+        });
         Progress {
             bar,
             steps_per_lane,
-            start: std::time::Instant::now(),
+            start,
+            lanes_done,
+            stop,
+            ticker,
         }
     }
 
     /// Marks `lanes` more lanes done.
     pub fn advance(&self, lanes: u64) {
-        self.bar.inc(lanes);
-        let secs = self.start.elapsed().as_secs_f64().max(1e-9);
-        let rate = (self.bar.position() * self.steps_per_lane) as f64 / secs;
-        self.bar.set_message(format!("{rate:.3e} lane-steps/s"));
+        let done = self.lanes_done.fetch_add(lanes, Ordering::Relaxed) + lanes;
+        show(
+            &self.bar,
+            &self.lanes_done,
+            done * self.steps_per_lane,
+            self.steps_per_lane,
+            self.start,
+        );
     }
 
     /// Removes the bar.
     pub fn finish(&self) {
+        self.stop.store(true, Ordering::Relaxed);
         self.bar.finish_and_clear();
     }
+}
+
+impl Drop for Progress {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.ticker.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+/// Puts the bar at the lanes done, or further where the engines' reported
+/// lane-steps say an engine call is partly through, with the rate.
+fn show(
+    bar: &ProgressBar,
+    lanes_done: &AtomicU64,
+    steps: u64,
+    steps_per_lane: u64,
+    start: std::time::Instant,
+) {
+    let lanes = lanes_done.load(Ordering::Relaxed);
+    let len = bar.length().unwrap_or(u64::MAX);
+    let pos = lanes.max(steps / steps_per_lane.max(1)).min(len);
+    if pos > bar.position() {
+        bar.set_position(pos);
+    }
+    let secs = start.elapsed().as_secs_f64().max(1e-9);
+    let rate = (bar.position() * steps_per_lane) as f64 / secs;
+    bar.set_message(format!("{rate:.3e} lane-steps/s"));
 }

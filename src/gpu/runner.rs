@@ -54,6 +54,9 @@ const BIN_BLOCK: u32 = 16384;
 pub const MAX_F32_SAMPLES: u32 = 1 << 22;
 /// Lane-steps per queue submission.
 const LANE_STEPS_PER_SUBMIT: u64 = 1 << 28;
+/// Seconds of work per batch of dispatches (one submission, one progress
+/// readback), after the first batch has measured the rate.
+const BATCH_SECONDS: f64 = 0.5;
 
 /// Runs sweep lanes on a GPU adapter; implements [`LaneEngine`].
 #[derive(Clone, Debug)]
@@ -423,8 +426,18 @@ impl GpuEngine {
         let mut remaining = total_steps;
         let mut rate = steps_per_dispatch; // steps per dispatch, as observed
         let mut first = true;
+        // Batches after the first (one dispatch, which measures the rate)
+        // hold about BATCH_SECONDS of work: progress is reported that often
+        // and the host waits on the device about twice a second.
+        let mut secs_per_dispatch: Option<f64> = None;
         while first || remaining > 0 {
-            let k = remaining.div_ceil(rate).clamp(1, per_submit);
+            let mut k = remaining.div_ceil(rate).clamp(1, per_submit);
+            match secs_per_dispatch {
+                _ if first => k = 1,
+                Some(t) if t > 0.0 => k = k.min(((BATCH_SECONDS / t) as u64).max(1)),
+                _ => {}
+            }
+            let batch_start = std::time::Instant::now();
             let mut enc = ctx
                 .device
                 .create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -463,6 +476,8 @@ impl GpuEngine {
                 )));
             }
             rate = ((remaining - left) / k).max(1);
+            secs_per_dispatch = Some(batch_start.elapsed().as_secs_f64() / k as f64);
+            crate::sweep::progress::report_lane_steps((remaining - left) * count as u64);
             remaining = left;
         }
         if shared.binning {

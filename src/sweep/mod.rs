@@ -5,6 +5,7 @@
 pub mod density;
 pub mod maps;
 pub mod multi;
+pub mod progress;
 
 use crate::integrate::{LaneOptions, LaneResult, LaneState, Schedule, ScheduleError, run_lanes_in};
 use crate::model::{Param, ParamError, Params};
@@ -379,10 +380,12 @@ impl LaneEngine for CpuEngine {
                     trajectory: false,
                     lyapunov: spec.lyapunov,
                 };
-                match precision {
+                let done = match precision {
                     Precision::F32 => run_lanes_in::<f32>(group, &spec.schedule, opts),
                     Precision::F64 => run_lanes_in::<f64>(group, &spec.schedule, opts),
-                }
+                };
+                crate::sweep::progress::report_lane_steps(group.len() as u64 * spec.schedule.total_steps());
+                done
             })
             .collect())
     }
