@@ -5,6 +5,13 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     let cli = sdsweep::cli::Cli::parse();
+    // SIGINT, SIGTERM (Slurm's) and SIGHUP remove this run's temporary files
+    // and exit 130 / 143 / 129; without the handler a run still works.
+    if let Err(e) = sdsweep::output::temp::remove_on_signals() {
+        eprintln!(
+            "sdsweep: cannot install signal handlers ({e}); an interrupted run may leave .partial files"
+        );
+    }
     let code = match sdsweep::cli::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -12,6 +19,9 @@ fn main() -> ExitCode {
             ExitCode::from(e.exit_code())
         }
     };
+    // Every temporary is removed by its owner's drop; this catches any that
+    // an early exit path left.
+    sdsweep::output::temp::remove_all();
     // Peak resident memory, for the tests that bound it.
     if std::env::var_os("SDSWEEP_REPORT_PEAK_RSS").is_some()
         && let Some(line) = std::fs::read_to_string("/proc/self/status")

@@ -6,7 +6,7 @@ use crate::analysis;
 use crate::classify::PeriodTolerance;
 use crate::integrate::{LaneState, Schedule, Status, run_lane};
 use crate::output::manifest::Manifest;
-use crate::output::{AtomicFile, OutputError, check_output_path, push_f64};
+use crate::output::{AtomicFile, OutputError, OutputSet, check_output_path, push_f64};
 use crate::plot;
 use crate::sweep::maps::{basin_spec, basins_fractions};
 use crate::sweep::{CpuEngine, LaneEngine, Precision, SweepSpec};
@@ -164,6 +164,10 @@ fn orbit(a: &OrbitArgs) -> Result<(), CliError> {
     sched.validate(&p).map_err(CliError::input)?;
     check_csv(&a.out, "--out")?;
     let plot_opts = a.png.options()?;
+    let mut outputs = vec![("--out", a.out.as_path())];
+    outputs.extend(a.png.png.as_deref().map(|p| ("--png", p)));
+    check_outputs(&outputs)?;
+    let set = OutputSet::begin();
     let started = std::time::Instant::now();
     let start = LaneState::start(&p, a.start.x0, a.start.y0);
     let r = run_lane(&p, &sched, start, true);
@@ -216,6 +220,7 @@ fn orbit(a: &OrbitArgs) -> Result<(), CliError> {
         },
         &outputs,
     )?;
+    set.commit().map_err(CliError::runtime)?;
     if r.status() != Status::Ok {
         eprintln!(
             "sdsweep: the orbit stopped at t = {}: {}",
@@ -238,6 +243,17 @@ pub(super) fn write_str(
         })
     })?;
     buf.clear();
+    Ok(())
+}
+
+/// Checks, before any work, that no two of a run's outputs (their
+/// manifests included) are one file, and removes the temporaries that
+/// killed runs left for them.
+pub(super) fn check_outputs(outputs: &[(&str, &std::path::Path)]) -> Result<(), CliError> {
+    let all = crate::output::with_manifests(outputs);
+    crate::output::check_distinct(&all).map_err(CliError::input)?;
+    let targets: Vec<&std::path::Path> = all.iter().map(|(_, p)| p.as_path()).collect();
+    crate::output::remove_stale_temporaries(&targets);
     Ok(())
 }
 
@@ -458,6 +474,18 @@ fn basin(a: &BasinArgs) -> Result<(), CliError> {
         }
     }
     let plot_opts = a.png.options()?;
+    let named = [
+        ("--out", a.out.as_deref()),
+        ("--labels", a.labels.as_deref()),
+        ("--png", a.png.png.as_deref()),
+    ];
+    check_outputs(
+        &named
+            .iter()
+            .filter_map(|&(f, p)| p.map(|p| (f, p)))
+            .collect::<Vec<_>>(),
+    )?;
+    let set = OutputSet::begin();
     let started = std::time::Instant::now();
     let sel = select_engine(&a.engine)?;
     let (engine, precision) = (&sel.engine, sel.precision);
@@ -531,6 +559,7 @@ fn basin(a: &BasinArgs) -> Result<(), CliError> {
         },
         &outputs,
     )?;
+    set.commit().map_err(CliError::runtime)?;
     emit(&rows, a.format)
 }
 

@@ -73,12 +73,17 @@ pub fn figures(a: &FiguresArgs) -> Result<(), CliError> {
             a.out.display()
         )));
     }
-    std::fs::create_dir_all(&a.out).map_err(|e| {
-        CliError::Runtime(format!(
-            "--out {}: cannot create the directory: {e}",
-            a.out.display()
-        ))
-    })?;
+    // Checked before any figure is computed: the directory can be made and
+    // written (an exclusive temporary is created there and removed).
+    std::fs::create_dir_all(&a.out)
+        .and_then(|()| crate::output::probe_dir(&a.out))
+        .map_err(|e| {
+            CliError::Input(format!(
+                "--out {}: cannot write figures there ({}); allowed: a writable directory (created if missing)",
+                a.out.display(),
+                e.kind()
+            ))
+        })?;
     let sel = select_engine(&EngineArgs {
         backend: a.backend,
         precision: PrecisionChoice::Auto,

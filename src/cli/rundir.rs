@@ -220,7 +220,7 @@ impl RunDir {
     pub fn write_chunk(&mut self, c: usize, texts: &[&str]) -> Result<(), CliError> {
         let mut checksums = Vec::new();
         for (kind, text) in self.state.files.iter().zip(texts) {
-            AtomicFile::write_all(&self.chunk_path(c, kind), text.as_bytes())
+            AtomicFile::write_all_now(&self.chunk_path(c, kind), text.as_bytes())
                 .map_err(CliError::runtime)?;
             checksums.push(format!("{:016x}", fnv1a(text.as_bytes())));
         }
@@ -247,7 +247,7 @@ impl RunDir {
 
     fn save(&self) -> Result<(), CliError> {
         let text = serde_json::to_string_pretty(&self.state).map_err(CliError::runtime)?;
-        AtomicFile::write_all(&self.dir.join("run.json"), text.as_bytes())
+        AtomicFile::write_all_now(&self.dir.join("run.json"), text.as_bytes())
             .map_err(CliError::runtime)
     }
 }

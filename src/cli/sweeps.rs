@@ -5,15 +5,15 @@
 //! picture as an uninterrupted one.
 
 use super::commands::{
-    RunInfo, Selected, check_csv, chunk_lanes, describe_params, schedule, select_engine,
-    write_manifests, write_str,
+    RunInfo, Selected, check_csv, check_outputs, chunk_lanes, describe_params, schedule,
+    select_engine, write_manifests, write_str,
 };
 use super::rundir::{ChunkPlan, RunDir, RunState};
 use super::*;
 use crate::classify::{LaneSummary, PeriodTolerance};
 use crate::integrate::{LaneResult, Status};
 use crate::output::npy::{NpyWriter, write_matrix};
-use crate::output::{AtomicFile, check_output_path, push_f64};
+use crate::output::{AtomicFile, OutputSet, check_output_path, push_f64};
 use crate::plot;
 use crate::sweep::density::DensityGrid;
 use crate::sweep::maps::{Continuation, Direction};
@@ -524,6 +524,21 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
     a.scale.check()?;
     let chunk = a.scale.chunk(&spec)?;
     let plot_opts = a.png.options()?;
+    let named = [
+        ("--out", a.out.as_deref()),
+        ("--summary", a.summary.as_deref()),
+        ("--density-out", a.density_out.as_deref()),
+        ("--png", a.png.png.as_deref()),
+    ];
+    check_outputs(
+        &named
+            .iter()
+            .filter_map(|&(f, p)| p.map(|p| (f, p)))
+            .collect::<Vec<_>>(),
+    )?;
+    // Every file of the run (manifests and PNG included) appears at the end,
+    // together, or none does.
+    let set = OutputSet::begin();
     let started = std::time::Instant::now();
     let sel = select_engine(&a.engine)?;
     let tol = sel.tolerance(a.p_max);
@@ -617,7 +632,7 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
                 "--png of a bifurcation needs --out samples.csv or --density WxH".into(),
             )
         })?;
-        let points = bifurcation_points(samples)?;
+        let points = bifurcation_points(&OutputSet::readable(samples))?;
         let (lo, hi) = (values[0], values[values.len() - 1]);
         let range = (lo < hi).then_some((lo.min(hi), lo.max(hi)));
         plot::bifurcation(png, &plot_opts, &title, param.name(), &points, range)
@@ -649,7 +664,9 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
             density: density_output.as_ref(),
         },
         &outputs,
-    )
+    )?;
+    set.commit().map_err(CliError::runtime)?;
+    Ok(())
 }
 
 /// Most samples drawn in a bifurcation PNG; past it every k-th row is drawn.
@@ -711,6 +728,23 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
     a.scale.check()?;
     let chunk = a.scale.chunk(&spec)?;
     let plot_opts = a.png.options()?;
+    let mut named = vec![("--out".to_string(), a.out.clone())];
+    if let Some(png) = &a.png.png {
+        named.push(("--png".into(), png.clone()));
+        for layer in ["stick_fraction", "lyapunov"]
+            .iter()
+            .take(a.lyapunov as usize + 1)
+        {
+            named.push((format!("--png ({layer} layer)"), layer_path(png, layer)));
+        }
+    }
+    check_outputs(
+        &named
+            .iter()
+            .map(|(f, p)| (f.as_str(), p.as_path()))
+            .collect::<Vec<_>>(),
+    )?;
+    let set = OutputSet::begin();
     let started = std::time::Instant::now();
     let sel = select_engine(&a.engine)?;
     let tol = sel.tolerance(a.p_max);
@@ -738,7 +772,7 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
     w.commit(computed)?;
     let mut outputs = vec![a.out.clone()];
     if let Some(png) = &a.png.png {
-        let layers = regime_layers(&a.out, spec.lanes())?;
+        let layers = regime_layers(&OutputSet::readable(&a.out), spec.lanes())?;
         let names = ["period", "stick_fraction", "lyapunov"];
         let count = if a.lyapunov { 3 } else { 2 };
         for (k, name) in names.iter().enumerate().take(count) {
@@ -778,7 +812,9 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
             density: None,
         },
         &outputs,
-    )
+    )?;
+    set.commit().map_err(CliError::runtime)?;
+    Ok(())
 }
 
 /// Period, stick fraction and Lyapunov exponent per lane from a regime CSV
