@@ -217,6 +217,7 @@ fn orbit(a: &OrbitArgs) -> Result<(), CliError> {
             lane_steps: r.final_state.period * u64::from(sched.steps_per_period),
             steps_per_period: sched.steps_per_period,
             density: None,
+            lanes: None,
         },
         &outputs,
     )?;
@@ -361,6 +362,8 @@ pub(super) struct RunInfo<'a> {
     pub steps_per_period: u32,
     /// The density grid written, if any.
     pub density: Option<&'a crate::output::manifest::DensityOutput>,
+    /// Lanes computed and reused, for runs through a run directory.
+    pub lanes: Option<crate::output::manifest::LaneCounts>,
 }
 
 /// `--adapter all`: every GPU adapter of the machine, lanes split across
@@ -420,6 +423,7 @@ pub(super) fn write_manifests(run: &RunInfo, outputs: &[&std::path::Path]) -> Re
         lane_steps,
         steps_per_period,
         density,
+        lanes,
     } = *run;
     let wall = started.elapsed().as_secs_f64();
     let m = Manifest {
@@ -442,6 +446,16 @@ pub(super) fn write_manifests(run: &RunInfo, outputs: &[&std::path::Path]) -> Re
         outputs: outputs.iter().map(|p| p.to_path_buf()).collect(),
         shard,
         density: density.cloned(),
+        // Sizes of the files as written (still staged in the run's output
+        // set, so read at their temporaries).
+        output_bytes: outputs
+            .iter()
+            .map(|p| {
+                std::fs::metadata(crate::output::OutputSet::readable(p)).map_or(0, |m| m.len())
+            })
+            .collect(),
+        merged_from: Vec::new(),
+        lanes,
     };
     for out in outputs {
         m.write_beside(out).map_err(CliError::runtime)?;
@@ -556,6 +570,7 @@ fn basin(a: &BasinArgs) -> Result<(), CliError> {
             lane_steps: spec.lane_steps(),
             steps_per_period: spec.schedule.steps_per_period,
             density: None,
+            lanes: None,
         },
         &outputs,
     )?;

@@ -303,9 +303,72 @@ impl ScaleArgs {
 /// The run-directory file kind of a chunk's density grid.
 const DENSITY_KIND: &str = "density";
 
+/// What [`run_chunks`] did.
+struct ChunksDone {
+    /// The run directory, to be finished once the outputs are committed.
+    rundir: Option<RunDir>,
+    /// Lanes integrated by this process.
+    computed: usize,
+    /// Lanes taken from a run directory's finished chunks.
+    reused: usize,
+}
+
+impl ChunksDone {
+    /// The lane counts the manifest records (runs through a run directory).
+    fn counts(&self) -> Option<crate::output::manifest::LaneCounts> {
+        self.rundir
+            .as_ref()
+            .map(|_| crate::output::manifest::LaneCounts {
+                computed: self.computed as u64,
+                reused: self.reused as u64,
+            })
+    }
+
+    /// After the outputs are committed: the run directory records them and
+    /// drops its chunk files (a failure there loses nothing: warned).
+    fn finish(self, outputs: &[PathBuf]) {
+        if let Some(mut rd) = self.rundir
+            && let Err(e) = rd.finish(outputs)
+        {
+            eprintln!(
+                "sdsweep: the outputs are complete, but {} could not be tidied: {e}",
+                rd.dir().display()
+            );
+        }
+    }
+}
+
+/// Seconds of work a `--run-dir` chunk holds by default: what a kill loses
+/// at most.
+const CHUNK_SECONDS: f64 = 20.0;
+
+/// Lanes per chunk of a run directory by default: [`CHUNK_SECONDS`] of work
+/// at a configured rate for the engine (lane-steps/s: the CPU reference
+/// about 3e7 per thread, a CPU adapter such as lavapipe about 1.5e8, a
+/// discrete GPU taken as 1e10, below what one does), at least one lane and
+/// never above `cap`, the memory-based chunk. A configured rather than a
+/// measured rate keeps the plan a function of the flags, so a resume plans
+/// the same chunks.
+fn time_chunk(sel: &Selected, spec: &SweepSpec, cap: usize) -> usize {
+    let describe = sel.engine.describe().to_ascii_lowercase();
+    let rate = if sel.backend == "cpu" {
+        3e7 * rayon::current_num_threads() as f64
+    } else if ["llvmpipe", "lavapipe", "swiftshader", "cpu"]
+        .iter()
+        .any(|k| describe.contains(k))
+    {
+        1.5e8
+    } else {
+        1e10
+    };
+    let per_lane = spec.schedule.total_steps().max(1) as f64;
+    ((CHUNK_SECONDS * rate / per_lane) as usize).clamp(1, cap.max(1))
+}
+
 /// Runs `lanes` of `spec` chunk by chunk into `w`: straight into the files,
 /// or through a run directory (`--run-dir`) whose finished chunks are kept,
-/// skipped on `--resume`, and joined into the files at the end.
+/// skipped on `--resume`, and joined into the files at the end. `None`: a
+/// `--resume` of a run that finished already (said on stderr).
 #[allow(clippy::too_many_arguments)]
 fn run_chunks(
     command: &str,
@@ -316,7 +379,13 @@ fn run_chunks(
     scale: &ScaleArgs,
     w: &mut SweepWriter,
     quiet: bool,
-) -> Result<(), CliError> {
+) -> Result<Option<ChunksDone>, CliError> {
+    let chunk =
+        if scale.run_dir.is_some() && scale.chunk_lanes.is_none() && scale.max_memory.is_none() {
+            time_chunk(sel, spec, chunk)
+        } else {
+            chunk
+        };
     let mut plan = ChunkPlan { lanes, chunk };
     // A run directory keeps each chunk's density grid as one more file kind
     // (its text names the grid's shape and ranges), summed at the end.
@@ -338,6 +407,7 @@ fn run_chunks(
                 ),
                 files: kinds.clone(),
                 done: Vec::new(),
+                complete: None,
             };
             let rd = RunDir::open(dir, state, scale.resume)?;
             if rd.plan().lanes != plan.lanes {
@@ -347,6 +417,27 @@ fn run_chunks(
                     rd.plan().lanes,
                     plan.lanes
                 )));
+            }
+            // The plan of the run that made the directory is kept: another
+            // chunking would make its finished chunks useless.
+            if let Some(n) = scale.chunk_lanes
+                && n != rd.plan().chunk
+            {
+                return Err(CliError::Input(format!(
+                    "--resume {}: --chunk-lanes {n}, the run was cut into chunks of {} lanes; allowed: --chunk-lanes {} or none (the run's own is kept)",
+                    dir.display(),
+                    rd.plan().chunk,
+                    rd.plan().chunk
+                )));
+            }
+            if let Some(outputs) = rd.complete() {
+                let names: Vec<String> = outputs.iter().map(|p| p.display().to_string()).collect();
+                eprintln!(
+                    "sdsweep: --resume {}: the run is complete (its outputs: {}); nothing to do",
+                    dir.display(),
+                    names.join(", ")
+                );
+                return Ok(None);
             }
             plan = rd.plan().clone();
             Some(rd)
@@ -370,12 +461,18 @@ fn run_chunks(
     }
     let progress =
         crate::progress::Progress::new(plan.lanes.len() as u64, spec.schedule.total_steps(), quiet);
+    let (mut computed, mut reused) = (0, 0);
+    let (mut chunks_computed, mut chunks_reused) = (0, 0);
     for c in 0..plan.count() {
         let range = plan.range(c);
         if rundir.as_ref().is_some_and(|rd| rd.has(c)) {
             progress.advance(range.len() as u64);
+            reused += range.len();
+            chunks_reused += 1;
             continue;
         }
+        computed += range.len();
+        chunks_computed += 1;
         // Samples are read back only where something writes them or
         // classifies them (the summary's period).
         let keep_samples = w.samples.is_some() || w.summary.is_some();
@@ -416,6 +513,14 @@ fn run_chunks(
         progress.advance(range.len() as u64);
     }
     progress.finish();
+    if let Some(rd) = &rundir
+        && scale.resume
+    {
+        eprintln!(
+            "sdsweep: --resume {}: reused {chunks_reused} finished chunks ({reused} lanes), computed {chunks_computed} ({computed} lanes)",
+            rd.dir().display()
+        );
+    }
     if let Some(rd) = &rundir {
         for c in 0..plan.count() {
             let mut texts = kinds
@@ -430,7 +535,11 @@ fn run_chunks(
             w.append(&texts)?;
         }
     }
-    Ok(())
+    Ok(Some(ChunksDone {
+        rundir,
+        computed,
+        reused,
+    }))
 }
 
 /// A test hook: the engine fails at chunk `SDSWEEP_FAIL_ENGINE_AT_CHUNK`,
@@ -553,18 +662,27 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
     )?;
     w.density = density;
     let lanes = a.scale.lanes(spec.lanes());
-    let computed = lanes.len();
+    let total = lanes.len();
+    let mut computed = total;
+    let mut done = None;
     match a.continuation {
-        None => run_chunks(
-            "bifurcation",
-            &sel,
-            &spec,
-            lanes,
-            chunk,
-            &a.scale,
-            &mut w,
-            a.engine.quiet,
-        )?,
+        None => {
+            let Some(d) = run_chunks(
+                "bifurcation",
+                &sel,
+                &spec,
+                lanes,
+                chunk,
+                &a.scale,
+                &mut w,
+                a.engine.quiet,
+            )?
+            else {
+                return Ok(());
+            };
+            computed = d.computed;
+            done = Some(d);
+        }
         Some(choice) => {
             let directions: &[Direction] = match choice {
                 ContinuationChoice::Up => &[Direction::Up],
@@ -607,7 +725,7 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
         _ => 1,
     };
     let density = w.density.take();
-    w.commit(computed)?;
+    w.commit(total)?;
     let title = format!("bifurcation diagram, {}", describe_params(&spec.base));
     if let Some(d) = &density {
         if let Some(path) = &a.density_out {
@@ -662,10 +780,14 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
             lane_steps: sweeps * computed as u64 * spec.schedule.total_steps(),
             steps_per_period: spec.schedule.steps_per_period,
             density: density_output.as_ref(),
+            lanes: done.as_ref().and_then(ChunksDone::counts),
         },
         &outputs,
     )?;
-    set.commit().map_err(CliError::runtime)?;
+    let committed = set.commit().map_err(CliError::runtime)?;
+    if let Some(d) = done {
+        d.finish(&committed);
+    }
     Ok(())
 }
 
@@ -758,8 +880,8 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
         a.lyapunov,
     )?;
     let lanes = a.scale.lanes(spec.lanes());
-    let computed = lanes.len();
-    run_chunks(
+    let all = lanes.len();
+    let Some(done) = run_chunks(
         "regime",
         &sel,
         &spec,
@@ -768,8 +890,12 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
         &a.scale,
         &mut w,
         a.engine.quiet,
-    )?;
-    w.commit(computed)?;
+    )?
+    else {
+        return Ok(());
+    };
+    let computed = done.computed;
+    w.commit(all)?;
     let mut outputs = vec![a.out.clone()];
     if let Some(png) = &a.png.png {
         let layers = regime_layers(&OutputSet::readable(&a.out), spec.lanes())?;
@@ -810,10 +936,12 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
             lane_steps: computed as u64 * spec.schedule.total_steps(),
             steps_per_period: spec.schedule.steps_per_period,
             density: None,
+            lanes: done.counts(),
         },
         &outputs,
     )?;
-    set.commit().map_err(CliError::runtime)?;
+    let committed = set.commit().map_err(CliError::runtime)?;
+    done.finish(&committed);
     Ok(())
 }
 

@@ -39,6 +39,28 @@ pub struct Manifest {
     /// any: `merge` adds the grids of shards instead of joining rows.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub density: Option<DensityOutput>,
+    /// The byte size of each of `outputs`, in order, as written: `merge`
+    /// refuses a shard that was truncated or appended to since.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub output_bytes: Vec<u64>,
+    /// The shard files a `merge` joined into this output (`shard` is then
+    /// none and the rate 0: no lane was computed by the merge).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub merged_from: Vec<PathBuf>,
+    /// Lanes this process computed, and lanes a `--resume` took from
+    /// finished chunks of the run directory; the rate counts the computed
+    /// ones only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lanes: Option<LaneCounts>,
+}
+
+/// How many lanes a run computed and how many it reused (`--resume`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct LaneCounts {
+    /// Lanes integrated by this process.
+    pub computed: u64,
+    /// Lanes read back from the run directory's finished chunks.
+    pub reused: u64,
 }
 
 /// A density grid output: its file, shape and the ranges it bins.
@@ -74,6 +96,17 @@ impl Manifest {
         text.push('\n');
         AtomicFile::write_all(&path, text.as_bytes())?;
         Ok(path)
+    }
+
+    /// The recorded byte size of `output`, if the manifest has one.
+    pub fn bytes_of(&self, output: &Path) -> Option<u64> {
+        // By file name: the manifest lies beside the file, and the run may
+        // have named it relative to another working directory.
+        let i = self
+            .outputs
+            .iter()
+            .position(|o| o.file_name() == output.file_name())?;
+        self.output_bytes.get(i).copied()
     }
 
     /// Reads a manifest.
