@@ -615,6 +615,8 @@ fn a_killed_density_run_resumes_to_the_same_grid() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    assert!(String::from_utf8_lossy(&o.stderr).contains("density grid"));
+    // The run finished, so its chunk files are gone (no second copy of the
+    // output is kept): the refusal names the files the run wrote.
+    assert!(String::from_utf8_lossy(&o.stderr).contains("the run is complete"));
     assert!(!other.exists());
 }

@@ -645,7 +645,7 @@ fn read_npy<'a>(path: &Path, b: &'a [u8]) -> Result<(usize, &'a [u8]), CliError>
         .and_then(|c| c.trim().parse().ok())
         .ok_or_else(bad)?;
     let data = &b[10 + hlen..];
-    if cols == 0 || data.len() % (8 * cols) != 0 {
+    if cols == 0 || !data.len().is_multiple_of(8 * cols) {
         return Err(CliError::Input(format!(
             "merge: {}: {} data bytes are not whole rows of {cols} float64; allowed: whole shards",
             path.display(),
@@ -693,13 +693,13 @@ fn merge_npy(
     for (&i, body) in order.iter().zip(bodies) {
         let (shard, path, _) = &parts[i];
         let (cols, data) = read_npy(path, body)?;
-        if let Some((want, _)) = tables.first() {
-            if cols != *want {
-                return Err(CliError::Input(format!(
-                    "merge: {} has {cols} columns, the first shard {want}; allowed: files of one kind",
-                    path.display()
-                )));
-            }
+        if let Some((want, _)) = tables.first()
+            && cols != *want
+        {
+            return Err(CliError::Input(format!(
+                "merge: {} has {cols} columns, the first shard {want}; allowed: files of one kind",
+                path.display()
+            )));
         }
         // After the axes, a samples table has lane, k, x, y, mode (5
         // columns); a summary has 6 or more.

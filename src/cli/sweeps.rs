@@ -379,6 +379,7 @@ fn run_chunks(
     scale: &ScaleArgs,
     w: &mut SweepWriter,
     quiet: bool,
+    outputs: &[&Path],
 ) -> Result<Option<ChunksDone>, CliError> {
     let chunk =
         if scale.run_dir.is_some() && scale.chunk_lanes.is_none() && scale.max_memory.is_none() {
@@ -430,8 +431,20 @@ fn run_chunks(
                     rd.plan().chunk
                 )));
             }
-            if let Some(outputs) = rd.complete() {
-                let names: Vec<String> = outputs.iter().map(|p| p.display().to_string()).collect();
+            if let Some(done) = rd.complete() {
+                let names: Vec<String> = done.iter().map(|p| p.display().to_string()).collect();
+                // Its rows are gone: only the files it wrote can be asked for.
+                if let Some(new) = outputs
+                    .iter()
+                    .find(|o| !done.iter().any(|d| crate::output::same_file(d, o)))
+                {
+                    return Err(CliError::Input(format!(
+                        "--resume {}: the run is complete and wrote {}, not {}; allowed: a new --run-dir for other outputs",
+                        dir.display(),
+                        names.join(", "),
+                        new.display()
+                    )));
+                }
                 eprintln!(
                     "sdsweep: --resume {}: the run is complete (its outputs: {}); nothing to do",
                     dir.display(),
@@ -676,6 +689,7 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
                 &a.scale,
                 &mut w,
                 a.engine.quiet,
+                &named.iter().filter_map(|n| n.1).collect::<Vec<_>>(),
             )?
             else {
                 return Ok(());
@@ -890,6 +904,7 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
         &a.scale,
         &mut w,
         a.engine.quiet,
+        &named.iter().map(|n| n.1.as_path()).collect::<Vec<_>>(),
     )?
     else {
         return Ok(());

@@ -135,11 +135,9 @@ pub(crate) fn discard(temp: &Path) {
 /// Removes every temporary of this process; the number removed.
 pub fn remove_all() -> usize {
     let mut live = live();
-    let n = live
-        .drain(..)
+    live.drain(..)
         .filter(|p| std::fs::remove_file(p).is_ok())
-        .count();
-    n
+        .count()
 }
 
 /// Installs handlers for SIGINT, SIGTERM (what Slurm sends) and SIGHUP: a
