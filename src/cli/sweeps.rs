@@ -5,15 +5,15 @@
 //! picture as an uninterrupted one.
 
 use super::commands::{
-    RunInfo, Selected, check_csv, chunk_lanes, describe_params, schedule, select_engine,
-    write_manifests, write_str,
+    RunInfo, Selected, check_csv, check_outputs, chunk_lanes, describe_params, schedule,
+    select_engine, write_manifests, write_str,
 };
 use super::rundir::{ChunkPlan, RunDir, RunState};
 use super::*;
 use crate::classify::{LaneSummary, PeriodTolerance};
 use crate::integrate::{LaneResult, Status};
 use crate::output::npy::{NpyWriter, write_matrix};
-use crate::output::{AtomicFile, check_output_path, push_f64};
+use crate::output::{AtomicFile, OutputSet, check_output_path, push_f64};
 use crate::plot;
 use crate::sweep::density::DensityGrid;
 use crate::sweep::maps::{Continuation, Direction};
@@ -303,9 +303,72 @@ impl ScaleArgs {
 /// The run-directory file kind of a chunk's density grid.
 const DENSITY_KIND: &str = "density";
 
+/// What [`run_chunks`] did.
+struct ChunksDone {
+    /// The run directory, to be finished once the outputs are committed.
+    rundir: Option<RunDir>,
+    /// Lanes integrated by this process.
+    computed: usize,
+    /// Lanes taken from a run directory's finished chunks.
+    reused: usize,
+}
+
+impl ChunksDone {
+    /// The lane counts the manifest records (runs through a run directory).
+    fn counts(&self) -> Option<crate::output::manifest::LaneCounts> {
+        self.rundir
+            .as_ref()
+            .map(|_| crate::output::manifest::LaneCounts {
+                computed: self.computed as u64,
+                reused: self.reused as u64,
+            })
+    }
+
+    /// After the outputs are committed: the run directory records them and
+    /// drops its chunk files (a failure there loses nothing: warned).
+    fn finish(self, outputs: &[PathBuf]) {
+        if let Some(mut rd) = self.rundir
+            && let Err(e) = rd.finish(outputs)
+        {
+            eprintln!(
+                "sdsweep: the outputs are complete, but {} could not be tidied: {e}",
+                rd.dir().display()
+            );
+        }
+    }
+}
+
+/// Seconds of work a `--run-dir` chunk holds by default: what a kill loses
+/// at most.
+const CHUNK_SECONDS: f64 = 20.0;
+
+/// Lanes per chunk of a run directory by default: [`CHUNK_SECONDS`] of work
+/// at a configured rate for the engine (lane-steps/s: the CPU reference
+/// about 3e7 per thread, a CPU adapter such as lavapipe about 1.5e8, a
+/// discrete GPU taken as 1e10, below what one does), at least one lane and
+/// never above `cap`, the memory-based chunk. A configured rather than a
+/// measured rate keeps the plan a function of the flags, so a resume plans
+/// the same chunks.
+fn time_chunk(sel: &Selected, spec: &SweepSpec, cap: usize) -> usize {
+    let describe = sel.engine.describe().to_ascii_lowercase();
+    let rate = if sel.backend == "cpu" {
+        3e7 * rayon::current_num_threads() as f64
+    } else if ["llvmpipe", "lavapipe", "swiftshader", "cpu"]
+        .iter()
+        .any(|k| describe.contains(k))
+    {
+        1.5e8
+    } else {
+        1e10
+    };
+    let per_lane = spec.schedule.total_steps().max(1) as f64;
+    ((CHUNK_SECONDS * rate / per_lane) as usize).clamp(1, cap.max(1))
+}
+
 /// Runs `lanes` of `spec` chunk by chunk into `w`: straight into the files,
 /// or through a run directory (`--run-dir`) whose finished chunks are kept,
-/// skipped on `--resume`, and joined into the files at the end.
+/// skipped on `--resume`, and joined into the files at the end. `None`: a
+/// `--resume` of a run that finished already (said on stderr).
 #[allow(clippy::too_many_arguments)]
 fn run_chunks(
     command: &str,
@@ -316,7 +379,14 @@ fn run_chunks(
     scale: &ScaleArgs,
     w: &mut SweepWriter,
     quiet: bool,
-) -> Result<(), CliError> {
+    outputs: &[&Path],
+) -> Result<Option<ChunksDone>, CliError> {
+    let chunk =
+        if scale.run_dir.is_some() && scale.chunk_lanes.is_none() && scale.max_memory.is_none() {
+            time_chunk(sel, spec, chunk)
+        } else {
+            chunk
+        };
     let mut plan = ChunkPlan { lanes, chunk };
     // A run directory keeps each chunk's density grid as one more file kind
     // (its text names the grid's shape and ranges), summed at the end.
@@ -338,6 +408,7 @@ fn run_chunks(
                 ),
                 files: kinds.clone(),
                 done: Vec::new(),
+                complete: None,
             };
             let rd = RunDir::open(dir, state, scale.resume)?;
             if rd.plan().lanes != plan.lanes {
@@ -347,6 +418,39 @@ fn run_chunks(
                     rd.plan().lanes,
                     plan.lanes
                 )));
+            }
+            // The plan of the run that made the directory is kept: another
+            // chunking would make its finished chunks useless.
+            if let Some(n) = scale.chunk_lanes
+                && n != rd.plan().chunk
+            {
+                return Err(CliError::Input(format!(
+                    "--resume {}: --chunk-lanes {n}, the run was cut into chunks of {} lanes; allowed: --chunk-lanes {} or none (the run's own is kept)",
+                    dir.display(),
+                    rd.plan().chunk,
+                    rd.plan().chunk
+                )));
+            }
+            if let Some(done) = rd.complete() {
+                let names: Vec<String> = done.iter().map(|p| p.display().to_string()).collect();
+                // Its rows are gone: only the files it wrote can be asked for.
+                if let Some(new) = outputs
+                    .iter()
+                    .find(|o| !done.iter().any(|d| crate::output::same_file(d, o)))
+                {
+                    return Err(CliError::Input(format!(
+                        "--resume {}: the run is complete and wrote {}, not {}; allowed: a new --run-dir for other outputs",
+                        dir.display(),
+                        names.join(", "),
+                        new.display()
+                    )));
+                }
+                eprintln!(
+                    "sdsweep: --resume {}: the run is complete (its outputs: {}); nothing to do",
+                    dir.display(),
+                    names.join(", ")
+                );
+                return Ok(None);
             }
             plan = rd.plan().clone();
             Some(rd)
@@ -370,12 +474,18 @@ fn run_chunks(
     }
     let progress =
         crate::progress::Progress::new(plan.lanes.len() as u64, spec.schedule.total_steps(), quiet);
+    let (mut computed, mut reused) = (0, 0);
+    let (mut chunks_computed, mut chunks_reused) = (0, 0);
     for c in 0..plan.count() {
         let range = plan.range(c);
         if rundir.as_ref().is_some_and(|rd| rd.has(c)) {
             progress.advance(range.len() as u64);
+            reused += range.len();
+            chunks_reused += 1;
             continue;
         }
+        computed += range.len();
+        chunks_computed += 1;
         // Samples are read back only where something writes them or
         // classifies them (the summary's period).
         let keep_samples = w.samples.is_some() || w.summary.is_some();
@@ -416,6 +526,14 @@ fn run_chunks(
         progress.advance(range.len() as u64);
     }
     progress.finish();
+    if let Some(rd) = &rundir
+        && scale.resume
+    {
+        eprintln!(
+            "sdsweep: --resume {}: reused {chunks_reused} finished chunks ({reused} lanes), computed {chunks_computed} ({computed} lanes)",
+            rd.dir().display()
+        );
+    }
     if let Some(rd) = &rundir {
         for c in 0..plan.count() {
             let mut texts = kinds
@@ -430,7 +548,11 @@ fn run_chunks(
             w.append(&texts)?;
         }
     }
-    Ok(())
+    Ok(Some(ChunksDone {
+        rundir,
+        computed,
+        reused,
+    }))
 }
 
 /// A test hook: the engine fails at chunk `SDSWEEP_FAIL_ENGINE_AT_CHUNK`,
@@ -524,6 +646,21 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
     a.scale.check()?;
     let chunk = a.scale.chunk(&spec)?;
     let plot_opts = a.png.options()?;
+    let named = [
+        ("--out", a.out.as_deref()),
+        ("--summary", a.summary.as_deref()),
+        ("--density-out", a.density_out.as_deref()),
+        ("--png", a.png.png.as_deref()),
+    ];
+    check_outputs(
+        &named
+            .iter()
+            .filter_map(|&(f, p)| p.map(|p| (f, p)))
+            .collect::<Vec<_>>(),
+    )?;
+    // Every file of the run (manifests and PNG included) appears at the end,
+    // together, or none does.
+    let set = OutputSet::begin();
     let started = std::time::Instant::now();
     let sel = select_engine(&a.engine)?;
     let tol = sel.tolerance(a.p_max);
@@ -538,18 +675,28 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
     )?;
     w.density = density;
     let lanes = a.scale.lanes(spec.lanes());
-    let computed = lanes.len();
+    let total = lanes.len();
+    let mut computed = total;
+    let mut done = None;
     match a.continuation {
-        None => run_chunks(
-            "bifurcation",
-            &sel,
-            &spec,
-            lanes,
-            chunk,
-            &a.scale,
-            &mut w,
-            a.engine.quiet,
-        )?,
+        None => {
+            let Some(d) = run_chunks(
+                "bifurcation",
+                &sel,
+                &spec,
+                lanes,
+                chunk,
+                &a.scale,
+                &mut w,
+                a.engine.quiet,
+                &named.iter().filter_map(|n| n.1).collect::<Vec<_>>(),
+            )?
+            else {
+                return Ok(());
+            };
+            computed = d.computed;
+            done = Some(d);
+        }
         Some(choice) => {
             let directions: &[Direction] = match choice {
                 ContinuationChoice::Up => &[Direction::Up],
@@ -592,7 +739,7 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
         _ => 1,
     };
     let density = w.density.take();
-    w.commit(computed)?;
+    w.commit(total)?;
     let title = format!("bifurcation diagram, {}", describe_params(&spec.base));
     if let Some(d) = &density {
         if let Some(path) = &a.density_out {
@@ -617,7 +764,7 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
                 "--png of a bifurcation needs --out samples.csv or --density WxH".into(),
             )
         })?;
-        let points = bifurcation_points(samples)?;
+        let points = bifurcation_points(&OutputSet::readable(samples))?;
         let (lo, hi) = (values[0], values[values.len() - 1]);
         let range = (lo < hi).then_some((lo.min(hi), lo.max(hi)));
         plot::bifurcation(png, &plot_opts, &title, param.name(), &points, range)
@@ -647,9 +794,15 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
             lane_steps: sweeps * computed as u64 * spec.schedule.total_steps(),
             steps_per_period: spec.schedule.steps_per_period,
             density: density_output.as_ref(),
+            lanes: done.as_ref().and_then(ChunksDone::counts),
         },
         &outputs,
-    )
+    )?;
+    let committed = set.commit().map_err(CliError::runtime)?;
+    if let Some(d) = done {
+        d.finish(&committed);
+    }
+    Ok(())
 }
 
 /// Most samples drawn in a bifurcation PNG; past it every k-th row is drawn.
@@ -711,6 +864,23 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
     a.scale.check()?;
     let chunk = a.scale.chunk(&spec)?;
     let plot_opts = a.png.options()?;
+    let mut named = vec![("--out".to_string(), a.out.clone())];
+    if let Some(png) = &a.png.png {
+        named.push(("--png".into(), png.clone()));
+        for layer in ["stick_fraction", "lyapunov"]
+            .iter()
+            .take(a.lyapunov as usize + 1)
+        {
+            named.push((format!("--png ({layer} layer)"), layer_path(png, layer)));
+        }
+    }
+    check_outputs(
+        &named
+            .iter()
+            .map(|(f, p)| (f.as_str(), p.as_path()))
+            .collect::<Vec<_>>(),
+    )?;
+    let set = OutputSet::begin();
     let started = std::time::Instant::now();
     let sel = select_engine(&a.engine)?;
     let tol = sel.tolerance(a.p_max);
@@ -724,8 +894,8 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
         a.lyapunov,
     )?;
     let lanes = a.scale.lanes(spec.lanes());
-    let computed = lanes.len();
-    run_chunks(
+    let all = lanes.len();
+    let Some(done) = run_chunks(
         "regime",
         &sel,
         &spec,
@@ -734,11 +904,16 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
         &a.scale,
         &mut w,
         a.engine.quiet,
-    )?;
-    w.commit(computed)?;
+        &named.iter().map(|n| n.1.as_path()).collect::<Vec<_>>(),
+    )?
+    else {
+        return Ok(());
+    };
+    let computed = done.computed;
+    w.commit(all)?;
     let mut outputs = vec![a.out.clone()];
     if let Some(png) = &a.png.png {
-        let layers = regime_layers(&a.out, spec.lanes())?;
+        let layers = regime_layers(&OutputSet::readable(&a.out), spec.lanes())?;
         let names = ["period", "stick_fraction", "lyapunov"];
         let count = if a.lyapunov { 3 } else { 2 };
         for (k, name) in names.iter().enumerate().take(count) {
@@ -776,9 +951,13 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
             lane_steps: computed as u64 * spec.schedule.total_steps(),
             steps_per_period: spec.schedule.steps_per_period,
             density: None,
+            lanes: done.counts(),
         },
         &outputs,
-    )
+    )?;
+    let committed = set.commit().map_err(CliError::runtime)?;
+    done.finish(&committed);
+    Ok(())
 }
 
 /// Period, stick fraction and Lyapunov exponent per lane from a regime CSV
