@@ -4,10 +4,10 @@
 //! Engines report lane-steps as they go (`sweep::progress`), so the bar
 //! moves within an engine call, not only between chunks.
 
+use crate::sweep::progress::lane_steps_reported;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::sync::Arc;
-use crate::sweep::progress::lane_steps_reported;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 /// A bar over the lanes of a sweep.

@@ -247,3 +247,166 @@ fn cpu_lanes_are_independent_of_engine_calls_and_threads() {
         &run_pieces(&CpuEngine, &spec, 0..n, 7, Precision::F64),
     );
 }
+
+/// The outputs of one `bifurcation` run (samples then summary), as bytes.
+fn outputs(dir: &std::path::Path, name: &str) -> (Vec<u8>, Vec<u8>) {
+    let read = |f: String| std::fs::read(dir.join(&f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+    (read(format!("{name}.csv")), read(format!("{name}-sum.csv")))
+}
+
+/// `sdsweep bifurcation` of the short sweep with `extra` flags, writing
+/// `<name>.csv` and `<name>-sum.csv` in `dir`; panics unless it succeeds.
+fn cli_run(dir: &std::path::Path, name: &str, base: &[&str], extra: &[&str], env: &[(&str, &str)]) {
+    let out = dir.join(format!("{name}.csv"));
+    let sum = dir.join(format!("{name}-sum.csv"));
+    let mut args: Vec<&str> = base.to_vec();
+    args.extend([
+        "--out",
+        out.to_str().expect("utf-8 path"),
+        "--summary",
+        sum.to_str().expect("utf-8 path"),
+    ]);
+    args.extend(extra);
+    let o = common::run_binary(&args, env);
+    assert!(
+        o.status.success(),
+        "{name}: {:?}\n{}",
+        o.status,
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+#[test]
+fn cli_outputs_are_byte_identical_across_chunks_shards_and_a_resume() {
+    let gpu = context("cli_partition_invariance").is_some();
+    let mut variants: Vec<(&str, &str, bool)> = vec![("cpu", "f64", true), ("cpu", "f32", false)];
+    if gpu {
+        variants.extend([
+            ("gpu", "f32", false),
+            ("gpu", "f64", true),
+            ("gpu", "f32", true),
+        ]);
+    }
+    // A seed from the clock, printed, picks the chunk a run is killed at.
+    let mut seed = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(7, |d| d.as_nanos() as u64);
+    let mut compared = 0u64;
+    for (backend, precision, lyapunov) in variants {
+        let tag = format!(
+            "{backend}-{precision}{}",
+            if lyapunov { "-lyap" } else { "" }
+        );
+        let dir = common::scratch("invariance", &tag);
+        let mut base = vec![
+            "bifurcation",
+            "--vary",
+            "f",
+            "--from",
+            "0",
+            "--to",
+            "1.4",
+            "--lanes",
+            "600",
+            "--transient",
+            "20",
+            "--samples",
+            "20",
+            "--steps-per-period",
+            "100",
+            "--backend",
+            backend,
+            "--precision",
+            precision,
+            "--quiet",
+        ];
+        if lyapunov {
+            base.push("--lyapunov");
+        }
+        cli_run(&dir, "default", &base, &[], &[]);
+        let reference = outputs(&dir, "default");
+        let mut same = |name: &str, what: String| {
+            let got = outputs(&dir, name);
+            assert!(got.0 == reference.0, "{tag}: samples differ with {what}");
+            assert!(got.1 == reference.1, "{tag}: summary differs with {what}");
+            compared += (got.0.len() + got.1.len()) as u64;
+        };
+        for chunk in ["1", "7", "333", "500"] {
+            cli_run(
+                &dir,
+                &format!("chunk{chunk}"),
+                &base,
+                &["--chunk-lanes", chunk],
+                &[],
+            );
+            same(&format!("chunk{chunk}"), format!("--chunk-lanes {chunk}"));
+        }
+        for n in [1usize, 3, 7] {
+            let mut samples = Vec::new();
+            let mut summaries = Vec::new();
+            for i in 0..n {
+                let shard = format!("{i}/{n}");
+                let name = format!("shard{i}of{n}");
+                cli_run(&dir, &name, &base, &["--shard", &shard], &[]);
+                samples.push(dir.join(format!("{name}.csv")));
+                summaries.push(dir.join(format!("{name}-sum.csv")));
+            }
+            for (files, out) in [
+                (&samples, format!("merged{n}.csv")),
+                (&summaries, format!("merged{n}-sum.csv")),
+            ] {
+                let out = dir.join(out);
+                let mut args = vec!["merge", "--out", out.to_str().expect("utf-8")];
+                args.extend(files.iter().map(|f| f.to_str().expect("utf-8")));
+                let o = common::run_binary(&args, &[]);
+                assert!(
+                    o.status.success(),
+                    "{tag} merge: {}",
+                    String::from_utf8_lossy(&o.stderr)
+                );
+            }
+            same(&format!("merged{n}"), format!("{n} shards merged"));
+        }
+        // Killed after a random chunk of 12 (50 lanes each), then resumed.
+        let kill_after = (seed % 11).to_string();
+        seed /= 11;
+        let run = dir.join("run");
+        let run_dir = [
+            "--run-dir",
+            run.to_str().expect("utf-8"),
+            "--chunk-lanes",
+            "50",
+        ];
+        let out = dir.join("resumed.csv");
+        let sum = dir.join("resumed-sum.csv");
+        let mut args: Vec<&str> = base.clone();
+        args.extend([
+            "--out",
+            out.to_str().expect("utf-8"),
+            "--summary",
+            sum.to_str().expect("utf-8"),
+        ]);
+        args.extend(run_dir);
+        let o = common::run_binary(&args, &[("SDSWEEP_ABORT_AFTER_CHUNK", &kill_after)]);
+        assert!(
+            !o.status.success(),
+            "{tag}: the run was to stop after chunk {kill_after}"
+        );
+        assert!(!out.exists(), "{tag}: no output from a killed run");
+        args.push("--resume");
+        let o = common::run_binary(&args, &[]);
+        assert!(
+            o.status.success(),
+            "{tag} resume: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        same(
+            "resumed",
+            format!("a kill after chunk {kill_after} and --resume"),
+        );
+        eprintln!(
+            "  {tag}: 4 chunk sizes, 1/3/7 shards merged, killed after chunk {kill_after} and resumed: byte-identical"
+        );
+    }
+    eprintln!("  {compared} bytes compared");
+}

@@ -14,7 +14,11 @@ use common::{context, fig12_sweep, grid};
 /// Runs `engine` over all lanes of `spec` in one call while watching the
 /// reported count; returns the distinct partial counts seen (strictly
 /// between nothing and everything) and checks the total.
-fn partial_counts(engine: &(dyn LaneEngine + Sync), spec: &SweepSpec, precision: Precision) -> usize {
+fn partial_counts(
+    engine: &(dyn LaneEngine + Sync),
+    spec: &SweepSpec,
+    precision: Precision,
+) -> usize {
     let total = spec.lane_steps();
     let base = lane_steps_reported();
     let finished = AtomicBool::new(false);
@@ -41,7 +45,10 @@ fn partial_counts(engine: &(dyn LaneEngine + Sync), spec: &SweepSpec, precision:
         "{}: every lane-step reported once",
         engine.describe()
     );
-    eprintln!("  {}: partial counts seen {seen:?} of {total}", engine.describe());
+    eprintln!(
+        "  {}: partial counts seen {seen:?} of {total}",
+        engine.describe()
+    );
     seen.len()
 }
 

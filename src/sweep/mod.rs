@@ -384,7 +384,9 @@ impl LaneEngine for CpuEngine {
                     Precision::F32 => run_lanes_in::<f32>(group, &spec.schedule, opts),
                     Precision::F64 => run_lanes_in::<f64>(group, &spec.schedule, opts),
                 };
-                crate::sweep::progress::report_lane_steps(group.len() as u64 * spec.schedule.total_steps());
+                crate::sweep::progress::report_lane_steps(
+                    group.len() as u64 * spec.schedule.total_steps(),
+                );
                 done
             })
             .collect())
