@@ -153,6 +153,17 @@ pub(super) fn schedule(steps: &StepArgs, transient: u32, samples: u32) -> Schedu
     }
 }
 
+/// Periods of an orbit integrated at a time: the rows of one segment are
+/// written before the next is computed, so memory stays bounded however
+/// long the orbit (about 64k trajectory points per segment).
+fn orbit_segment_periods(steps_per_period: u32) -> u32 {
+    (65_536 / steps_per_period.max(1)).max(1)
+}
+
+/// Most trajectory points an orbit's PNG draws: the last ones (the settled
+/// orbit); a shorter orbit is drawn whole.
+const ORBIT_PLOT_POINTS: usize = 2_000_000;
+
 fn orbit(a: &OrbitArgs) -> Result<(), CliError> {
     let p = a.params.params();
     p.validate_start(a.start.x0, a.start.y0)
@@ -162,42 +173,75 @@ fn orbit(a: &OrbitArgs) -> Result<(), CliError> {
     }
     let sched = schedule(&a.steps, a.transient, a.periods);
     sched.validate(&p).map_err(CliError::input)?;
+    if let Some(t) = a.steps.period {
+        check_period_used(t, p.w == 0.0, p.w)?;
+    }
     check_csv(&a.out, "--out")?;
     let plot_opts = a.png.options()?;
     let started = std::time::Instant::now();
-    let start = LaneState::start(&p, a.start.x0, a.start.y0);
-    let r = run_lane(&p, &sched, start, true);
     let t_from = f64::from(a.transient) * sched.period(&p);
     let mut file = AtomicFile::create(&a.out).map_err(CliError::runtime)?;
     let mut line = String::from("t,x,y,mode\n");
-    for pt in r.trajectory.iter().flatten().filter(|pt| pt.t >= t_from) {
-        push_f64(&mut line, pt.t);
-        line.push(',');
-        push_f64(&mut line, pt.x);
-        line.push(',');
-        push_f64(&mut line, pt.y);
-        line.push(',');
-        line.push_str(pt.mode.name());
-        line.push('\n');
-        if line.len() > 1 << 16 {
-            write_str(&mut file, &mut line, &a.out)?;
+    let mut plot_points: std::collections::VecDeque<(f64, f64, bool)> =
+        std::collections::VecDeque::new();
+    let mut dropped = 0u64;
+    // The orbit in segments of whole periods, each continued from the last
+    // one's final state (the state carries the time, so the points are the
+    // same as one run's), its rows streamed to the file.
+    let total = sched.total_periods();
+    let segment = u64::from(orbit_segment_periods(sched.steps_per_period));
+    let mut state = LaneState::start(&p, a.start.x0, a.start.y0);
+    let mut done = 0u64;
+    let mut first = true;
+    while done < total && state.status == Status::Ok {
+        let n = segment.min(total - done);
+        let seg = Schedule {
+            transient: 0,
+            samples: n as u32,
+            ..sched
+        };
+        let r = run_lane(&p, &seg, state, true);
+        // Each segment starts with the point the previous one ended on.
+        let skip = usize::from(!first);
+        first = false;
+        for pt in r
+            .trajectory
+            .iter()
+            .flatten()
+            .skip(skip)
+            .filter(|pt| pt.t >= t_from)
+        {
+            push_f64(&mut line, pt.t);
+            line.push(',');
+            push_f64(&mut line, pt.x);
+            line.push(',');
+            push_f64(&mut line, pt.y);
+            line.push(',');
+            line.push_str(pt.mode.name());
+            line.push('\n');
+            if line.len() > 1 << 16 {
+                write_str(&mut file, &mut line, &a.out)?;
+            }
+            if a.png.png.is_some() {
+                if plot_points.len() == ORBIT_PLOT_POINTS {
+                    plot_points.pop_front();
+                    dropped += 1;
+                }
+                plot_points.push_back((pt.x, pt.y, pt.mode == crate::model::Mode::Stick));
+            }
         }
+        state = r.final_state;
+        done += n;
     }
     write_str(&mut file, &mut line, &a.out)?;
     file.commit().map_err(CliError::runtime)?;
     if let Some(png) = &a.png.png {
-        let pts: Vec<_> = r
-            .trajectory
-            .iter()
-            .flatten()
-            .filter(|pt| pt.t >= t_from)
-            .collect();
-        let curve = plot::Curve::new(pts.iter().map(|pt| (pt.x, pt.y)).collect()).with_stuck(
-            pts.iter()
-                .map(|pt| pt.mode == crate::model::Mode::Stick)
-                .collect(),
-        );
-        let title = format!("orbit, {}", describe_params(&p));
+        let curve = plot::Curve::new(plot_points.iter().map(|&(x, y, _)| (x, y)).collect())
+            .with_stuck(plot_points.iter().map(|&(_, _, s)| s).collect());
+        let mut title = format!("orbit, {}", describe_params(&p));
+        if dropped > 0 {
+            title.push_str(&format!(", last {ORBIT_PLOT_POINTS} points"));
+        }
         plot::phase_portrait(png, &plot_opts, &title, &[curve], &[], Some(p.v0))
             .map_err(CliError::runtime)?;
     }
@@ -210,17 +254,17 @@ fn orbit(a: &OrbitArgs) -> Result<(), CliError> {
             sel: None,
             shard: None,
             started,
-            lane_steps: r.final_state.period * u64::from(sched.steps_per_period),
+            lane_steps: state.period * u64::from(sched.steps_per_period),
             steps_per_period: sched.steps_per_period,
             density: None,
         },
         &outputs,
     )?;
-    if r.status() != Status::Ok {
+    if state.status != Status::Ok {
         eprintln!(
             "sdsweep: the orbit stopped at t = {}: {}",
-            r.final_state.period as f64 * sched.period(&p),
-            r.status()
+            state.period as f64 * sched.period(&p),
+            state.status
         );
     }
     Ok(())
@@ -301,7 +345,13 @@ pub(super) fn select_engine(e: &EngineArgs) -> Result<Selected, CliError> {
                 });
             }
             Err(err) if e.backend == BackendChoice::Gpu || e.adapter.is_some() => {
-                return Err(CliError::runtime(format!("--backend gpu: {err}")));
+                // Name what the user asked for: the adapter, or the backend.
+                let asked = match (&e.adapter, e.backend) {
+                    (Some(name), BackendChoice::Gpu) => format!("--backend gpu --adapter {name}"),
+                    (Some(name), _) => format!("--adapter {name}"),
+                    (None, _) => "--backend gpu".to_string(),
+                };
+                return Err(CliError::runtime(format!("{asked}: {err}")));
             }
             Err(err) => {
                 eprintln!("sdsweep: no GPU adapter ({err}); falling back to the native CPU path");
@@ -434,11 +484,22 @@ pub(super) fn write_manifests(run: &RunInfo, outputs: &[&std::path::Path]) -> Re
 }
 
 fn basin(a: &BasinArgs) -> Result<(), CliError> {
+    // The labels and summaries of every cell are held until the labels are
+    // final: the grid's size is checked before anything is built.
+    let cells = check_grid_lanes("basin --x by --y", a.x.n, a.y.n)?;
+    crate::sweep::limits::check_host_bytes(
+        &format!("basin {} x {}", a.x.n, a.y.n),
+        cells,
+        crate::sweep::limits::BASIN_BYTES_PER_LANE,
+        "cells",
+    )
+    .map_err(CliError::input)?;
     let x = a.x.values("--x")?;
     let y = a.y.values("--y")?;
     if a.samples == 0 {
         return Err(CliError::Input("--samples = 0; allowed: N >= 1".into()));
     }
+    let p_max = super::p_max(a.p_max, a.samples)?;
     if !(a.match_tol.is_finite() && a.match_tol > 0.0) {
         return Err(CliError::Input(format!(
             "--match-tol = {}; allowed: a finite tolerance > 0",
@@ -451,7 +512,9 @@ fn basin(a: &BasinArgs) -> Result<(), CliError> {
         y.clone(),
         schedule(&a.steps, a.transient, a.samples),
     );
-    spec.validate().map_err(CliError::input)?;
+    validate_spec(&spec, &a.steps)?;
+    let chunk = chunk_lanes(&spec);
+    check_chunk_memory(chunk, spec.lanes(), a.samples)?;
     for (flag, path) in [("--out", &a.out), ("--labels", &a.labels)] {
         if let Some(p) = path {
             check_csv(p, flag)?;
@@ -461,7 +524,7 @@ fn basin(a: &BasinArgs) -> Result<(), CliError> {
     let started = std::time::Instant::now();
     let sel = select_engine(&a.engine)?;
     let (engine, precision) = (&sel.engine, sel.precision);
-    let tol = sel.tolerance(a.p_max);
+    let tol = sel.tolerance(p_max);
     let progress = crate::progress::Progress::new(
         spec.lanes() as u64,
         spec.schedule.total_steps(),
@@ -473,11 +536,13 @@ fn basin(a: &BasinArgs) -> Result<(), CliError> {
         precision,
         &tol,
         a.match_tol,
-        chunk_lanes(&spec),
+        chunk,
         |n| progress.advance(n as u64),
     )?;
     progress.finish();
     if let Some(path) = &a.out {
+        // Rows streamed to the file in blocks, not rendered whole.
+        let mut file = AtomicFile::create(path).map_err(CliError::runtime)?;
         let mut text = String::from("x0,y0,label,period,stick_fraction,status\n");
         for (lane, (label, s)) in labelling.labels.iter().zip(&summaries).enumerate() {
             let c = spec.lane_coords(lane);
@@ -494,8 +559,12 @@ fn basin(a: &BasinArgs) -> Result<(), CliError> {
             text.push(',');
             text.push_str(s.status.name());
             text.push('\n');
+            if text.len() > 1 << 16 {
+                write_str(&mut file, &mut text, path)?;
+            }
         }
-        AtomicFile::write_all(path, text.as_bytes()).map_err(CliError::runtime)?;
+        write_str(&mut file, &mut text, path)?;
+        file.commit().map_err(CliError::runtime)?;
     }
     let rows = label_rows(&labelling);
     if let Some(path) = &a.labels {

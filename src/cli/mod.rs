@@ -9,6 +9,7 @@ pub mod rundir;
 mod sweeps;
 
 use crate::model::{Param, Params};
+use crate::sweep::limits;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
@@ -47,7 +48,11 @@ impl CliError {
 
 impl From<crate::sweep::EngineError> for CliError {
     fn from(e: crate::sweep::EngineError) -> Self {
-        CliError::Runtime(e.to_string())
+        match e {
+            // A spec the engine refuses before running is bad input.
+            crate::sweep::EngineError::Spec(_) => CliError::Input(e.to_string()),
+            _ => CliError::Runtime(e.to_string()),
+        }
     }
 }
 
@@ -293,9 +298,10 @@ pub struct BifurcationArgs {
     /// x range of the density grid, A:B.
     #[arg(long = "x-range", default_value = "-5:5", allow_hyphen_values = true)]
     pub x_range: Span,
-    /// Largest period searched.
-    #[arg(long = "p-max", default_value_t = crate::classify::DEFAULT_P_MAX)]
-    pub p_max: u32,
+    /// Largest period searched, 1 ..= samples / 2 (default 64, or samples / 2
+    /// when fewer samples are taken).
+    #[arg(long = "p-max")]
+    pub p_max: Option<u32>,
     /// Walk the values, each started from the previous value's final state.
     #[arg(long, value_enum)]
     pub continuation: Option<ContinuationChoice>,
@@ -353,7 +359,8 @@ impl BifurcationArgs {
     }
 }
 
-/// `n` evenly spaced values from `a` to `b` inclusive (the SPEC's A:B:N).
+/// `n` evenly spaced values from `a` to `b` inclusive (the SPEC's A:B:N),
+/// checked against the sweep size limits before they are materialised.
 pub fn linspace(flag: &str, a: f64, b: f64, n: usize) -> Result<Vec<f64>, CliError> {
     if !a.is_finite() || !b.is_finite() {
         return Err(CliError::Input(format!(
@@ -363,15 +370,110 @@ pub fn linspace(flag: &str, a: f64, b: f64, n: usize) -> Result<Vec<f64>, CliErr
     if n == 0 {
         return Err(CliError::Input(format!("{flag}: N = 0; allowed: N >= 1")));
     }
-    if n == 1 {
-        return Ok(vec![a]);
+    if n == 1 && a != b {
+        return Err(CliError::Input(format!(
+            "{flag}: N = 1 for the range {a}..{b} would run {a} only; \
+             allowed: N >= 2 for a range, or a single value ({})",
+            if flag.starts_with("--from") {
+                format!("--values {a}")
+            } else {
+                format!("{a}:{a}:1")
+            }
+        )));
     }
-    if a == b {
+    if n > 1 && a == b {
         return Err(CliError::Input(format!(
             "{flag}: empty range {a}..{b} with N = {n}; allowed: A != B when N > 1"
         )));
     }
+    let n64 = n as u64;
+    let what = if flag == "--from/--to/--lanes" {
+        format!("--lanes {n}")
+    } else {
+        format!("{flag} N = {n}")
+    };
+    limits::check_lanes(&what, &[n64]).map_err(CliError::input)?;
+    limits::check_host_bytes(&what, n64, limits::AXIS_VALUE_BYTES, "values")
+        .map_err(CliError::input)?;
     Ok(crate::sweep::linspace(a, b, n))
+}
+
+/// The lane count of a two-axis grid, checked against
+/// [`limits::MAX_LANES`] before either axis is materialised.
+pub fn check_grid_lanes(what: &str, n0: usize, n1: usize) -> Result<u64, CliError> {
+    limits::check_lanes(&format!("{what} ({n0} x {n1})"), &[n0 as u64, n1 as u64])
+        .map_err(CliError::input)
+}
+
+/// `--p-max`, checked against the samples: a period p is searched only
+/// where 2p samples can show it, so p <= samples / 2. Not given, the
+/// default (64) is capped at samples / 2.
+pub fn p_max(given: Option<u32>, samples: u32) -> Result<u32, CliError> {
+    let most = samples / 2;
+    match given {
+        None => Ok(crate::classify::DEFAULT_P_MAX.min(most).max(1)),
+        Some(p) if p == 0 || p > most => Err(CliError::Input(format!(
+            "--p-max = {p} with --samples {samples}; allowed: 1 ..= samples / 2 = {most}{}",
+            if most == 0 {
+                " (give --samples >= 2 to search periods)"
+            } else {
+                ""
+            }
+        ))),
+        Some(p) => Ok(p),
+    }
+}
+
+/// Host memory of one chunk's results (what the chunk loop holds at once):
+/// first one lane's samples, then the chunk's.
+pub fn check_chunk_memory(chunk: usize, lanes: usize, samples: u32) -> Result<(), CliError> {
+    let most = limits::max_samples_per_lane();
+    if u64::from(samples) > most {
+        return Err(CliError::Input(format!(
+            "--samples {samples}: one lane's samples need about {} of host memory, more than the {} available; \
+             allowed: --samples <= {most} here",
+            limits::human_bytes(limits::result_bytes(samples)),
+            limits::human_bytes(limits::host_memory_budget()),
+        )));
+    }
+    let held = chunk.min(lanes).max(1) as u64;
+    limits::check_host_bytes_held(
+        &format!("a chunk of {held} lanes with --samples {samples}"),
+        held,
+        limits::result_bytes(samples),
+        "lanes",
+        "held at once",
+    )
+    .map_err(CliError::input)
+}
+
+/// [`SweepSpec::validate`], and `--period` only where some lane has w = 0
+/// (elsewhere T = 2 pi / w and the flag would be ignored).
+pub fn validate_spec(spec: &crate::sweep::SweepSpec, steps: &StepArgs) -> Result<(), CliError> {
+    spec.validate().map_err(CliError::input)?;
+    if let Some(t) = steps.period {
+        let w_axis = spec
+            .axes
+            .iter()
+            .find(|a| a.axis == crate::sweep::Axis::Param(Param::W));
+        let some_w_zero = match w_axis {
+            Some(a) => a.values.contains(&0.0),
+            None => spec.base.w == 0.0,
+        };
+        check_period_used(t, some_w_zero, spec.base.w)?;
+    }
+    Ok(())
+}
+
+/// Refuses `--period T` where no lane has w = 0.
+pub fn check_period_used(t: f64, some_w_zero: bool, w: f64) -> Result<(), CliError> {
+    if some_w_zero {
+        return Ok(());
+    }
+    Err(CliError::Input(format!(
+        "--period {t}: --period is only for w = 0, where the forcing defines no period \
+         (with --w {w} the period is 2 pi / w); allowed: --period with --w 0 (or a w sweep that includes 0), else leave it out"
+    )))
 }
 
 /// `A:B`: an interval with finite ends, A < B.
@@ -454,9 +556,10 @@ pub struct BasinArgs {
     /// Orbit matching tolerance, relative to the orbit size.
     #[arg(long = "match-tol", default_value_t = crate::classify::labels::DEFAULT_MATCH_TOLERANCE)]
     pub match_tol: f64,
-    /// Largest period searched.
-    #[arg(long = "p-max", default_value_t = crate::classify::DEFAULT_P_MAX)]
-    pub p_max: u32,
+    /// Largest period searched, 1 ..= samples / 2 (default 64, or samples / 2
+    /// when fewer samples are taken).
+    #[arg(long = "p-max")]
+    pub p_max: Option<u32>,
     /// Output format of the basin fractions on stdout.
     #[arg(long, value_enum, default_value_t = report::Format::Table)]
     pub format: report::Format,
@@ -488,9 +591,10 @@ pub struct RegimeArgs {
     /// Add the Lyapunov exponent layer.
     #[arg(long)]
     pub lyapunov: bool,
-    /// Largest period searched.
-    #[arg(long = "p-max", default_value_t = crate::classify::DEFAULT_P_MAX)]
-    pub p_max: u32,
+    /// Largest period searched, 1 ..= samples / 2 (default 64, or samples / 2
+    /// when fewer samples are taken).
+    #[arg(long = "p-max")]
+    pub p_max: Option<u32>,
     #[command(flatten)]
     pub params: ParamArgs,
     #[command(flatten)]
@@ -514,7 +618,7 @@ impl RegimeArgs {
                 self.vary.len() / 2
             )));
         }
-        let axis = |name: &str, range: &str| -> Result<(Param, Vec<f64>), CliError> {
+        let axis = |name: &str, range: &str| -> Result<(Param, GridRange), CliError> {
             let p = Param::parse(name).ok_or_else(|| {
                 CliError::Input(format!(
                     "--vary {name}: unknown parameter; allowed: alpha, g1, mu-s, mu-k, v0, c, f, w"
@@ -523,10 +627,14 @@ impl RegimeArgs {
             let r: GridRange = range
                 .parse()
                 .map_err(|e: String| CliError::Input(format!("--vary {name} {e}")))?;
-            Ok((p, r.values(&format!("--vary {name}"))?))
+            Ok((p, r))
         };
-        let a = axis(&self.vary[0], &self.vary[1])?;
-        let b = axis(&self.vary[2], &self.vary[3])?;
+        let (na, nb) = (&self.vary[0], &self.vary[2]);
+        let (pa, ra) = axis(na, &self.vary[1])?;
+        let (pb, rb) = axis(nb, &self.vary[3])?;
+        check_grid_lanes(&format!("--vary {na} x --vary {nb}"), ra.n, rb.n)?;
+        let a = (pa, ra.values(&format!("--vary {na}"))?);
+        let b = (pb, rb.values(&format!("--vary {nb}"))?);
         if a.0 == b.0 {
             return Err(CliError::Input(format!(
                 "--vary {} twice; allowed: two different parameters",

@@ -275,6 +275,12 @@ impl ScaleArgs {
         if self.chunk_lanes == Some(0) {
             return Err(CliError::Input("--chunk-lanes = 0; allowed: N >= 1".into()));
         }
+        let n = self.chunk_inner(spec)?;
+        check_chunk_memory(n, spec.lanes(), spec.schedule.samples)?;
+        Ok(n)
+    }
+
+    fn chunk_inner(&self, spec: &SweepSpec) -> Result<usize, CliError> {
         if let Some(n) = self.chunk_lanes {
             return Ok(n);
         }
@@ -448,11 +454,7 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
     if a.samples == 0 {
         return Err(CliError::Input("--samples = 0; allowed: N >= 1".into()));
     }
-    if a.p_max == 0 {
-        return Err(CliError::Input(
-            "--p-max = 0; allowed: 1 ..= samples / 2".into(),
-        ));
-    }
+    let p_max = super::p_max(a.p_max, a.samples)?;
     if a.continuation.is_some() {
         // A walk goes through the values in order.
         values.sort_by(f64::total_cmp);
@@ -472,7 +474,7 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
     );
     spec.lyapunov = a.lyapunov;
     let values = &spec.axes[0].values;
-    spec.validate().map_err(CliError::input)?;
+    super::validate_spec(&spec, &a.steps)?;
     for (flag, path) in [("--out", &a.out), ("--summary", &a.summary)] {
         if let Some(p) = path {
             check_output_path(flag, p, &["csv", "npy"], "a .csv or .npy file")
@@ -499,15 +501,22 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
                     "--density needs --density-out FILE.npy or --png FILE.png".into(),
                 ));
             }
-            if size.width == 0
-                || size.height == 0
-                || u64::from(size.width) * u64::from(size.height) > 1 << 28
-            {
+            let bins = u64::from(size.width) * u64::from(size.height);
+            if size.width == 0 || size.height == 0 || bins > 1 << 28 {
                 return Err(CliError::Input(format!(
                     "--density {}x{}: allowed: W, H >= 1 and W x H <= 2^28 bins",
                     size.width, size.height
                 )));
             }
+            // Counts and stuck counts on the host and the device, and the
+            // f64 matrix written.
+            crate::sweep::limits::check_host_bytes(
+                &format!("--density {}x{}", size.width, size.height),
+                bins,
+                24,
+                "bins",
+            )
+            .map_err(CliError::input)?;
             let x_range = (a.x_range.lo, a.x_range.hi);
             let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
             let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -516,17 +525,26 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
         }
         None => None,
     };
-    if a.runs == Some(0) {
-        return Err(CliError::Input(
-            "--runs = 0; allowed: 1 ..= number of values".into(),
-        ));
+    if let Some(runs) = a.runs
+        && (runs == 0 || runs > values.len())
+    {
+        return Err(CliError::Input(format!(
+            "--runs = {runs} with {} values; allowed: 1 ..= {} (one run walks at least one value)",
+            values.len(),
+            values.len()
+        )));
+    }
+    if a.continuation.is_some() {
+        // Each stage runs one lane per run at once.
+        let runs = a.runs.unwrap_or_else(|| default_runs(values.len()));
+        check_chunk_memory(runs, runs, a.samples)?;
     }
     a.scale.check()?;
     let chunk = a.scale.chunk(&spec)?;
     let plot_opts = a.png.options()?;
     let started = std::time::Instant::now();
     let sel = select_engine(&a.engine)?;
-    let tol = sel.tolerance(a.p_max);
+    let tol = sel.tolerance(p_max);
     let mut w = SweepWriter::new(
         a.out.as_ref(),
         a.summary.as_ref(),
@@ -574,12 +592,20 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
                     schedule: spec.schedule,
                     lyapunov: a.lyapunov,
                 };
+                let mut buffered = 0usize;
                 c.run(sel.engine.as_ref(), sel.precision, |i, r| {
                     if let Some(d) = w.density.as_mut() {
                         d.add_lane(values[i], r);
                     }
                     w.lane(&[values[i]], i, r, Some(direction));
                     progress.advance(1);
+                    // Rows go to the file as they come: memory stays bounded
+                    // by one batch of lanes, not the whole walk.
+                    buffered += 1;
+                    if buffered >= CONTINUATION_FLUSH_LANES {
+                        buffered = 0;
+                        w.flush()?;
+                    }
                     Ok::<(), CliError>(())
                 })?;
                 w.flush()?;
@@ -677,6 +703,9 @@ fn bifurcation_points(samples: &Path) -> Result<Vec<plot::BifPoint>, CliError> {
     Ok(points)
 }
 
+/// Lanes of a continuation whose rows are buffered before they are written.
+const CONTINUATION_FLUSH_LANES: usize = 4096;
+
 /// Runs of a continuation when --runs is not given: walks of 50 values, so
 /// that branches are followed over a stretch and runs still fill the lanes.
 fn default_runs(values: usize) -> usize {
@@ -688,6 +717,16 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
     let [(p1, v1), (p2, v2)] = a.axes()?;
     if a.samples == 0 {
         return Err(CliError::Input("--samples = 0; allowed: N >= 1".into()));
+    }
+    let p_max = super::p_max(a.p_max, a.samples)?;
+    if a.png.png.is_some() {
+        crate::sweep::limits::check_host_bytes(
+            "regime --png",
+            (v1.len() * v2.len()) as u64,
+            crate::sweep::limits::REGIME_PLOT_BYTES_PER_LANE,
+            "cells",
+        )
+        .map_err(CliError::input)?;
     }
     let spec = SweepSpec {
         base: a.params.params(),
@@ -706,14 +745,14 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
         lyapunov: a.lyapunov,
         schedule: schedule(&a.steps, a.transient, a.samples),
     };
-    spec.validate().map_err(CliError::input)?;
+    super::validate_spec(&spec, &a.steps)?;
     check_csv(&a.out, "--out")?;
     a.scale.check()?;
     let chunk = a.scale.chunk(&spec)?;
     let plot_opts = a.png.options()?;
     let started = std::time::Instant::now();
     let sel = select_engine(&a.engine)?;
-    let tol = sel.tolerance(a.p_max);
+    let tol = sel.tolerance(p_max);
     let mut w = SweepWriter::new(
         None,
         Some(&a.out),

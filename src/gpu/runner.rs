@@ -139,6 +139,8 @@ impl GpuEngine {
         opts: RunOptions,
         mut density: Option<(&mut DensityGrid, bool)>,
     ) -> Result<Vec<LaneResult>, EngineError> {
+        // The same checks as the CPU engine's, before any lane runs.
+        spec.check_runnable(&range)?;
         if precision == Precision::F64 && !self.ctx.supports_f64() {
             return Err(EngineError::Precision("f64", self.ctx.describe()));
         }

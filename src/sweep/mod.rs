@@ -3,6 +3,7 @@
 //! path here, both producing the same [`LaneResult`]s.
 
 pub mod density;
+pub mod limits;
 pub mod maps;
 pub mod multi;
 
@@ -160,19 +161,34 @@ impl Precision {
     }
 }
 
-/// A sweep that cannot run: names the lane and why.
+/// A sweep that cannot run: names the flag, and the lane when the problem
+/// lies in a swept value.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SweepError {
-    /// A lane's parameters or start are invalid.
+    /// A lane's parameters or start are invalid, through a swept value.
     #[error("lane {lane} ({coords}): {source}")]
     Lane {
         lane: usize,
         coords: String,
         source: ParamError,
     },
-    /// The schedule cannot run a lane.
-    #[error("lane {lane}: {source}")]
-    Schedule { lane: usize, source: ScheduleError },
+    /// A parameter or start every lane shares is invalid.
+    #[error("{0}")]
+    Params(ParamError),
+    /// The schedule cannot run a lane through a swept value (w = 0 in a
+    /// swept w without --period).
+    #[error("lane {lane} ({coords}): {source}")]
+    LaneSchedule {
+        lane: usize,
+        coords: String,
+        source: ScheduleError,
+    },
+    /// The schedule cannot run any lane.
+    #[error("{0}")]
+    Schedule(ScheduleError),
+    /// A schedule size beyond what the engines count.
+    #[error("{0}")]
+    Size(#[from] limits::SizeError),
     /// More than two axes or an empty one.
     #[error("{0}")]
     Shape(String),
@@ -240,15 +256,60 @@ impl SweepSpec {
             .collect()
     }
 
-    /// Checks the shape and every lane: parameters, start and schedule. The
-    /// first bad lane is named with its coordinates.
+    /// Checks the shape, the schedule and every lane's parameters and
+    /// start. A problem in a value every lane shares (a global flag) is
+    /// named by its flag alone; one that comes from a swept value names the
+    /// first bad lane and its coordinates.
     pub fn validate(&self) -> Result<(), SweepError> {
+        self.check_shape()?;
+        self.check_schedule()?;
+        for lane in 0..self.lanes() {
+            let (p, x0, y0) = self.lane(lane);
+            p.validate_start(x0, y0).map_err(|source| {
+                if source_axes(&source).iter().any(|a| self.varies(*a)) {
+                    SweepError::Lane {
+                        lane,
+                        coords: self.describe_lane(lane),
+                        source,
+                    }
+                } else {
+                    SweepError::Params(source)
+                }
+            })?;
+        }
+        Ok(())
+    }
+
+    /// Whether `axis` differs between lanes (a sweep axis over it, or
+    /// per-lane starts for x0 and y0).
+    pub fn varies(&self, axis: Axis) -> bool {
+        self.axes.iter().any(|a| a.axis == axis)
+            || (self.starts.is_some() && matches!(axis, Axis::X0 | Axis::Y0))
+    }
+
+    /// At most two axes, none empty, at most [`limits::MAX_LANES`] lanes,
+    /// one start per lane where per-lane starts are given.
+    pub fn check_shape(&self) -> Result<(), SweepError> {
         if self.axes.len() > 2 {
             return Err(SweepError::Shape(format!(
                 "{} sweep axes given; allowed: at most 2",
                 self.axes.len()
             )));
         }
+        if let Some(a) = self.axes.iter().find(|a| a.values.is_empty()) {
+            return Err(SweepError::Shape(format!(
+                "sweep axis {} has no values; allowed: N >= 1",
+                a.axis.name()
+            )));
+        }
+        let dims: Vec<u64> = self.axes.iter().map(|a| a.values.len() as u64).collect();
+        let what = self
+            .axes
+            .iter()
+            .map(|a| format!("{} x {}", a.values.len(), a.axis.name()))
+            .collect::<Vec<_>>()
+            .join(" by ");
+        limits::check_lanes(&format!("a sweep of {what}"), &dims)?;
         if let Some(starts) = &self.starts
             && starts.len() != self.lanes()
         {
@@ -258,23 +319,63 @@ impl SweepSpec {
                 self.lanes()
             )));
         }
-        if let Some(a) = self.axes.iter().find(|a| a.values.is_empty()) {
-            return Err(SweepError::Shape(format!(
-                "sweep axis {} has no values; allowed: N >= 1",
-                a.axis.name()
-            )));
+        Ok(())
+    }
+
+    /// The schedule, for every lane: steps per period, --period, at least
+    /// one sampled period, a period count the engines can count, and a
+    /// sampling period for every lane with w = 0.
+    pub fn check_schedule(&self) -> Result<(), SweepError> {
+        let s = &self.schedule;
+        // Steps and --period do not depend on the lane: checked with w > 0.
+        s.validate(&Params {
+            w: 1.0,
+            ..self.base
+        })
+        .map_err(SweepError::Schedule)?;
+        if s.samples == 0 {
+            return Err(SweepError::Shape(
+                "--samples = 0; allowed: N >= 1 sampled periods".into(),
+            ));
         }
-        for lane in 0..self.lanes() {
-            let (p, x0, y0) = self.lane(lane);
-            p.validate_start(x0, y0)
-                .map_err(|source| SweepError::Lane {
-                    lane,
-                    coords: self.describe_lane(lane),
-                    source,
-                })?;
-            self.schedule
-                .validate(&p)
-                .map_err(|source| SweepError::Schedule { lane, source })?;
+        limits::check_periods("--transient + --samples", s.transient, s.samples)?;
+        if s.user_period.is_some() {
+            return Ok(());
+        }
+        match self.axes.iter().find(|a| a.axis == Axis::Param(Param::W)) {
+            None if self.base.w == 0.0 => Err(SweepError::Schedule(ScheduleError::NoPeriod)),
+            None => Ok(()),
+            Some(axis) => match axis.values.iter().position(|&w| w == 0.0) {
+                None => Ok(()),
+                Some(i) => {
+                    // The first lane with that w value.
+                    let lane = if std::ptr::eq(axis, &self.axes[0]) {
+                        i
+                    } else {
+                        i * self.axes[0].values.len()
+                    };
+                    Err(SweepError::LaneSchedule {
+                        lane,
+                        coords: self.describe_lane(lane),
+                        source: ScheduleError::NoPeriod,
+                    })
+                }
+            },
+        }
+    }
+
+    /// What an engine checks before any lane of `range` runs: the shape,
+    /// the schedule, and that `range` lies inside the sweep. Both engines
+    /// call it, so a spec one refuses the other refuses too.
+    pub fn check_runnable(&self, range: &Range<usize>) -> Result<(), EngineError> {
+        let spec = |e: SweepError| EngineError::Spec(e.to_string());
+        self.check_shape().map_err(spec)?;
+        self.check_schedule().map_err(spec)?;
+        if range.start > range.end || range.end > self.lanes() {
+            return Err(EngineError::Spec(format!(
+                "lane range {range:?} outside the sweep's {} lanes",
+                self.lanes()
+            )));
         }
         Ok(())
     }
@@ -336,6 +437,9 @@ pub trait LaneEngine {
 /// A failure of an engine while running lanes.
 #[derive(Debug, thiserror::Error)]
 pub enum EngineError {
+    /// The sweep cannot run as given (checked before any lane runs).
+    #[error("sweep cannot run: {0}")]
+    Spec(String),
     /// The precision is not available on this engine.
     #[error("precision {0} is not available on {1}")]
     Precision(&'static str, String),
@@ -365,6 +469,7 @@ impl LaneEngine for CpuEngine {
         precision: Precision,
     ) -> Result<Vec<LaneResult>, EngineError> {
         use rayon::prelude::*;
+        spec.check_runnable(&range)?;
         let lanes: Vec<(Params, LaneState)> = range
             .map(|lane| {
                 let (p, x0, y0) = spec.lane(lane);
@@ -385,5 +490,26 @@ impl LaneEngine for CpuEngine {
                 }
             })
             .collect())
+    }
+}
+
+/// The axes a parameter error depends on: a swept one among them makes the
+/// error a lane's, not a flag's.
+fn source_axes(e: &ParamError) -> Vec<Axis> {
+    let of_flag = |flag: &str| match flag {
+        "x0" => Some(Axis::X0),
+        "y0" => Some(Axis::Y0),
+        f => Param::parse(f).map(Axis::Param),
+    };
+    match e {
+        ParamError::NotFinite { flag, .. } => of_flag(flag).into_iter().collect(),
+        // mu_k is checked against mu_s too.
+        ParamError::OutOfRange { flag, .. } if *flag == "mu-k" => {
+            vec![Axis::Param(Param::MuK), Axis::Param(Param::MuS)]
+        }
+        ParamError::OutOfRange { flag, .. } => of_flag(flag).into_iter().collect(),
+        ParamError::NoContactAtStart { .. } => {
+            vec![Axis::X0, Axis::Param(Param::Alpha), Axis::Param(Param::G1)]
+        }
     }
 }
