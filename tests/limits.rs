@@ -267,7 +267,7 @@ fn a_streamed_orbit_holds_every_point_of_one_uninterrupted_run() {
         .into_iter()
         .filter(|pt| pt.t >= t_from)
         .collect();
-    assert!(want.len() >= 12 * steps as usize + 1);
+    assert!(want.len() > 12 * steps as usize);
     assert_eq!(rows.len(), want.len(), "row count");
     for (i, (row, pt)) in rows.iter().zip(&want).enumerate() {
         assert_eq!(

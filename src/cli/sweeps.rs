@@ -681,13 +681,29 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
 /// Most samples drawn in a bifurcation PNG; past it every k-th row is drawn.
 const MAX_PLOT_POINTS: usize = 20_000_000;
 
-/// (parameter, x, stuck) of every row of a samples CSV, for the PNG.
+/// The lines of a finished file, read as a stream (a sweep's CSV may be
+/// far larger than memory).
+fn stream_lines(path: &Path) -> Result<impl Iterator<Item = Result<String, CliError>>, CliError> {
+    use std::io::BufRead;
+    let file = std::fs::File::open(path).map_err(CliError::runtime)?;
+    Ok(std::io::BufReader::with_capacity(1 << 20, file)
+        .lines()
+        .map(|l| l.map_err(CliError::runtime)))
+}
+
+/// (parameter, x, stuck) of every row of a samples CSV (every k-th past
+/// [`MAX_PLOT_POINTS`]), for the PNG; the file is read twice as a stream.
 fn bifurcation_points(samples: &Path) -> Result<Vec<plot::BifPoint>, CliError> {
-    let text = std::fs::read_to_string(samples).map_err(CliError::runtime)?;
-    let rows = text.lines().count().saturating_sub(1);
+    let mut rows = 0usize;
+    for line in stream_lines(samples)? {
+        line?;
+        rows += 1;
+    }
+    let rows = rows.saturating_sub(1);
     let every = rows.div_ceil(MAX_PLOT_POINTS).max(1);
     let mut points = Vec::with_capacity(rows / every + 1);
-    for line in text.lines().skip(1).step_by(every) {
+    for line in stream_lines(samples)?.skip(1).step_by(every) {
+        let line = line?;
         let cells: Vec<&str> = line.split(',').collect();
         let (Some(p), Some(x), Some(mode)) = (cells.first(), cells.get(3), cells.get(5)) else {
             continue;
@@ -823,9 +839,9 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
 /// Period, stick fraction and Lyapunov exponent per lane from a regime CSV
 /// (NaN where a lane has none: not computed, or left the domain).
 fn regime_layers(summary: &Path, lanes: usize) -> Result<[Vec<f64>; 3], CliError> {
-    let text = std::fs::read_to_string(summary).map_err(CliError::runtime)?;
     let mut layers: [Vec<f64>; 3] = std::array::from_fn(|_| vec![f64::NAN; lanes]);
-    for line in text.lines().skip(1) {
+    for line in stream_lines(summary)?.skip(1) {
+        let line = line?;
         let c: Vec<&str> = line.split(',').collect();
         let Some(lane) = c
             .get(2)

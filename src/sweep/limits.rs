@@ -70,8 +70,10 @@ pub enum SizeError {
     },
     /// More host memory than is available.
     #[error(
-        "{what}: {count} {unit} need about {need} of host memory ({per} bytes each, {held}), \
-         more than the {have} available; allowed: at most {max} {unit} here"
+        "{what}: {count} {unit} need about {} of host memory ({per} bytes each, {held}), \
+         more than the {} available; allowed: at most {max} {unit} here",
+        human_bytes(*need),
+        human_bytes(*have)
     )]
     Memory {
         /// The flags that asked.
@@ -84,10 +86,10 @@ pub enum SizeError {
         held: &'static str,
         /// Bytes per item.
         per: u64,
-        /// The total, human-readable.
-        need: String,
-        /// The budget, human-readable.
-        have: String,
+        /// The total, bytes.
+        need: u64,
+        /// The budget, bytes.
+        have: u64,
         /// The most items the budget holds.
         max: u64,
     },
@@ -145,8 +147,8 @@ pub fn check_host_bytes_held(
         unit,
         held,
         per,
-        need: human_bytes(need),
-        have: human_bytes(have),
+        need,
+        have,
         max: have / per.max(1),
     })
 }
