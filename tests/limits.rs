@@ -332,7 +332,6 @@ fn unrunnable() -> Vec<(SweepSpec, &'static str)> {
             spec_with(fig12, Schedule::new(8, 2, 4)),
             "--steps-per-period",
         ),
-        (spec_with(fig12, Schedule::new(64, 2, 0)), "--samples"),
         (
             spec_with(
                 fig12,

@@ -322,9 +322,10 @@ impl SweepSpec {
         Ok(())
     }
 
-    /// The schedule, for every lane: steps per period, --period, at least
-    /// one sampled period, a period count the engines can count, and a
-    /// sampling period for every lane with w = 0.
+    /// The schedule, for every lane: steps per period, --period, a period
+    /// count the engines can count, and a sampling period for every lane
+    /// with w = 0. Zero sampled periods are allowed (a transient-only run: no
+    /// samples, no exponent); the subcommands ask for one themselves.
     pub fn check_schedule(&self) -> Result<(), SweepError> {
         let s = &self.schedule;
         // Steps and --period do not depend on the lane: checked with w > 0.
@@ -333,11 +334,6 @@ impl SweepSpec {
             ..self.base
         })
         .map_err(SweepError::Schedule)?;
-        if s.samples == 0 {
-            return Err(SweepError::Shape(
-                "--samples = 0; allowed: N >= 1 sampled periods".into(),
-            ));
-        }
         limits::check_periods("--transient + --samples", s.transient, s.samples)?;
         if s.user_period.is_some() {
             return Ok(());
