@@ -275,6 +275,12 @@ impl ScaleArgs {
         if self.chunk_lanes == Some(0) {
             return Err(CliError::Input("--chunk-lanes = 0; allowed: N >= 1".into()));
         }
+        let n = self.chunk_inner(spec)?;
+        check_chunk_memory(n, spec.lanes(), spec.schedule.samples)?;
+        Ok(n)
+    }
+
+    fn chunk_inner(&self, spec: &SweepSpec) -> Result<usize, CliError> {
         if let Some(n) = self.chunk_lanes {
             return Ok(n);
         }
@@ -570,11 +576,7 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
     if a.samples == 0 {
         return Err(CliError::Input("--samples = 0; allowed: N >= 1".into()));
     }
-    if a.p_max == 0 {
-        return Err(CliError::Input(
-            "--p-max = 0; allowed: 1 ..= samples / 2".into(),
-        ));
-    }
+    let p_max = super::p_max(a.p_max, a.samples)?;
     if a.continuation.is_some() {
         // A walk goes through the values in order.
         values.sort_by(f64::total_cmp);
@@ -594,7 +596,7 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
     );
     spec.lyapunov = a.lyapunov;
     let values = &spec.axes[0].values;
-    spec.validate().map_err(CliError::input)?;
+    super::validate_spec(&spec, &a.steps)?;
     for (flag, path) in [("--out", &a.out), ("--summary", &a.summary)] {
         if let Some(p) = path {
             check_output_path(flag, p, &["csv", "npy"], "a .csv or .npy file")
@@ -621,15 +623,22 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
                     "--density needs --density-out FILE.npy or --png FILE.png".into(),
                 ));
             }
-            if size.width == 0
-                || size.height == 0
-                || u64::from(size.width) * u64::from(size.height) > 1 << 28
-            {
+            let bins = u64::from(size.width) * u64::from(size.height);
+            if size.width == 0 || size.height == 0 || bins > 1 << 28 {
                 return Err(CliError::Input(format!(
                     "--density {}x{}: allowed: W, H >= 1 and W x H <= 2^28 bins",
                     size.width, size.height
                 )));
             }
+            // Counts and stuck counts on the host and the device, and the
+            // f64 matrix written.
+            crate::sweep::limits::check_host_bytes(
+                &format!("--density {}x{}", size.width, size.height),
+                bins,
+                24,
+                "bins",
+            )
+            .map_err(CliError::input)?;
             let x_range = (a.x_range.lo, a.x_range.hi);
             let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
             let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -638,10 +647,19 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
         }
         None => None,
     };
-    if a.runs == Some(0) {
-        return Err(CliError::Input(
-            "--runs = 0; allowed: 1 ..= number of values".into(),
-        ));
+    if let Some(runs) = a.runs
+        && (runs == 0 || runs > values.len())
+    {
+        return Err(CliError::Input(format!(
+            "--runs = {runs} with {} values; allowed: 1 ..= {} (one run walks at least one value)",
+            values.len(),
+            values.len()
+        )));
+    }
+    if a.continuation.is_some() {
+        // Each stage runs one lane per run at once.
+        let runs = a.runs.unwrap_or_else(|| default_runs(values.len()));
+        check_chunk_memory(runs, runs, a.samples)?;
     }
     a.scale.check()?;
     let chunk = a.scale.chunk(&spec)?;
@@ -663,7 +681,7 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
     let set = OutputSet::begin();
     let started = std::time::Instant::now();
     let sel = select_engine(&a.engine)?;
-    let tol = sel.tolerance(a.p_max);
+    let tol = sel.tolerance(p_max);
     let mut w = SweepWriter::new(
         a.out.as_ref(),
         a.summary.as_ref(),
@@ -721,12 +739,20 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
                     schedule: spec.schedule,
                     lyapunov: a.lyapunov,
                 };
+                let mut buffered = 0usize;
                 c.run(sel.engine.as_ref(), sel.precision, |i, r| {
                     if let Some(d) = w.density.as_mut() {
                         d.add_lane(values[i], r);
                     }
                     w.lane(&[values[i]], i, r, Some(direction));
                     progress.advance(1);
+                    // Rows go to the file as they come: memory stays bounded
+                    // by one batch of lanes, not the whole walk.
+                    buffered += 1;
+                    if buffered >= CONTINUATION_FLUSH_LANES {
+                        buffered = 0;
+                        w.flush()?;
+                    }
                     Ok::<(), CliError>(())
                 })?;
                 w.flush()?;
@@ -808,13 +834,29 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
 /// Most samples drawn in a bifurcation PNG; past it every k-th row is drawn.
 const MAX_PLOT_POINTS: usize = 20_000_000;
 
-/// (parameter, x, stuck) of every row of a samples CSV, for the PNG.
+/// The lines of a finished file, read as a stream (a sweep's CSV may be
+/// far larger than memory).
+fn stream_lines(path: &Path) -> Result<impl Iterator<Item = Result<String, CliError>>, CliError> {
+    use std::io::BufRead;
+    let file = std::fs::File::open(path).map_err(CliError::runtime)?;
+    Ok(std::io::BufReader::with_capacity(1 << 20, file)
+        .lines()
+        .map(|l| l.map_err(CliError::runtime)))
+}
+
+/// (parameter, x, stuck) of every row of a samples CSV (every k-th past
+/// [`MAX_PLOT_POINTS`]), for the PNG; the file is read twice as a stream.
 fn bifurcation_points(samples: &Path) -> Result<Vec<plot::BifPoint>, CliError> {
-    let text = std::fs::read_to_string(samples).map_err(CliError::runtime)?;
-    let rows = text.lines().count().saturating_sub(1);
+    let mut rows = 0usize;
+    for line in stream_lines(samples)? {
+        line?;
+        rows += 1;
+    }
+    let rows = rows.saturating_sub(1);
     let every = rows.div_ceil(MAX_PLOT_POINTS).max(1);
     let mut points = Vec::with_capacity(rows / every + 1);
-    for line in text.lines().skip(1).step_by(every) {
+    for line in stream_lines(samples)?.skip(1).step_by(every) {
+        let line = line?;
         let cells: Vec<&str> = line.split(',').collect();
         let (Some(p), Some(x), Some(mode)) = (cells.first(), cells.get(3), cells.get(5)) else {
             continue;
@@ -830,6 +872,9 @@ fn bifurcation_points(samples: &Path) -> Result<Vec<plot::BifPoint>, CliError> {
     Ok(points)
 }
 
+/// Lanes of a continuation whose rows are buffered before they are written.
+const CONTINUATION_FLUSH_LANES: usize = 4096;
+
 /// Runs of a continuation when --runs is not given: walks of 50 values, so
 /// that branches are followed over a stretch and runs still fill the lanes.
 fn default_runs(values: usize) -> usize {
@@ -841,6 +886,16 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
     let [(p1, v1), (p2, v2)] = a.axes()?;
     if a.samples == 0 {
         return Err(CliError::Input("--samples = 0; allowed: N >= 1".into()));
+    }
+    let p_max = super::p_max(a.p_max, a.samples)?;
+    if a.png.png.is_some() {
+        crate::sweep::limits::check_host_bytes(
+            "regime --png",
+            (v1.len() * v2.len()) as u64,
+            crate::sweep::limits::REGIME_PLOT_BYTES_PER_LANE,
+            "cells",
+        )
+        .map_err(CliError::input)?;
     }
     let spec = SweepSpec {
         base: a.params.params(),
@@ -859,7 +914,7 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
         lyapunov: a.lyapunov,
         schedule: schedule(&a.steps, a.transient, a.samples),
     };
-    spec.validate().map_err(CliError::input)?;
+    super::validate_spec(&spec, &a.steps)?;
     check_csv(&a.out, "--out")?;
     a.scale.check()?;
     let chunk = a.scale.chunk(&spec)?;
@@ -883,7 +938,7 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
     let set = OutputSet::begin();
     let started = std::time::Instant::now();
     let sel = select_engine(&a.engine)?;
-    let tol = sel.tolerance(a.p_max);
+    let tol = sel.tolerance(p_max);
     let mut w = SweepWriter::new(
         None,
         Some(&a.out),
@@ -963,9 +1018,9 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
 /// Period, stick fraction and Lyapunov exponent per lane from a regime CSV
 /// (NaN where a lane has none: not computed, or left the domain).
 fn regime_layers(summary: &Path, lanes: usize) -> Result<[Vec<f64>; 3], CliError> {
-    let text = std::fs::read_to_string(summary).map_err(CliError::runtime)?;
     let mut layers: [Vec<f64>; 3] = std::array::from_fn(|_| vec![f64::NAN; lanes]);
-    for line in text.lines().skip(1) {
+    for line in stream_lines(summary)?.skip(1) {
+        let line = line?;
         let c: Vec<&str> = line.split(',').collect();
         let Some(lane) = c
             .get(2)
