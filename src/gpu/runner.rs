@@ -364,9 +364,14 @@ impl GpuEngine {
         if let Some(n) = self.steps_per_dispatch {
             steps_per_dispatch = n.min(u64::from(u32::MAX));
         }
-        // Iterations of the kernel's loop: the steps, and room for the
-        // events of the last one.
-        let mut iterations = (steps_per_dispatch + WORST_STEP_ITERATIONS).min(u64::from(u32::MAX));
+        // Loop passes per subgroup: twice the steps (a pass a step in the
+        // fast loop, its batches' passes, event searches) and room for the
+        // worst last step, so that the steps bound a dispatch; software
+        // adapters are held below their loop limit.
+        let mut iterations = steps_per_dispatch
+            .saturating_mul(2)
+            .saturating_add(WORST_STEP_ITERATIONS)
+            .min(u64::from(u32::MAX));
         if ctx.adapter_info().device_type == wgpu::DeviceType::Cpu {
             iterations = iterations.min(SOFTWARE_ITERATIONS_PER_DISPATCH);
         }
