@@ -537,7 +537,7 @@ fn run_dir_resume_reports_reuse_keeps_its_chunking_and_tidies_up() {
 fn run_dir_default_chunks_hold_seconds_of_work_not_the_whole_run() {
     let d = scratch("rundir-default");
     let run = d.join("run");
-    // 200000 lanes x 3001 periods x 500 steps, one sample each: hours of
+    // 200000 lanes x 3002 periods x 500 steps, two samples each: hours of
     // CPU work, though the memory-based chunk (the old default) would hold
     // it all in one chunk. The test hook stops the run at its first chunk.
     let o = common::run_binary(
@@ -554,7 +554,7 @@ fn run_dir_default_chunks_hold_seconds_of_work_not_the_whole_run() {
             "--transient",
             "3000",
             "--samples",
-            "1",
+            "2",
             "--p-max",
             "1",
             "--backend",
