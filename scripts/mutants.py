@@ -61,7 +61,7 @@ MUTANTS = {
     ),
     "clean-exit": (
         "skip the clean-exit mark",
-        "        state_word[w + SU_CUT] = 1u;",
+        "        state_word[w + SU_CUT] = 1u;\n        atomicOr(&progress[1], 1u);",
         "",
     ),
     "step-budget": (
@@ -71,8 +71,13 @@ MUTANTS = {
     ),
     "group-count": (
         "count a lane's loop passes, not its subgroup's",
-        "            it = group_max(it);",
-        "",
+        "            it = group_max(it) + 1u;",
+        "            it += 1u;",
+    ),
+    "bin-cut": (
+        "count a cut chunk's samples into the density grid",
+        "    if atomicLoad(&progress[1]) != 0u {",
+        "    if false {",
     ),
     "f32-fold": (
         "fold f32 partial times in f32 (no fixed point)",
@@ -84,7 +89,8 @@ MUTANTS = {
 
 def run_tests(kernel_path):
     """Runs TESTS against the kernel at kernel_path; returns the first test
-    that failed (or None) and the seconds taken."""
+    that failed (or None), and the seconds taken. A kernel that does not
+    compile is reported as such: it kills nothing."""
     env = dict(os.environ, SDSWEEP_KERNEL_FILE=kernel_path, SDSWEEP_REQUIRE_GPU="1")
     t0 = time.time()
     for binary, name in TESTS:
@@ -92,10 +98,12 @@ def run_tests(kernel_path):
             ["cargo", "test", "--release", "-q", "--test", binary, "--", name],
             cwd=ROOT,
             env=env,
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
+            capture_output=True,
+            text=True,
         )
         if r.returncode != 0:
+            if "shader/pipeline" in r.stdout + r.stderr:
+                return "INVALID: the mutated kernel does not compile", time.time() - t0
             return f"{binary}::{name}", time.time() - t0
     return None, time.time() - t0
 
@@ -126,8 +134,10 @@ def main():
             path = os.path.join(tmp, f"{name}.wgsl")
             open(path, "w").write(source.replace(old, new))
             killer, secs = run_tests(path)
-            rows.append((name, what, f"killed by {killer}" if killer else "SURVIVED", secs))
-            ok &= killer is not None
+            valid = killer is not None and not killer.startswith("INVALID")
+            result = f"killed by {killer}" if valid else (killer or "SURVIVED")
+            rows.append((name, what, result, secs))
+            ok &= valid
         width = max(len(r[1]) for r in rows)
         print(f"{'mutant':<14} {'what it breaks':<{width}}  result")
         for name, what, result, secs in rows:

@@ -151,7 +151,10 @@ struct Uniforms {
 // counts of stuck samples in the same layout
 @group(0) @binding(6) var<storage, read_write> density: array<atomic<u32>>;
 // [0]: the most aligned steps any unfinished lane still has to take after
-// this dispatch (atomicMax; the host clears it before a batch's last one).
+// this dispatch (atomicMax; the host clears it before a batch's last one);
+// [1]: nonzero once any lane of the chunk was cut (the host clears it when
+// the chunk starts; bin_samples then counts nothing, as the chunk runs
+// again).
 @group(0) @binding(7) var<storage, read_write> progress: array<atomic<u32>, 4>;
 
 // mirror of model::Params
@@ -901,8 +904,9 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
                 }
             }
             // Lanes left the batch at different passes: the count is the
-            // subgroup's again.
-            it = group_max(it);
+            // subgroup's again, plus the pass that ends a full batch (its
+            // condition fails before the top of the body).
+            it = group_max(it) + 1u;
             if done || cut || any_lane(blocked) {
                 break;
             }
@@ -1171,6 +1175,7 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     if !done {
         // No clean exit: the host recomputes the chunk.
         state_word[w + SU_CUT] = 1u;
+        atomicOr(&progress[1], 1u);
     }
     state_real[r + SR_X] = s.x;
     state_real[r + SR_Y] = s.y;
@@ -1216,6 +1221,10 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
 fn bin_samples(@builtin(global_invocation_id) gid: vec3<u32>) {
     let local = lane_index(gid);
     if local >= u.lane_count {
+        return;
+    }
+    if atomicLoad(&progress[1]) != 0u {
+        // A lane of this chunk was cut: the chunk runs again and is counted then.
         return;
     }
     let column = param_bin[u.density_lane0 + local];

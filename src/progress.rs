@@ -15,8 +15,10 @@ pub struct Progress {
     bar: ProgressBar,
     steps_per_lane: u64,
     start: std::time::Instant,
-    /// Lanes finished (engine calls returned), exactly.
+    /// Lanes finished (engine calls returned or chunks reused), exactly,
+    /// and the reported lane-steps when they were last counted.
     lanes_done: Arc<AtomicU64>,
+    steps_at_lanes: Arc<AtomicU64>,
     stop: Arc<AtomicBool>,
     ticker: Option<std::thread::JoinHandle<()>>,
 }
@@ -37,15 +39,19 @@ impl Progress {
         );
         let start = std::time::Instant::now();
         let lanes_done = Arc::new(AtomicU64::new(0));
+        let steps_at_lanes = Arc::new(AtomicU64::new(lane_steps_reported()));
         let stop = Arc::new(AtomicBool::new(false));
         let ticker = visible.then(|| {
-            let (bar, lanes_done, stop) = (bar.clone(), lanes_done.clone(), stop.clone());
-            let base = lane_steps_reported();
+            let (bar, lanes_done, steps_at_lanes, stop) = (
+                bar.clone(),
+                lanes_done.clone(),
+                steps_at_lanes.clone(),
+                stop.clone(),
+            );
             std::thread::spawn(move || {
                 while !stop.load(Ordering::Relaxed) {
                     std::thread::sleep(std::time::Duration::from_millis(200));
-                    let steps = lane_steps_reported().saturating_sub(base);
-                    show(&bar, &lanes_done, steps, steps_per_lane, start);
+                    show(&bar, &lanes_done, &steps_at_lanes, steps_per_lane, start);
                 }
             })
         });
@@ -54,18 +60,22 @@ impl Progress {
             steps_per_lane,
             start,
             lanes_done,
+            steps_at_lanes,
             stop,
             ticker,
         }
     }
 
-    /// Marks `lanes` more lanes done.
+    /// Marks `lanes` more lanes done (computed, or reused from a run
+    /// directory).
     pub fn advance(&self, lanes: u64) {
-        let done = self.lanes_done.fetch_add(lanes, Ordering::Relaxed) + lanes;
+        self.lanes_done.fetch_add(lanes, Ordering::Relaxed);
+        self.steps_at_lanes
+            .store(lane_steps_reported(), Ordering::Relaxed);
         show(
             &self.bar,
             &self.lanes_done,
-            done * self.steps_per_lane,
+            &self.steps_at_lanes,
             self.steps_per_lane,
             self.start,
         );
@@ -87,18 +97,19 @@ impl Drop for Progress {
     }
 }
 
-/// Puts the bar at the lanes done, or further where the engines' reported
-/// lane-steps say an engine call is partly through, with the rate.
+/// Puts the bar at the lanes done plus the part of the engine call under
+/// way that the engines' lane-steps reported since say, with the rate.
 fn show(
     bar: &ProgressBar,
     lanes_done: &AtomicU64,
-    steps: u64,
+    steps_at_lanes: &AtomicU64,
     steps_per_lane: u64,
     start: std::time::Instant,
 ) {
     let lanes = lanes_done.load(Ordering::Relaxed);
+    let running = lane_steps_reported().saturating_sub(steps_at_lanes.load(Ordering::Relaxed));
     let len = bar.length().unwrap_or(u64::MAX);
-    let pos = lanes.max(steps / steps_per_lane.max(1)).min(len);
+    let pos = (lanes + running / steps_per_lane.max(1)).min(len);
     if pos > bar.position() {
         bar.set_position(pos);
     }

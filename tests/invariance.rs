@@ -7,6 +7,7 @@
 
 use sdsweep::gpu::{GpuContext, GpuEngine};
 use sdsweep::integrate::{LaneResult, Schedule};
+use sdsweep::sweep::density::DensityGrid;
 use sdsweep::sweep::{CpuEngine, LaneEngine, Precision, SweepSpec};
 use std::ops::Range;
 use std::sync::Arc;
@@ -200,6 +201,27 @@ fn a_cut_kernel_pass_is_recomputed_or_an_error_never_a_number() {
             &format!("{} cut at 20000 passes", precision.name()),
             &reference,
             &got,
+        );
+        // A density grid counts a cut chunk once: when it is recomputed.
+        let v = &spec.axes[0].values;
+        let empty = || DensityGrid::new(40, 30, (v[0], v[v.len() - 1]), (-3.0, 3.0));
+        let (mut whole, mut recomputed) = (empty(), empty());
+        GpuEngine::new(ctx.clone())
+            .run_density(&spec, 0..n, precision, &mut whole, false)
+            .expect("uncut density run");
+        let cut = GpuEngine::new(ctx.clone())
+            .with_max_chunk_lanes(16)
+            .with_test_cut_at(20_000);
+        cut.run_density(&spec, 0..n, precision, &mut recomputed, false)
+            .expect("recomputed density run");
+        assert!(cut.retried_chunks() >= 2);
+        assert!(whole.total() > 1000, "the grid's x range holds samples");
+        assert!(
+            whole.counts == recomputed.counts && whole.stuck == recomputed.stuck,
+            "{}: a recomputed chunk changed the density grid ({} vs {} samples)",
+            precision.name(),
+            recomputed.total(),
+            whole.total()
         );
         // Cut after 300 passes, below any pass count the runner can fall
         // back to: an error naming the cut, no lanes.

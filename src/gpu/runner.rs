@@ -83,8 +83,8 @@ impl GpuEngine {
     }
 
     /// Caps the kernel's loop passes per subgroup per dispatch below the
-    /// default (tests make the cap bind with it; below the worst step, no
-    /// lane can progress and the run fails).
+    /// default (tests make the cap bind with it; at or below the worst
+    /// step, 1145 passes, no lane can progress and the run fails).
     pub fn with_iterations_per_dispatch(mut self, n: u64) -> Self {
         self.iterations_per_dispatch = Some(n.max(1));
         self
@@ -250,11 +250,15 @@ impl GpuEngine {
         let mut slot = 0;
         // A chunk whose kernel passes were cut runs again, with half the
         // loop passes per dispatch each time (its lanes then stop on step
-        // boundaries before the cut); `out` holds the lanes before it.
+        // boundaries before the cut), at most MAX_CUT_RETRIES times in a row;
+        // later chunks keep the smaller dispatches (a driver that cut once
+        // will again). `out` holds the lanes before the cut chunk.
         let mut cap_shift = 0u32;
-        let retry = |e: GpuError, cap_shift: &mut u32| match e {
-            GpuError::Cut { first, .. } if *cap_shift < MAX_CUT_RETRIES => {
-                *cap_shift += 1;
+        let mut tries = 0u32;
+        let retry = |e: GpuError, cap_shift: &mut u32, tries: &mut u32| match e {
+            GpuError::Cut { first, .. } if *tries < MAX_CUT_RETRIES => {
+                *tries += 1;
+                *cap_shift = (*cap_shift + 1).min(16);
                 self.retried
                     .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 Ok(first)
@@ -273,7 +277,7 @@ impl GpuEngine {
                         break;
                     }
                     Err(e) => {
-                        start = retry(e, &mut cap_shift)?;
+                        start = retry(e, &mut cap_shift, &mut tries)?;
                         continue;
                     }
                 }
@@ -306,6 +310,7 @@ impl GpuEngine {
                             .as_ref()
                             .ok_or_else(|| GpuError::Runtime("no buffers".into()))?;
                         out.extend(self.finish_readback(spec, pb, rb, precision)?);
+                        tries = 0;
                     }
                     Ok(())
                 },
@@ -314,7 +319,7 @@ impl GpuEngine {
                 // The previous chunk was cut (its readback runs inside this
                 // chunk's first batch): this chunk's queued work is
                 // abandoned and both run again.
-                start = retry(e, &mut cap_shift)?;
+                start = retry(e, &mut cap_shift, &mut tries)?;
                 continue;
             }
             pending = Some(self.begin_readback(spec, b, slot, start, count, keep_samples)?);
@@ -365,12 +370,13 @@ impl GpuEngine {
             steps_per_dispatch = n.min(u64::from(u32::MAX));
         }
         // Loop passes per subgroup: twice the steps (a pass a step in the
-        // fast loop, its batches' passes, event searches) and room for the
-        // worst last step, so that the steps bound a dispatch; software
-        // adapters are held below their loop limit.
+        // fast loop, its batches' passes, event searches), room for the
+        // worst last step and the passes before a lane's first step, so
+        // that the steps bound a dispatch; software adapters are held below
+        // their loop limit.
         let mut iterations = steps_per_dispatch
             .saturating_mul(2)
-            .saturating_add(WORST_STEP_ITERATIONS)
+            .saturating_add(WORST_STEP_ITERATIONS + 32)
             .min(u64::from(u32::MAX));
         if ctx.adapter_info().device_type == wgpu::DeviceType::Cpu {
             iterations = iterations.min(SOFTWARE_ITERATIONS_PER_DISPATCH);
@@ -379,8 +385,12 @@ impl GpuEngine {
             iterations = iterations.min(n);
         }
         // After a cut: fewer passes per dispatch (never below two worst
-        // steps, so that lanes still progress).
-        iterations = (iterations >> cap_shift).max(2 * WORST_STEP_ITERATIONS.min(iterations));
+        // steps, so that lanes still progress, nor above the cap).
+        if cap_shift > 0 {
+            iterations = (iterations >> cap_shift)
+                .max(2 * WORST_STEP_ITERATIONS)
+                .min(iterations);
+        }
         let groups = (count as u64).div_ceil(u64::from(WORKGROUP_SIZE));
         let max_dim = u64::from(ctx.limits().max_compute_workgroups_per_dimension).max(1);
         let gx = groups.min(max_dim);
@@ -465,10 +475,14 @@ impl GpuEngine {
                     pass.dispatch_workgroups(gx as u32, gy as u32, 1);
                 }
             };
+            if first {
+                // The chunk's cut flag (progress[1]) starts clear.
+                enc.clear_buffer(&b.progress, 0, None);
+            }
             if k > 1 || first {
                 pass(&mut enc, k - 1, first);
             }
-            enc.clear_buffer(&b.progress, 0, None);
+            enc.clear_buffer(&b.progress, 0, Some(4));
             pass(&mut enc, 1, false);
             first = false;
             enc.copy_buffer_to_buffer(&b.progress, 0, &b.progress_staging, 0, PROGRESS_BYTES);
