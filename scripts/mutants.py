@@ -70,8 +70,8 @@ MUTANTS = {
         "    let end_period = u.transient + u.samples + 1u;",
     ),
     "group-count": (
-        "count a lane's loop passes, not its subgroup's",
-        "            it = group_max(it) + 1u;",
+        "count a fast batch as one loop pass, not its subgroup's passes",
+        "            it += FAST_BATCH + 2u;",
         "            it += 1u;",
     ),
     "bin-cut": (

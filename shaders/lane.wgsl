@@ -16,8 +16,6 @@
 //   fn any_lane(b: bool) -> bool whether b holds on any active lane of the
 //                                subgroup (subgroupAny), or on this lane
 //                                where the device has no subgroups
-//   fn group_max(v: u32) -> u32  the largest v over the active lanes of the
-//                                subgroup (subgroupMax), or v
 //   const TEST_CUT_AT: u32;      0; a test hook otherwise: every pass of
 //                                `advance` ends, without its clean exit,
 //                                once its subgroup made that many loop
@@ -819,12 +817,13 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     // RK4 stage set starts where the last one's state was checked.
     var s_cur = spring_stretch(p, s.x);
     // Loop passes of this invocation's subgroup so far, over every loop:
-    // each loop counts a pass at its top, and where lanes leave a loop at
-    // different passes but stay in the one around it (the fast batch), the
-    // count is made the subgroup's maximum again (group_max). Every lane
-    // still in a loop then holds the number of back-edges its SIMD group
-    // took, which a driver may bound (lavapipe ends all loops of an
-    // invocation after 65535 back-edges in all, silently). `done`: the lane
+    // the outer and event loops count a pass at their top, the fast loop a
+    // whole batch's worth at its top, the same for every lane. Lanes enter
+    // each loop together and leave it together (the votes) or for good
+    // (`done`), so every lane still in a loop holds the number of
+    // back-edges its SIMD group took, which a driver may bound (lavapipe
+    // ends all loops of an invocation after 65535 back-edges in all,
+    // silently). `done`: the lane
     // stopped on a step boundary (or left the domain), its clean exit;
     // `cut`: the TEST_CUT_AT hook ended the pass as such a limit would.
     var it = 0u;
@@ -845,17 +844,26 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
         // step's RK4 runs (it depends on j only): off the critical path.
         var tj = step_forcing(grid, s.step);
         loop {
-            it += 1u;
+            if TEST_CUT_AT != 0u && it >= TEST_CUT_AT {
+                cut = true;
+                break;
+            }
+            // A batch costs its subgroup at most FAST_BATCH + 2 passes (its
+            // steps, the pass that ends the batch, this loop's pass), counted
+            // for every lane alike, so that the counts stay the subgroup's;
+            // a lane starts one only while the passes left cover it and the
+            // worst step after it.
+            if s.period >= run.end_period
+                || it + FAST_BATCH + 2u + WORST_STEP_ITERATIONS > run.iterations {
+                done = true;
+                break;
+            }
+            it += FAST_BATCH + 2u;
             for (var k = 0u; k < FAST_BATCH; k++) {
-                it += 1u;
                 if blocked || done {
                     break;
                 }
-                if TEST_CUT_AT != 0u && it >= TEST_CUT_AT {
-                    cut = true;
-                    break;
-                }
-                if out_of_budget(s, acc.steps, it, run) {
+                if acc.steps >= run.steps_per_dispatch {
                     done = true;
                     break;
                 }
@@ -903,10 +911,6 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
                     blocked = period_ended;
                 }
             }
-            // Lanes left the batch at different passes: the count is the
-            // subgroup's again, plus the pass that ends a full batch (its
-            // condition fails before the top of the body).
-            it = group_max(it) + 1u;
             if done || cut || any_lane(blocked) {
                 break;
             }

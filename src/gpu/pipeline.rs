@@ -137,7 +137,6 @@ pub fn shader_header(key: PipelineKey) -> String {
     // rejects as not yet implemented.)
     let is_f64 = key.precision == Precision::F64;
     let any_lane = if subgroups { "subgroupAny(b)" } else { "b" };
-    let group_max = if subgroups { "subgroupMax(v)" } else { "v" };
     format!(
         "alias Real = {real};\n\
          const REAL_EPS: Real = {eps};\n\
@@ -148,8 +147,7 @@ pub fn shader_header(key: PipelineKey) -> String {
          const LYAPUNOV: bool = {lyapunov};\n\
          const REAL_IS_F64: bool = {is_f64};\n\
          const TEST_CUT_AT: u32 = {test_cut_at}u;\n\
-         fn any_lane(b: bool) -> bool {{ return {any_lane}; }}\n\
-         fn group_max(v: u32) -> u32 {{ return {group_max}; }}\n"
+         fn any_lane(b: bool) -> bool {{ return {any_lane}; }}\n"
     )
 }
 
