@@ -432,3 +432,80 @@ fn cli_outputs_are_byte_identical_across_chunks_shards_and_a_resume() {
     }
     eprintln!("  {compared} bytes compared");
 }
+
+#[test]
+fn the_4000_lane_sweep_that_once_changed_with_the_chunk_size_no_longer_does() {
+    // The reproduction of issue 10: 38 of these 4000 summary rows differed
+    // with --chunk-lanes 500 on lavapipe (f64), and --shard i/3 merged
+    // differed too. Now all three are the same bytes, in f64 and f32.
+    if context("the_4000_lane_sweep").is_none() {
+        return;
+    }
+    for precision in ["f64", "f32"] {
+        let dir = common::scratch("invariance-4000", precision);
+        let sum = |name: &str| dir.join(format!("{name}.csv"));
+        let run = |name: &str, extra: &[&str]| {
+            let out = sum(name);
+            let mut args = vec![
+                "bifurcation",
+                "--vary",
+                "f",
+                "--from",
+                "0",
+                "--to",
+                "1.4",
+                "--lanes",
+                "4000",
+                "--transient",
+                "300",
+                "--backend",
+                "gpu",
+                "--precision",
+                precision,
+                "--quiet",
+                "--summary",
+                out.to_str().expect("utf-8"),
+            ];
+            args.extend(extra);
+            let o = common::run_binary(&args, &[]);
+            assert!(
+                o.status.success(),
+                "{name}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+        };
+        run("default", &[]);
+        run("chunk500", &["--chunk-lanes", "500"]);
+        for i in 0..3 {
+            run(&format!("shard{i}"), &["--shard", &format!("{i}/3")]);
+        }
+        let merged = sum("merged");
+        let shards: Vec<_> = (0..3).map(|i| sum(&format!("shard{i}"))).collect();
+        let mut args = vec!["merge", "--out", merged.to_str().expect("utf-8")];
+        args.extend(shards.iter().map(|s| s.to_str().expect("utf-8")));
+        let o = common::run_binary(&args, &[]);
+        assert!(
+            o.status.success(),
+            "merge: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let reference = std::fs::read(sum("default")).expect("default summary");
+        assert_eq!(reference.iter().filter(|&&b| b == b'\n').count(), 4001);
+        for name in ["chunk500", "merged"] {
+            let got = std::fs::read(sum(name)).expect("summary");
+            let differ = String::from_utf8_lossy(&reference)
+                .lines()
+                .zip(String::from_utf8_lossy(&got).lines())
+                .filter(|(a, b)| a != b)
+                .count();
+            assert_eq!(
+                differ, 0,
+                "{precision}: {differ} summary rows differ in {name}"
+            );
+            assert!(got == reference, "{precision}: {name} differs");
+        }
+        eprintln!(
+            "  {precision}: 4000 summary rows identical with --chunk-lanes 500 and 3 shards merged"
+        );
+    }
+}

@@ -620,3 +620,55 @@ fn a_killed_density_run_resumes_to_the_same_grid() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("the run is complete"));
     assert!(!other.exists());
 }
+
+#[test]
+fn a_density_only_sweep_of_ten_million_lanes_peaks_under_1_gib() {
+    let d = scratch("rss-1e7");
+    let grid = d.join("d.npy");
+    let backend = if sdsweep::gpu::GpuContext::shared().is_ok() {
+        "gpu"
+    } else {
+        "cpu"
+    };
+    let o = sdsweep(
+        &[
+            "bifurcation",
+            "--vary",
+            "f",
+            "--from",
+            "0.3",
+            "--to",
+            "0.5",
+            "--lanes",
+            "10000000",
+            "--transient",
+            "1",
+            "--samples",
+            "2",
+            "--p-max",
+            "1",
+            "--steps-per-period",
+            "16",
+            "--density",
+            "200x100",
+            "--density-out",
+            p(&grid),
+            "--backend",
+            backend,
+            "--precision",
+            "f32",
+            "--quiet",
+        ],
+        &[("SDSWEEP_REPORT_PEAK_RSS", "1")],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    let kib: u64 = err
+        .lines()
+        .find(|l| l.contains("VmHWM"))
+        .and_then(|l| l.split_whitespace().rev().nth(1)?.parse().ok())
+        .expect("peak RSS reported");
+    eprintln!("  1e7-lane density-only sweep on {backend}: peak RSS {kib} KiB");
+    assert!(kib < 1024 * 1024, "peak RSS {kib} KiB");
+    assert!(grid.exists());
+}
