@@ -90,6 +90,8 @@ pub fn figures(a: &FiguresArgs) -> Result<(), CliError> {
         adapter: a.adapter.clone(),
         quiet: a.quiet,
     })?;
+    // Every file of the run is committed together at the end, or none.
+    let set = crate::output::OutputSet::begin();
     let mut fx = Figures {
         dir: a.out.clone(),
         opts,
@@ -112,6 +114,7 @@ pub fn figures(a: &FiguresArgs) -> Result<(), CliError> {
     crossing_onset(&mut fx)?;
     continuation(&mut fx, &sel)?;
     let index = fx.write_index()?;
+    set.commit().map_err(CliError::runtime)?;
     if !a.quiet {
         eprintln!(
             "sdsweep figures: {} PNGs in {:.1} s",
