@@ -91,36 +91,34 @@ fn gpu_partitions(
     let base = GpuEngine::new(ctx.clone());
     let reference = base.run(spec, 0..n, precision).expect("default run");
     let mut runs = 0;
-    for &c in chunks {
-        let e = GpuEngine::new(ctx.clone()).with_max_chunk_lanes(c);
-        assert_same(
-            &format!("{name}: chunks of {c}"),
-            &reference,
-            &e.run(spec, 0..n, precision).expect("chunked run"),
-        );
-        assert_eq!(e.retried_chunks(), 0, "{name}: chunks of {c} were cut");
+    // Each engine runs the lanes once; none may have been cut (the loop-pass
+    // counting keeps every dispatch under the driver's limit), and every
+    // lane is the default run's.
+    let mut check = |what: String, e: GpuEngine| {
+        let got = e.run(spec, 0..n, precision).expect("run");
+        assert_same(&format!("{name}: {what}"), &reference, &got);
+        assert_eq!(e.retried_chunks(), 0, "{name}: {what}: a chunk was cut");
         runs += 1;
+    };
+    for &c in chunks {
+        check(
+            format!("chunks of {c}"),
+            GpuEngine::new(ctx.clone()).with_max_chunk_lanes(c),
+        );
     }
     for &k in step_counts {
-        let e = GpuEngine::new(ctx.clone()).with_steps_per_dispatch(k);
-        assert_same(
-            &format!("{name}: {k} steps per dispatch"),
-            &reference,
-            &e.run(spec, 0..n, precision).expect("run"),
+        check(
+            format!("{k} steps per dispatch"),
+            GpuEngine::new(ctx.clone()).with_steps_per_dispatch(k),
         );
-        assert_eq!(e.retried_chunks(), 0, "{name}: {k} steps per dispatch cut");
-        runs += 1;
     }
     for &cap in caps {
         // A cap on loop passes per dispatch that binds inside event
         // searches: lanes stop on step boundaries wherever it falls.
-        let e = GpuEngine::new(ctx.clone()).with_iterations_per_dispatch(cap);
-        assert_same(
-            &format!("{name}: {cap} loop passes per dispatch"),
-            &reference,
-            &e.run(spec, 0..n, precision).expect("run"),
+        check(
+            format!("{cap} loop passes per dispatch"),
+            GpuEngine::new(ctx.clone()).with_iterations_per_dispatch(cap),
         );
-        runs += 1;
     }
     // Engine calls over pieces that cut SIMD groups and workgroups apart.
     for piece in [13, n / 3 + 1] {

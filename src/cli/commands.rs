@@ -178,9 +178,10 @@ fn orbit(a: &OrbitArgs) -> Result<(), CliError> {
     }
     check_csv(&a.out, "--out")?;
     let plot_opts = a.png.options()?;
-    let mut outputs = vec![("--out", a.out.as_path())];
-    outputs.extend(a.png.png.as_deref().map(|p| ("--png", p)));
-    check_outputs(&outputs)?;
+    check_outputs(&[
+        ("--out", Some(a.out.as_path())),
+        ("--png", a.png.png.as_deref()),
+    ])?;
     let set = OutputSet::begin();
     let started = std::time::Instant::now();
     let t_from = f64::from(a.transient) * sched.period(&p);
@@ -294,8 +295,15 @@ pub(super) fn write_str(
 /// Checks, before any work, that no two of a run's outputs (their
 /// manifests included) are one file, and removes the temporaries that
 /// killed runs left for them.
-pub(super) fn check_outputs(outputs: &[(&str, &std::path::Path)]) -> Result<(), CliError> {
-    let all = crate::output::with_manifests(outputs);
+/// Checks a run's outputs, by flag (`None`: not asked for), before any
+/// work: no two on one file (manifests included); and removes dead runs'
+/// temporaries of their names.
+pub(super) fn check_outputs(named: &[(&str, Option<&std::path::Path>)]) -> Result<(), CliError> {
+    let outputs: Vec<(&str, &std::path::Path)> = named
+        .iter()
+        .filter_map(|&(f, p)| p.map(|p| (f, p)))
+        .collect();
+    let all = crate::output::with_manifests(&outputs);
     crate::output::check_distinct(&all).map_err(CliError::input)?;
     let targets: Vec<&std::path::Path> = all.iter().map(|(_, p)| p.as_path()).collect();
     crate::output::remove_stale_temporaries(&targets);
@@ -556,12 +564,7 @@ fn basin(a: &BasinArgs) -> Result<(), CliError> {
         ("--labels", a.labels.as_deref()),
         ("--png", a.png.png.as_deref()),
     ];
-    check_outputs(
-        &named
-            .iter()
-            .filter_map(|&(f, p)| p.map(|p| (f, p)))
-            .collect::<Vec<_>>(),
-    )?;
+    check_outputs(&named)?;
     let set = OutputSet::begin();
     let started = std::time::Instant::now();
     let sel = select_engine(&a.engine)?;

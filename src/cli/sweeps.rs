@@ -670,12 +670,7 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
         ("--density-out", a.density_out.as_deref()),
         ("--png", a.png.png.as_deref()),
     ];
-    check_outputs(
-        &named
-            .iter()
-            .filter_map(|&(f, p)| p.map(|p| (f, p)))
-            .collect::<Vec<_>>(),
-    )?;
+    check_outputs(&named)?;
     // Every file of the run (manifests and PNG included) appears at the end,
     // together, or none does.
     let set = OutputSet::begin();
@@ -932,7 +927,7 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
     check_outputs(
         &named
             .iter()
-            .map(|(f, p)| (f.as_str(), p.as_path()))
+            .map(|(f, p)| (f.as_str(), Some(p.as_path())))
             .collect::<Vec<_>>(),
     )?;
     let set = OutputSet::begin();
