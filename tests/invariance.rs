@@ -507,3 +507,34 @@ fn the_4000_lane_sweep_that_once_changed_with_the_chunk_size_no_longer_does() {
         );
     }
 }
+
+#[test]
+fn every_adapter_runs_the_hard_sweep_uncut_and_independent_of_its_dispatches() {
+    let Some(_) = context("every_adapter_uncut") else {
+        return;
+    };
+    // lavapipe (Vulkan, subgroups) and llvmpipe (GL, no subgroups here):
+    // both end loops silently after 65535 back-edges per invocation.
+    let spec = hard_sweep(false);
+    let n = spec.lanes();
+    for ctx in GpuContext::all() {
+        let ctx = Arc::new(ctx);
+        let name = format!(
+            "{} (subgroups: {})",
+            ctx.describe(),
+            ctx.supports_subgroups()
+        );
+        let base = GpuEngine::new(ctx.clone());
+        let reference = base.run(&spec, 0..n, Precision::F32).expect("run");
+        assert_eq!(base.retried_chunks(), 0, "{name}: a chunk was cut");
+        let small = GpuEngine::new(ctx.clone())
+            .with_max_chunk_lanes(7)
+            .with_iterations_per_dispatch(3_000);
+        assert_same(
+            &format!("{name}: chunks of 7, 3000 loop passes per dispatch"),
+            &reference,
+            &small.run(&spec, 0..n, Precision::F32).expect("run"),
+        );
+        eprintln!("  {name}: uncut, independent of chunks and dispatches");
+    }
+}
