@@ -102,16 +102,30 @@ fn shader_parses_and_validates_for_f32_and_f64_and_layout_matches() {
             }
         }
     }
-    // The lane-state layout constants are the same on both sides.
-    for (name, v) in [
-        ("STATE_REALS", gpu::STATE_REALS),
-        ("STATE_WORDS", gpu::STATE_WORDS),
-    ] {
-        assert!(
-            gpu::LANE_WGSL.contains(&format!("const {name}: u32 = {v}u;")),
-            "{name} differs from the kernel"
+    // The layout constants are the same on both sides: every host constant
+    // of gpu::layout is the kernel's, and every lane-state or descriptor
+    // constant of the kernel has its host mirror.
+    let kernel = kernel_u32_constants(gpu::LANE_WGSL);
+    for &(name, v) in gpu::layout::SHADER_CONSTANTS {
+        assert_eq!(
+            kernel.get(name),
+            Some(&v),
+            "{name}: host {v}, kernel {:?}",
+            kernel.get(name)
         );
     }
+    for name in kernel.keys() {
+        if ["SR_", "SU_", "DESC_", "STATE_"]
+            .iter()
+            .any(|p| name.starts_with(p))
+        {
+            assert!(
+                gpu::layout::SHADER_CONSTANTS.iter().any(|c| c.0 == name),
+                "kernel constant {name} has no host mirror in gpu::layout"
+            );
+        }
+    }
+    assert!(kernel.len() >= gpu::layout::SHADER_CONSTANTS.len());
     // No transcendental function in any variant (SPEC 6).
     for name in ["cos(", "sin(", "exp(", "log(", "pow(", "tan("] {
         let hits: Vec<_> = gpu::LANE_WGSL
@@ -124,6 +138,29 @@ fn shader_parses_and_validates_for_f32_and_f64_and_layout_matches() {
             .collect();
         assert!(hits.is_empty(), "{name} used in the kernel: {hits:?}");
     }
+}
+
+/// The kernel's `const NAME: u32 = ...;` definitions whose value is a
+/// literal or a sum of literals (`1137u + 8u`, `0xffffffffu`).
+fn kernel_u32_constants(src: &str) -> std::collections::BTreeMap<String, u64> {
+    src.lines()
+        .filter_map(|l| {
+            let rest = l.trim().strip_prefix("const ")?;
+            let (name, rest) = rest.split_once(": u32 = ")?;
+            let expr = rest.split(';').next()?;
+            let value = expr
+                .split('+')
+                .map(|t| {
+                    let t = t.trim().trim_end_matches('u');
+                    match t.strip_prefix("0x") {
+                        Some(h) => u64::from_str_radix(h, 16).ok(),
+                        None => t.parse().ok(),
+                    }
+                })
+                .sum::<Option<u64>>()?;
+            Some((name.to_string(), value))
+        })
+        .collect()
 }
 
 #[test]

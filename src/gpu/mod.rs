@@ -10,6 +10,7 @@
 //! - [`list_adapters`] for `sdsweep devices`; [`require_gpu`] for tests.
 
 mod context;
+pub mod layout;
 pub mod naga_check;
 mod pipeline;
 mod runner;

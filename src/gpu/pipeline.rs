@@ -19,30 +19,7 @@ pub const ENTRY_ADVANCE: &str = "advance";
 /// density grid.
 pub const ENTRY_BIN: &str = "bin_samples";
 
-/// Reals of lane state per lane (mirror of `STATE_REALS` in the kernel):
-/// x, y, folded stick and above partial times (f64 lanes), this period's
-/// partial times, the stick start, the last completed stick segment, and
-/// the tangent vector (dx, dy) of Lyapunov lanes.
-pub const STATE_REALS: usize = 11;
-/// u32 words of lane state per lane (mirror of `STATE_WORDS`): mode,
-/// status, period, step, whole stick steps, whole above steps, sampled
-/// steps, stick episodes, samples written, stuck flag, segment flag, the
-/// cut mark (a pass of `advance` ended without its clean exit), and the
-/// folded partial stick and above times of f32 lanes as 64-bit counts of
-/// 2^-20 steps (low, high words).
-pub const STATE_WORDS: usize = 16;
-/// Fixed-point units per step of the f32 lanes' folded times (mirror of
-/// `FIXED_UNITS_PER_STEP`).
-pub const FIXED_UNITS_PER_STEP: f64 = 1048576.0;
-/// Index of the mode word in a lane's state words.
-pub const SU_MODE: usize = 0;
-/// Index of the cut mark in a lane's state words.
-pub const SU_CUT: usize = 11;
-/// Descriptor layout: base params at [0, 8), start at 8, 9, the user period
-/// at 10, then the axis values (mirror of `DESC_*`).
-pub const DESC_AXIS_VALUES: usize = 11;
-/// Axis code for "no axis" (mirror of `AXIS_NONE`).
-pub const AXIS_NONE: u32 = u32::MAX;
+pub use super::layout::{STATE_REALS, STATE_WORDS};
 
 /// The uniform block (mirror of `struct Uniforms` in the kernel): scalar
 /// u32 fields only, 80 bytes.

@@ -4,10 +4,8 @@
 //! state and samples per chunk.
 
 use super::context::{GpuContext, GpuError};
-use super::pipeline::{
-    AXIS_NONE, DESC_AXIS_VALUES, FIXED_UNITS_PER_STEP, PipelineKey, STATE_REALS, STATE_WORDS,
-    SU_CUT, SU_MODE, Uniforms, WORKGROUP_SIZE,
-};
+use super::layout::*;
+use super::pipeline::{PipelineKey, Uniforms, WORKGROUP_SIZE};
 use crate::integrate::{LaneResult, LaneState, LaneStats, Sample, Status};
 use crate::model::Mode;
 use crate::sweep::density::DensityGrid;
@@ -40,15 +38,12 @@ const LANE_STEPS_PER_DISPATCH: u64 = 1 << 25;
 /// 65535. The kernel counts its subgroup's passes over all its loops and
 /// stops each lane on a step boundary before this many.
 const SOFTWARE_ITERATIONS_PER_DISPATCH: u64 = 60_000;
-/// Loop passes one aligned step may take (mirror of
-/// `WORST_STEP_ITERATIONS` in the kernel): a lane starts a step only while
-/// this many are left in the dispatch.
-const WORST_STEP_ITERATIONS: u64 = 1137 + 8;
+/// [`WORST_STEP_ITERATIONS`] as the host counts: a lane starts a step only
+/// while this many loop passes are left in the dispatch.
+const WORST_STEP: u64 = WORST_STEP_ITERATIONS as u64;
 /// Times a run recomputes a chunk whose kernel passes were cut (each time
 /// with half the loop passes per dispatch) before it reports the cut.
 const MAX_CUT_RETRIES: u32 = 4;
-/// Samples one `bin_samples` invocation counts (mirror of `BIN_BLOCK`).
-const BIN_BLOCK: u32 = 16384;
 /// Most samples per lane in f32: the kernel stores a sample's mode and
 /// index j as one real, mode + 4 j, exact in f32 below 2^24.
 pub const MAX_F32_SAMPLES: u32 = 1 << 22;
@@ -376,7 +371,7 @@ impl GpuEngine {
         // their loop limit.
         let mut iterations = steps_per_dispatch
             .saturating_mul(2)
-            .saturating_add(WORST_STEP_ITERATIONS + 32)
+            .saturating_add(WORST_STEP + 32)
             .min(u64::from(u32::MAX));
         if ctx.adapter_info().device_type == wgpu::DeviceType::Cpu {
             iterations = iterations.min(SOFTWARE_ITERATIONS_PER_DISPATCH);
@@ -388,7 +383,7 @@ impl GpuEngine {
         // steps, so that lanes still progress, nor above the cap).
         if cap_shift > 0 {
             iterations = (iterations >> cap_shift)
-                .max(2 * WORST_STEP_ITERATIONS)
+                .max(2 * WORST_STEP)
                 .min(iterations);
         }
         let groups = (count as u64).div_ceil(u64::from(WORKGROUP_SIZE));
@@ -635,24 +630,24 @@ impl GpuEngine {
                 let dt = sched.dt(&p);
                 let r = &reals[i * STATE_REALS..(i + 1) * STATE_REALS];
                 let w = &words[i * STATE_WORDS..(i + 1) * STATE_WORDS];
-                let status = Status::from_u32(w[1]).ok_or_else(|| {
-                    GpuError::Runtime(format!("kernel wrote status flag {}", w[1]))
+                let status = Status::from_u32(w[SU_STATUS]).ok_or_else(|| {
+                    GpuError::Runtime(format!("kernel wrote status flag {}", w[SU_STATUS]))
                 })?;
                 // Every lane that stayed in the domain took exactly the
                 // steps of its schedule and wrote every sample.
                 if status == Status::Ok
-                    && (u64::from(w[2]) != end_period
-                        || w[3] != 0
-                        || w[8] as usize != s
-                        || u64::from(w[6]) != sampled_steps)
+                    && (u64::from(w[SU_PERIOD]) != end_period
+                        || w[SU_STEP] != 0
+                        || w[SU_SAMPLES] as usize != s
+                        || u64::from(w[SU_SAMPLED_STEPS]) != sampled_steps)
                 {
                     return Err(GpuError::Runtime(format!(
                         "lane {lane} ended at period {} step {} with {} samples and {} sampled steps; its schedule is {end_period} periods, {s} samples, {sampled_steps} sampled steps",
-                        w[2], w[3], w[8], w[6]
+                        w[SU_PERIOD], w[SU_STEP], w[SU_SAMPLES], w[SU_SAMPLED_STEPS]
                     )));
                 }
                 let n = if rb.samples {
-                    (w[8] as usize).min(s)
+                    (w[SU_SAMPLES] as usize).min(s)
                 } else {
                     0
                 };
@@ -687,29 +682,33 @@ impl GpuEngine {
                 });
                 // Folded partial times: reals in f64 lanes, fixed-point
                 // counts of 2^-20 steps in f32 lanes (one of the two is 0).
-                let fixed = |lo: u32, hi: u32| {
-                    ((u64::from(hi) << 32) | u64::from(lo)) as f64 / FIXED_UNITS_PER_STEP * dt
+                let fixed = |at: usize| {
+                    ((u64::from(w[at + 1]) << 32) | u64::from(w[at])) as f64
+                        / FIXED_UNITS_PER_STEP
+                        * dt
                 };
                 let stats = LaneStats {
-                    stick_time: f64::from(w[4]) * dt + (r[2] + fixed(w[12], w[13]) + r[4]),
-                    above_time: f64::from(w[5]) * dt + (r[3] + fixed(w[14], w[15]) + r[5]),
-                    sampled_time: f64::from(w[6]) * dt,
-                    stick_episodes: u64::from(w[7]),
+                    stick_time: f64::from(w[SU_STICK_STEPS]) * dt
+                        + (r[SR_STICK_FRAC] + fixed(SU_STICK_Q) + r[SR_STICK_PERIOD]),
+                    above_time: f64::from(w[SU_ABOVE_STEPS]) * dt
+                        + (r[SR_ABOVE_FRAC] + fixed(SU_ABOVE_Q) + r[SR_ABOVE_PERIOD]),
+                    sampled_time: f64::from(w[SU_SAMPLED_STEPS]) * dt,
+                    stick_episodes: u64::from(w[SU_EPISODES]),
                 };
                 Ok(LaneResult {
                     samples,
                     stats,
                     final_state: LaneState {
-                        x: r[0],
-                        y: r[1],
-                        mode: mode_of(w[0])?,
-                        period: u64::from(w[2]),
-                        step: w[3],
+                        x: r[SR_X],
+                        y: r[SR_Y],
+                        mode: mode_of(w[SU_MODE])?,
+                        period: u64::from(w[SU_PERIOD]),
+                        step: w[SU_STEP],
                         status,
                     },
                     trajectory: None,
                     lyapunov,
-                    last_stick: (w[10] != 0).then_some((r[7], r[8])),
+                    last_stick: (w[SU_HAS_LAST] != 0).then_some((r[SR_LAST_STUCK], r[SR_LAST_BROKE])),
                 })
             })
             .collect()
@@ -816,9 +815,6 @@ struct SharedBuffers {
     /// Whether the run has a density grid.
     binning: bool,
 }
-
-/// A lane outside the density grid's columns (mirror of `NO_BIN`).
-const NO_BIN: u32 = u32::MAX;
 
 impl SharedBuffers {
     fn new(

@@ -1,0 +1,131 @@
+//! The layout the host and the kernel share: lane-state words and reals,
+//! the sweep descriptor, flags and limits. Every constant here mirrors a
+//! `const` of `shaders/lane.wgsl` with the same name; [`SHADER_CONSTANTS`]
+//! lists them for the test that checks both sides agree.
+
+/// Lane-state reals: x, y.
+pub const SR_X: usize = 0;
+/// Lane-state real: x'.
+pub const SR_Y: usize = 1;
+/// Lane-state real: partial-step stick time of the folded periods (f64 lanes).
+pub const SR_STICK_FRAC: usize = 2;
+/// Lane-state real: partial-step time above the belt speed, folded periods (f64 lanes).
+pub const SR_ABOVE_FRAC: usize = 3;
+/// Lane-state real: partial-step stick time of the current period.
+pub const SR_STICK_PERIOD: usize = 4;
+/// Lane-state real: partial-step time above the belt speed, current period.
+pub const SR_ABOVE_PERIOD: usize = 5;
+/// Lane-state real: x where the current stick began.
+pub const SR_STUCK_AT: usize = 6;
+/// Lane-state real: start of the last completed stick segment.
+pub const SR_LAST_STUCK: usize = 7;
+/// Lane-state real: end of the last completed stick segment (x at break-away).
+pub const SR_LAST_BROKE: usize = 8;
+/// Lane-state real: tangent vector, x component (Lyapunov lanes).
+pub const SR_DX: usize = 9;
+/// Lane-state real: tangent vector, x' component.
+pub const SR_DY: usize = 10;
+/// Reals of lane state per lane.
+pub const STATE_REALS: usize = 11;
+
+/// Lane-state word: the mode flag (`model::Mode`).
+pub const SU_MODE: usize = 0;
+/// Lane-state word: the status flag (`integrate::Status`).
+pub const SU_STATUS: usize = 1;
+/// Lane-state word: period index k.
+pub const SU_PERIOD: usize = 2;
+/// Lane-state word: step index within the period.
+pub const SU_STEP: usize = 3;
+/// Lane-state word: whole steps stuck in the sampled window.
+pub const SU_STICK_STEPS: usize = 4;
+/// Lane-state word: whole steps in slip+ in the sampled window.
+pub const SU_ABOVE_STEPS: usize = 5;
+/// Lane-state word: steps taken in the sampled window.
+pub const SU_SAMPLED_STEPS: usize = 6;
+/// Lane-state word: entries into stick in the sampled window.
+pub const SU_EPISODES: usize = 7;
+/// Lane-state word: samples written.
+pub const SU_SAMPLES: usize = 8;
+/// Lane-state word: 1 while `SR_STUCK_AT` holds a stick start.
+pub const SU_STUCK: usize = 9;
+/// Lane-state word: 1 once `SR_LAST_*` hold a segment.
+pub const SU_HAS_LAST: usize = 10;
+/// Lane-state word: the cut mark (a pass of `advance` ended without its
+/// clean exit).
+pub const SU_CUT: usize = 11;
+/// Lane-state words: the f32 lanes' folded stick time, a 64-bit count of
+/// 2^-20 steps (low, high).
+pub const SU_STICK_Q: usize = 12;
+/// Lane-state words: the f32 lanes' folded time above the belt speed, in
+/// the same units.
+pub const SU_ABOVE_Q: usize = 14;
+/// u32 words of lane state per lane.
+pub const STATE_WORDS: usize = 16;
+
+/// Descriptor index of the start's x0 (base parameters at [0, 8)).
+pub const DESC_START_X: usize = 8;
+/// Descriptor index of the start's x'0.
+pub const DESC_START_Y: usize = 9;
+/// Descriptor index of the user period (w = 0).
+pub const DESC_USER_PERIOD: usize = 10;
+/// Descriptor index of the first axis value.
+pub const DESC_AXIS_VALUES: usize = 11;
+/// Axis code for "no axis".
+pub const AXIS_NONE: u32 = u32::MAX;
+/// A lane outside the density grid's columns.
+pub const NO_BIN: u32 = u32::MAX;
+/// Samples one `bin_samples` invocation counts.
+pub const BIN_BLOCK: u32 = 16384;
+/// Loop passes one aligned step may take: a sub-step per event plus one,
+/// per event a margin, 60 halvings and 80 root evaluations, and 8 passes
+/// of the enclosing loops.
+pub const WORST_STEP_ITERATIONS: u32 = 1137 + 8;
+/// Fixed-point units per step of the f32 lanes' folded times.
+pub const FIXED_UNITS_PER_STEP: f64 = 1048576.0;
+
+/// Every u32 constant above that the kernel defines, by its kernel name.
+pub const SHADER_CONSTANTS: &[(&str, u64)] = &[
+    ("SR_X", SR_X as u64),
+    ("SR_Y", SR_Y as u64),
+    ("SR_STICK_FRAC", SR_STICK_FRAC as u64),
+    ("SR_ABOVE_FRAC", SR_ABOVE_FRAC as u64),
+    ("SR_STICK_PERIOD", SR_STICK_PERIOD as u64),
+    ("SR_ABOVE_PERIOD", SR_ABOVE_PERIOD as u64),
+    ("SR_STUCK_AT", SR_STUCK_AT as u64),
+    ("SR_LAST_STUCK", SR_LAST_STUCK as u64),
+    ("SR_LAST_BROKE", SR_LAST_BROKE as u64),
+    ("SR_DX", SR_DX as u64),
+    ("SR_DY", SR_DY as u64),
+    ("STATE_REALS", STATE_REALS as u64),
+    ("SU_MODE", SU_MODE as u64),
+    ("SU_STATUS", SU_STATUS as u64),
+    ("SU_PERIOD", SU_PERIOD as u64),
+    ("SU_STEP", SU_STEP as u64),
+    ("SU_STICK_STEPS", SU_STICK_STEPS as u64),
+    ("SU_ABOVE_STEPS", SU_ABOVE_STEPS as u64),
+    ("SU_SAMPLED_STEPS", SU_SAMPLED_STEPS as u64),
+    ("SU_EPISODES", SU_EPISODES as u64),
+    ("SU_SAMPLES", SU_SAMPLES as u64),
+    ("SU_STUCK", SU_STUCK as u64),
+    ("SU_HAS_LAST", SU_HAS_LAST as u64),
+    ("SU_CUT", SU_CUT as u64),
+    ("SU_STICK_Q", SU_STICK_Q as u64),
+    ("SU_ABOVE_Q", SU_ABOVE_Q as u64),
+    ("STATE_WORDS", STATE_WORDS as u64),
+    ("DESC_START_X", DESC_START_X as u64),
+    ("DESC_START_Y", DESC_START_Y as u64),
+    ("DESC_USER_PERIOD", DESC_USER_PERIOD as u64),
+    ("AXIS_NONE", AXIS_NONE as u64),
+    ("NO_BIN", NO_BIN as u64),
+    ("BIN_BLOCK", BIN_BLOCK as u64),
+    ("WORST_STEP_ITERATIONS", WORST_STEP_ITERATIONS as u64),
+    ("MODE_SLIP_PLUS", crate::model::Mode::SlipPlus as u64),
+    ("MODE_SLIP_MINUS", crate::model::Mode::SlipMinus as u64),
+    ("MODE_STICK", crate::model::Mode::Stick as u64),
+    ("STATUS_OK", crate::integrate::Status::Ok as u64),
+    (
+        "STATUS_LOST_CONTACT",
+        crate::integrate::Status::LostContact as u64,
+    ),
+    ("STATUS_DIVERGED", crate::integrate::Status::Diverged as u64),
+];
