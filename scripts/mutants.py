@@ -39,8 +39,8 @@ TESTS = [
 MUTANTS = {
     "stick-time": (
         "drop the stick time before a break-away",
-        "                add_time(&times, mode, theta_e, false);",
-        "                if !stuck { add_time(&times, mode, theta_e, false); }",
+        "                add_time(&times, mode, ev.theta, false);",
+        "                if !stuck { add_time(&times, mode, ev.theta, false); }",
     ),
     "window": (
         "shift the sampling window one period",

@@ -511,6 +511,161 @@ const FAST_BATCH: u32 = 16u;
 // Halvings of the lower end (mirror of the CPU's `for _ in 0..60`).
 const MAX_HALVINGS: u32 = 60u;
 
+// The sub-step under an event search (mirror of the search in
+// integrate::Stepper::slip_substep and stick_substep, and of the bracket of
+// integrate::events::find_root): the search's phase, the sub-step's start
+// (x0, y0), its spring stretch s0, length h and forcing q (start, middle,
+// end); the bracket [lo, hi] of the event's offset with the event
+// function's values there and the goal side, the Illinois bookkeeping, the
+// position and forcing at the upper end, and the halvings of the lower end.
+struct Search {
+    phase: u32,
+    x0: Real,
+    y0: Real,
+    s0: Real,
+    h: Real,
+    q: vec3<Real>,
+    lo: Real,
+    hi: Real,
+    f_lo: Real,
+    f_hi: Real,
+    goal: Real,
+    tol: Real,
+    side: i32,
+    evals: u32,
+    x_hi: Real,
+    q_hi: Real,
+    trial: Real,
+    halvings: u32,
+}
+
+// The event a search found: at offset `theta` into its sub-step, the
+// position `x` there (slip) and the forcing `q` there.
+struct Event {
+    found: bool,
+    theta: Real,
+    x: Real,
+    q: Real,
+}
+
+// The offset the lane evaluates next: the rest of the step `h` between
+// searches; the sub-step's start (the lower end's margin); half the last
+// trial (the halvings); the Illinois point of the bracket, bisection where
+// it falls outside (mirror of integrate::events::find_root).
+fn search_offset(m: Search, h: Real) -> Real {
+    if m.phase == PHASE_LOW {
+        return 0.0;
+    } else if m.phase == PHASE_HALVE {
+        return 0.5 * m.trial;
+    } else if m.phase == PHASE_ROOT {
+        let theta = (m.lo * m.f_hi - m.hi * m.f_lo) / (m.f_hi - m.f_lo);
+        return select(0.5 * (m.lo + m.hi), theta, theta > m.lo && theta < m.hi);
+    }
+    return h;
+}
+
+// A search begins: the sub-step of length h from the lane's state has an
+// event (`e`, its evaluation at h; `fb` the rotated forcing there). Mirror
+// of integrate::Stepper::slip_substep / stick_substep up to find_root: the
+// bracket [0, h], its upper end at h (slip: the aligned end point; stick:
+// the rotation at it, as stick_substep's final forcing.at); a stuck lane
+// first takes the margin at the start, a slipping one starts on or off the
+// surface (g(0) = sign (y0 - v0)).
+fn search_begin(p: Params, stuck: bool, sign: Real, s: Lane, s_cur: Real, h: Real, q: vec3<Real>,
+    e: Eval, fb: Real) -> Search {
+    var m = Search(PHASE_ROOT, s.x, s.y, s_cur, h, q, 0.0, h, 0.0, e.value, e.value,
+        2.0 * REAL_EPS * max(abs(h), REAL_MIN_POSITIVE), 0, 0u, e.x, select(q.z, fb, stuck), 0.0, 0u);
+    if stuck {
+        m.phase = PHASE_LOW;
+    } else {
+        m.f_lo = sign * (s.y - p.v0);
+        if m.f_lo <= 0.0 {
+            m.phase = PHASE_HALVE;
+            m.trial = h;
+        }
+    }
+    return m;
+}
+
+// One evaluation `e` at offset theta taken into the search (mirror of one
+// iteration of integrate::events::find_root, and of the margin and the
+// halvings before it): returns the event once found.
+fn search_update(m: ptr<function, Search>, e: Eval, theta: Real, fb: Real) -> Event {
+    let value = e.value;
+    if (*m).phase == PHASE_LOW {
+        (*m).f_lo = min(value, 0.0);
+        (*m).phase = PHASE_ROOT;
+    } else if (*m).phase == PHASE_HALVE {
+        (*m).trial = theta;
+        (*m).halvings += 1u;
+        if value > 0.0 {
+            (*m).lo = theta;
+            (*m).f_lo = value;
+            (*m).phase = PHASE_ROOT;
+        } else if (*m).halvings >= MAX_HALVINGS {
+            // It never left the surface: the switch is at the start.
+            return Event(true, 0.0, (*m).x0, (*m).q.x);
+        }
+    } else {
+        // PHASE_ROOT: one step of the Illinois regula falsi.
+        (*m).evals += 1u;
+        if value == 0.0 {
+            return Event(true, theta, e.x, fb);
+        } else if reached(value, (*m).goal) {
+            (*m).hi = theta;
+            (*m).f_hi = value;
+            (*m).x_hi = e.x;
+            (*m).q_hi = fb;
+            if (*m).side == -1 {
+                (*m).f_lo *= 0.5;
+            }
+            (*m).side = -1;
+        } else {
+            (*m).lo = theta;
+            (*m).f_lo = value;
+            if (*m).side == 1 {
+                (*m).f_hi *= 0.5;
+            }
+            (*m).side = 1;
+        }
+    }
+    return Event(false, 0.0, 0.0, 0.0);
+}
+
+// The mode after an event at x (stretch s_cur there, forcing q): a stuck
+// lane breaks away to the side of the static force; a slipping one on the
+// surface sticks or crosses (mirror of model::mode_on_switching_surface).
+fn mode_after_event(p: Params, stuck: bool, x: Real, s_cur: Real, q: Real) -> u32 {
+    let force = q - p.c * p.v0 - x * s_cur;
+    if !stuck && abs(force) <= p.mu_s * (p.g1 - p.alpha * s_cur) {
+        return MODE_STICK;
+    }
+    return select(MODE_SLIP_MINUS, MODE_SLIP_PLUS, force > 0.0);
+}
+
+// The switch into `new_mode` with its stick-segment bookkeeping (mirror of
+// integrate's Transition::BrokeAway and Transition::Stuck handling in
+// LaneRun::advance), and a stick entry counted.
+fn switch_mode(s: ptr<function, Lane>, t: ptr<function, StepTimes>, stuck: bool, new_mode: u32) {
+    if stuck {
+        // Transition::BrokeAway
+        if (*s).stuck {
+            (*s).last_stuck = (*s).stuck_at;
+            (*s).last_broke = (*s).x;
+            (*s).has_last = true;
+            (*s).stuck = false;
+        }
+    } else if new_mode == MODE_STICK {
+        // Transition::Stuck
+        (*s).stuck_at = (*s).x;
+        (*s).stuck = true;
+    }
+    (*s).mode = new_mode;
+    if new_mode == MODE_STICK {
+        (*t).stick_entries += 1u;
+    }
+}
+
 // One evaluation of a lane's sub-step: from (x0, y0), spring stretch s0,
 // over h (h6 = h / 6) with the forcing q at its start, middle and end, in
 // the lane's mode. Slipping: the RK4 stage set; stuck: the exact stick
@@ -788,27 +943,9 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     var times = StepTimes(false, false, 0.0, 0.0, 0u);
     var offset: Real = 0.0;
     var events = 0u;
-    var phase = PHASE_SUBSTEP;
-    // The sub-step in search (its start, its start's spring stretch,
-    // length, forcing).
-    var e_x0: Real = 0.0;
-    var e_y0: Real = 0.0;
-    var e_s0: Real = 0.0;
-    var e_h: Real = 0.0;
-    var e_q = vec3<Real>(0.0, 0.0, 0.0);
-    // The bracket of find_root, and the state and forcing at its upper end.
-    var lo: Real = 0.0;
-    var hi: Real = 0.0;
-    var f_lo: Real = 0.0;
-    var f_hi: Real = 0.0;
-    var goal: Real = 0.0;
-    var tol: Real = 0.0;
-    var side = 0;
-    var evals = 0u;
-    var x_hi: Real = 0.0;
-    var q_hi: Real = 0.0;
-    var trial: Real = 0.0;
-    var halvings = 0u;
+    // The lane's event search (its phase: PHASE_SUBSTEP between searches).
+    var m = Search(PHASE_SUBSTEP, 0.0, 0.0, 0.0, 0.0, vec3<Real>(0.0), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0, 0u, 0.0, 0.0, 0.0, 0u);
     // The forcing at `offset` (the last event's), for a partial sub-step.
     var q_start: Real = 0.0;
     // `offset` before the last event (the tangent's sub-step start).
@@ -937,215 +1074,97 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
                 cut = true;
                 break;
             }
-            if phase == PHASE_SUBSTEP && events == 0u {
+            if m.phase == PHASE_SUBSTEP && events == 0u {
                 // On a step boundary: stop here when done or out of budget.
                 if out_of_budget(s, acc.steps, it, run) {
                     done = true;
                     break;
                 }
             }
-            let j = s.step;
-            let tj = step_forcing(grid, j);
+            let tj = step_forcing(grid, s.step);
             let qa = forcing_aligned3(p, tj);
-            var step_done = false;
-            var found = false;         // the search ended: an event at theta_e
             let stuck = s.mode == MODE_STICK;
             let sign = slip_sign(s.mode);
-            // One evaluation: what it evaluates depends on the phase.
-            let substep = phase == PHASE_SUBSTEP;
+            // One evaluation: the rest of the step from `offset` (PHASE_SUBSTEP),
+            // or a point of the search inside the sub-step under search.
+            let substep = m.phase == PHASE_SUBSTEP;
             let h = dt - offset;
             let whole = offset == 0.0;
-            var theta = h;
-            if phase == PHASE_LOW {
-                theta = 0.0;
-            } else if phase == PHASE_HALVE {
-                theta = 0.5 * trial;
-            } else if phase == PHASE_ROOT {
-                theta = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
-                if !(theta > lo && theta < hi) {
-                    theta = 0.5 * (lo + hi);
-                }
-            }
+            let theta = search_offset(m, h);
             // Forcing at the middle and end of the evaluated stretch: step
             // j's forcing vector on aligned points, the Taylor rotation
             // elsewhere.
             let fa = forcing_at_cs(p, tj, offset + 0.5 * theta);
             let fb = forcing_at_cs(p, tj, offset + theta);
-            let q0 = select(q_start, qa.x, whole);
-            var q = vec3<Real>(e_q.x, fa, fb);
+            var q = vec3<Real>(m.q.x, fa, fb);
+            var x0 = m.x0;
+            var y0 = m.y0;
+            var s0 = m.s0;
             if substep {
-                q = vec3<Real>(q0, select(fa, qa.y, whole), qa.z);
-            }
-            var x0 = s.x;
-            var y0 = s.y;
-            var s0 = s_cur;
-            if !substep {
-                x0 = e_x0;
-                y0 = e_y0;
-                s0 = e_s0;
+                q = vec3<Real>(select(q_start, qa.x, whole), select(fa, qa.y, whole), qa.z);
+                x0 = s.x;
+                y0 = s.y;
+                s0 = s_cur;
             }
             let e = eval_substep(p, stuck, sign, x0, y0, s0, theta, theta / 6.0, q);
-            let value = e.value;
 
-            // Advance the lane's machine with the value.
-            var theta_e: Real = 0.0;
-            var x_e: Real = 0.0;
-            var q_e: Real = 0.0;
-            if substep {
-                let event = events < MAX_EVENTS_PER_STEP && !ends_without_event(stuck, value);
-                if !event {
-                    // No event: the sub-step completes the step.
-                    take_substep(&s, &times, p, e, stuck, sign, h, q, whole);
-                    step_done = true;
-                } else {
-                    e_x0 = s.x;
-                    e_y0 = s.y;
-                    e_s0 = s_cur;
-                    e_h = h;
-                    e_q = q;
-                    lo = 0.0;
-                    hi = h;
-                    f_hi = value;
-                    x_hi = e.x;
-                    // upper end h: the aligned end point (slip, as
-                    // slip_substep) or the rotation at it (stick, as
-                    // stick_substep's final forcing.at)
-                    q_hi = select(q.z, fb, stuck);
-                    if stuck {
-                        phase = PHASE_LOW;
-                    } else {
-                        // g(0) = sign (y0 - v0): a sub-step of length 0 is the
-                        // start itself.
-                        f_lo = sign * (s.y - p.v0);
-                        if f_lo <= 0.0 {
-                            phase = PHASE_HALVE;
-                            trial = h;
-                            halvings = 0u;
-                        } else {
-                            phase = PHASE_ROOT;
-                        }
-                    }
-                    goal = f_hi;
-                    tol = 2.0 * REAL_EPS * max(abs(hi), REAL_MIN_POSITIVE);
-                    side = 0;
-                    evals = 0u;
-                }
-            } else if phase == PHASE_LOW {
-                f_lo = min(value, 0.0);
-                phase = PHASE_ROOT;
-            } else if phase == PHASE_HALVE {
-                trial = theta;
-                halvings += 1u;
-                if value > 0.0 {
-                    lo = trial;
-                    f_lo = value;
-                    phase = PHASE_ROOT;
-                } else if halvings >= MAX_HALVINGS {
-                    // It never left the surface: the switch is at the start.
-                    found = true;
-                    theta_e = 0.0;
-                    x_e = e_x0;
-                    q_e = e_q.x;
-                }
+            // Advance the lane's machine with the evaluation.
+            var step_done = false;
+            var ev = Event(false, 0.0, 0.0, 0.0);
+            if !substep {
+                ev = search_update(&m, e, theta, fb);
+            } else if events < MAX_EVENTS_PER_STEP && !ends_without_event(stuck, e.value) {
+                m = search_begin(p, stuck, sign, s, s_cur, h, q, e, fb);
             } else {
-                // PHASE_ROOT: one step of the Illinois regula falsi.
-                evals += 1u;
-                if value == 0.0 {
-                    found = true;
-                    theta_e = theta;
-                    x_e = e.x;
-                    q_e = fb;
-                } else if reached(value, goal) {
-                    hi = theta;
-                    f_hi = value;
-                    x_hi = e.x;
-                    q_hi = fb;
-                    if side == -1 {
-                        f_lo *= 0.5;
-                    }
-                    side = -1;
-                } else {
-                    lo = theta;
-                    f_lo = value;
-                    if side == 1 {
-                        f_hi *= 0.5;
-                    }
-                    side = 1;
-                }
+                // No event: the sub-step completes the step.
+                take_substep(&s, &times, p, e, stuck, sign, h, q, whole);
+                step_done = true;
             }
-            if !found && phase == PHASE_ROOT && (evals >= MAX_ITERATIONS || hi - lo <= tol) {
-                found = true;
-                theta_e = hi;
-                x_e = x_hi;
-                q_e = q_hi;
+            if !ev.found && m.phase == PHASE_ROOT && (m.evals >= MAX_ITERATIONS || m.hi - m.lo <= m.tol) {
+                ev = Event(true, m.hi, m.x_hi, m.q_hi);
             }
-            if found {
-                // The event at theta_e into the sub-step: put the lane on the
-                // surface (slip) or where it breaks away (stick); the mode it
-                // switches to is set below, with the new position's stretch.
+            if ev.found {
+                // The event at ev.theta into the sub-step: put the lane on
+                // the surface (slip) or where it breaks away (stick); the mode
+                // it switches to is set below, with the new position's stretch.
                 let mode = s.mode;
                 if stuck {
-                    s.x = e_x0 + p.v0 * theta_e;
+                    s.x = m.x0 + p.v0 * ev.theta;
                 } else {
-                    s.x = x_e;
+                    s.x = ev.x;
                     s.y = p.v0;
                 }
-                add_time(&times, mode, theta_e, false);
-                q_start = q_e;
+                add_time(&times, mode, ev.theta, false);
+                q_start = ev.q;
                 e_offset = offset;
-                offset += theta_e;
+                offset += ev.theta;
                 events += 1u;
-                phase = PHASE_SUBSTEP;
+                m.phase = PHASE_SUBSTEP;
                 step_done = !(dt - offset > 0.0);
             }
             // The stretch at the new position: the switch rules, the domain
             // check and the next evaluation's first stage share it.
             s_cur = spring_stretch(p, s.x);
-            if found {
-                let mode = s.mode;
-                let force = q_e - p.c * p.v0 - s.x * s_cur;
-                var new_mode: u32;
-                if stuck {
-                    new_mode = select(MODE_SLIP_MINUS, MODE_SLIP_PLUS, force > 0.0);
-                } else if abs(force) <= p.mu_s * (p.g1 - p.alpha * s_cur) {
-                    new_mode = MODE_STICK;
-                } else {
-                    new_mode = select(MODE_SLIP_MINUS, MODE_SLIP_PLUS, force > 0.0);
-                }
+            if ev.found {
+                let new_mode = mode_after_event(p, stuck, s.x, s_cur, ev.q);
                 if LYAPUNOV {
                     var d = vec2<Real>(s.dx, s.dy);
-                    if !stuck && theta_e > 0.0 {
-                        var qs = e_q;
-                        if theta_e != e_h {
-                            qs = vec3<Real>(e_q.x, forcing_at_cs(p, tj, e_offset + 0.5 * theta_e), q_e);
+                    if !stuck && ev.theta > 0.0 {
+                        var qs = m.q;
+                        if ev.theta != m.h {
+                            qs = vec3<Real>(m.q.x, forcing_at_cs(p, tj, e_offset + 0.5 * ev.theta), ev.q);
                         }
-                        d = rk4_tangent(p, sign, e_x0, e_y0, d, theta_e, qs);
+                        d = rk4_tangent(p, sign, m.x0, m.y0, d, ev.theta, qs);
                     }
-                    d = saltation(p, d, s.x, tj, offset, mode, new_mode);
+                    d = saltation(p, d, s.x, tj, offset, s.mode, new_mode);
                     s.dx = d.x;
                     s.dy = d.y;
                 }
-                if stuck {
-                    // Transition::BrokeAway
-                    if s.stuck {
-                        s.last_stuck = s.stuck_at;
-                        s.last_broke = s.x;
-                        s.has_last = true;
-                        s.stuck = false;
-                    }
-                } else if new_mode == MODE_STICK {
-                    // Transition::Stuck
-                    s.stuck_at = s.x;
-                    s.stuck = true;
-                }
-                s.mode = new_mode;
-                if new_mode == MODE_STICK {
-                    times.stick_entries += 1u;
-                }
+                switch_mode(&s, &times, stuck, new_mode);
             }
-            if found || step_done {
+            if ev.found || step_done {
                 let status = domain_status(p, s, s_cur);
-                if found && status != STATUS_OK {
+                if ev.found && status != STATUS_OK {
                     // An event left the domain: the step stays unfinished.
                     s.status = status;
                     done = true;
@@ -1168,7 +1187,7 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
                     }
                 }
             }
-            if !any_lane(!(phase == PHASE_SUBSTEP && events == 0u)) {
+            if !any_lane(!(m.phase == PHASE_SUBSTEP && events == 0u)) {
                 break;
             }
         }
