@@ -897,6 +897,58 @@ fn init_lanes(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
 }
 
+// A lane's state from its state reals (from r) and words (from w).
+fn load_lane(r: u32, w: u32) -> Lane {
+    return Lane(state_real[r + SR_X], state_real[r + SR_Y], state_word[w + SU_MODE],
+        state_word[w + SU_STATUS], state_word[w + SU_PERIOD], state_word[w + SU_STEP],
+        state_real[r + SR_STUCK_AT], state_word[w + SU_STUCK] != 0u,
+        state_real[r + SR_LAST_STUCK], state_real[r + SR_LAST_BROKE], state_word[w + SU_HAS_LAST] != 0u,
+        state_real[r + SR_DX], state_real[r + SR_DY]);
+}
+
+// A lane's statistics so far, with nothing yet taken in this dispatch.
+fn load_acc(r: u32, w: u32, dt: Real) -> Acc {
+    return Acc(state_real[r + SR_STICK_FRAC], state_real[r + SR_ABOVE_FRAC],
+        vec2<u32>(state_word[w + SU_STICK_Q], state_word[w + SU_STICK_Q + 1u]),
+        vec2<u32>(state_word[w + SU_ABOVE_Q], state_word[w + SU_ABOVE_Q + 1u]),
+        FIXED_UNITS_PER_STEP / dt,
+        state_real[r + SR_STICK_PERIOD], state_real[r + SR_ABOVE_PERIOD],
+        state_word[w + SU_STICK_STEPS], state_word[w + SU_ABOVE_STEPS],
+        state_word[w + SU_SAMPLED_STEPS], state_word[w + SU_EPISODES],
+        state_word[w + SU_SAMPLES], 0u, false, 1.0, 0u);
+}
+
+// Stores a lane's state and statistics (the inverse of load_lane and
+// load_acc).
+fn store_lane(r: u32, w: u32, s: Lane, acc: Acc) {
+    state_real[r + SR_X] = s.x;
+    state_real[r + SR_Y] = s.y;
+    state_real[r + SR_STICK_FRAC] = acc.stick_frac;
+    state_real[r + SR_ABOVE_FRAC] = acc.above_frac;
+    state_word[w + SU_STICK_Q] = acc.stick_q.x;
+    state_word[w + SU_STICK_Q + 1u] = acc.stick_q.y;
+    state_word[w + SU_ABOVE_Q] = acc.above_q.x;
+    state_word[w + SU_ABOVE_Q + 1u] = acc.above_q.y;
+    state_real[r + SR_STICK_PERIOD] = acc.stick_period;
+    state_real[r + SR_ABOVE_PERIOD] = acc.above_period;
+    state_real[r + SR_STUCK_AT] = s.stuck_at;
+    state_real[r + SR_LAST_STUCK] = s.last_stuck;
+    state_real[r + SR_LAST_BROKE] = s.last_broke;
+    state_real[r + SR_DX] = s.dx;
+    state_real[r + SR_DY] = s.dy;
+    state_word[w + SU_STUCK] = select(0u, 1u, s.stuck);
+    state_word[w + SU_HAS_LAST] = select(0u, 1u, s.has_last);
+    state_word[w + SU_MODE] = s.mode;
+    state_word[w + SU_STATUS] = s.status;
+    state_word[w + SU_PERIOD] = s.period;
+    state_word[w + SU_STEP] = s.step;
+    state_word[w + SU_STICK_STEPS] = acc.stick_steps;
+    state_word[w + SU_ABOVE_STEPS] = acc.above_steps;
+    state_word[w + SU_SAMPLED_STEPS] = acc.sampled_steps;
+    state_word[w + SU_EPISODES] = acc.episodes;
+    state_word[w + SU_SAMPLES] = acc.n_samples;
+}
+
 // Runs the lanes on with the sampling rules of integrate::Stepper::run:
 // at most `steps_per_dispatch` aligned steps per lane, and at most
 // `iterations_per_dispatch` evaluations per lane over both loops (lavapipe
@@ -913,11 +965,7 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let r = local * STATE_REALS;
     let w = local * STATE_WORDS;
-    var s = Lane(state_real[r + SR_X], state_real[r + SR_Y], state_word[w + SU_MODE],
-        state_word[w + SU_STATUS], state_word[w + SU_PERIOD], state_word[w + SU_STEP],
-        state_real[r + SR_STUCK_AT], state_word[w + SU_STUCK] != 0u,
-        state_real[r + SR_LAST_STUCK], state_real[r + SR_LAST_BROKE], state_word[w + SU_HAS_LAST] != 0u,
-        state_real[r + SR_DX], state_real[r + SR_DY]);
+    var s = load_lane(r, w);
     let end_period = u.transient + u.samples;
     let run = Run(u.steps_per_period, u.transient, u.samples, end_period, u.steps_per_dispatch,
         u.iterations_per_dispatch);
@@ -930,14 +978,7 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     lane_setup(u.lane_offset + local, &p, &start);
     let dt = lane_dt(p);
     let dt6 = dt / 6.0;
-    var acc = Acc(state_real[r + SR_STICK_FRAC], state_real[r + SR_ABOVE_FRAC],
-        vec2<u32>(state_word[w + SU_STICK_Q], state_word[w + SU_STICK_Q + 1u]),
-        vec2<u32>(state_word[w + SU_ABOVE_Q], state_word[w + SU_ABOVE_Q + 1u]),
-        FIXED_UNITS_PER_STEP / dt,
-        state_real[r + SR_STICK_PERIOD], state_real[r + SR_ABOVE_PERIOD],
-        state_word[w + SU_STICK_STEPS], state_word[w + SU_ABOVE_STEPS],
-        state_word[w + SU_SAMPLED_STEPS], state_word[w + SU_EPISODES],
-        state_word[w + SU_SAMPLES], 0u, false, 1.0, 0u);
+    var acc = load_acc(r, w, dt);
 
     // The current step (integrate::Stepper::step's locals).
     var times = StepTimes(false, false, 0.0, 0.0, 0u);
@@ -1200,32 +1241,7 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
         state_word[w + SU_CUT] = 1u;
         atomicOr(&progress[1], 1u);
     }
-    state_real[r + SR_X] = s.x;
-    state_real[r + SR_Y] = s.y;
-    state_real[r + SR_STICK_FRAC] = acc.stick_frac;
-    state_real[r + SR_ABOVE_FRAC] = acc.above_frac;
-    state_word[w + SU_STICK_Q] = acc.stick_q.x;
-    state_word[w + SU_STICK_Q + 1u] = acc.stick_q.y;
-    state_word[w + SU_ABOVE_Q] = acc.above_q.x;
-    state_word[w + SU_ABOVE_Q + 1u] = acc.above_q.y;
-    state_real[r + SR_STICK_PERIOD] = acc.stick_period;
-    state_real[r + SR_ABOVE_PERIOD] = acc.above_period;
-    state_real[r + SR_STUCK_AT] = s.stuck_at;
-    state_real[r + SR_LAST_STUCK] = s.last_stuck;
-    state_real[r + SR_LAST_BROKE] = s.last_broke;
-    state_real[r + SR_DX] = s.dx;
-    state_real[r + SR_DY] = s.dy;
-    state_word[w + SU_STUCK] = select(0u, 1u, s.stuck);
-    state_word[w + SU_HAS_LAST] = select(0u, 1u, s.has_last);
-    state_word[w + SU_MODE] = s.mode;
-    state_word[w + SU_STATUS] = s.status;
-    state_word[w + SU_PERIOD] = s.period;
-    state_word[w + SU_STEP] = s.step;
-    state_word[w + SU_STICK_STEPS] = acc.stick_steps;
-    state_word[w + SU_ABOVE_STEPS] = acc.above_steps;
-    state_word[w + SU_SAMPLED_STEPS] = acc.sampled_steps;
-    state_word[w + SU_EPISODES] = acc.episodes;
-    state_word[w + SU_SAMPLES] = acc.n_samples;
+    store_lane(r, w, s, acc);
     if s.status == STATUS_OK && s.period < end_period {
         // Steps still to take, saturated at u32::MAX.
         let periods_left = end_period - s.period;
