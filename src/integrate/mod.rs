@@ -209,13 +209,27 @@ impl<R: Real> LaneState<R> {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Transition {
     /// Reached x' = v0 from a slip mode with |F| <= mu_s fn: the mass sticks.
-    Stuck { from: Mode },
+    Stuck {
+        /// The slip mode the lane was in.
+        from: Mode,
+    },
     /// Reached x' = v0 with |F| > mu_s fn: crossed into the other slip mode.
-    Crossed { from: Mode, to: Mode },
+    Crossed {
+        /// The slip mode the lane was in.
+        from: Mode,
+        /// The opposite slip mode it is in now.
+        to: Mode,
+    },
     /// |F| grew to mu_s fn while stuck: the mass breaks away.
-    BrokeAway { to: Mode },
+    BrokeAway {
+        /// The slip mode the lane breaks away into (the sign of F).
+        to: Mode,
+    },
     /// Grazed x' = v0 and went back into the same slip mode.
-    Grazed { mode: Mode },
+    Grazed {
+        /// The slip mode the lane was in and stays in.
+        mode: Mode,
+    },
 }
 
 impl Transition {

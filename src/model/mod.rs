@@ -65,13 +65,21 @@ pub const PARAM_NAMES: [&str; 8] = ["alpha", "g1", "mu_s", "mu_k", "v0", "c", "f
 #[serde(rename_all = "snake_case")]
 #[repr(u32)]
 pub enum Param {
+    /// [`Params::alpha`]: anchor height over spring length, H/L.
     Alpha = 0,
+    /// [`Params::g1`]: weight over spring stiffness, g/(L w0^2).
     G1 = 1,
+    /// [`Params::mu_s`]: the static friction coefficient.
     MuS = 2,
+    /// [`Params::mu_k`]: the kinetic friction coefficient.
     MuK = 3,
+    /// [`Params::v0`]: the belt speed.
     V0 = 4,
+    /// [`Params::c`]: the viscous damping coefficient.
     C = 5,
+    /// [`Params::f`]: the forcing amplitude.
     F = 6,
+    /// [`Params::w`]: the forcing frequency omega.
     W = 7,
 }
 
@@ -115,23 +123,38 @@ impl std::fmt::Display for Param {
 /// A parameter value that the model cannot take.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ParamError {
+    /// A value is NaN or infinite.
     #[error("--{flag} = {value} is not a finite number; allowed: {allowed}")]
     NotFinite {
+        /// The CLI flag of the field, without the dashes (`mu-k`).
         flag: &'static str,
+        /// The value given.
         value: f64,
+        /// The range the field accepts, in words.
         allowed: &'static str,
     },
+    /// A finite value outside the range the model is defined on.
     #[error("--{flag} = {value} is out of range; allowed: {allowed}")]
     OutOfRange {
+        /// The CLI flag of the field, without the dashes (`mu-k`).
         flag: &'static str,
+        /// The value given.
         value: f64,
+        /// The range the field accepts, in words.
         allowed: &'static str,
     },
+    /// The start lies where the normal force is not positive: the mass is
+    /// off the belt and eq. 34 does not hold.
     #[error(
         "normal force fn(x0) = {fn_value} <= 0 at the start x0 = {x0}: the mass is not on the belt; \
          allowed: g1 - alpha (1 - 1/sqrt(x0^2 + alpha^2)) > 0 (raise --g1 or lower --alpha)"
     )]
-    NoContactAtStart { x0: f64, fn_value: f64 },
+    NoContactAtStart {
+        /// The starting displacement x0.
+        x0: f64,
+        /// The normal force fn(x0) there, g1 - alpha (1 - 1/sqrt(x0^2 + alpha^2)).
+        fn_value: f64,
+    },
 }
 
 impl Params {

@@ -14,14 +14,22 @@ use std::path::{Path, PathBuf};
 pub enum OutputError {
     /// The path names a directory.
     #[error("{flag} {path}: is a directory; allowed: a file path in an existing directory")]
-    IsDirectory { flag: String, path: PathBuf },
+    IsDirectory {
+        /// The flag that named the file (`--out`).
+        flag: String,
+        /// The path given.
+        path: PathBuf,
+    },
     /// The parent directory does not exist.
     #[error(
         "{flag} {path}: directory {parent} does not exist; allowed: a file path in an existing directory"
     )]
     NoParent {
+        /// The flag that named the file (`--out`).
         flag: String,
+        /// The path given.
         path: PathBuf,
+        /// The directory the file would be created in.
         parent: PathBuf,
     },
     /// A file cannot be created in the parent directory.
@@ -29,32 +37,49 @@ pub enum OutputError {
         "{flag} {path}: cannot create a file in {parent} ({reason}); allowed: a file path in a writable directory"
     )]
     NotWritable {
+        /// The flag that named the file (`--out`).
         flag: String,
+        /// The path given.
         path: PathBuf,
+        /// The directory the file would be created in.
         parent: PathBuf,
+        /// The operating system's error from the trial create.
         reason: String,
     },
     /// The path exists and is not a regular file (a device, pipe, socket).
     #[error("{flag} {path}: is not a regular file; allowed: a new or regular file")]
-    NotRegular { flag: String, path: PathBuf },
+    NotRegular {
+        /// The flag that named the file (`--out`).
+        flag: String,
+        /// The path given.
+        path: PathBuf,
+    },
     /// Two outputs of one run, or an output and an input, on one path.
     #[error("{flag} {path}: is also {other}; allowed: a different path for each file")]
     SamePath {
+        /// The flag that named the file (`--out`).
         flag: String,
+        /// The path given.
         path: PathBuf,
+        /// What else the path is (`the file of --out`).
         other: String,
     },
     /// The file has an extension we do not write.
     #[error("{flag} {path}: unsupported file type; allowed: {allowed}")]
     BadExtension {
+        /// The flag that named the file (`--out`).
         flag: String,
+        /// The path given.
         path: PathBuf,
+        /// The file types accepted, in words (`a .csv file`).
         allowed: &'static str,
     },
     /// An I/O failure while writing.
     #[error("writing {path}: {source}")]
     Io {
+        /// The file being written.
         path: PathBuf,
+        /// The I/O error.
         source: std::io::Error,
     },
 }

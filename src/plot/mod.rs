@@ -176,36 +176,57 @@ pub enum PlotError {
         "plot size {width}x{height} at {dpi} dpi: {reason}; allowed: width and height 160..=20000 pixels, dpi 10..=1200, at least 260x200 pixels per 100 dpi"
     )]
     BadOptions {
+        /// The requested width, pixels.
         width: u32,
+        /// The requested height, pixels.
         height: u32,
+        /// The requested resolution, dots per inch (it scales fonts and lines).
         dpi: f64,
+        /// Which limit is broken.
         reason: &'static str,
     },
     /// A data slice does not have the length the grid or axes imply.
     #[error("{what}: {got} values; expected {expected}")]
     LengthMismatch {
+        /// What the data is (an axis, a layer, a series), as the message names it.
         what: &'static str,
+        /// The length the grid or axes imply.
         expected: usize,
+        /// The length given.
         got: usize,
     },
     /// Nothing finite to plot (and no range to draw empty axes over).
     #[error("{what}: no finite data to plot")]
-    NoData { what: &'static str },
+    NoData {
+        /// What the data is (an axis, a layer, a series), as the message names it.
+        what: &'static str,
+    },
     /// An axis range that is not finite or not increasing.
     #[error("{what}: range {lo}..{hi}; allowed: finite bounds with lo < hi")]
     BadRange {
+        /// What the data is (an axis, a layer, a series), as the message names it.
         what: &'static str,
+        /// The lower bound given.
         lo: f64,
+        /// The upper bound given.
         hi: f64,
     },
     /// Grid axis values that are not finite and strictly increasing.
     #[error("{what}: value at index {index} is not finite or not above the one before")]
-    NotIncreasing { what: &'static str, index: usize },
+    NotIncreasing {
+        /// What the data is (an axis, a layer, a series), as the message names it.
+        what: &'static str,
+        /// The index of the first bad value.
+        index: usize,
+    },
     /// A grid with no cells.
     #[error("{what}: grid {nx}x{ny}; allowed: at least 1x1")]
     EmptyGrid {
+        /// What the data is (an axis, a layer, a series), as the message names it.
         what: &'static str,
+        /// Cells along x.
         nx: usize,
+        /// Cells along y.
         ny: usize,
     },
     /// The embedded font did not parse (a broken build).

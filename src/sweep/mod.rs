@@ -169,8 +169,11 @@ pub enum SweepError {
     /// A lane's parameters or start are invalid, through a swept value.
     #[error("lane {lane} ({coords}): {source}")]
     Lane {
+        /// The lane index (the first axis varies fastest, as in [`SweepSpec::lane_index`]).
         lane: usize,
+        /// The lane's swept values, `name = value` pairs ([`SweepSpec::describe_lane`]).
         coords: String,
+        /// What is wrong with the value.
         source: ParamError,
     },
     /// A parameter or start every lane shares is invalid.
@@ -180,8 +183,11 @@ pub enum SweepError {
     /// swept w without --period).
     #[error("lane {lane} ({coords}): {source}")]
     LaneSchedule {
+        /// The lane index (the first axis varies fastest, as in [`SweepSpec::lane_index`]).
         lane: usize,
+        /// The lane's swept values, `name = value` pairs ([`SweepSpec::describe_lane`]).
         coords: String,
+        /// Why the schedule cannot run there.
         source: ScheduleError,
     },
     /// The schedule cannot run any lane.
