@@ -3,7 +3,7 @@
 //! Every GPU test takes the shared context; without an adapter it skips
 //! loudly (eprintln), or fails when SDSWEEP_REQUIRE_GPU=1.
 
-use sdsweep::classify::{LaneSummary, PeriodTolerance, period};
+use sdsweep::classify::{PeriodTolerance, period};
 use sdsweep::gpu::{self, GpuContext, GpuEngine, RunOptions};
 use sdsweep::integrate::{LaneResult, Schedule, Status};
 use sdsweep::model::Params;
@@ -326,15 +326,7 @@ fn f_sweep_of_2000_lanes_gives_the_cpu_periods() {
         100.0 * share
     );
     assert!(share >= 0.98, "only {agree}/{n} lanes agree");
-    let summary = |r: &LaneResult| {
-        LaneSummary::new(
-            &r.samples,
-            &r.stats,
-            r.status(),
-            spec.schedule.samples,
-            &tolerance(Precision::F32),
-        )
-    };
+    let summary = |r: &LaneResult| r.summary(spec.schedule.samples, &tolerance(Precision::F32));
     let worst = gpu
         .iter()
         .zip(&cpu)

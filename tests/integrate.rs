@@ -38,13 +38,7 @@ fn summary(f: f64) -> LaneSummary {
     let p = Params::fig12(f);
     let sched = Schedule::new(500, 500, 200);
     let r = run_lane(&p, &sched, LaneState::start(&p, 0.12, 0.01), false);
-    LaneSummary::new(
-        &r.samples,
-        &r.stats,
-        r.status(),
-        sched.samples,
-        &PeriodTolerance::default(),
-    )
+    r.summary(sched.samples, &PeriodTolerance::default())
 }
 
 #[test]

@@ -3,8 +3,8 @@
 //! paper's cases.
 
 use sdsweep::analysis;
+use sdsweep::classify::PeriodTolerance;
 use sdsweep::classify::labels::AttractorKind;
-use sdsweep::classify::{LaneSummary, PeriodTolerance};
 use sdsweep::integrate::{LaneOptions, LaneState, Schedule, Stepper};
 use sdsweep::model::{Param, Params};
 use sdsweep::sweep::maps::{Continuation, Direction};
@@ -80,14 +80,7 @@ fn continuation_finds_a_period_8_branch_and_hysteresis_near_f_0_3734() {
         };
         let mut out = vec![0u32; values.len()];
         c.run(&CpuEngine, Precision::F64, |i, r| {
-            out[i] = LaneSummary::new(
-                &r.samples,
-                &r.stats,
-                r.status(),
-                64,
-                &PeriodTolerance::default(),
-            )
-            .period;
+            out[i] = r.summary(64, &PeriodTolerance::default()).period;
             Ok::<(), sdsweep::sweep::EngineError>(())
         })
         .unwrap();

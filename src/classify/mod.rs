@@ -4,7 +4,7 @@
 
 pub mod labels;
 
-use crate::integrate::{LaneStats, Sample, Status};
+use crate::integrate::{LaneResult, LaneStats, Sample, Status};
 use serde::{Deserialize, Serialize};
 
 /// Largest period searched by default.
@@ -102,6 +102,25 @@ impl LaneSummary {
     }
 }
 
+impl LaneResult {
+    /// This lane's [`LaneSummary`]: its period found with `tol`, its stick
+    /// and above-belt fractions, and its stick episodes per sampled period
+    /// over `sampled_periods` (the schedule's `samples`, even when the lane
+    /// stopped early).
+    ///
+    /// It lives here, not in `integrate`, so that the reference integrator
+    /// does not depend on the classifier.
+    pub fn summary(&self, sampled_periods: u32, tol: &PeriodTolerance) -> LaneSummary {
+        LaneSummary::new(
+            &self.samples,
+            &self.stats,
+            self.status(),
+            sampled_periods,
+            tol,
+        )
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -129,6 +148,21 @@ mod tests {
     fn aperiodic_samples_give_zero() {
         let xs: Vec<f64> = (0..200).map(|i| ((i * i) as f64 * 0.37).sin()).collect();
         assert_eq!(period(&samples(&xs), &PeriodTolerance::default()), 0);
+    }
+
+    #[test]
+    fn lane_result_summary_is_the_summary_of_its_parts() {
+        use crate::integrate::{LaneState, Schedule, run_lane};
+        use crate::model::Params;
+        let p = Params::fig12(0.35);
+        let sched = Schedule::new(250, 200, 32);
+        let r = run_lane(&p, &sched, LaneState::start(&p, 0.12, 0.01), false);
+        let tol = PeriodTolerance::default();
+        let s = r.summary(sched.samples, &tol);
+        let parts = LaneSummary::new(&r.samples, &r.stats, r.status(), sched.samples, &tol);
+        assert_eq!(s, parts);
+        assert_eq!(s.status, Status::Ok);
+        assert!(s.stick_episodes.is_finite() && s.period > 0, "{s:?}");
     }
 
     #[test]

@@ -78,8 +78,7 @@ pub fn basins_fractions(
         done,
         |lane, r: &LaneResult| {
             let (p, _, _) = spec.lane(lane);
-            let summary =
-                LaneSummary::new(&r.samples, &r.stats, r.status(), spec.schedule.samples, tol);
+            let summary = r.summary(spec.schedule.samples, tol);
             labeller.push(&LaneObservation {
                 summary,
                 samples: &r.samples,
