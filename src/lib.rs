@@ -1,7 +1,4 @@
-//! sdsweep: GPU-parallel parameter sweeps of the self-excited SD oscillator
-//! with Coulomb friction (stick-slip), checked against an f64 CPU reference.
-//!
-//! See `ARCHITECTURE.md` for the module map.
+#![doc = include_str!("crate_doc.md")]
 
 pub mod analysis;
 pub mod classify;
