@@ -284,3 +284,25 @@ fn samples_fall_on_period_boundaries() {
     let ks: Vec<u64> = r.samples.iter().map(|s| s.k).collect();
     assert_eq!(ks, (4..=10).collect::<Vec<_>>());
 }
+
+#[test]
+fn schedule_named_fields_give_the_positional_schedule() {
+    let named = Schedule {
+        steps_per_period: 250,
+        transient: 300,
+        samples: 64,
+        ..Schedule::default()
+    };
+    assert_eq!(named, Schedule::new(250, 300, 64));
+    assert_eq!(named.user_period, None);
+}
+
+#[test]
+fn schedule_default_is_the_bifurcation_default_and_runs_fig12() {
+    let d = Schedule::default();
+    assert_eq!(d, Schedule::new(500, 200, 100));
+    let p = Params::fig12(0.35);
+    assert_eq!(d.validate(&p), Ok(()));
+    let dt = 2.0 * std::f64::consts::PI / 1.08 / 500.0;
+    assert!((d.dt(&p) - dt).abs() <= 1e-15 * dt, "{} vs {dt}", d.dt(&p));
+}

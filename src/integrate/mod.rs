@@ -70,6 +70,22 @@ impl std::fmt::Display for Status {
 }
 
 /// When a lane samples and for how long it runs.
+///
+/// Build it with named fields, so that no two counts can be swapped; the
+/// rest comes from [`Schedule::default`]:
+///
+/// ```
+/// use sdsweep::integrate::Schedule;
+///
+/// let s = Schedule {
+///     steps_per_period: 250,
+///     transient: 300,
+///     samples: 64,
+///     ..Schedule::default()
+/// };
+/// assert_eq!(s, Schedule::new(250, 300, 64));
+/// assert_eq!(s.total_periods(), 364);
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Schedule {
     /// The stroboscopic period the user gave (--period); used only when
@@ -101,8 +117,24 @@ pub enum ScheduleError {
 /// (a Taylor series on the GPU) is exact to f64 for angles up to 2 pi / 16.
 pub const MIN_STEPS_PER_PERIOD: u32 = 16;
 
+impl Default for Schedule {
+    /// The `bifurcation` subcommand's defaults: 500 steps per period (the
+    /// CLI's default in every subcommand), 200 periods of transient, 100
+    /// samples, sampling at the forcing period (no `--period`).
+    fn default() -> Self {
+        Schedule {
+            user_period: None,
+            steps_per_period: 500,
+            transient: 200,
+            samples: 100,
+        }
+    }
+}
+
 impl Schedule {
-    /// A schedule sampling at the forcing period.
+    /// A schedule sampling at the forcing period, from positional counts.
+    /// The struct literal with `..Schedule::default()` (see [`Schedule`])
+    /// names each count instead.
     pub fn new(steps_per_period: u32, transient: u32, samples: u32) -> Self {
         Schedule {
             user_period: None,
