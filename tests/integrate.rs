@@ -38,13 +38,7 @@ fn summary(f: f64) -> LaneSummary {
     let p = Params::fig12(f);
     let sched = Schedule::new(500, 500, 200);
     let r = run_lane(&p, &sched, LaneState::start(&p, 0.12, 0.01), false);
-    LaneSummary::new(
-        &r.samples,
-        &r.stats,
-        r.status(),
-        sched.samples,
-        &PeriodTolerance::default(),
-    )
+    r.summary(sched.samples, &PeriodTolerance::default())
 }
 
 #[test]
@@ -289,4 +283,26 @@ fn samples_fall_on_period_boundaries() {
     let r = run_lane(&p, &sched, LaneState::start(&p, 0.12, 0.01), false);
     let ks: Vec<u64> = r.samples.iter().map(|s| s.k).collect();
     assert_eq!(ks, (4..=10).collect::<Vec<_>>());
+}
+
+#[test]
+fn schedule_named_fields_give_the_positional_schedule() {
+    let named = Schedule {
+        steps_per_period: 250,
+        transient: 300,
+        samples: 64,
+        ..Schedule::default()
+    };
+    assert_eq!(named, Schedule::new(250, 300, 64));
+    assert_eq!(named.user_period, None);
+}
+
+#[test]
+fn schedule_default_is_the_bifurcation_default_and_runs_fig12() {
+    let d = Schedule::default();
+    assert_eq!(d, Schedule::new(500, 200, 100));
+    let p = Params::fig12(0.35);
+    assert_eq!(d.validate(&p), Ok(()));
+    let dt = 2.0 * std::f64::consts::PI / 1.08 / 500.0;
+    assert!((d.dt(&p) - dt).abs() <= 1e-15 * dt, "{} vs {dt}", d.dt(&p));
 }
