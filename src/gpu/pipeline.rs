@@ -42,9 +42,9 @@ pub struct Uniforms {
     pub samples: u32,
     /// Length of axis 0 (1 when there is none).
     pub n0: u32,
-    /// Axis code of axis 0 (`Axis::code`), or [`AXIS_NONE`].
+    /// Axis code of axis 0 (`Axis::code`), or [`AXIS_NONE`](super::layout::AXIS_NONE).
     pub axis0: u32,
-    /// Axis code of axis 1, or [`AXIS_NONE`].
+    /// Axis code of axis 1, or [`AXIS_NONE`](super::layout::AXIS_NONE).
     pub axis1: u32,
     /// Index of axis 0's first value in the descriptor.
     pub axis_values0: u32,
@@ -53,7 +53,7 @@ pub struct Uniforms {
     /// 1 when the schedule gives a user period.
     pub has_user_period: u32,
     /// Index of the per-lane starts (x0, y0 pairs) in the descriptor, or
-    /// [`AXIS_NONE`] when every lane starts from the spec's start and axes.
+    /// [`AXIS_NONE`](super::layout::AXIS_NONE) when every lane starts from the spec's start and axes.
     pub starts: u32,
     /// Reals per sample record: 4, (x, y, mode, the tangent's growth over
     /// the period); the growth is 1 without Lyapunov lanes.
