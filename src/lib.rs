@@ -12,4 +12,5 @@ pub mod model;
 pub mod output;
 pub mod plot;
 pub mod progress;
+pub mod run;
 pub mod sweep;

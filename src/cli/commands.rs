@@ -24,7 +24,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Bifurcation(a) => super::sweeps::bifurcation(&a),
         Command::Basin(a) => basin(&a),
         Command::Regime(a) => super::sweeps::regime(&a),
-        Command::Merge(a) => super::rundir::merge(&a.out, &a.shards),
+        Command::Merge(a) => Ok(crate::run::merge(&a.out, &a.shards)?),
         Command::SlidingRegion(a) => sliding_region(&a),
         Command::Figures(a) => super::figures::figures(&a),
         Command::Bench(a) => super::bench::bench(&a),
@@ -411,7 +411,7 @@ pub(super) struct RunInfo<'a> {
     /// The engine, when one ran (else the single-thread reference).
     pub sel: Option<&'a Selected>,
     /// The shard computed.
-    pub shard: Option<super::rundir::Shard>,
+    pub shard: Option<crate::run::Shard>,
     /// When the run started.
     pub started: std::time::Instant,
     /// Aligned lane-steps computed.

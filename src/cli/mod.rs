@@ -5,7 +5,6 @@ pub mod bench;
 mod commands;
 mod figures;
 pub mod report;
-pub mod rundir;
 mod sweeps;
 
 use crate::model::{Param, Params};
@@ -43,6 +42,15 @@ impl CliError {
     /// Wraps any displayable error as a runtime failure.
     pub fn runtime(e: impl std::fmt::Display) -> Self {
         CliError::Runtime(e.to_string())
+    }
+}
+
+impl From<crate::run::RunError> for CliError {
+    fn from(e: crate::run::RunError) -> Self {
+        match e {
+            crate::run::RunError::Input(m) => CliError::Input(m),
+            crate::run::RunError::Runtime(m) => CliError::Runtime(m),
+        }
     }
 }
 
@@ -780,7 +788,7 @@ pub struct ScaleArgs {
     pub resume: bool,
     /// Compute only shard i of N (lanes [i L / N, (i + 1) L / N)); join with `merge`.
     #[arg(long)]
-    pub shard: Option<rundir::Shard>,
+    pub shard: Option<crate::run::Shard>,
     /// Host memory budget for one chunk, MiB.
     #[arg(long = "max-memory")]
     pub max_memory: Option<u64>,

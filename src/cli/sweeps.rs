@@ -8,13 +8,13 @@ use super::commands::{
     RunInfo, Selected, check_csv, check_outputs, chunk_lanes, describe_params, schedule,
     select_engine, write_manifests, write_str,
 };
-use super::rundir::{ChunkPlan, RunDir, RunState};
 use super::*;
 use crate::classify::{LaneSummary, PeriodTolerance};
 use crate::integrate::{LaneResult, Status};
 use crate::output::npy::{NpyWriter, write_matrix};
 use crate::output::{AtomicFile, OutputSet, check_output_path, push_f64};
 use crate::plot;
+use crate::run::{ChunkPlan, RunDir, RunState};
 use crate::sweep::density::DensityGrid;
 use crate::sweep::maps::{Continuation, Direction};
 use crate::sweep::{Axis, AxisValues, SweepSpec};

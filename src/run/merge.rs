@@ -1,290 +1,9 @@
-//! Runs that survive being killed and runs split across machines:
-//! `--run-dir DIR` keeps every finished chunk as its own file (temporary
-//! name, fsync, rename) with a checksum in `run.json`; `--resume` finishes a
-//! killed run without recomputing its chunks; `--shard i/N` computes lanes
-//! [i L / N, (i + 1) L / N) only; `sdsweep merge` joins shard outputs and
-//! refuses gaps and doubles.
+//! `sdsweep merge`: shard outputs joined into one file, every shard checked
+//! against its manifest before a byte is written.
 
-use super::CliError;
-use crate::output::AtomicFile;
+use super::{RunError, Shard};
 use crate::output::manifest::Manifest;
-use crate::sweep::SweepSpec;
-use serde::{Deserialize, Serialize};
-use std::ops::Range;
 use std::path::{Path, PathBuf};
-
-/// `i/N`: shard i (0-based) of N.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Shard {
-    /// This shard's index, 0 ..= count - 1.
-    pub index: u32,
-    /// Number of shards.
-    pub count: u32,
-}
-
-impl std::str::FromStr for Shard {
-    type Err = String;
-
-    fn from_str(s: &str) -> Result<Self, String> {
-        let bad = || format!("{s}: expected i/N with 0 <= i < N, e.g. 0/4");
-        let (i, n) = s.split_once('/').ok_or_else(bad)?;
-        let (index, count): (u32, u32) = (
-            i.trim().parse().map_err(|_| bad())?,
-            n.trim().parse().map_err(|_| bad())?,
-        );
-        if count == 0 || index >= count {
-            return Err(bad());
-        }
-        Ok(Shard { index, count })
-    }
-}
-
-impl Shard {
-    /// The lanes of this shard among `lanes`: deterministic contiguous ranges.
-    pub fn lanes(&self, lanes: usize) -> Range<usize> {
-        let (i, n) = (self.index as usize, self.count as usize);
-        (i * lanes / n)..((i + 1) * lanes / n)
-    }
-}
-
-/// The chunks a lane range is cut into.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct ChunkPlan {
-    /// Lanes computed.
-    pub lanes: Range<usize>,
-    /// Lanes per chunk.
-    pub chunk: usize,
-}
-
-impl ChunkPlan {
-    /// Number of chunks.
-    pub fn count(&self) -> usize {
-        self.lanes.len().div_ceil(self.chunk.max(1))
-    }
-
-    /// Lanes of chunk `c`.
-    pub fn range(&self, c: usize) -> Range<usize> {
-        let a = self.lanes.start + c * self.chunk;
-        a..(a + self.chunk).min(self.lanes.end)
-    }
-}
-
-/// 64-bit FNV-1a: a stable checksum of a chunk file's bytes.
-pub fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-    })
-}
-
-/// One finished chunk.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct ChunkRecord {
-    /// Chunk index.
-    pub chunk: usize,
-    /// FNV-1a of each of its files, in `files` order, as hex.
-    pub checksums: Vec<String>,
-}
-
-/// `run.json`: what the run directory holds and for which sweep.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct RunState {
-    /// The subcommand.
-    pub command: String,
-    /// The sweep.
-    pub sweep: SweepSpec,
-    /// The chunking.
-    pub plan: ChunkPlan,
-    /// Engine identity: backend, adapter, precision; a resume must match it.
-    pub engine: String,
-    /// File kinds each chunk has (`samples`, `summary`).
-    pub files: Vec<String>,
-    /// Finished chunks.
-    pub done: Vec<ChunkRecord>,
-    /// Once the run's outputs are committed: those files. The chunk files
-    /// are then removed (no second copy of the output is kept), and a
-    /// `--resume` says the run is complete.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub complete: Option<Vec<PathBuf>>,
-}
-
-/// A run directory being written.
-pub struct RunDir {
-    dir: PathBuf,
-    state: RunState,
-}
-
-impl RunDir {
-    /// Opens `dir` for `state` (without `done`). A fresh directory is
-    /// created; an existing one needs `resume`, must hold a run of the same
-    /// sweep on the same engine, and keeps the chunks whose checksums hold.
-    pub fn open(dir: &Path, mut state: RunState, resume: bool) -> Result<RunDir, CliError> {
-        let json = dir.join("run.json");
-        // Every file of a run directory is this run's: what a killed process
-        // (kill -9) left half-written goes, a live one's stays.
-        let (n, bytes) = crate::output::temp::remove_stale_in(dir, &|_| true);
-        if n > 0 {
-            eprintln!(
-                "sdsweep: removed {n} temporary files ({bytes} bytes) of a killed run from {}",
-                dir.display()
-            );
-        }
-        if dir.exists() && !dir.is_dir() {
-            return Err(CliError::Input(format!(
-                "--run-dir {}: is a file; allowed: a directory",
-                dir.display()
-            )));
-        }
-        if json.exists() {
-            if !resume {
-                return Err(CliError::Input(format!(
-                    "--run-dir {}: holds a run already; allowed: --resume to continue it, or a new directory",
-                    dir.display()
-                )));
-            }
-            let text = std::fs::read_to_string(&json).map_err(CliError::runtime)?;
-            let old: RunState = serde_json::from_str(&text).map_err(|e| {
-                CliError::Input(format!(
-                    "--resume {}: run.json is not a sdsweep run state ({e})",
-                    dir.display()
-                ))
-            })?;
-            if old.command != state.command || old.sweep != state.sweep || old.files != state.files
-            {
-                return Err(CliError::Input(format!(
-                    "--resume {}: the run directory holds another sweep; allowed: the same command and flags as the run that made it",
-                    dir.display()
-                )));
-            }
-            if old.engine != state.engine {
-                return Err(CliError::Input(format!(
-                    "--resume {}: the run was made on {}, this one runs on {}; allowed: the same --backend, --adapter and --precision",
-                    dir.display(),
-                    old.engine,
-                    state.engine
-                )));
-            }
-            state.plan = old.plan;
-            state.complete = old.complete;
-            let mut rd = RunDir {
-                dir: dir.to_path_buf(),
-                state,
-            };
-            for rec in old.done {
-                // A finished run's chunk files are gone by design.
-                if rd.state.complete.is_some() || rd.verify(&rec) {
-                    rd.state.done.push(rec);
-                } else {
-                    eprintln!(
-                        "sdsweep: chunk {} in {} fails its checksum; recomputing it",
-                        rec.chunk,
-                        dir.display()
-                    );
-                }
-            }
-            return Ok(rd);
-        }
-        if resume && !dir.exists() {
-            return Err(CliError::Input(format!(
-                "--resume {}: no such run directory; allowed: a --run-dir of an earlier run",
-                dir.display()
-            )));
-        }
-        std::fs::create_dir_all(dir)
-            .map_err(|e| CliError::Runtime(format!("--run-dir {}: {e}", dir.display())))?;
-        state.done.clear();
-        let rd = RunDir {
-            dir: dir.to_path_buf(),
-            state,
-        };
-        rd.save()?;
-        Ok(rd)
-    }
-
-    /// The directory.
-    pub fn dir(&self) -> &Path {
-        &self.dir
-    }
-
-    /// The chunking (from the earlier run when resuming).
-    pub fn plan(&self) -> &ChunkPlan {
-        &self.state.plan
-    }
-
-    fn chunk_path(&self, chunk: usize, kind: &str) -> PathBuf {
-        self.dir.join(format!("chunk-{chunk:06}.{kind}.csv"))
-    }
-
-    fn verify(&self, rec: &ChunkRecord) -> bool {
-        rec.checksums.len() == self.state.files.len()
-            && self
-                .state
-                .files
-                .iter()
-                .zip(&rec.checksums)
-                .all(|(kind, sum)| {
-                    std::fs::read(self.chunk_path(rec.chunk, kind))
-                        .is_ok_and(|b| format!("{:016x}", fnv1a(&b)) == *sum)
-                })
-    }
-
-    /// The outputs of a run that finished, if it did.
-    pub fn complete(&self) -> Option<&[PathBuf]> {
-        self.state.complete.as_deref()
-    }
-
-    /// Records that the run's outputs are committed and removes the chunk
-    /// files: the outputs are the only copy of the rows from now on.
-    pub fn finish(&mut self, outputs: &[PathBuf]) -> Result<(), CliError> {
-        self.state.complete = Some(outputs.to_vec());
-        self.save()?;
-        for c in 0..self.state.plan.count() {
-            for kind in &self.state.files {
-                let _ = std::fs::remove_file(self.chunk_path(c, kind));
-            }
-        }
-        Ok(())
-    }
-
-    /// Whether chunk `c` is finished.
-    pub fn has(&self, c: usize) -> bool {
-        self.state.done.iter().any(|r| r.chunk == c)
-    }
-
-    /// Writes chunk `c`'s files (one text per file kind) and records it.
-    pub fn write_chunk(&mut self, c: usize, texts: &[&str]) -> Result<(), CliError> {
-        let mut checksums = Vec::new();
-        for (kind, text) in self.state.files.iter().zip(texts) {
-            AtomicFile::write_all_now(&self.chunk_path(c, kind), text.as_bytes())
-                .map_err(CliError::runtime)?;
-            checksums.push(format!("{:016x}", fnv1a(text.as_bytes())));
-        }
-        self.state.done.retain(|r| r.chunk != c);
-        self.state.done.push(ChunkRecord {
-            chunk: c,
-            checksums,
-        });
-        self.save()?;
-        // A test hook: die right after chunk k is safely on disk.
-        if let Ok(k) = std::env::var("SDSWEEP_ABORT_AFTER_CHUNK")
-            && k.trim().parse::<usize>().is_ok_and(|k| k == c)
-        {
-            eprintln!("sdsweep: SDSWEEP_ABORT_AFTER_CHUNK={c}: stopping as if killed");
-            std::process::exit(1);
-        }
-        Ok(())
-    }
-
-    /// The text of chunk `c`'s file of `kind`.
-    pub fn read_chunk(&self, c: usize, kind: &str) -> Result<String, CliError> {
-        std::fs::read_to_string(self.chunk_path(c, kind)).map_err(CliError::runtime)
-    }
-
-    fn save(&self) -> Result<(), CliError> {
-        let text = serde_json::to_string_pretty(&self.state).map_err(CliError::runtime)?;
-        AtomicFile::write_all_now(&self.dir.join("run.json"), text.as_bytes())
-            .map_err(CliError::runtime)
-    }
-}
 
 /// `sdsweep merge --out FILE SHARD...`: the shards' rows, header once, in
 /// shard order, with a manifest of its own. Everything is checked before a
@@ -294,10 +13,10 @@ impl RunDir {
 /// samples file together), whole rows of the header's width, and lanes that
 /// are exactly the shard's range (each once in a summary, `samples` rows
 /// each in a samples file); and the output is none of the inputs.
-pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(), CliError> {
-    crate::output::check_output_path("--out", out, &[], "a file path").map_err(CliError::input)?;
+pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(), RunError> {
+    crate::output::check_output_path("--out", out, &[], "a file path").map_err(RunError::input)?;
     if shards.is_empty() {
-        return Err(CliError::Input(
+        return Err(RunError::Input(
             "merge: no shard files given; allowed: one file per shard".into(),
         ));
     }
@@ -306,7 +25,7 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(), CliError> {
         let input = Manifest::path_for(path);
         for (o, i) in [(out, path), (out, &input), (out_manifest.as_path(), path)] {
             if crate::output::same_file(o, i) {
-                return Err(CliError::Input(format!(
+                return Err(RunError::Input(format!(
                     "merge: --out {} is also the input {}; allowed: an output that is none of the shards or their manifests",
                     o.display(),
                     i.display()
@@ -315,18 +34,18 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(), CliError> {
         }
     }
     crate::output::check_distinct(&crate::output::with_manifests(&[("--out", out)]))
-        .map_err(CliError::input)?;
+        .map_err(RunError::input)?;
     crate::output::remove_stale_temporaries(&[out, &out_manifest]);
     let mut parts: Vec<(Shard, &PathBuf, Manifest)> = Vec::new();
     for path in shards {
         let m = Manifest::read(&Manifest::path_for(path)).map_err(|e| {
-            CliError::Input(format!(
+            RunError::Input(format!(
                 "merge: {}: no shard manifest beside it ({e})",
                 path.display()
             ))
         })?;
         let shard = m.shard.ok_or_else(|| {
-            CliError::Input(format!(
+            RunError::Input(format!(
                 "merge: {} is not a shard (its manifest has no --shard)",
                 path.display()
             ))
@@ -337,7 +56,7 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(), CliError> {
     let count = parts[0].0.count;
     for (shard, path, m) in &parts {
         if m.sweep != first.sweep || m.command != first.command || shard.count != count {
-            return Err(CliError::Input(format!(
+            return Err(RunError::Input(format!(
                 "merge: {} belongs to another sweep than {}; allowed: shards of one sweep",
                 path.display(),
                 parts[0].1.display()
@@ -345,7 +64,7 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(), CliError> {
         }
     }
     let Some(sweep) = first.sweep.clone() else {
-        return Err(CliError::Input(format!(
+        return Err(RunError::Input(format!(
             "merge: {}: its manifest names no sweep; allowed: shards of a bifurcation or regime run",
             parts[0].1.display()
         )));
@@ -353,7 +72,7 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(), CliError> {
     let mut seen: Vec<Option<usize>> = vec![None; count as usize];
     for (i, (shard, path, _)) in parts.iter().enumerate() {
         if let Some(prev) = seen[shard.index as usize].replace(i) {
-            return Err(CliError::Input(format!(
+            return Err(RunError::Input(format!(
                 "merge: shard {}/{count} given twice ({} and {})",
                 shard.index,
                 parts[prev].1.display(),
@@ -362,7 +81,7 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(), CliError> {
         }
     }
     if let Some(missing) = seen.iter().position(Option::is_none) {
-        return Err(CliError::Input(format!(
+        return Err(RunError::Input(format!(
             "merge: shard {missing}/{count} is missing; allowed: all of 0..{count} exactly once"
         )));
     }
@@ -372,11 +91,11 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(), CliError> {
     for &i in &order {
         let (_, path, m) = &parts[i];
         let body = std::fs::read(path)
-            .map_err(|e| CliError::Runtime(format!("{}: {e}", path.display())))?;
+            .map_err(|e| RunError::Runtime(format!("{}: {e}", path.display())))?;
         if let Some(want) = m.bytes_of(path)
             && want != body.len() as u64
         {
-            return Err(CliError::Input(format!(
+            return Err(RunError::Input(format!(
                 "merge: {} has {} bytes, its manifest recorded {want}: truncated or changed since it was written; allowed: shards as their run wrote them",
                 path.display(),
                 body.len()
@@ -403,7 +122,7 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(), CliError> {
             .iter()
             .position(|g| g.as_ref().map(shape) != Some(shape(first_grid)))
         {
-            return Err(CliError::Input(format!(
+            return Err(RunError::Input(format!(
                 "merge: {} is not a density grid of {}'s shape and ranges; allowed: the density grids of one sweep's shards",
                 parts[i].1.display(),
                 parts[0].1.display()
@@ -415,7 +134,7 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(), CliError> {
             ..first_grid.clone()
         });
     } else if let Some(i) = grids.iter().position(Option::is_some) {
-        return Err(CliError::Input(format!(
+        return Err(RunError::Input(format!(
             "merge: {} is a density grid and {} is not; allowed: files of one kind",
             parts[i].1.display(),
             parts[0].1.display()
@@ -423,7 +142,7 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(), CliError> {
     } else {
         let npy = |p: &Path| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("npy"));
         if let Some(p) = files.iter().find(|p| npy(p) != npy(out)) {
-            return Err(CliError::Input(format!(
+            return Err(RunError::Input(format!(
                 "merge: {} and --out {} are not of one format; allowed: .csv shards into a .csv, .npy shards into a .npy",
                 p.display(),
                 out.display()
@@ -455,8 +174,8 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(), CliError> {
         lanes: None,
         ..first.clone()
     };
-    manifest.write_beside(out).map_err(CliError::runtime)?;
-    set.commit().map_err(CliError::runtime)?;
+    manifest.write_beside(out).map_err(RunError::runtime)?;
+    set.commit().map_err(RunError::runtime)?;
     Ok(())
 }
 
@@ -478,10 +197,10 @@ impl RowCheck {
         shard: &Shard,
         samples_kind: bool,
         lanes: impl Iterator<Item = Option<f64>>,
-    ) -> Result<(), CliError> {
+    ) -> Result<(), RunError> {
         let range = shard.lanes(self.lanes_total);
         let bad = |what: String| {
-            CliError::Input(format!(
+            RunError::Input(format!(
                 "merge: {}: {what}; allowed: the rows its run wrote for lanes {}..{} (shard {}/{})",
                 path.display(),
                 range.start,
@@ -547,13 +266,13 @@ fn merge_csv(
     order: &[usize],
     bodies: &[Vec<u8>],
     rows: &RowCheck,
-) -> Result<(), CliError> {
+) -> Result<(), RunError> {
     let mut header: Option<(&str, &Path)> = None;
     let mut texts = Vec::with_capacity(bodies.len());
     for (&i, body) in order.iter().zip(bodies) {
         let (shard, path, _) = &parts[i];
         let not_csv = || {
-            CliError::Input(format!(
+            RunError::Input(format!(
                 "merge: {} is not a sdsweep CSV (not UTF-8 or no header)",
                 path.display()
             ))
@@ -563,7 +282,7 @@ fn merge_csv(
         match header {
             None => header = Some((head, path)),
             Some((h, p)) if h != head => {
-                return Err(CliError::Input(format!(
+                return Err(RunError::Input(format!(
                     "merge: {} has the header '{head}', {} '{h}': files of another kind (a summary and a samples file?); allowed: files of one kind",
                     path.display(),
                     p.display()
@@ -572,7 +291,7 @@ fn merge_csv(
             Some(_) => {}
         }
         if !rest.is_empty() && !rest.ends_with('\n') {
-            return Err(CliError::Input(format!(
+            return Err(RunError::Input(format!(
                 "merge: {}: its last line is cut short (no line end); allowed: whole shards",
                 path.display()
             )));
@@ -583,7 +302,7 @@ fn merge_csv(
             .enumerate()
             .find(|(_, l)| l.split(',').count() != width)
         {
-            return Err(CliError::Input(format!(
+            return Err(RunError::Input(format!(
                 "merge: {}: row {} has {} fields, the header {width} ('{line}'); allowed: whole rows",
                 path.display(),
                 n + 1,
@@ -600,9 +319,9 @@ fn merge_csv(
         )?;
         texts.push(rest);
     }
-    let mut file = crate::output::AtomicFile::create(out).map_err(CliError::runtime)?;
+    let mut file = crate::output::AtomicFile::create(out).map_err(RunError::runtime)?;
     let io = |source| {
-        CliError::runtime(crate::output::OutputError::Io {
+        RunError::runtime(crate::output::OutputError::Io {
             path: out.to_path_buf(),
             source,
         })
@@ -615,13 +334,13 @@ fn merge_csv(
     for t in texts {
         w.write_all(t.as_bytes()).map_err(io)?;
     }
-    file.commit().map_err(CliError::runtime)
+    file.commit().map_err(RunError::runtime)
 }
 
 /// The float64 rows of a .npy file written by sdsweep, and its column count.
-fn read_npy<'a>(path: &Path, b: &'a [u8]) -> Result<(usize, &'a [u8]), CliError> {
+fn read_npy<'a>(path: &Path, b: &'a [u8]) -> Result<(usize, &'a [u8]), RunError> {
     let bad = || {
-        CliError::Input(format!(
+        RunError::Input(format!(
             "merge: {} is not a float64 .npy matrix",
             path.display()
         ))
@@ -646,7 +365,7 @@ fn read_npy<'a>(path: &Path, b: &'a [u8]) -> Result<(usize, &'a [u8]), CliError>
         .ok_or_else(bad)?;
     let data = &b[10 + hlen..];
     if cols == 0 || !data.len().is_multiple_of(8 * cols) {
-        return Err(CliError::Input(format!(
+        return Err(RunError::Input(format!(
             "merge: {}: {} data bytes are not whole rows of {cols} float64; allowed: whole shards",
             path.display(),
             data.len()
@@ -661,12 +380,12 @@ fn merge_density(
     shards: &[&PathBuf],
     bodies: &[Vec<u8>],
     grid: &crate::output::manifest::DensityOutput,
-) -> Result<(), CliError> {
+) -> Result<(), RunError> {
     let mut sum = vec![0.0f64; grid.width * grid.height];
     for (path, body) in shards.iter().zip(bodies) {
         let (cols, data) = read_npy(path, body)?;
         if cols != grid.width || data.len() != 8 * sum.len() {
-            return Err(CliError::Input(format!(
+            return Err(RunError::Input(format!(
                 "merge: {} is not a {}x{} density grid; allowed: the density grids of one sweep's shards",
                 path.display(),
                 grid.width,
@@ -677,7 +396,7 @@ fn merge_density(
             *s += f64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]);
         }
     }
-    crate::output::npy::write_matrix(out, grid.height, grid.width, &sum).map_err(CliError::runtime)
+    crate::output::npy::write_matrix(out, grid.height, grid.width, &sum).map_err(RunError::runtime)
 }
 
 /// Joins .npy shards: the same columns, rows in shard order, lanes checked.
@@ -687,7 +406,7 @@ fn merge_npy(
     order: &[usize],
     bodies: &[Vec<u8>],
     rows: &RowCheck,
-) -> Result<(), CliError> {
+) -> Result<(), RunError> {
     let f64_at = |c: &[u8]| f64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]);
     let mut tables = Vec::with_capacity(bodies.len());
     for (&i, body) in order.iter().zip(bodies) {
@@ -696,7 +415,7 @@ fn merge_npy(
         if let Some((want, _)) = tables.first()
             && cols != *want
         {
-            return Err(CliError::Input(format!(
+            return Err(RunError::Input(format!(
                 "merge: {} has {cols} columns, the first shard {want}; allowed: files of one kind",
                 path.display()
             )));
@@ -714,14 +433,14 @@ fn merge_npy(
         tables.push((cols, data));
     }
     let cols = tables.first().map_or(0, |t| t.0);
-    let mut w = crate::output::npy::NpyWriter::create(out, cols).map_err(CliError::runtime)?;
+    let mut w = crate::output::npy::NpyWriter::create(out, cols).map_err(RunError::runtime)?;
     let mut row = Vec::with_capacity(cols);
     for (_, data) in tables {
         for r in data.chunks_exact(8 * cols) {
             row.clear();
             row.extend(r.chunks_exact(8).map(f64_at));
-            w.row(&row).map_err(CliError::runtime)?;
+            w.row(&row).map_err(RunError::runtime)?;
         }
     }
-    w.commit().map_err(CliError::runtime)
+    w.commit().map_err(RunError::runtime)
 }
