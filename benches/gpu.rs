@@ -7,16 +7,13 @@
 //! `cargo bench --bench gpu`; SDSWEEP_BENCH_QUICK=1 runs a small sample.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use sdsweep::gpu::{GpuContext, GpuEngine, RunOptions};
-use sdsweep::integrate::Schedule;
-use sdsweep::model::{Param, Params};
-use sdsweep::sweep::{Precision, SweepSpec};
-use std::sync::Arc;
+use sdsweep::gpu::RunOptions;
+use sdsweep::sweep::Precision;
 
 fn gpu(c: &mut Criterion) {
     let filter = std::env::var("SDSWEEP_ADAPTER").ok();
-    let ctx = match GpuContext::new(filter.as_deref()) {
-        Ok(ctx) => Arc::new(ctx),
+    let engine = match sdsweep::engine::gpu_engine(filter.as_deref()) {
+        Ok(engine) => engine,
         Err(e) => {
             eprintln!("benches/gpu: no GPU adapter ({e}); nothing to measure");
             return;
@@ -24,17 +21,9 @@ fn gpu(c: &mut Criterion) {
     };
     let quick = std::env::var_os("SDSWEEP_BENCH_QUICK").is_some();
     let (lanes, periods) = if quick { (512, 4) } else { (8192, 20) };
-    let values = (0..lanes)
-        .map(|i| 0.3 + 0.2 * i as f64 / (lanes - 1) as f64)
-        .collect();
-    let spec = SweepSpec::one_param(
-        Params::fig12(0.0),
-        (0.12, 0.01),
-        Param::F,
-        values,
-        Schedule::new(500, periods / 2, periods / 2),
-    );
-    let engine = GpuEngine::new(ctx.clone());
+    // The same workload as `sdsweep bench`.
+    let spec = sdsweep::bench::workload(lanes, 500, periods / 2, periods / 2);
+    let ctx = engine.context();
     let mut g = c.benchmark_group(format!(
         "gpu_sweep_{}",
         ctx.adapter_name().replace(' ', "_")

@@ -6,17 +6,19 @@
 //! sample for CI.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use sdsweep::integrate::{LaneOptions, LaneState, Schedule, run_lanes};
+use sdsweep::integrate::{LaneOptions, LaneState, run_lanes};
 use sdsweep::model::Params;
 
 fn reference(c: &mut Criterion) {
     let quick = std::env::var_os("SDSWEEP_BENCH_QUICK").is_some();
     let (lanes, periods) = if quick { (16, 4) } else { (64, 20) };
-    let sched = Schedule::new(500, periods / 2, periods / 2);
+    // The same workload as `sdsweep bench`.
+    let spec = sdsweep::bench::workload(lanes, 500, periods / 2, periods / 2);
+    let sched = spec.schedule;
     let starts: Vec<(Params, LaneState)> = (0..lanes)
-        .map(|i| {
-            let p = Params::fig12(0.3 + 0.2 * i as f64 / (lanes - 1) as f64);
-            (p, LaneState::start(&p, 0.12, 0.01))
+        .map(|lane| {
+            let (p, x0, y0) = spec.lane(lane);
+            (p, LaneState::start(&p, x0, y0))
         })
         .collect();
     let mut g = c.benchmark_group("reference_f64_one_thread");

@@ -5,11 +5,10 @@
 //! `cargo run --release --example fig12_sweep`
 
 use sdsweep::classify::{LaneSummary, PeriodTolerance};
-use sdsweep::gpu::{GpuContext, GpuEngine};
+use sdsweep::engine::{Backend, PrecisionChoice, select};
 use sdsweep::integrate::Schedule;
 use sdsweep::model::{Param, Params};
-use sdsweep::sweep::{CpuEngine, LaneEngine, Precision, SweepSpec, linspace};
-use std::sync::Arc;
+use sdsweep::sweep::{Precision, SweepSpec, linspace};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let spec = SweepSpec::one_param(
@@ -20,11 +19,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Schedule::new(250, 300, 64),
     );
     spec.validate()?;
-    let (engine, precision): (Box<dyn LaneEngine>, Precision) = match GpuContext::new(None) {
-        Ok(ctx) if ctx.supports_f64() => (Box::new(GpuEngine::new(Arc::new(ctx))), Precision::F64),
-        Ok(ctx) => (Box::new(GpuEngine::new(Arc::new(ctx))), Precision::F32),
-        Err(_) => (Box::new(CpuEngine), Precision::F64),
-    };
+    // A GPU with f64 lanes where it has them, else f32, else the CPU.
+    let sel = select(Backend::Auto, PrecisionChoice::Auto, None)?.selected;
+    let (engine, precision) = (sel.engine, sel.precision);
     eprintln!("running on {} ({})", engine.describe(), precision.name());
     let tol = PeriodTolerance::for_precision(precision == Precision::F32);
     println!("f,period,stick_fraction,above_fraction,status");

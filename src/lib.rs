@@ -4,13 +4,13 @@
 //! See `ARCHITECTURE.md` for the module map.
 
 pub mod analysis;
+pub mod bench;
 pub mod classify;
-pub mod cli;
+pub mod engine;
 pub mod gpu;
 pub mod integrate;
 pub mod model;
 pub mod output;
 pub mod plot;
-pub mod progress;
 pub mod run;
 pub mod sweep;

@@ -1,10 +1,12 @@
 //! The `sdsweep` binary: parse, run, print the error once, exit 0/1/2.
 
+mod cli;
+
 use clap::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    let cli = sdsweep::cli::Cli::parse();
+    let cli = cli::Cli::parse();
     // SIGINT, SIGTERM (Slurm's) and SIGHUP remove this run's temporary files
     // and exit 130 / 143 / 129; without the handler a run still works.
     if let Err(e) = sdsweep::output::temp::remove_on_signals() {
@@ -12,7 +14,7 @@ fn main() -> ExitCode {
             "sdsweep: cannot install signal handlers ({e}); an interrupted run may leave .partial files"
         );
     }
-    let code = match sdsweep::cli::run(cli) {
+    let code = match cli::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("sdsweep: {e}");

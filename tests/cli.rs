@@ -238,7 +238,6 @@ fn bad_input_gets_one_line_exit_2_and_no_file() {
 
 #[test]
 fn manifests_parse_and_round_trip_into_the_same_run() {
-    use clap::Parser;
     use sdsweep::output::manifest::Manifest;
     let d = scratch("manifest");
     let (a, b) = (d.join("a.csv"), d.join("b.csv"));
@@ -271,25 +270,21 @@ fn manifests_parse_and_round_trip_into_the_same_run() {
     // JSON round trip.
     let text = serde_json::to_string(&m).unwrap();
     assert_eq!(serde_json::from_str::<Manifest>(&text).unwrap(), m);
-    // Its command line parses back to the same sweep...
-    let cli = sdsweep::cli::Cli::try_parse_from(
-        std::iter::once("sdsweep".to_string()).chain(m.args.clone()),
-    )
-    .unwrap();
-    let sdsweep::cli::Command::Bifurcation(args) = cli.command else {
-        panic!("not a bifurcation")
-    };
-    let (param, values) = args.sweep_values().unwrap();
     let sweep = m.sweep.clone().unwrap();
-    assert_eq!(sweep.axes[0].values, values);
-    assert_eq!(sweep.axes[0].axis, sdsweep::sweep::Axis::Param(param));
-    assert_eq!(sweep.base, args.params.params());
-    // ... and rerunning it (to another file) reproduces the output byte for byte.
+    assert_eq!(sweep.axes[0].values, vec![0.06, 0.35, 1.3]);
+    assert_eq!(
+        sweep.axes[0].axis,
+        sdsweep::sweep::Axis::Param(sdsweep::model::Param::F)
+    );
+    // Its command line, run again (to another file), parses back to the
+    // same sweep and reproduces the output byte for byte.
     let mut rerun: Vec<String> = m.args.clone();
     let i = rerun.iter().position(|s| s == "--out").unwrap();
     rerun[i + 1] = b.to_str().unwrap().to_string();
     let rerun: Vec<&str> = rerun.iter().map(String::as_str).collect();
     assert!(sdsweep(&rerun).status.success());
+    let again = Manifest::read(&Manifest::path_for(&b)).unwrap();
+    assert_eq!(again.sweep, m.sweep);
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
 }
 

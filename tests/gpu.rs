@@ -639,7 +639,7 @@ fn bench_kernels() {
 }
 
 fn cpu_seconds() -> f64 {
-    sdsweep::cli::bench::process_cpu_seconds().expect("process CPU time (Linux)")
+    sdsweep::bench::process_cpu_seconds().expect("process CPU time (Linux)")
 }
 
 fn bench_variant(v: &str) -> (Precision, bool) {

@@ -3,9 +3,15 @@
 //! must return a result or a clean error, never panic.
 #![no_main]
 
+// The command line belongs to the binary, not the library: the fuzz target
+// compiles the binary's own module tree.
+#[allow(dead_code)]
+#[path = "../../src/cli/mod.rs"]
+mod cli;
+
 use clap::Parser;
+use cli::{Cli, Command};
 use libfuzzer_sys::fuzz_target;
-use sdsweep::cli::{Cli, Command};
 
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else {
@@ -17,7 +23,7 @@ fuzz_target!(|data: &[u8]| {
     };
     match &cli.command {
         Command::Equilibria(_) | Command::Fold(_) | Command::Energies(_) => {
-            let _ = sdsweep::cli::run(cli);
+            let _ = cli::run(cli);
         }
         Command::Bifurcation(b) => {
             // The validation stage only: values, then the sweep descriptor.

@@ -3,7 +3,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use sdsweep::cli::rundir::RunState;
+use sdsweep::run::RunState;
 use sdsweep::output::manifest::Manifest;
 
 fuzz_target!(|data: &[u8]| {

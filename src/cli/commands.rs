@@ -2,14 +2,13 @@
 
 use super::report::{Format, render};
 use super::*;
-use crate::analysis;
-use crate::classify::PeriodTolerance;
-use crate::integrate::{LaneState, Schedule, Status, run_lane};
-use crate::output::manifest::Manifest;
-use crate::output::{AtomicFile, OutputError, OutputSet, check_output_path, push_f64};
-use crate::plot;
-use crate::sweep::maps::{basin_spec, basins_fractions};
-use crate::sweep::{CpuEngine, LaneEngine, Precision, SweepSpec};
+use sdsweep::analysis;
+use sdsweep::integrate::{LaneState, Schedule, Status, run_lane};
+use sdsweep::output::manifest::Manifest;
+use sdsweep::output::{AtomicFile, OutputError, OutputSet, check_output_path, push_f64};
+use sdsweep::plot;
+use sdsweep::sweep::maps::{basin_spec, basins_fractions};
+use sdsweep::sweep::{Precision, SweepSpec};
 use serde::Serialize;
 use std::io::Write;
 
@@ -24,7 +23,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Bifurcation(a) => super::sweeps::bifurcation(&a),
         Command::Basin(a) => basin(&a),
         Command::Regime(a) => super::sweeps::regime(&a),
-        Command::Merge(a) => Ok(crate::run::merge(&a.out, &a.shards)?),
+        Command::Merge(a) => Ok(sdsweep::run::merge(&a.out, &a.shards)?),
         Command::SlidingRegion(a) => sliding_region(&a),
         Command::Figures(a) => super::figures::figures(&a),
         Command::Bench(a) => super::bench::bench(&a),
@@ -61,7 +60,7 @@ struct DeviceRow {
 }
 
 fn devices() -> Result<(), CliError> {
-    let rows: Vec<DeviceRow> = crate::gpu::list_adapters()
+    let rows: Vec<DeviceRow> = sdsweep::gpu::list_adapters()
         .into_iter()
         .map(|a| DeviceRow {
             name: a.name,
@@ -80,12 +79,7 @@ fn devices() -> Result<(), CliError> {
 }
 
 /// The GPU engine on the adapter `filter` picks (or the best one).
-pub(super) fn gpu_engine(
-    filter: Option<&str>,
-) -> Result<crate::gpu::GpuEngine, crate::gpu::GpuError> {
-    let ctx = crate::gpu::GpuContext::new(filter)?;
-    Ok(crate::gpu::GpuEngine::new(std::sync::Arc::new(ctx)))
-}
+pub(super) use sdsweep::engine::gpu_engine;
 
 /// One equilibrium as `equilibria` prints it: the quartic's root, the
 /// closed form's, their type and eigenvalues.
@@ -232,7 +226,7 @@ fn orbit(a: &OrbitArgs) -> Result<(), CliError> {
                     plot_points.pop_front();
                     dropped += 1;
                 }
-                plot_points.push_back((pt.x, pt.y, pt.mode == crate::model::Mode::Stick));
+                plot_points.push_back((pt.x, pt.y, pt.mode == sdsweep::model::Mode::Stick));
             }
         }
         state = r.final_state;
@@ -303,10 +297,10 @@ pub(super) fn check_outputs(named: &[(&str, Option<&std::path::Path>)]) -> Resul
         .iter()
         .filter_map(|&(f, p)| p.map(|p| (f, p)))
         .collect();
-    let all = crate::output::with_manifests(&outputs);
-    crate::output::check_distinct(&all).map_err(CliError::input)?;
+    let all = sdsweep::output::with_manifests(&outputs);
+    sdsweep::output::check_distinct(&all).map_err(CliError::input)?;
     let targets: Vec<&std::path::Path> = all.iter().map(|(_, p)| p.as_path()).collect();
-    crate::output::remove_stale_temporaries(&targets);
+    sdsweep::output::remove_stale_temporaries(&targets);
     Ok(())
 }
 
@@ -314,91 +308,38 @@ pub(super) fn check_csv(path: &std::path::Path, flag: &str) -> Result<(), CliErr
     check_output_path(flag, path, &["csv"], "a .csv file").map_err(CliError::input)
 }
 
-/// The engine a sweep runs on, as `--backend` chose it.
-pub(super) struct Selected {
-    /// The engine.
-    pub engine: Box<dyn LaneEngine>,
-    /// Lane precision.
-    pub precision: Precision,
-    /// `gpu` or `cpu`.
-    pub backend: &'static str,
-}
+pub(super) use sdsweep::engine::Selected;
 
-impl Selected {
-    /// The period tolerance that suits the lanes' precision.
-    pub fn tolerance(&self, p_max: u32) -> PeriodTolerance {
-        PeriodTolerance {
-            p_max,
-            ..PeriodTolerance::for_precision(self.precision == Precision::F32)
-        }
-    }
-}
-
-/// The engine `--backend` asks for, and the precision its lanes run in.
+/// The engine `--backend` asks for, and the precision its lanes run in;
+/// says on stderr where the lanes run (and why not on a GPU, when `auto`
+/// found none).
 pub(super) fn select_engine(e: &EngineArgs) -> Result<Selected, CliError> {
-    if e.adapter
-        .as_deref()
-        .is_some_and(|a| a.eq_ignore_ascii_case("all"))
-    {
-        return all_adapters(e);
-    }
-    let want_gpu = e.backend != BackendChoice::Cpu;
-    if want_gpu {
-        match gpu_engine(e.adapter.as_deref()) {
-            Ok(gpu) => {
-                let precision = match e.precision {
-                    PrecisionChoice::F32 => Precision::F32,
-                    PrecisionChoice::F64 if !gpu.context().supports_f64() => {
-                        return Err(CliError::Input(format!(
-                            "--precision f64: adapter {} has no SHADER_F64; allowed: f32 or auto here",
-                            gpu.describe()
-                        )));
-                    }
-                    PrecisionChoice::F64 => Precision::F64,
-                    PrecisionChoice::Auto if gpu.context().supports_f64() => Precision::F64,
-                    PrecisionChoice::Auto => Precision::F32,
-                };
-                eprintln!(
-                    "sdsweep: running on {} ({})",
-                    gpu.describe(),
-                    precision.name()
-                );
-                return Ok(Selected {
-                    engine: Box::new(gpu),
-                    precision,
-                    backend: "gpu",
-                });
-            }
-            Err(err) if e.backend == BackendChoice::Gpu || e.adapter.is_some() => {
-                // Name what the user asked for: the adapter, or the backend.
-                let asked = match (&e.adapter, e.backend) {
-                    (Some(name), BackendChoice::Gpu) => format!("--backend gpu --adapter {name}"),
-                    (Some(name), _) => format!("--adapter {name}"),
-                    (None, _) => "--backend gpu".to_string(),
-                };
-                return Err(CliError::runtime(format!("{asked}: {err}")));
-            }
-            Err(err) => {
-                eprintln!("sdsweep: no GPU adapter ({err}); falling back to the native CPU path");
-            }
-        }
-    }
-    // The CPU has f64 everywhere: auto means the reference itself.
-    let precision = match e.precision {
-        PrecisionChoice::F32 => Precision::F32,
-        PrecisionChoice::F64 | PrecisionChoice::Auto => Precision::F64,
+    use sdsweep::engine::{Backend, PrecisionChoice as P, SelectError};
+    let backend = match e.backend {
+        BackendChoice::Auto => Backend::Auto,
+        BackendChoice::Gpu => Backend::Gpu,
+        BackendChoice::Cpu => Backend::Cpu,
     };
-    let cpu = CpuEngine;
+    let precision = match e.precision {
+        PrecisionChoice::Auto => P::Auto,
+        PrecisionChoice::F32 => P::F32,
+        PrecisionChoice::F64 => P::F64,
+    };
+    let chosen =
+        sdsweep::engine::select(backend, precision, e.adapter.as_deref()).map_err(|e| match e {
+            SelectError::Input(m) => CliError::Input(m),
+            SelectError::Runtime(m) => CliError::Runtime(m),
+        })?;
+    if let Some(err) = &chosen.fell_back {
+        eprintln!("sdsweep: no GPU adapter ({err}); falling back to the native CPU path");
+    }
+    let sel = chosen.selected;
     eprintln!(
         "sdsweep: running on {} ({})",
-        cpu.describe(),
-        precision.name()
+        sel.engine.describe(),
+        sel.precision.name()
     );
-    Ok(Selected {
-        engine: Box::new(cpu),
-        precision,
-        backend: "cpu",
-    })
+    Ok(sel)
 }
 
 /// What a run was, for its manifest.
@@ -411,7 +352,7 @@ pub(super) struct RunInfo<'a> {
     /// The engine, when one ran (else the single-thread reference).
     pub sel: Option<&'a Selected>,
     /// The shard computed.
-    pub shard: Option<crate::run::Shard>,
+    pub shard: Option<sdsweep::run::Shard>,
     /// When the run started.
     pub started: std::time::Instant,
     /// Aligned lane-steps computed.
@@ -419,55 +360,9 @@ pub(super) struct RunInfo<'a> {
     /// Steps per period.
     pub steps_per_period: u32,
     /// The density grid written, if any.
-    pub density: Option<&'a crate::output::manifest::DensityOutput>,
+    pub density: Option<&'a sdsweep::output::manifest::DensityOutput>,
     /// Lanes computed and reused, for runs through a run directory.
-    pub lanes: Option<crate::output::manifest::LaneCounts>,
-}
-
-/// `--adapter all`: every GPU adapter of the machine, lanes split across
-/// them. f64 only if every adapter has it.
-fn all_adapters(e: &EngineArgs) -> Result<Selected, CliError> {
-    if e.backend == BackendChoice::Cpu {
-        return Err(CliError::Input(
-            "--adapter all with --backend cpu; allowed: --backend gpu or auto".into(),
-        ));
-    }
-    let contexts = crate::gpu::GpuContext::all();
-    if contexts.is_empty() {
-        return Err(CliError::Runtime(
-            "--adapter all: no GPU adapter found".into(),
-        ));
-    }
-    let all_f64 = contexts.iter().all(|c| c.supports_f64());
-    let precision = match e.precision {
-        PrecisionChoice::F64 if !all_f64 => {
-            return Err(CliError::Input(
-                "--precision f64 with --adapter all: not every adapter has SHADER_F64; allowed: f32 or auto".into(),
-            ));
-        }
-        PrecisionChoice::F64 => Precision::F64,
-        PrecisionChoice::Auto if all_f64 => Precision::F64,
-        _ => Precision::F32,
-    };
-    let engines: Vec<(Box<dyn LaneEngine + Send + Sync>, f64)> = contexts
-        .into_iter()
-        .map(|ctx| {
-            let engine: Box<dyn LaneEngine + Send + Sync> =
-                Box::new(crate::gpu::GpuEngine::new(std::sync::Arc::new(ctx)));
-            (engine, 1.0)
-        })
-        .collect();
-    let multi = crate::sweep::multi::MultiEngine::new(engines);
-    eprintln!(
-        "sdsweep: running on {} ({})",
-        multi.describe(),
-        precision.name()
-    );
-    Ok(Selected {
-        engine: Box::new(multi),
-        precision,
-        backend: "gpu",
-    })
+    pub lanes: Option<sdsweep::output::manifest::LaneCounts>,
 }
 
 /// Writes the run's manifest beside each of its outputs.
@@ -485,7 +380,7 @@ pub(super) fn write_manifests(run: &RunInfo, outputs: &[&std::path::Path]) -> Re
     } = *run;
     let wall = started.elapsed().as_secs_f64();
     let m = Manifest {
-        tool: crate::output::manifest::tool_version(),
+        tool: sdsweep::output::manifest::tool_version(),
         command: command.to_string(),
         args: std::env::args().skip(1).collect(),
         sweep: sweep.cloned(),
@@ -509,7 +404,7 @@ pub(super) fn write_manifests(run: &RunInfo, outputs: &[&std::path::Path]) -> Re
         output_bytes: outputs
             .iter()
             .map(|p| {
-                std::fs::metadata(crate::output::OutputSet::readable(p)).map_or(0, |m| m.len())
+                std::fs::metadata(sdsweep::output::OutputSet::readable(p)).map_or(0, |m| m.len())
             })
             .collect(),
         merged_from: Vec::new(),
@@ -525,10 +420,10 @@ fn basin(a: &BasinArgs) -> Result<(), CliError> {
     // The labels and summaries of every cell are held until the labels are
     // final: the grid's size is checked before anything is built.
     let cells = check_grid_lanes("basin --x by --y", a.x.n, a.y.n)?;
-    crate::sweep::limits::check_host_bytes(
+    sdsweep::sweep::limits::check_host_bytes(
         &format!("basin {} x {}", a.x.n, a.y.n),
         cells,
-        crate::sweep::limits::BASIN_BYTES_PER_LANE,
+        sdsweep::sweep::limits::BASIN_BYTES_PER_LANE,
         "cells",
     )
     .map_err(CliError::input)?;
@@ -570,7 +465,7 @@ fn basin(a: &BasinArgs) -> Result<(), CliError> {
     let sel = select_engine(&a.engine)?;
     let (engine, precision) = (&sel.engine, sel.precision);
     let tol = sel.tolerance(p_max);
-    let progress = crate::progress::Progress::new(
+    let progress = super::progress::Progress::new(
         spec.lanes() as u64,
         spec.schedule.total_steps(),
         a.engine.quiet,
@@ -655,11 +550,11 @@ fn basin(a: &BasinArgs) -> Result<(), CliError> {
 struct LabelRow {
     label: i32,
     name: String,
-    kind: crate::classify::labels::AttractorKind,
+    kind: sdsweep::classify::labels::AttractorKind,
     period: u32,
     stick_fraction: f64,
     above_fraction: f64,
-    well: crate::classify::labels::WellSide,
+    well: sdsweep::classify::labels::WellSide,
     stick_in: Option<f64>,
     stick_out: Option<f64>,
     cells: usize,
@@ -667,7 +562,7 @@ struct LabelRow {
     points: String,
 }
 
-fn label_rows(l: &crate::classify::labels::Labelling) -> Vec<LabelRow> {
+fn label_rows(l: &sdsweep::classify::labels::Labelling) -> Vec<LabelRow> {
     let (fractions, lost) = l.fractions();
     let mut rows: Vec<LabelRow> = l
         .attractors
@@ -697,11 +592,11 @@ fn label_rows(l: &crate::classify::labels::Labelling) -> Vec<LabelRow> {
         rows.push(LabelRow {
             label: -1,
             name: "lost contact or diverged".into(),
-            kind: crate::classify::labels::AttractorKind::Aperiodic,
+            kind: sdsweep::classify::labels::AttractorKind::Aperiodic,
             period: 0,
             stick_fraction: f64::NAN,
             above_fraction: f64::NAN,
-            well: crate::classify::labels::WellSide::Single,
+            well: sdsweep::classify::labels::WellSide::Single,
             stick_in: None,
             stick_out: None,
             cells: l.lost,
@@ -714,7 +609,7 @@ fn label_rows(l: &crate::classify::labels::Labelling) -> Vec<LabelRow> {
 
 /// `alpha 0.4, g1 2, ...`: a plot subtitle naming every parameter.
 pub(super) fn describe_params(p: &Params) -> String {
-    crate::model::Param::ALL
+    sdsweep::model::Param::ALL
         .iter()
         .map(|&q| format!("{} {}", q.name(), p.get(q)))
         .collect::<Vec<_>>()

@@ -2,7 +2,7 @@
 //! the CSV it was drawn from (same stem), and `index.md` setting what the
 //! paper says against what we measure.
 //!
-//! Analytic figures (2, 3, 4b-6b, 10, 11) come from [`crate::analysis`];
+//! Analytic figures (2, 3, 4b-6b, 10, 11) come from [`sdsweep::analysis`];
 //! single trajectories (4a-6a, 13-20) and the bisection of the crossing
 //! onset near f = 0.12 from the f64 reference integrator; the two sweeps
 //! (Fig. 12 and the continuation near f = 0.3734) from the engine that
@@ -14,19 +14,19 @@ use std::time::Instant;
 
 use super::commands::{Selected, select_engine};
 use super::{CliError, EngineArgs, FiguresArgs, PngArgs, PrecisionChoice};
-use crate::analysis::{self, Energies, FoldParam, PureSlipRegion, SlidingGrid, StickSlipOrbit};
-use crate::classify::{LaneSummary, PeriodTolerance};
-use crate::integrate::{
+use sdsweep::analysis::{self, Energies, FoldParam, PureSlipRegion, SlidingGrid, StickSlipOrbit};
+use sdsweep::classify::{LaneSummary, PeriodTolerance};
+use sdsweep::integrate::{
     LaneOptions, LaneResult, LaneState, Schedule, Status, Stepper, TrajectoryPoint,
 };
-use crate::model::{self, Mode, Param, Params};
-use crate::output::{AtomicFile, push_f64};
-use crate::plot::{
+use sdsweep::model::{self, Mode, Param, Params};
+use sdsweep::output::{AtomicFile, push_f64};
+use sdsweep::plot::{
     self, BifPoint, Branch, Curve, EnergyLevel, Mark, PlotError, PlotOptions, Rgb, StatePoint,
 };
-use crate::sweep::linspace;
-use crate::sweep::maps::{Continuation, Direction, for_each_lane};
-use crate::sweep::{Precision, SweepSpec};
+use sdsweep::sweep::linspace;
+use sdsweep::sweep::maps::{Continuation, Direction, for_each_lane};
+use sdsweep::sweep::{Precision, SweepSpec};
 
 /// The paper's start for every forced run (Fig. 12-20).
 const START: (f64, f64) = (0.12, 0.01);
@@ -76,7 +76,7 @@ pub fn figures(a: &FiguresArgs) -> Result<(), CliError> {
     // Checked before any figure is computed: the directory can be made and
     // written (an exclusive temporary is created there and removed).
     std::fs::create_dir_all(&a.out)
-        .and_then(|()| crate::output::probe_dir(&a.out))
+        .and_then(|()| sdsweep::output::probe_dir(&a.out))
         .map_err(|e| {
             CliError::Input(format!(
                 "--out {}: cannot write figures there ({}); allowed: a writable directory (created if missing)",
@@ -91,7 +91,7 @@ pub fn figures(a: &FiguresArgs) -> Result<(), CliError> {
         quiet: a.quiet,
     })?;
     // Every file of the run is committed together at the end, or none.
-    let set = crate::output::OutputSet::begin();
+    let set = sdsweep::output::OutputSet::begin();
     let mut fx = Figures {
         dir: a.out.clone(),
         opts,
@@ -217,7 +217,7 @@ impl Figures {
              of the same stem beside it (numbers in round-trip precision). Trajectories, \
              periods and the onset search run on the f64 reference integrator; the Fig. 12 \
              sweep and the continuation run on the engine named above.\n",
-            crate::output::manifest::tool_version(),
+            sdsweep::output::manifest::tool_version(),
             self.engine,
             self.started.elapsed().as_secs_f64()
         );

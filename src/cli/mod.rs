@@ -4,12 +4,13 @@
 pub mod bench;
 mod commands;
 mod figures;
+mod progress;
 pub mod report;
 mod sweeps;
 
-use crate::model::{Param, Params};
-use crate::sweep::limits;
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use sdsweep::model::{Param, Params};
+use sdsweep::sweep::limits;
 use std::path::PathBuf;
 
 pub use commands::run;
@@ -45,20 +46,20 @@ impl CliError {
     }
 }
 
-impl From<crate::run::RunError> for CliError {
-    fn from(e: crate::run::RunError) -> Self {
+impl From<sdsweep::run::RunError> for CliError {
+    fn from(e: sdsweep::run::RunError) -> Self {
         match e {
-            crate::run::RunError::Input(m) => CliError::Input(m),
-            crate::run::RunError::Runtime(m) => CliError::Runtime(m),
+            sdsweep::run::RunError::Input(m) => CliError::Input(m),
+            sdsweep::run::RunError::Runtime(m) => CliError::Runtime(m),
         }
     }
 }
 
-impl From<crate::sweep::EngineError> for CliError {
-    fn from(e: crate::sweep::EngineError) -> Self {
+impl From<sdsweep::sweep::EngineError> for CliError {
+    fn from(e: sdsweep::sweep::EngineError) -> Self {
         match e {
             // A spec the engine refuses before running is bad input.
-            crate::sweep::EngineError::Spec(_) => CliError::Input(e.to_string()),
+            sdsweep::sweep::EngineError::Spec(_) => CliError::Input(e.to_string()),
             _ => CliError::Runtime(e.to_string()),
         }
     }
@@ -403,7 +404,7 @@ pub fn linspace(flag: &str, a: f64, b: f64, n: usize) -> Result<Vec<f64>, CliErr
     limits::check_lanes(&what, &[n64]).map_err(CliError::input)?;
     limits::check_host_bytes(&what, n64, limits::AXIS_VALUE_BYTES, "values")
         .map_err(CliError::input)?;
-    Ok(crate::sweep::linspace(a, b, n))
+    Ok(sdsweep::sweep::linspace(a, b, n))
 }
 
 /// The lane count of a two-axis grid, checked against
@@ -419,7 +420,7 @@ pub fn check_grid_lanes(what: &str, n0: usize, n1: usize) -> Result<u64, CliErro
 pub fn p_max(given: Option<u32>, samples: u32) -> Result<u32, CliError> {
     let most = samples / 2;
     match given {
-        None => Ok(crate::classify::DEFAULT_P_MAX.min(most).max(1)),
+        None => Ok(sdsweep::classify::DEFAULT_P_MAX.min(most).max(1)),
         Some(p) if p == 0 || p > most => Err(CliError::Input(format!(
             "--p-max = {p} with --samples {samples}; allowed: 1 ..= samples / 2 = {most}{}",
             if most == 0 {
@@ -457,13 +458,13 @@ pub fn check_chunk_memory(chunk: usize, lanes: usize, samples: u32) -> Result<()
 
 /// [`SweepSpec::validate`], and `--period` only where some lane has w = 0
 /// (elsewhere T = 2 pi / w and the flag would be ignored).
-pub fn validate_spec(spec: &crate::sweep::SweepSpec, steps: &StepArgs) -> Result<(), CliError> {
+pub fn validate_spec(spec: &sdsweep::sweep::SweepSpec, steps: &StepArgs) -> Result<(), CliError> {
     spec.validate().map_err(CliError::input)?;
     if let Some(t) = steps.period {
         let w_axis = spec
             .axes
             .iter()
-            .find(|a| a.axis == crate::sweep::Axis::Param(Param::W));
+            .find(|a| a.axis == sdsweep::sweep::Axis::Param(Param::W));
         let some_w_zero = match w_axis {
             Some(a) => a.values.contains(&0.0),
             None => spec.base.w == 0.0,
@@ -562,7 +563,7 @@ pub struct BasinArgs {
     #[arg(long)]
     pub labels: Option<PathBuf>,
     /// Orbit matching tolerance, relative to the orbit size.
-    #[arg(long = "match-tol", default_value_t = crate::classify::labels::DEFAULT_MATCH_TOLERANCE)]
+    #[arg(long = "match-tol", default_value_t = sdsweep::classify::labels::DEFAULT_MATCH_TOLERANCE)]
     pub match_tol: f64,
     /// Largest period searched, 1 ..= samples / 2 (default 64, or samples / 2
     /// when fewer samples are taken).
@@ -702,14 +703,14 @@ impl std::str::FromStr for PngSize {
 
 impl PngArgs {
     /// The plot options, checked against the plotter's limits.
-    pub fn options(&self) -> Result<crate::plot::PlotOptions, CliError> {
-        let o = crate::plot::PlotOptions {
+    pub fn options(&self) -> Result<sdsweep::plot::PlotOptions, CliError> {
+        let o = sdsweep::plot::PlotOptions {
             width: self.png_size.width,
             height: self.png_size.height,
             dpi: self.dpi,
         };
-        let (lo, hi) = crate::plot::PlotOptions::SIDE_RANGE;
-        let (dlo, dhi) = crate::plot::PlotOptions::DPI_RANGE;
+        let (lo, hi) = sdsweep::plot::PlotOptions::SIDE_RANGE;
+        let (dlo, dhi) = sdsweep::plot::PlotOptions::DPI_RANGE;
         if !(lo..=hi).contains(&o.width) || !(lo..=hi).contains(&o.height) {
             return Err(CliError::Input(format!(
                 "--png-size {}x{}: allowed: each side {lo} ..= {hi} pixels",
@@ -723,7 +724,7 @@ impl PngArgs {
             )));
         }
         if let Some(p) = &self.png {
-            crate::output::check_output_path("--png", p, &["png"], "a .png file")
+            sdsweep::output::check_output_path("--png", p, &["png"], "a .png file")
                 .map_err(CliError::input)?;
         }
         Ok(o)
@@ -788,7 +789,7 @@ pub struct ScaleArgs {
     pub resume: bool,
     /// Compute only shard i of N (lanes [i L / N, (i + 1) L / N)); join with `merge`.
     #[arg(long)]
-    pub shard: Option<crate::run::Shard>,
+    pub shard: Option<sdsweep::run::Shard>,
     /// Host memory budget for one chunk, MiB.
     #[arg(long = "max-memory")]
     pub max_memory: Option<u64>,

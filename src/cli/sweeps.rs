@@ -9,15 +9,15 @@ use super::commands::{
     select_engine, write_manifests, write_str,
 };
 use super::*;
-use crate::classify::{LaneSummary, PeriodTolerance};
-use crate::integrate::{LaneResult, Status};
-use crate::output::npy::{NpyWriter, write_matrix};
-use crate::output::{AtomicFile, OutputSet, check_output_path, push_f64};
-use crate::plot;
-use crate::run::{ChunkPlan, RunDir, RunState};
-use crate::sweep::density::DensityGrid;
-use crate::sweep::maps::{Continuation, Direction};
-use crate::sweep::{Axis, AxisValues, SweepSpec};
+use sdsweep::classify::{LaneSummary, PeriodTolerance};
+use sdsweep::integrate::{LaneResult, Status};
+use sdsweep::output::npy::{NpyWriter, write_matrix};
+use sdsweep::output::{AtomicFile, OutputSet, check_output_path, push_f64};
+use sdsweep::plot;
+use sdsweep::run::{ChunkPlan, RunDir, RunState};
+use sdsweep::sweep::density::DensityGrid;
+use sdsweep::sweep::maps::{Continuation, Direction};
+use sdsweep::sweep::{Axis, AxisValues, SweepSpec};
 use std::path::{Path, PathBuf};
 
 /// Where rows go: CSV text as rendered, or the same rows as .npy float64.
@@ -321,10 +321,10 @@ struct ChunksDone {
 
 impl ChunksDone {
     /// The lane counts the manifest records (runs through a run directory).
-    fn counts(&self) -> Option<crate::output::manifest::LaneCounts> {
+    fn counts(&self) -> Option<sdsweep::output::manifest::LaneCounts> {
         self.rundir
             .as_ref()
-            .map(|_| crate::output::manifest::LaneCounts {
+            .map(|_| sdsweep::output::manifest::LaneCounts {
                 computed: self.computed as u64,
                 reused: self.reused as u64,
             })
@@ -442,7 +442,7 @@ fn run_chunks(
                 // Its rows are gone: only the files it wrote can be asked for.
                 if let Some(new) = outputs
                     .iter()
-                    .find(|o| !done.iter().any(|d| crate::output::same_file(d, o)))
+                    .find(|o| !done.iter().any(|d| sdsweep::output::same_file(d, o)))
                 {
                     return Err(CliError::Input(format!(
                         "--resume {}: the run is complete and wrote {}, not {}; allowed: a new --run-dir for other outputs",
@@ -479,7 +479,7 @@ fn run_chunks(
             .map_err(|e| density_mismatch(rd, c, e))?;
     }
     let progress =
-        crate::progress::Progress::new(plan.lanes.len() as u64, spec.schedule.total_steps(), quiet);
+        super::progress::Progress::new(plan.lanes.len() as u64, spec.schedule.total_steps(), quiet);
     let (mut computed, mut reused) = (0, 0);
     let (mut chunks_computed, mut chunks_reused) = (0, 0);
     for c in 0..plan.count() {
@@ -563,10 +563,10 @@ fn run_chunks(
 
 /// A test hook: the engine fails at chunk `SDSWEEP_FAIL_ENGINE_AT_CHUNK`,
 /// as a lost device would.
-fn fail_hook(chunk: usize) -> Option<crate::sweep::EngineError> {
+fn fail_hook(chunk: usize) -> Option<sdsweep::sweep::EngineError> {
     let k = std::env::var("SDSWEEP_FAIL_ENGINE_AT_CHUNK").ok()?;
     (k.trim().parse::<usize>().ok()? == chunk).then(|| {
-        crate::sweep::EngineError::Gpu("device lost (SDSWEEP_FAIL_ENGINE_AT_CHUNK)".into())
+        sdsweep::sweep::EngineError::Gpu("device lost (SDSWEEP_FAIL_ENGINE_AT_CHUNK)".into())
     })
 }
 
@@ -632,7 +632,7 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
             }
             // Counts and stuck counts on the host and the device, and the
             // f64 matrix written.
-            crate::sweep::limits::check_host_bytes(
+            sdsweep::sweep::limits::check_host_bytes(
                 &format!("--density {}x{}", size.width, size.height),
                 bins,
                 24,
@@ -718,7 +718,7 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
             };
             let runs = a.runs.unwrap_or_else(|| default_runs(values.len()));
             let steps = spec.schedule.total_steps();
-            let progress = crate::progress::Progress::new(
+            let progress = super::progress::Progress::new(
                 (values.len() * directions.len()) as u64,
                 steps,
                 a.engine.quiet,
@@ -798,7 +798,7 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
     let density_output = density
         .as_ref()
         .zip(a.density_out.as_ref())
-        .map(|(d, file)| crate::output::manifest::DensityOutput {
+        .map(|(d, file)| sdsweep::output::manifest::DensityOutput {
             file: file.clone(),
             width: d.nx,
             height: d.ny,
@@ -884,10 +884,10 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
     }
     let p_max = super::p_max(a.p_max, a.samples)?;
     if a.png.png.is_some() {
-        crate::sweep::limits::check_host_bytes(
+        sdsweep::sweep::limits::check_host_bytes(
             "regime --png",
             (v1.len() * v2.len()) as u64,
-            crate::sweep::limits::REGIME_PLOT_BYTES_PER_LANE,
+            sdsweep::sweep::limits::REGIME_PLOT_BYTES_PER_LANE,
             "cells",
         )
         .map_err(CliError::input)?;

@@ -4,8 +4,8 @@
 //! Engines report lane-steps as they go (`sweep::progress`), so the bar
 //! moves within an engine call, not only between chunks.
 
-use crate::sweep::progress::lane_steps_reported;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use sdsweep::sweep::progress::lane_steps_reported;
 use std::io::IsTerminal;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};

@@ -1,0 +1,185 @@
+//! Engine selection: a backend, a precision and an adapter filter to one
+//! chosen [`LaneEngine`] with the precision its lanes run in. The command
+//! line, the example, the benches and the tests choose engines here; what
+//! is said on stderr about the choice is the caller's.
+
+use crate::classify::PeriodTolerance;
+use crate::gpu::{GpuContext, GpuEngine, GpuError};
+use crate::sweep::multi::MultiEngine;
+use crate::sweep::{CpuEngine, LaneEngine, Precision};
+use std::sync::Arc;
+
+/// Where lanes run (`--backend`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Backend {
+    /// A GPU adapter if one is found, else the native CPU path.
+    Auto,
+    /// A GPU adapter (the software adapter counts); fail if none.
+    Gpu,
+    /// The native CPU path (the reference integrator on every core).
+    Cpu,
+}
+
+/// Float width asked of the lanes (`--precision`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PrecisionChoice {
+    /// f64 where the adapter has SHADER_F64, else f32; f64 on the CPU.
+    Auto,
+    /// f32 lanes.
+    F32,
+    /// f64 lanes (needs SHADER_F64 on a GPU).
+    F64,
+}
+
+/// The engine a sweep runs on, as chosen.
+pub struct Selected {
+    /// The engine.
+    pub engine: Box<dyn LaneEngine>,
+    /// Lane precision.
+    pub precision: Precision,
+    /// `gpu` or `cpu`.
+    pub backend: &'static str,
+}
+
+impl Selected {
+    /// The period tolerance that suits the lanes' precision.
+    pub fn tolerance(&self, p_max: u32) -> PeriodTolerance {
+        PeriodTolerance {
+            p_max,
+            ..PeriodTolerance::for_precision(self.precision == Precision::F32)
+        }
+    }
+}
+
+/// A choice that cannot be met, sorted as the command line sorts exit
+/// codes; the messages name the flags.
+#[derive(Debug, thiserror::Error)]
+pub enum SelectError {
+    /// The request itself is not allowed (f64 on an adapter without it,
+    /// `--adapter all` on the CPU).
+    #[error("{0}")]
+    Input(String),
+    /// No engine of the kind asked for could be made.
+    #[error("{0}")]
+    Runtime(String),
+}
+
+/// A choice made: the engine, and the GPU error that made `Backend::Auto`
+/// fall back to the CPU, if it did.
+pub struct Selection {
+    /// The engine chosen.
+    pub selected: Selected,
+    /// Why `Backend::Auto` runs on the CPU, if it does for want of a GPU.
+    pub fell_back: Option<GpuError>,
+}
+
+/// A GPU engine on the first adapter whose name contains `filter`
+/// (case-insensitive), or the default adapter.
+pub fn gpu_engine(filter: Option<&str>) -> Result<GpuEngine, GpuError> {
+    let ctx = GpuContext::new(filter)?;
+    Ok(GpuEngine::new(Arc::new(ctx)))
+}
+
+/// The engine `backend` asks for, the precision its lanes run in, and on
+/// `adapter` (a name filter; `all` splits lanes across every adapter).
+pub fn select(
+    backend: Backend,
+    precision: PrecisionChoice,
+    adapter: Option<&str>,
+) -> Result<Selection, SelectError> {
+    if adapter.is_some_and(|a| a.eq_ignore_ascii_case("all")) {
+        return all_adapters(backend, precision).map(|selected| Selection {
+            selected,
+            fell_back: None,
+        });
+    }
+    let mut fell_back = None;
+    if backend != Backend::Cpu {
+        match gpu_engine(adapter) {
+            Ok(gpu) => {
+                let precision = match precision {
+                    PrecisionChoice::F32 => Precision::F32,
+                    PrecisionChoice::F64 if !gpu.context().supports_f64() => {
+                        return Err(SelectError::Input(format!(
+                            "--precision f64: adapter {} has no SHADER_F64; allowed: f32 or auto here",
+                            gpu.describe()
+                        )));
+                    }
+                    PrecisionChoice::F64 => Precision::F64,
+                    PrecisionChoice::Auto if gpu.context().supports_f64() => Precision::F64,
+                    PrecisionChoice::Auto => Precision::F32,
+                };
+                return Ok(Selection {
+                    selected: Selected {
+                        engine: Box::new(gpu),
+                        precision,
+                        backend: "gpu",
+                    },
+                    fell_back: None,
+                });
+            }
+            Err(err) if backend == Backend::Gpu || adapter.is_some() => {
+                // Name what the user asked for: the adapter, or the backend.
+                let asked = match (adapter, backend) {
+                    (Some(name), Backend::Gpu) => format!("--backend gpu --adapter {name}"),
+                    (Some(name), _) => format!("--adapter {name}"),
+                    (None, _) => "--backend gpu".to_string(),
+                };
+                return Err(SelectError::Runtime(format!("{asked}: {err}")));
+            }
+            Err(err) => fell_back = Some(err),
+        }
+    }
+    // The CPU has f64 everywhere: auto means the reference itself.
+    let precision = match precision {
+        PrecisionChoice::F32 => Precision::F32,
+        PrecisionChoice::F64 | PrecisionChoice::Auto => Precision::F64,
+    };
+    Ok(Selection {
+        selected: Selected {
+            engine: Box::new(CpuEngine),
+            precision,
+            backend: "cpu",
+        },
+        fell_back,
+    })
+}
+
+/// `--adapter all`: every GPU adapter of the machine, lanes split across
+/// them. f64 only if every adapter has it.
+fn all_adapters(backend: Backend, precision: PrecisionChoice) -> Result<Selected, SelectError> {
+    if backend == Backend::Cpu {
+        return Err(SelectError::Input(
+            "--adapter all with --backend cpu; allowed: --backend gpu or auto".into(),
+        ));
+    }
+    let contexts = GpuContext::all();
+    if contexts.is_empty() {
+        return Err(SelectError::Runtime(
+            "--adapter all: no GPU adapter found".into(),
+        ));
+    }
+    let all_f64 = contexts.iter().all(|c| c.supports_f64());
+    let precision = match precision {
+        PrecisionChoice::F64 if !all_f64 => {
+            return Err(SelectError::Input(
+                "--precision f64 with --adapter all: not every adapter has SHADER_F64; allowed: f32 or auto".into(),
+            ));
+        }
+        PrecisionChoice::F64 => Precision::F64,
+        PrecisionChoice::Auto if all_f64 => Precision::F64,
+        _ => Precision::F32,
+    };
+    let engines: Vec<(Box<dyn LaneEngine + Send + Sync>, f64)> = contexts
+        .into_iter()
+        .map(|ctx| {
+            let engine: Box<dyn LaneEngine + Send + Sync> = Box::new(GpuEngine::new(Arc::new(ctx)));
+            (engine, 1.0)
+        })
+        .collect();
+    Ok(Selected {
+        engine: Box::new(MultiEngine::new(engines)),
+        precision,
+        backend: "gpu",
+    })
+}
