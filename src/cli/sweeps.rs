@@ -6,262 +6,17 @@
 
 use super::commands::{
     RunInfo, Selected, check_csv, check_outputs, chunk_lanes, describe_params, schedule,
-    select_engine, write_manifests, write_str,
+    select_engine, write_manifests,
 };
 use super::*;
-use sdsweep::classify::{LaneSummary, PeriodTolerance};
-use sdsweep::integrate::{LaneResult, Status};
-use sdsweep::output::npy::{NpyWriter, write_matrix};
-use sdsweep::output::{AtomicFile, OutputSet, check_output_path, push_f64};
+use sdsweep::output::npy::write_matrix;
+use sdsweep::output::{OutputSet, check_output_path};
 use sdsweep::plot;
-use sdsweep::run::{ChunkPlan, RunDir, RunState};
+use sdsweep::run::{ChunkEvent, ChunkOptions, ChunksDone, SweepWriter, is_npy};
 use sdsweep::sweep::density::DensityGrid;
 use sdsweep::sweep::maps::{Continuation, Direction};
 use sdsweep::sweep::{Axis, AxisValues, SweepSpec};
 use std::path::{Path, PathBuf};
-
-/// Where rows go: CSV text as rendered, or the same rows as .npy float64.
-enum Sink {
-    Csv(AtomicFile),
-    Npy(NpyWriter),
-}
-
-impl Sink {
-    fn open(path: &Path, header: &str) -> Result<Sink, CliError> {
-        let cols = header.trim_end().split(',').count();
-        if is_npy(path) {
-            Ok(Sink::Npy(
-                NpyWriter::create(path, cols).map_err(CliError::runtime)?,
-            ))
-        } else {
-            let mut file = AtomicFile::create(path).map_err(CliError::runtime)?;
-            let mut h = header.to_string();
-            write_str(&mut file, &mut h, path)?;
-            Ok(Sink::Csv(file))
-        }
-    }
-
-    /// Writes CSV rows (no header); for .npy each field becomes a number:
-    /// mode, status and direction by their codes, an empty field NaN.
-    fn write(&mut self, text: &str, path: &Path) -> Result<(), CliError> {
-        match self {
-            Sink::Csv(file) => {
-                let mut t = text.to_string();
-                write_str(file, &mut t, path)
-            }
-            Sink::Npy(w) => {
-                let mut row = Vec::new();
-                for line in text.lines() {
-                    row.clear();
-                    row.extend(line.split(',').map(npy_value));
-                    w.row(&row).map_err(CliError::runtime)?;
-                }
-                Ok(())
-            }
-        }
-    }
-
-    fn commit(self) -> Result<(), CliError> {
-        match self {
-            Sink::Csv(f) => f.commit().map_err(CliError::runtime),
-            Sink::Npy(w) => w.commit().map_err(CliError::runtime),
-        }
-    }
-}
-
-fn is_npy(path: &Path) -> bool {
-    path.extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("npy"))
-}
-
-/// A CSV field as the number .npy stores.
-fn npy_value(field: &str) -> f64 {
-    match field {
-        "slip+" | "ok" | "up" => 0.0,
-        "slip-" | "lost_contact" | "down" => 1.0,
-        "stick" | "diverged" => 2.0,
-        "" => f64::NAN,
-        v => v.parse().unwrap_or(f64::NAN),
-    }
-}
-
-/// Sample and summary rows of a sweep: rendered per lane into buffers,
-/// flushed per chunk into files that appear only when the whole sweep
-/// succeeded (or into a run directory's chunk files).
-struct SweepWriter {
-    samples: Option<(Sink, PathBuf, String)>,
-    summary: Option<(Sink, PathBuf, String)>,
-    tol: PeriodTolerance,
-    sampled_periods: u32,
-    continuation: bool,
-    lyapunov: bool,
-    not_ok: usize,
-    /// The density grid (`--density`), filled by the engine
-    /// ([`LaneEngine::run_density`]) or, for continuation runs, lane by lane.
-    density: Option<DensityGrid>,
-}
-
-impl SweepWriter {
-    fn new(
-        samples: Option<&PathBuf>,
-        summary: Option<&PathBuf>,
-        coords: &[&str],
-        tol: PeriodTolerance,
-        sampled_periods: u32,
-        continuation: bool,
-        lyapunov: bool,
-    ) -> Result<Self, CliError> {
-        // The header goes straight into the file; buffers hold rows only, so
-        // a chunk's text is the same whether it is computed or resumed.
-        let open = |path: Option<&PathBuf>, header: String| -> Result<_, CliError> {
-            path.map(|p| Ok((Sink::open(p, &header)?, p.clone(), String::new())))
-                .transpose()
-        };
-        let dir = if continuation { ",direction" } else { "" };
-        let c = coords.join(",");
-        let lyap = if lyapunov { ",lyapunov" } else { "" };
-        Ok(SweepWriter {
-            samples: open(samples, format!("{c},lane,k,x,y,mode{dir}\n"))?,
-            summary: open(
-                summary,
-                format!(
-                    "{c},lane,period,stick_fraction,above_fraction,stick_episodes,status{dir}{lyap}\n"
-                ),
-            )?,
-            tol,
-            sampled_periods,
-            continuation,
-            lyapunov,
-            not_ok: 0,
-            density: None,
-        })
-    }
-
-    /// The file kinds this writer has, as chunk files name them.
-    fn kinds(&self) -> Vec<String> {
-        [
-            ("samples", self.samples.is_some()),
-            ("summary", self.summary.is_some()),
-        ]
-        .iter()
-        .filter(|(_, on)| *on)
-        .map(|(k, _)| k.to_string())
-        .collect()
-    }
-
-    /// Appends one lane's rows.
-    fn lane(&mut self, coords: &[f64], lane: usize, r: &LaneResult, direction: Option<Direction>) {
-        let status = r.status();
-        let sum = LaneSummary::new(
-            &r.samples,
-            &r.stats,
-            status,
-            self.sampled_periods,
-            &self.tol,
-        );
-        let mut prefix = String::new();
-        for &c in coords {
-            push_f64(&mut prefix, c);
-            prefix.push(',');
-        }
-        prefix.push_str(&lane.to_string());
-        let dir = direction
-            .map(|d| format!(",{}", d.name()))
-            .unwrap_or_default();
-        if status != Status::Ok {
-            self.not_ok += 1;
-        }
-        if let Some((_, _, buf)) = self.samples.as_mut()
-            && status == Status::Ok
-        {
-            for s in &r.samples {
-                buf.push_str(&prefix);
-                buf.push_str(&format!(",{},", s.k));
-                push_f64(buf, s.x);
-                buf.push(',');
-                push_f64(buf, s.y);
-                buf.push(',');
-                buf.push_str(s.mode.name());
-                buf.push_str(&dir);
-                buf.push('\n');
-            }
-        }
-        if let Some((_, _, buf)) = self.summary.as_mut() {
-            buf.push_str(&prefix);
-            buf.push(',');
-            if status == Status::Ok {
-                buf.push_str(&format!("{},", sum.period));
-                push_f64(buf, sum.stick_fraction);
-                buf.push(',');
-                push_f64(buf, sum.above_fraction);
-                buf.push(',');
-                push_f64(buf, sum.stick_episodes);
-                buf.push(',');
-            } else {
-                // A lane outside the model's domain has no numbers, only a status.
-                buf.push_str(",,,,");
-            }
-            buf.push_str(status.name());
-            if self.continuation {
-                buf.push_str(&dir);
-            }
-            if self.lyapunov {
-                buf.push(',');
-                if let Some(l) = r.lyapunov.filter(|_| status == Status::Ok) {
-                    push_f64(buf, l);
-                }
-            }
-            buf.push('\n');
-        }
-    }
-
-    /// The buffered rows, one text per kind, emptied.
-    fn take(&mut self) -> Vec<String> {
-        [self.samples.as_mut(), self.summary.as_mut()]
-            .into_iter()
-            .flatten()
-            .map(|(_, _, buf)| std::mem::take(buf))
-            .collect()
-    }
-
-    /// Appends finished rows (one text per kind) to the files.
-    fn append(&mut self, texts: &[String]) -> Result<(), CliError> {
-        let files = [self.samples.as_mut(), self.summary.as_mut()]
-            .into_iter()
-            .flatten();
-        for ((sink, path, _), text) in files.zip(texts) {
-            sink.write(text, path)?;
-        }
-        Ok(())
-    }
-
-    /// Writes the buffered rows out.
-    fn flush(&mut self) -> Result<(), CliError> {
-        for (sink, path, buf) in [self.samples.as_mut(), self.summary.as_mut()]
-            .into_iter()
-            .flatten()
-        {
-            sink.write(buf, path)?;
-            buf.clear();
-        }
-        Ok(())
-    }
-
-    /// Flushes and renames every file into place.
-    fn commit(mut self, lanes: usize) -> Result<(), CliError> {
-        self.flush()?;
-        for (sink, _, _) in [self.samples, self.summary].into_iter().flatten() {
-            sink.commit()?;
-        }
-        if self.not_ok > 0 {
-            eprintln!(
-                "sdsweep: {} of {lanes} lanes left the model's domain (see the status column)",
-                self.not_ok
-            );
-        }
-        Ok(())
-    }
-}
 
 impl ScaleArgs {
     /// The lanes this run computes: all, or this shard's.
@@ -306,75 +61,8 @@ impl ScaleArgs {
     }
 }
 
-/// The run-directory file kind of a chunk's density grid.
-const DENSITY_KIND: &str = "density";
-
-/// What [`run_chunks`] did.
-struct ChunksDone {
-    /// The run directory, to be finished once the outputs are committed.
-    rundir: Option<RunDir>,
-    /// Lanes integrated by this process.
-    computed: usize,
-    /// Lanes taken from a run directory's finished chunks.
-    reused: usize,
-}
-
-impl ChunksDone {
-    /// The lane counts the manifest records (runs through a run directory).
-    fn counts(&self) -> Option<sdsweep::output::manifest::LaneCounts> {
-        self.rundir
-            .as_ref()
-            .map(|_| sdsweep::output::manifest::LaneCounts {
-                computed: self.computed as u64,
-                reused: self.reused as u64,
-            })
-    }
-
-    /// After the outputs are committed: the run directory records them and
-    /// drops its chunk files (a failure there loses nothing: warned).
-    fn finish(self, outputs: &[PathBuf]) {
-        if let Some(mut rd) = self.rundir
-            && let Err(e) = rd.finish(outputs)
-        {
-            eprintln!(
-                "sdsweep: the outputs are complete, but {} could not be tidied: {e}",
-                rd.dir().display()
-            );
-        }
-    }
-}
-
-/// Seconds of work a `--run-dir` chunk holds by default: what a kill loses
-/// at most.
-const CHUNK_SECONDS: f64 = 20.0;
-
-/// Lanes per chunk of a run directory by default: [`CHUNK_SECONDS`] of work
-/// at a configured rate for the engine (lane-steps/s: the CPU reference
-/// about 3e7 per thread, a CPU adapter such as lavapipe about 1.5e8, a
-/// discrete GPU taken as 1e10, below what one does), at least one lane and
-/// never above `cap`, the memory-based chunk. A configured rather than a
-/// measured rate keeps the plan a function of the flags, so a resume plans
-/// the same chunks.
-fn time_chunk(sel: &Selected, spec: &SweepSpec, cap: usize) -> usize {
-    let describe = sel.engine.describe().to_ascii_lowercase();
-    let rate = if sel.backend == "cpu" {
-        3e7 * rayon::current_num_threads() as f64
-    } else if ["llvmpipe", "lavapipe", "swiftshader", "cpu"]
-        .iter()
-        .any(|k| describe.contains(k))
-    {
-        1.5e8
-    } else {
-        1e10
-    };
-    let per_lane = spec.schedule.total_steps().max(1) as f64;
-    ((CHUNK_SECONDS * rate / per_lane) as usize).clamp(1, cap.max(1))
-}
-
-/// Runs `lanes` of `spec` chunk by chunk into `w`: straight into the files,
-/// or through a run directory (`--run-dir`) whose finished chunks are kept,
-/// skipped on `--resume`, and joined into the files at the end. `None`: a
-/// `--resume` of a run that finished already (said on stderr).
+/// The library's chunk loop ([`sdsweep::run::run_chunks`]) with the
+/// progress bar (unless `quiet`) and its notices on stderr.
 #[allow(clippy::too_many_arguments)]
 fn run_chunks(
     command: &str,
@@ -387,187 +75,64 @@ fn run_chunks(
     quiet: bool,
     outputs: &[&Path],
 ) -> Result<Option<ChunksDone>, CliError> {
-    let chunk =
-        if scale.run_dir.is_some() && scale.chunk_lanes.is_none() && scale.max_memory.is_none() {
-            time_chunk(sel, spec, chunk)
-        } else {
-            chunk
-        };
-    let mut plan = ChunkPlan { lanes, chunk };
-    // A run directory keeps each chunk's density grid as one more file kind
-    // (its text names the grid's shape and ranges), summed at the end.
-    let mut kinds = w.kinds();
-    if w.density.is_some() {
-        kinds.push(DENSITY_KIND.to_string());
-    }
-    let mut rundir = match &scale.run_dir {
-        Some(dir) => {
-            let state = RunState {
-                command: command.to_string(),
-                sweep: spec.clone(),
-                plan: plan.clone(),
-                engine: format!(
-                    "{} {} {}",
-                    sel.backend,
-                    sel.engine.describe(),
-                    sel.precision.name()
-                ),
-                files: kinds.clone(),
-                done: Vec::new(),
-                complete: None,
-            };
-            let rd = RunDir::open(dir, state, scale.resume)?;
-            if rd.plan().lanes != plan.lanes {
-                return Err(CliError::Input(format!(
-                    "--resume {}: the run computed lanes {:?}, this one {:?}; allowed: the same --shard",
-                    dir.display(),
-                    rd.plan().lanes,
-                    plan.lanes
-                )));
-            }
-            // The plan of the run that made the directory is kept: another
-            // chunking would make its finished chunks useless.
-            if let Some(n) = scale.chunk_lanes
-                && n != rd.plan().chunk
-            {
-                return Err(CliError::Input(format!(
-                    "--resume {}: --chunk-lanes {n}, the run was cut into chunks of {} lanes; allowed: --chunk-lanes {} or none (the run's own is kept)",
-                    dir.display(),
-                    rd.plan().chunk,
-                    rd.plan().chunk
-                )));
-            }
-            if let Some(done) = rd.complete() {
-                let names: Vec<String> = done.iter().map(|p| p.display().to_string()).collect();
-                // Its rows are gone: only the files it wrote can be asked for.
-                if let Some(new) = outputs
-                    .iter()
-                    .find(|o| !done.iter().any(|d| sdsweep::output::same_file(d, o)))
-                {
-                    return Err(CliError::Input(format!(
-                        "--resume {}: the run is complete and wrote {}, not {}; allowed: a new --run-dir for other outputs",
-                        dir.display(),
-                        names.join(", "),
-                        new.display()
-                    )));
-                }
-                eprintln!(
-                    "sdsweep: --resume {}: the run is complete (its outputs: {}); nothing to do",
-                    dir.display(),
-                    names.join(", ")
-                );
-                return Ok(None);
-            }
-            plan = rd.plan().clone();
-            Some(rd)
-        }
-        None => None,
+    let options = ChunkOptions {
+        run_dir: scale.run_dir.clone(),
+        resume: scale.resume,
+        chunk_lanes: scale.chunk_lanes,
+        max_memory_given: scale.max_memory.is_some(),
     };
-    let density_mismatch = |rd: &RunDir, c: usize, e: String| {
-        CliError::Input(format!(
-            "--resume {}: chunk {c} holds a {e}; allowed: the run's own --density and --x-range",
-            rd.dir().display()
-        ))
+    let mut progress = None;
+    let mut events = |e: ChunkEvent| match e {
+        ChunkEvent::Start {
+            lanes,
+            steps_per_lane,
+        } => progress = Some(super::progress::Progress::new(lanes, steps_per_lane, quiet)),
+        ChunkEvent::Advance(n) => {
+            if let Some(p) = &progress {
+                p.advance(n);
+            }
+        }
+        ChunkEvent::Finish => {
+            if let Some(p) = &progress {
+                p.finish();
+            }
+        }
+        ChunkEvent::Notice(line) => eprintln!("sdsweep: {line}"),
     };
-    // A resumed run's chunk grids must be of this run's grid: checked on the
-    // first finished chunk before any lane runs.
-    if let (Some(rd), Some(grid)) = (&rundir, &w.density)
-        && let Some(c) = (0..plan.count()).find(|&c| rd.has(c))
-    {
-        grid.empty_like()
-            .add_text(&rd.read_chunk(c, DENSITY_KIND)?)
-            .map_err(|e| density_mismatch(rd, c, e))?;
-    }
-    let progress =
-        super::progress::Progress::new(plan.lanes.len() as u64, spec.schedule.total_steps(), quiet);
-    let (mut computed, mut reused) = (0, 0);
-    let (mut chunks_computed, mut chunks_reused) = (0, 0);
-    for c in 0..plan.count() {
-        let range = plan.range(c);
-        if rundir.as_ref().is_some_and(|rd| rd.has(c)) {
-            progress.advance(range.len() as u64);
-            reused += range.len();
-            chunks_reused += 1;
-            continue;
-        }
-        computed += range.len();
-        chunks_computed += 1;
-        // Samples are read back only where something writes them or
-        // classifies them (the summary's period).
-        let keep_samples = w.samples.is_some() || w.summary.is_some();
-        let mut chunk_grid = w
-            .density
-            .as_ref()
-            .filter(|_| rundir.is_some())
-            .map(DensityGrid::empty_like);
-        let results = fail_hook(c)
-            .map_or_else(
-                || match chunk_grid.as_mut().or(w.density.as_mut()) {
-                    Some(grid) => {
-                        sel.engine
-                            .run_density(spec, range.clone(), sel.precision, grid, keep_samples)
-                    }
-                    None => sel.engine.run(spec, range.clone(), sel.precision),
-                },
-                Err,
-            )
-            .map_err(|e| match &rundir {
-                Some(rd) => CliError::Runtime(format!(
-                    "{e} (chunk {c}); the finished chunks are kept: rerun with --resume to continue {}",
-                    rd.dir().display()
-                )),
-                None => CliError::from(e),
-            })?;
-        for (lane, r) in range.clone().zip(&results) {
-            w.lane(&spec.lane_coords(lane), lane, r, None);
-        }
-        match rundir.as_mut() {
-            Some(rd) => {
-                let mut texts = w.take();
-                texts.extend(chunk_grid.as_ref().map(DensityGrid::to_text));
-                rd.write_chunk(c, &texts.iter().map(String::as_str).collect::<Vec<_>>())?;
-            }
-            None => w.flush()?,
-        }
-        progress.advance(range.len() as u64);
-    }
-    progress.finish();
-    if let Some(rd) = &rundir
-        && scale.resume
-    {
-        eprintln!(
-            "sdsweep: --resume {}: reused {chunks_reused} finished chunks ({reused} lanes), computed {chunks_computed} ({computed} lanes)",
-            rd.dir().display()
-        );
-    }
-    if let Some(rd) = &rundir {
-        for c in 0..plan.count() {
-            let mut texts = kinds
-                .iter()
-                .map(|k| rd.read_chunk(c, k))
-                .collect::<Result<Vec<_>, _>>()?;
-            if let Some(grid) = w.density.as_mut() {
-                let text = texts.pop().unwrap_or_default();
-                grid.add_text(&text)
-                    .map_err(|e| density_mismatch(rd, c, e))?;
-            }
-            w.append(&texts)?;
-        }
-    }
-    Ok(Some(ChunksDone {
-        rundir,
-        computed,
-        reused,
-    }))
+    Ok(sdsweep::run::run_chunks(
+        command,
+        sel,
+        spec,
+        lanes,
+        chunk,
+        &options,
+        w,
+        outputs,
+        &mut events,
+    )?)
 }
 
-/// A test hook: the engine fails at chunk `SDSWEEP_FAIL_ENGINE_AT_CHUNK`,
-/// as a lost device would.
-fn fail_hook(chunk: usize) -> Option<sdsweep::sweep::EngineError> {
-    let k = std::env::var("SDSWEEP_FAIL_ENGINE_AT_CHUNK").ok()?;
-    (k.trim().parse::<usize>().ok()? == chunk).then(|| {
-        sdsweep::sweep::EngineError::Gpu("device lost (SDSWEEP_FAIL_ENGINE_AT_CHUNK)".into())
-    })
+/// Commits the rows' files and says how many of `lanes` left the model's
+/// domain.
+fn commit_rows(w: SweepWriter, lanes: usize) -> Result<(), CliError> {
+    let not_ok = w.commit()?;
+    if not_ok > 0 {
+        eprintln!(
+            "sdsweep: {not_ok} of {lanes} lanes left the model's domain (see the status column)"
+        );
+    }
+    Ok(())
+}
+
+/// After the outputs are committed: the run directory records them and
+/// drops its chunk files (a failure there loses nothing: warned).
+fn finish(done: ChunksDone, committed: &[PathBuf]) {
+    if let Err((dir, e)) = done.finish(committed) {
+        eprintln!(
+            "sdsweep: the outputs are complete, but {} could not be tidied: {e}",
+            dir.display()
+        );
+    }
 }
 
 /// `bifurcation`.
@@ -760,7 +325,7 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
         _ => 1,
     };
     let density = w.density.take();
-    w.commit(total)?;
+    commit_rows(w, total)?;
     let title = format!("bifurcation diagram, {}", describe_params(&spec.base));
     if let Some(d) = &density {
         if let Some(path) = &a.density_out {
@@ -821,7 +386,7 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
     )?;
     let committed = set.commit().map_err(CliError::runtime)?;
     if let Some(d) = done {
-        d.finish(&committed);
+        finish(d, &committed);
     }
     Ok(())
 }
@@ -960,7 +525,7 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
         return Ok(());
     };
     let computed = done.computed;
-    w.commit(all)?;
+    commit_rows(w, all)?;
     let mut outputs = vec![a.out.clone()];
     if let Some(png) = &a.png.png {
         let layers = regime_layers(&OutputSet::readable(&a.out), spec.lanes())?;
@@ -1006,7 +571,7 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
         &outputs,
     )?;
     let committed = set.commit().map_err(CliError::runtime)?;
-    done.finish(&committed);
+    finish(done, &committed);
     Ok(())
 }
 

@@ -1,39 +1,10 @@
 //! The long-lived GPU context: adapter choice, device, queue, limits, and the
 //! pipeline cache (wgpu's `repeated_compute` pattern). Built once, reused.
 
+use super::error::GpuError;
 use super::pipeline::{PipelineKey, Pipelines};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
-
-/// A failure to find or set up a GPU adapter.
-#[derive(Debug, Clone, thiserror::Error)]
-pub enum GpuError {
-    /// No adapter (matching the filter, if any) was found.
-    #[error("no GPU adapter found{0}")]
-    NoAdapter(String),
-    /// The adapter refused the device request.
-    #[error("adapter {adapter}: device request failed: {reason}")]
-    Device { adapter: String, reason: String },
-    /// A shader or pipeline failed validation.
-    #[error("shader/pipeline ({variant}): {reason}")]
-    Pipeline { variant: String, reason: String },
-    /// A failure while running (buffer, dispatch, map).
-    #[error("{0}")]
-    Runtime(String),
-    /// Kernel passes ended without their clean exit (a driver's loop limit,
-    /// a lost device): the lanes' state may be inside a step. The runner
-    /// recomputes the chunk with smaller dispatches, then reports this.
-    #[error(
-        "GPU kernel passes ended early for {lanes} of the lanes from lane {first} (a driver's loop limit or a lost device); their state is not trusted"
-    )]
-    Cut { first: usize, lanes: usize },
-}
-
-impl From<GpuError> for crate::sweep::EngineError {
-    fn from(e: GpuError) -> Self {
-        crate::sweep::EngineError::Gpu(e.to_string())
-    }
-}
 
 /// One adapter, as `sdsweep devices` lists it.
 #[derive(Clone, Debug, PartialEq, Eq)]

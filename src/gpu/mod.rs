@@ -10,11 +10,13 @@
 //! - [`list_adapters`] for `sdsweep devices`; [`require_gpu`] for tests.
 
 mod context;
+mod error;
 pub mod naga_check;
 mod pipeline;
 mod runner;
 
-pub use context::{AdapterRow, GpuContext, GpuError, list_adapters, require_gpu};
+pub use context::{AdapterRow, GpuContext, list_adapters, require_gpu};
+pub use error::GpuError;
 pub use pipeline::{
     ENTRY_ADVANCE, ENTRY_BIN, ENTRY_INIT, LANE_WGSL, PipelineKey, STATE_REALS, STATE_WORDS,
     UNIFORMS_SIZE, Uniforms, WORKGROUP_SIZE, shader_header, shader_source,

@@ -1,7 +1,7 @@
 //! The WGSL source (one file over `alias Real`), its generated header, the
 //! uniform block shared with the kernel, and the compiled pipelines.
 
-use super::context::GpuError;
+use super::error::GpuError;
 use crate::sweep::Precision;
 use bytemuck::{Pod, Zeroable};
 

@@ -3,7 +3,8 @@
 //! limits, dispatch after dispatch until the schedule ends, and reads back
 //! state and samples per chunk.
 
-use super::context::{GpuContext, GpuError};
+use super::context::GpuContext;
+use super::error::GpuError;
 use super::pipeline::{
     AXIS_NONE, DESC_AXIS_VALUES, FIXED_UNITS_PER_STEP, PipelineKey, STATE_REALS, STATE_WORDS,
     SU_CUT, SU_MODE, Uniforms, WORKGROUP_SIZE,

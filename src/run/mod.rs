@@ -3,11 +3,15 @@
 //! `run.json` state, and `merge`, which joins shard outputs and refuses
 //! gaps and doubles. `--shard i/N` computes lanes [i L / N, (i + 1) L / N).
 
+mod chunks;
 mod dir;
 mod merge;
+mod rows;
 
+pub use chunks::{ChunkEvent, ChunkOptions, ChunksDone, run_chunks};
 pub use dir::{ChunkPlan, ChunkRecord, RunDir, RunState, Shard, fnv1a};
 pub use merge::merge;
+pub use rows::{SweepWriter, is_npy};
 
 /// A run-directory or merge failure, sorted as the command line sorts its
 /// exit codes: bad input (a flag, a directory or a shard that does not
