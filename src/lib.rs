@@ -11,6 +11,7 @@ pub mod gpu;
 pub mod integrate;
 pub mod model;
 pub mod output;
+pub mod paper;
 pub mod plot;
 pub mod run;
 pub mod sweep;

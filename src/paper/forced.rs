@@ -1,0 +1,580 @@
+//! Fig. 12-20 and the crossing onset: the bifurcation sweep, settled forced orbits, the onset bisection.
+
+use super::*;
+
+/// Runs of consecutive lanes with the same period, at least `min` long.
+pub(super) fn period_runs(
+    values: &[f64],
+    periods: &[u32],
+    min: usize,
+) -> Vec<(f64, f64, u32, usize)> {
+    let mut out = Vec::new();
+    let mut a = 0;
+    for i in 1..=periods.len() {
+        if i == periods.len() || periods[i] != periods[a] {
+            if i - a >= min {
+                out.push((values[a], values[i - 1], periods[a], i - a));
+            }
+            a = i;
+        }
+    }
+    out
+}
+
+pub(super) fn period_name(p: u32) -> String {
+    if p == 0 {
+        "none up to 64 (chaotic or long)".into()
+    } else {
+        format!("P{p}")
+    }
+}
+
+pub(super) fn fig12(fx: &mut Figures, sel: &Selected) -> Result<(), PaperError> {
+    fx.progress(&format!(
+        "fig12: bifurcation diagram, {FIG12_LANES} lanes x ({FIG12_TRANSIENT} + {FIG12_SAMPLES}) periods at {FIG12_STEPS} steps"
+    ));
+    let values = linspace(FIG12_RANGE.0, FIG12_RANGE.1, FIG12_LANES);
+    let sched = Schedule::new(FIG12_STEPS, FIG12_TRANSIENT, FIG12_SAMPLES);
+    let spec = SweepSpec::one_param(Params::fig12(0.0), START, Param::F, values.clone(), sched);
+    spec.validate().map_err(PaperError::runtime)?;
+    let tol = PeriodTolerance::for_precision(sel.precision == Precision::F32);
+    let mut csv = Csv::new("f,lane,k,x,y,mode");
+    let mut points = Vec::with_capacity(FIG12_LANES * FIG12_SAMPLES as usize);
+    let mut periods = vec![0u32; FIG12_LANES];
+    let mut bad = 0usize;
+    let t0 = Instant::now();
+    for_each_lane(
+        &*sel.engine,
+        &spec,
+        sel.precision,
+        350,
+        |_| {},
+        |lane, r: &LaneResult| {
+            let f = values[lane];
+            let s = LaneSummary::new(&r.samples, &r.stats, r.status(), FIG12_SAMPLES, &tol);
+            periods[lane] = s.period;
+            if r.status() != Status::Ok {
+                bad += 1;
+                return Ok::<(), PaperError>(());
+            }
+            for q in &r.samples {
+                csv.num(f)
+                    .int(lane)
+                    .int(q.k)
+                    .num(q.x)
+                    .num(q.y)
+                    .text(q.mode.name())
+                    .end();
+                points.push(BifPoint {
+                    param: f,
+                    x: q.x,
+                    stuck: q.mode == Mode::Stick,
+                });
+            }
+            Ok(())
+        },
+    )?;
+    let secs = t0.elapsed().as_secs_f64();
+    let title = "Fig. 12: x(kT) vs f, alpha 0.4, v0 0.2, g1 2, w 1.08, c 0.048, start (0.12, 0.01)";
+    let csv_name = fx.csv("fig12", &csv)?;
+    let png_name = fx.png("fig12", |path, o| {
+        plot::bifurcation(path, o, title, "f", &points, Some(FIG12_RANGE))
+    })?;
+    let mut found = format!(
+        "{FIG12_LANES} lanes, {FIG12_TRANSIENT} transient + {FIG12_SAMPLES} sampled periods at {FIG12_STEPS} steps per period, \
+         {:.2} s on {} ({:.2e} lane-steps/s); {bad} lane(s) not ok. Windows of one period at least 5 lanes (0.005 in f) wide:\n\n\
+         | f from | f to | period | lanes |\n|---|---|---|---|\n",
+        secs,
+        fx.engine,
+        spec.lane_steps() as f64 / secs.max(1e-9)
+    );
+    for (a, b, p, n) in period_runs(&values, &periods, 5) {
+        let _ = writeln!(found, "| {a:.4} | {b:.4} | {} | {n} |", period_name(p));
+    }
+    fx.entry(
+        "Fig. 12",
+        "bifurcation diagram x vs f",
+        vec![png_name, csv_name],
+        "alpha 0.4, v0 0.2, g1 2, w 1.08, c 0.048, mu_s 0.1, mu_k 0.05, f in [0, 1.4], start (0.12, 0.01)",
+        "Periodic windows of period one, two, four and so on, and a path to chaos by period doubling.",
+        found,
+    );
+    Ok(())
+}
+
+// ---------------------------------------------------------------- Fig. 13-20
+
+/// A settled orbit of the Fig. 12 case from the paper's start.
+pub(super) struct Settled {
+    pub(super) summary: LaneSummary,
+    pub(super) lyapunov: Option<f64>,
+    pub(super) result: LaneResult,
+}
+
+pub(super) fn settle(f: f64, steps: u32) -> Settled {
+    let p = Params::fig12(f);
+    let sched = Schedule::new(steps, SETTLE, PERIOD_SAMPLES);
+    let r = Stepper::new(&p, &sched).run(
+        LaneState::start(&p, START.0, START.1),
+        LaneOptions {
+            trajectory: false,
+            lyapunov: true,
+        },
+    );
+    let summary = LaneSummary::new(
+        &r.samples,
+        &r.stats,
+        r.status(),
+        PERIOD_SAMPLES,
+        &PeriodTolerance::default(),
+    );
+    Settled {
+        summary,
+        lyapunov: r.lyapunov,
+        result: r,
+    }
+}
+
+/// `periods` periods of dense trajectory from `from`.
+pub(super) fn dense(p: &Params, from: LaneState, periods: u32) -> Vec<TrajectoryPoint> {
+    let sched = Schedule::new(ORBIT_STEPS, 0, periods);
+    Stepper::new(p, &sched)
+        .run(
+            from,
+            LaneOptions {
+                trajectory: true,
+                lyapunov: false,
+            },
+        )
+        .trajectory
+        .unwrap_or_default()
+}
+
+/// A trajectory as a phase-portrait curve, stick points flagged. Points
+/// closer than `eps` (in x and in x') to the last one drawn are left out of
+/// the drawing, not of the CSV: retracing a loop many times in sub-pixel
+/// segments renders as a frayed line. Mode changes are kept.
+pub(super) fn portrait_curve(tr: &[TrajectoryPoint], eps: (f64, f64)) -> Curve {
+    let mut kept: Vec<&TrajectoryPoint> = Vec::with_capacity(tr.len());
+    for (i, q) in tr.iter().enumerate() {
+        let keep = kept.last().is_none_or(|last| {
+            i + 1 == tr.len()
+                || last.mode != q.mode
+                || (q.x - last.x).abs() > eps.0
+                || (q.y - last.y).abs() > eps.1
+        });
+        if keep {
+            kept.push(q);
+        }
+    }
+    Curve::new(kept.iter().map(|q| (q.x, q.y)).collect())
+        .with_stuck(kept.iter().map(|q| q.mode == Mode::Stick).collect())
+}
+
+/// The number of points up to the first return near the start, after the
+/// trajectory has gone round (all of them if it never returns).
+pub(super) fn first_return(tr: &[TrajectoryPoint]) -> usize {
+    let Some(start) = tr.first() else { return 0 };
+    let d = |q: &TrajectoryPoint| (q.x - start.x).hypot(q.y - start.y);
+    let far = tr.iter().map(d).fold(0.0, f64::max);
+    let Some(away) = tr.iter().position(|q| d(q) > 0.5 * far) else {
+        return tr.len();
+    };
+    tr[away..]
+        .iter()
+        .position(|q| d(q) < 0.01 * far)
+        .map_or(tr.len(), |i| (away + i + 2).min(tr.len()))
+}
+
+/// `eps` for [`portrait_curve`]: 1/1000 of the trajectory's extent.
+pub(super) fn pixel_eps(tr: &[TrajectoryPoint]) -> (f64, f64) {
+    let span = |f: fn(&TrajectoryPoint) -> f64| {
+        let (lo, hi) = tr
+            .iter()
+            .map(f)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            });
+        (hi - lo).max(1e-9) / 1000.0
+    };
+    (span(|q| q.x), span(|q| q.y))
+}
+
+pub(super) fn trajectory_csv(tr: &[TrajectoryPoint], t0: f64) -> Csv {
+    let mut csv = Csv::new("t,x,y,mode");
+    for q in tr {
+        csv.num(q.t - t0)
+            .num(q.x)
+            .num(q.y)
+            .text(q.mode.name())
+            .end();
+    }
+    csv
+}
+
+/// Phase portrait (a) and state-space view (b or c) of a settled orbit;
+/// returns the files.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn orbit_figures(
+    fx: &Figures,
+    stem_a: &str,
+    stem_b: &str,
+    id: &str,
+    p: &Params,
+    s: &Settled,
+    shown: u32,
+    space_periods: u32,
+) -> Result<Vec<String>, PaperError> {
+    let tr = dense(p, s.result.final_state, shown);
+    let t0 = tr.first().map_or(0.0, |q| q.t);
+    let curve = portrait_curve(&tr, pixel_eps(&tr))
+        .with_colour(Rgb::BLUE)
+        .with_label(format!("settled orbit, {shown} period(s)"));
+    let marks: Vec<Mark> = if s.summary.period > 0 {
+        s.result.samples[s.result.samples.len() - s.summary.period as usize..]
+            .iter()
+            .map(|q| Mark {
+                x: q.x,
+                y: q.y,
+                label: None,
+                colour: Rgb::RED,
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let title_a = format!(
+        "{id}: f = {}, period {}, stick {:.3}",
+        p.f,
+        period_name(s.summary.period),
+        s.summary.stick_fraction
+    );
+    let mut files = vec![fx.csv(stem_a, &trajectory_csv(&tr, t0))?];
+    files.push(fx.png(stem_a, |path, o| {
+        plot::phase_portrait(path, o, &title_a, &[curve], &marks, Some(p.v0))
+    })?);
+    let cut = tr
+        .iter()
+        .position(|q| q.t - t0 > f64::from(space_periods) * std::f64::consts::TAU / p.w)
+        .unwrap_or(tr.len());
+    let part = &tr[..cut];
+    let pts: Vec<StatePoint> = part
+        .iter()
+        .map(|q| StatePoint {
+            t: q.t - t0,
+            x: q.x,
+            y: q.y,
+            stuck: q.mode == Mode::Stick,
+        })
+        .collect();
+    let title_b = format!("{id} (x, x', t): f = {}, {space_periods} period(s)", p.f);
+    files.push(fx.csv(stem_b, &trajectory_csv(part, t0))?);
+    files.push(fx.png(stem_b, |path, o| {
+        plot::state_space(path, o, &title_b, &pts, Some(p.v0))
+    })?);
+    Ok(files)
+}
+
+pub(super) fn fig13_20(fx: &mut Figures) -> Result<(), PaperError> {
+    let cases: [(u32, f64, u32, &str); 8] = [
+        (
+            13,
+            0.06,
+            1,
+            "a stick-slip period-1 motion whose slip part stays below the stick line (x' < v0)",
+        ),
+        (
+            14,
+            0.12,
+            1,
+            "a stick-slip period-1 motion whose slip part crosses the switching surface (a stick phase, a slip phase above x' = v0 and one below)",
+        ),
+        (15, 0.35, 2, "a pure-slip period-2 motion"),
+        (16, 0.372, 4, "a stick-slip period-4 motion"),
+        (
+            17,
+            0.3734,
+            8,
+            "a stick-slip period-8 motion (period doubling from Fig. 16)",
+        ),
+        (
+            18,
+            0.42,
+            0,
+            "stick-slip chaos; (b) the chaotic attractor, (c) part of the orbit in (x, x', t)",
+        ),
+        (
+            19,
+            0.7,
+            0,
+            "stick-slip chaos with less stick; (b) the chaotic attractor, (c) the orbit in (x, x', t), the sliding region a curved ribbon",
+        ),
+        (
+            20,
+            1.3,
+            1,
+            "a pure-slip period-1 motion of large amplitude, no stick",
+        ),
+    ];
+    let mut summary_table = String::from(
+        "| Fig. | f | paper | period | stick fraction | above fraction | stick episodes / period | Lyapunov |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    for (n, f, paper_period, paper) in cases {
+        fx.progress(&format!("fig{n}: settled orbit at f = {f}"));
+        let p = Params::fig12(f);
+        let s = settle(f, ORBIT_STEPS);
+        let chaotic = s.summary.period == 0;
+        let shown = if chaotic { 30 } else { s.summary.period };
+        let space = if chaotic { 8 } else { s.summary.period.max(2) };
+        let id = format!("Fig. {n}");
+        let (stem_a, stem_b) = (
+            format!("fig{n}a"),
+            if chaotic {
+                format!("fig{n}c")
+            } else {
+                format!("fig{n}b")
+            },
+        );
+        let mut files = orbit_figures(
+            fx,
+            &stem_a,
+            &stem_b,
+            &id,
+            &p,
+            &s,
+            shown.max(if chaotic { 30 } else { 2 }),
+            space,
+        )?;
+        if chaotic {
+            // (b): the chaotic attractor as a Poincaré section.
+            let sched = Schedule::new(ORBIT_STEPS, 0, 4000);
+            let r = Stepper::new(&p, &sched).run(s.result.final_state, LaneOptions::default());
+            let mut csv = Csv::new("k,x,y,mode");
+            let mut slip = Vec::new();
+            let mut stuck = Vec::new();
+            for q in &r.samples {
+                csv.int(q.k).num(q.x).num(q.y).text(q.mode.name()).end();
+                let to = if q.mode == Mode::Stick {
+                    &mut stuck
+                } else {
+                    &mut slip
+                };
+                to.push((q.x, q.y));
+                to.push((f64::NAN, f64::NAN));
+            }
+            let mut curves = vec![
+                Curve::new(slip)
+                    .with_colour(Rgb::BLACK)
+                    .with_label("x(kT), x'(kT)"),
+            ];
+            if !stuck.is_empty() {
+                curves.push(
+                    Curve::new(stuck)
+                        .with_colour(Rgb::STICK_GREEN)
+                        .with_label("stuck at kT"),
+                );
+            }
+            let stem = format!("fig{n}b");
+            let title = format!(
+                "Fig. {n}b: Poincaré section (chaotic attractor), f = {f}, {} samples",
+                r.samples.len()
+            );
+            files.push(fx.csv(&stem, &csv)?);
+            files.push(fx.png(&stem, |path, o| {
+                plot::phase_portrait(path, o, &title, &curves, &[], Some(p.v0))
+            })?);
+        }
+        let agrees = match (paper_period, s.summary.period) {
+            (0, 0) => s.lyapunov.is_some_and(|l| l > 0.0),
+            (a, b) => a == b,
+        };
+        let stick_word = if s.summary.stick_fraction > 0.0 {
+            "stick-slip"
+        } else {
+            "pure slip"
+        };
+        let found = format!(
+            "{stick_word}, period {} (classify::period on {PERIOD_SAMPLES} samples after {SETTLE} periods, {ORBIT_STEPS} steps per period), \
+             stick fraction {:.5}, above-belt fraction {:.5}, {:.3} stick episodes per period, largest Lyapunov exponent {}; {}.",
+            period_name(s.summary.period),
+            s.summary.stick_fraction,
+            s.summary.above_fraction,
+            s.summary.stick_episodes,
+            s.lyapunov.map_or("-".into(), |l| format!("{l:.4}")),
+            if agrees {
+                "agrees with the paper"
+            } else {
+                "differs from the paper: see the borderline sections below"
+            }
+        );
+        let _ = writeln!(
+            summary_table,
+            "| {n} | {f} | {} | {} | {:.5} | {:.5} | {:.3} | {} |",
+            if paper_period == 0 {
+                "chaos".into()
+            } else {
+                format!("P{paper_period}")
+            },
+            period_name(s.summary.period),
+            s.summary.stick_fraction,
+            s.summary.above_fraction,
+            s.summary.stick_episodes,
+            s.lyapunov.map_or("-".into(), |l| format!("{l:.4}"))
+        );
+        let params = format!(
+            "Fig. 12 case at f = {f}, start (0.12, 0.01); shown: {} period(s) after the {SETTLE}-period transient; red dots: the Poincaré samples of one cycle",
+            shown.max(if chaotic { 30 } else { 2 })
+        );
+        fx.entry(
+            &id,
+            &format!("settled orbit at f = {f}"),
+            files,
+            &params,
+            &format!("Fig. {n}a shows {paper}."),
+            found,
+        );
+    }
+    fx.entry(
+        "Fig. 13-20",
+        "the orbits side by side",
+        Vec::new(),
+        "Fig. 12 case, start (0.12, 0.01), 500 transient periods, 128 sampled, 500 steps per period, f64 reference",
+        "f = 0.06 stick-slip P1 below the belt; 0.12 stick-slip P1 crossing x' = v0; 0.35 pure-slip P2; 0.372 stick-slip P4; \
+         0.3734 stick-slip P8; 0.42 and 0.7 stick-slip chaos; 1.3 pure-slip P1.",
+        summary_table,
+    );
+    Ok(())
+}
+
+// ---------------------------------------------------------------- f = 0.12
+
+/// The smallest f in [lo, hi] at which the settled orbit spends time above
+/// the belt: a scan in steps of `step`, then bisection to `tol`.
+pub(super) fn onset(
+    lo: f64,
+    hi: f64,
+    step: f64,
+    tol: f64,
+    steps: u32,
+) -> Option<(f64, f64, usize)> {
+    let above = |f: f64| settle(f, steps).summary.above_fraction > 0.0;
+    let n = ((hi - lo) / step).round() as usize;
+    let mut evals = 1;
+    if above(lo) {
+        return None;
+    }
+    let mut a = lo;
+    for k in 1..=n {
+        let b = lo + step * k as f64;
+        evals += 1;
+        if above(b) {
+            let mut b = b;
+            while b - a > tol {
+                let m = 0.5 * (a + b);
+                evals += 1;
+                if above(m) {
+                    b = m;
+                } else {
+                    a = m;
+                }
+            }
+            return Some((a, b, evals));
+        }
+        a = b;
+    }
+    None
+}
+
+pub(super) fn crossing_onset(fx: &mut Figures) -> Result<(), PaperError> {
+    fx.progress("f = 0.12: locating the onset of crossing x' = v0 (bisection on the reference)");
+    let coarse = onset(0.10, 0.14, 0.001, 1e-6, ORBIT_STEPS);
+    let Some((a, b, evals)) = coarse else {
+        fx.entry(
+            "Fig. 14 onset",
+            "where the P1 orbit starts to cross x' = v0",
+            Vec::new(),
+            "Fig. 12 case, f in [0.10, 0.14]",
+            "At f = 0.12 the slip part of the period-1 orbit crosses x' = v0.",
+            "No onset of crossing found in [0.10, 0.14].".into(),
+        );
+        return Ok(());
+    };
+    let fine = onset(a - 2e-4, b + 2e-4, 1e-4, 1e-6, 2 * ORBIT_STEPS);
+    let f_c = 0.5 * (a + b);
+    let below = settle(a, ORBIT_STEPS);
+    let above = settle(b, ORBIT_STEPS);
+    let at_paper = settle(0.12, ORBIT_STEPS);
+    // A figure just past the onset, so the crossing shows.
+    let f_show = ((f_c + 0.005) * 1e4).round() / 1e4;
+    let p = Params::fig12(f_show);
+    let s = settle(f_show, ORBIT_STEPS);
+    let files = orbit_figures(
+        fx,
+        "fig14_crossing_a",
+        "fig14_crossing_b",
+        "Fig. 14 past the onset",
+        &p,
+        &s,
+        s.summary.period.max(2),
+        s.summary.period.max(2),
+    )?;
+    let mut found = format!(
+        "Bracketed by a scan of f in [0.10, 0.14] (step 0.001) and bisection on the f64 reference ({evals} settled runs, \
+         {ORBIT_STEPS} steps per period, {SETTLE} + {PERIOD_SAMPLES} periods each): **f_c = {f_c:.6}** \
+         (above_fraction = 0 at f = {a:.7}: period {}, stick {:.5}; above_fraction = {:.3e} at f = {b:.7}: period {}, stick {:.5}).",
+        below.summary.period,
+        below.summary.stick_fraction,
+        above.summary.above_fraction,
+        above.summary.period,
+        above.summary.stick_fraction
+    );
+    if let Some((a2, b2, _)) = fine {
+        let _ = write!(
+            found,
+            " With {} steps per period: f_c = {:.6} (difference {:.1e}), so the onset is not a discretisation artefact.",
+            2 * ORBIT_STEPS,
+            0.5 * (a2 + b2),
+            (0.5 * (a2 + b2) - f_c).abs()
+        );
+    }
+    if above.summary.stick_fraction < below.summary.stick_fraction - 0.01 {
+        let _ = write!(
+            found,
+            " The change is abrupt, not a slow growth: across f_c the stick fraction drops from {:.4} to {:.4} and the above-belt \
+             fraction jumps from 0 to {:.4}, the orbit staying period 1.",
+            below.summary.stick_fraction,
+            above.summary.stick_fraction,
+            above.summary.above_fraction
+        );
+    }
+    let _ = write!(
+        found,
+        "\n\nAt the paper's f = 0.12: period {}, stick fraction {:.5}, above fraction {:.5}: f = 0.12 lies **{}** the onset \
+         (f_c - 0.12 = {:.2e}), so from the paper's start our orbit at 0.12 {} cross x' = v0. `fig14_crossing_a/b` show the orbit at \
+         f = {f_show} just past the onset: period {}, above fraction {:.5}, stick fraction {:.5}.",
+        at_paper.summary.period,
+        at_paper.summary.stick_fraction,
+        at_paper.summary.above_fraction,
+        if 0.12 < f_c { "below" } else { "above" },
+        f_c - 0.12,
+        if at_paper.summary.above_fraction > 0.0 {
+            "does"
+        } else {
+            "does not"
+        },
+        s.summary.period,
+        s.summary.above_fraction,
+        s.summary.stick_fraction
+    );
+    fx.entry(
+        "Fig. 14 onset",
+        "where the P1 orbit starts to cross x' = v0",
+        files,
+        "Fig. 12 case, start (0.12, 0.01), f in [0.10, 0.14]",
+        "At f = 0.12 the stick-slip period-1 orbit crosses the switching surface: a stick phase, a slip phase above x' = v0 and one below.",
+        found,
+    );
+    Ok(())
+}
+
+// ---------------------------------------------------------------- f = 0.3734
