@@ -34,7 +34,7 @@ pub struct Manifest {
     pub outputs: Vec<PathBuf>,
     /// The shard this run computed (`--shard i/N`), if any.
     #[serde(default)]
-    pub shard: Option<crate::run::Shard>,
+    pub shard: Option<crate::sweep::Shard>,
     /// The density grid the run wrote (`--density WxH --density-out`), if
     /// any: `merge` adds the grids of shards instead of joining rows.
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -8,8 +8,9 @@ mod dir;
 mod merge;
 mod rows;
 
+pub use crate::sweep::Shard;
 pub use chunks::{ChunkEvent, ChunkOptions, ChunksDone, run_chunks};
-pub use dir::{ChunkPlan, ChunkRecord, RunDir, RunState, Shard, fnv1a};
+pub use dir::{ChunkPlan, ChunkRecord, RunDir, RunState, fnv1a};
 pub use merge::merge;
 pub use rows::{SweepWriter, is_npy};
 

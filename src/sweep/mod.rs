@@ -7,6 +7,8 @@ pub mod limits;
 pub mod maps;
 pub mod multi;
 pub mod progress;
+pub mod shard;
+pub use shard::Shard;
 
 use crate::integrate::{LaneOptions, LaneResult, LaneState, Schedule, ScheduleError, run_lanes_in};
 use crate::model::{Param, ParamError, Params};
