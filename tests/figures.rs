@@ -392,3 +392,67 @@ fn figures_refuses_an_out_path_that_is_a_file() {
         "the file is left alone"
     );
 }
+
+/// `index.md` without the lines that state wall times and rates.
+fn untimed(text: &str) -> Vec<&str> {
+    text.lines()
+        .filter(|l| !l.contains("wall time") && !l.contains("lane-steps/s"))
+        .collect()
+}
+
+#[test]
+fn the_library_writes_every_figure_with_the_bytes_the_binary_writes() {
+    let (bin_dir, _) = figures_run();
+    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("figures-library");
+    let _ = std::fs::remove_dir_all(&out);
+    std::fs::create_dir_all(&out).unwrap();
+    // What `figures --backend cpu --png-size 800x600` chooses.
+    let sel = sdsweep::engine::select(
+        sdsweep::engine::Backend::Cpu,
+        sdsweep::engine::PrecisionChoice::Auto,
+        None,
+    )
+    .unwrap()
+    .selected;
+    let opts = sdsweep::plot::PlotOptions {
+        width: 800,
+        height: 600,
+        dpi: 100.0,
+    };
+    let written = sdsweep::paper::write_figures(&out, opts, &sel, &|_| {}).unwrap();
+    assert_eq!(written.index, out.join("index.md"));
+    let mut names: Vec<_> = std::fs::read_dir(bin_dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    names.sort();
+    let mut mine: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    mine.sort();
+    assert_eq!(names, mine, "the same files");
+    assert_eq!(
+        written.pngs,
+        names
+            .iter()
+            .filter(|n| n.to_string_lossy().ends_with(".png"))
+            .count()
+    );
+    for name in &names {
+        let (a, b) = (
+            std::fs::read(bin_dir.join(name)).unwrap(),
+            std::fs::read(out.join(name)).unwrap(),
+        );
+        if name == "index.md" {
+            let (a, b) = (String::from_utf8(a).unwrap(), String::from_utf8(b).unwrap());
+            assert_eq!(untimed(&a), untimed(&b), "index.md apart from its times");
+        } else {
+            assert!(
+                a == b,
+                "{} differs from the binary's",
+                name.to_string_lossy()
+            );
+        }
+    }
+}
