@@ -1,12 +1,14 @@
 #![doc = include_str!("crate_doc.md")]
 
 pub mod analysis;
+pub mod bench;
 pub mod classify;
-pub mod cli;
+pub mod engine;
 pub mod gpu;
 pub mod integrate;
 pub mod model;
 pub mod output;
+pub mod paper;
 pub mod plot;
-pub mod progress;
+pub mod run;
 pub mod sweep;

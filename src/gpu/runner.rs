@@ -3,7 +3,8 @@
 //! limits, dispatch after dispatch until the schedule ends, and reads back
 //! state and samples per chunk.
 
-use super::context::{GpuContext, GpuError};
+use super::context::GpuContext;
+use super::error::GpuError;
 use super::layout::*;
 use super::pipeline::{PipelineKey, Uniforms, WORKGROUP_SIZE};
 use crate::integrate::{LaneResult, LaneState, LaneStats, Sample, Status};
