@@ -10,10 +10,20 @@ pub enum GpuError {
     NoAdapter(String),
     /// The adapter refused the device request.
     #[error("adapter {adapter}: device request failed: {reason}")]
-    Device { adapter: String, reason: String },
+    Device {
+        /// The adapter's description.
+        adapter: String,
+        /// What the adapter said.
+        reason: String,
+    },
     /// A shader or pipeline failed validation.
     #[error("shader/pipeline ({variant}): {reason}")]
-    Pipeline { variant: String, reason: String },
+    Pipeline {
+        /// The kernel variant (precision, events, Lyapunov, subgroups).
+        variant: String,
+        /// What validation said.
+        reason: String,
+    },
     /// A failure while running (buffer, dispatch, map).
     #[error("{0}")]
     Runtime(String),
@@ -23,7 +33,12 @@ pub enum GpuError {
     #[error(
         "GPU kernel passes ended early for {lanes} of the lanes from lane {first} (a driver's loop limit or a lost device); their state is not trusted"
     )]
-    Cut { first: usize, lanes: usize },
+    Cut {
+        /// The first lane of the chunk that was cut.
+        first: usize,
+        /// How many of its lanes carry the cut mark.
+        lanes: usize,
+    },
 }
 
 impl From<GpuError> for crate::sweep::EngineError {

@@ -9,6 +9,7 @@
 //!   and returns the same [`crate::integrate::LaneResult`]s as the CPU.
 //! - [`list_adapters`] for `sdsweep devices`; [`require_gpu`] for tests.
 
+mod buffers;
 mod context;
 mod error;
 pub mod layout;

@@ -1,0 +1,345 @@
+//! The GPU runner's buffers: the ones every chunk of a run reads (uniform
+//! template, sweep descriptor, density columns and grid), a chunk's own
+//! (lane state, samples, readback, progress), and reading them back.
+
+use super::context::GpuContext;
+use super::error::GpuError;
+use super::layout::*;
+use super::pipeline::Uniforms;
+use crate::sweep::density::DensityGrid;
+use crate::sweep::{Precision, SweepSpec};
+use std::ops::Range;
+use wgpu::util::DeviceExt;
+
+pub(super) fn real_size(p: Precision) -> usize {
+    match p {
+        Precision::F32 => 4,
+        Precision::F64 => 8,
+    }
+}
+
+pub(super) fn to_real_bytes(v: &[f64], p: Precision) -> Vec<u8> {
+    match p {
+        Precision::F32 => {
+            bytemuck::cast_slice(&v.iter().map(|&x| x as f32).collect::<Vec<f32>>()).to_vec()
+        }
+        Precision::F64 => bytemuck::cast_slice(v).to_vec(),
+    }
+}
+
+pub(super) fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+    wgpu::BindGroupEntry {
+        binding,
+        resource: buffer.as_entire_binding(),
+    }
+}
+
+/// Buffers every chunk of a run reads: the uniform template and the sweep
+/// descriptor (the kernel computes the forcing of each aligned step
+/// itself), and for a density run each lane's grid column and the grid.
+pub(super) struct SharedBuffers {
+    pub(super) uniforms: Uniforms,
+    pub(super) desc: wgpu::Buffer,
+    /// The run's first lane.
+    pub(super) range_start: usize,
+    /// Per lane of the run, its density column or [`NO_BIN`] (a 16-byte
+    /// placeholder without a grid).
+    pub(super) param_bin: wgpu::Buffer,
+    /// Counts, then stuck counts, per bin (a 16-byte placeholder without
+    /// a grid).
+    pub(super) density: wgpu::Buffer,
+    /// Whether the run has a density grid.
+    pub(super) binning: bool,
+}
+
+impl SharedBuffers {
+    pub(super) fn new(
+        ctx: &GpuContext,
+        spec: &SweepSpec,
+        precision: Precision,
+        range: &Range<usize>,
+        grid: Option<&DensityGrid>,
+    ) -> Result<Self, GpuError> {
+        let sched = &spec.schedule;
+        let b = &spec.base;
+        let mut desc = vec![b.alpha, b.g1, b.mu_s, b.mu_k, b.v0, b.c, b.f, b.w];
+        desc.extend([spec.start.0, spec.start.1, sched.user_period.unwrap_or(0.0)]);
+        debug_assert_eq!(desc.len(), DESC_AXIS_VALUES);
+        let mut u = Uniforms {
+            steps_per_period: sched.steps_per_period,
+            transient: sched.transient,
+            samples: sched.samples,
+            n0: 1,
+            axis0: AXIS_NONE,
+            axis1: AXIS_NONE,
+            has_user_period: u32::from(sched.user_period.is_some()),
+            starts: AXIS_NONE,
+            sample_reals: sample_reals(spec.lyapunov),
+            ..Uniforms::default()
+        };
+        for (i, a) in spec.axes.iter().enumerate() {
+            if a.values.is_empty() {
+                return Err(GpuError::Runtime(format!(
+                    "sweep axis {} has no values",
+                    a.axis.name()
+                )));
+            }
+            let offset = desc.len() as u32;
+            desc.extend(&a.values);
+            if i == 0 {
+                u.axis0 = a.axis.code();
+                u.axis_values0 = offset;
+                u.n0 = a.values.len() as u32;
+            } else {
+                u.axis1 = a.axis.code();
+                u.axis_values1 = offset;
+            }
+        }
+        // Per-lane starts (continuation stages) are state, not parameters:
+        // one (x0, y0) pair per lane of the whole sweep.
+        if let Some(starts) = &spec.starts {
+            u.starts = desc.len() as u32;
+            desc.extend(starts.iter().flat_map(|&(x, y)| [x, y]));
+        }
+        let cap = ctx
+            .limits()
+            .max_storage_buffer_binding_size
+            .min(ctx.limits().max_buffer_size);
+        let rs = real_size(precision) as u64;
+        let mut param_bin = vec![NO_BIN; 4];
+        if let Some(g) = grid {
+            u.density_nx = g.nx as u32;
+            u.density_ny = g.ny as u32;
+            u.density_desc = desc.len() as u32;
+            desc.extend([g.x_range.0, g.x_range.1]);
+            param_bin = range
+                .clone()
+                .map(|lane| {
+                    let param = spec.lane_coords(lane).first().copied();
+                    g.param_bin(param.unwrap_or(f64::NAN))
+                        .map_or(NO_BIN, |b| b as u32)
+                })
+                .collect();
+            param_bin.resize(param_bin.len().max(4), NO_BIN);
+        }
+        let len = desc.len();
+        if len as u64 * rs > cap {
+            return Err(GpuError::Runtime(format!(
+                "sweep descriptor of {len} values exceeds the adapter's {cap}-byte buffer limit"
+            )));
+        }
+        let make = |label: &str, data: &[f64]| {
+            ctx.device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some(label),
+                    contents: &to_real_bytes(data, precision),
+                    usage: wgpu::BufferUsages::STORAGE,
+                })
+        };
+        let density_bytes = grid.map_or(0, |g| 2 * g.nx as u64 * g.ny as u64 * 4);
+        if density_bytes > cap || param_bin.len() as u64 * 4 > cap {
+            return Err(GpuError::Runtime(format!(
+                "density grid of {density_bytes} bytes or {} lane columns exceed the adapter's {cap}-byte buffer limit",
+                param_bin.len()
+            )));
+        }
+        let density = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("sdsweep density grid"),
+            size: density_bytes.max(16).div_ceil(16) * 16,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            // wgpu zero-initializes buffers: the grid starts empty
+            mapped_at_creation: false,
+        });
+        Ok(SharedBuffers {
+            uniforms: u,
+            range_start: range.start,
+            param_bin: ctx
+                .device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("sdsweep density columns"),
+                    contents: bytemuck::cast_slice(&param_bin),
+                    usage: wgpu::BufferUsages::STORAGE,
+                }),
+            density,
+            binning: grid.is_some(),
+            desc: make("sdsweep descriptor", &desc),
+        })
+    }
+}
+
+/// A chunk's results on their way to the host: the copies into its
+/// readback buffer (submission `index`) and the map request.
+pub(super) struct Readback {
+    pub(super) slot: usize,
+    pub(super) start: usize,
+    pub(super) count: usize,
+    /// Whether the samples were copied (not in a density-only run).
+    pub(super) samples: bool,
+    /// Bytes of state reals, state words and samples.
+    pub(super) lens: [u64; 3],
+    pub(super) index: wgpu::SubmissionIndex,
+    pub(super) mapped: std::sync::mpsc::Receiver<Result<(), wgpu::BufferAsyncError>>,
+}
+
+/// Per-chunk buffers: lane state, samples, and a readback buffer that holds
+/// a copy of all three (mapped once per chunk).
+pub(super) struct ChunkBuffers {
+    pub(super) lanes: usize,
+    pub(super) precision: Precision,
+    pub(super) uniforms: wgpu::Buffer,
+    pub(super) state_real: wgpu::Buffer,
+    pub(super) state_word: wgpu::Buffer,
+    pub(super) sample_real: wgpu::Buffer,
+    pub(super) readback: wgpu::Buffer,
+    /// Where state reals, state words and samples start in `readback`.
+    pub(super) readback_offsets: [u64; 3],
+    pub(super) progress: wgpu::Buffer,
+    pub(super) progress_staging: wgpu::Buffer,
+}
+
+/// Size of the kernel's `progress` buffer.
+pub(super) const PROGRESS_BYTES: u64 = 16;
+
+impl ChunkBuffers {
+    pub(super) fn new(
+        ctx: &GpuContext,
+        lanes: usize,
+        samples: u32,
+        sample_reals: u32,
+        precision: Precision,
+    ) -> Result<Self, GpuError> {
+        let rs = real_size(precision) as u64;
+        let n = lanes as u64;
+        let s = u64::from(samples);
+        // Bindings may not be empty; sizes are kept multiples of 16.
+        let size = |bytes: u64| bytes.max(16).div_ceil(16) * 16;
+        let sizes = [
+            size(n * STATE_REALS as u64 * rs),
+            size(n * STATE_WORDS as u64 * 4),
+            size(n * s * u64::from(sample_reals) * rs),
+        ];
+        let storage = |label: &str, bytes: u64| {
+            ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: bytes,
+                usage: wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_SRC
+                    | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let readback_offsets = [0, sizes[0], sizes[0] + sizes[1]];
+        let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let b = ChunkBuffers {
+            lanes,
+            precision,
+            readback_offsets,
+            uniforms: ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("sdsweep uniforms"),
+                size: super::pipeline::UNIFORMS_SIZE as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            state_real: storage("sdsweep state (real)", sizes[0]),
+            state_word: storage("sdsweep state (u32)", sizes[1]),
+            sample_real: storage("sdsweep samples (x, y, mode, growth)", sizes[2]),
+            readback: ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("sdsweep readback"),
+                size: sizes.iter().sum(),
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            progress: ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("sdsweep progress"),
+                size: PROGRESS_BYTES,
+                usage: wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_SRC
+                    | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            progress_staging: ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("sdsweep progress staging"),
+                size: PROGRESS_BYTES,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+        };
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(GpuError::Runtime(format!(
+                "allocating buffers for {lanes} lanes: {e}"
+            )));
+        }
+        Ok(b)
+    }
+}
+
+/// Copies `len` bytes of `src` (a COPY_SRC buffer) to a new mappable buffer
+/// and reads them, waiting for all work queued before.
+pub(super) fn read_buffer(
+    ctx: &GpuContext,
+    src: &wgpu::Buffer,
+    len: u64,
+) -> Result<Vec<u8>, GpuError> {
+    let staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("sdsweep readback (one-off)"),
+        size: len.div_ceil(16) * 16,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut enc = ctx
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("sdsweep readback"),
+        });
+    enc.copy_buffer_to_buffer(src, 0, &staging, 0, len.div_ceil(16) * 16);
+    ctx.queue.submit(Some(enc.finish()));
+    map_and_read(ctx, &staging, len)
+}
+
+/// Maps `buffer` after the queued work and copies out its first `len` bytes.
+pub(super) fn map_and_read(
+    ctx: &GpuContext,
+    buffer: &wgpu::Buffer,
+    len: u64,
+) -> Result<Vec<u8>, GpuError> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    buffer.map_async(wgpu::MapMode::Read, .., move |r| {
+        let _ = tx.send(r);
+    });
+    ctx.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| GpuError::Runtime(format!("device poll: {e}")))?;
+    rx.recv()
+        .map_err(|_| GpuError::Runtime("buffer map callback dropped".into()))?
+        .map_err(|e| GpuError::Runtime(format!("buffer map: {e}")))?;
+    let data = buffer
+        .get_mapped_range(..len)
+        .map_err(|e| GpuError::Runtime(format!("mapped range: {e}")))?
+        .to_vec();
+    buffer.unmap();
+    Ok(data)
+}
+
+/// Waits for the submitted batch and reads `progress[0]`.
+pub(super) fn read_progress(ctx: &GpuContext, b: &ChunkBuffers) -> Result<u32, GpuError> {
+    let v = map_and_read(ctx, &b.progress_staging, 4)?;
+    Ok(u32::from_le_bytes([v[0], v[1], v[2], v[3]]))
+}
+
+pub(super) fn bytes_to_reals(bytes: &[u8], p: Precision) -> Vec<f64> {
+    match p {
+        Precision::F32 => bytemuck::pod_collect_to_vec::<u8, f32>(bytes)
+            .into_iter()
+            .map(f64::from)
+            .collect(),
+        Precision::F64 => bytemuck::pod_collect_to_vec::<u8, f64>(bytes),
+    }
+}
+
+/// Reals per sample record (mirror of `u.sample_reals` in the kernel):
+/// (x, y, mode, tangent growth), one vector store per sample (lavapipe
+/// pays for every store instruction in every loop iteration, masked or
+/// not), the growth 1 without Lyapunov exponents.
+pub(super) fn sample_reals(_lyapunov: bool) -> u32 {
+    4
+}
