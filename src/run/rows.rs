@@ -102,7 +102,7 @@ pub struct SweepWriter {
     lyapunov: bool,
     not_ok: usize,
     /// The density grid (`--density`), filled by the engine
-    /// ([`LaneEngine::run_density`]) or, for continuation runs, lane by lane.
+    /// ([`crate::sweep::LaneEngine::run_density`]) or, for continuation runs, lane by lane.
     pub density: Option<DensityGrid>,
 }
 
