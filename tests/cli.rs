@@ -421,3 +421,68 @@ fn adapter_all_splits_lanes_across_every_adapter() {
     assert_eq!(periods(&all), vec!["1", "2", "4", "1"]);
     assert_eq!(periods(&all), periods(&one));
 }
+
+#[test]
+fn the_vary_grammar_and_the_old_spellings_give_the_same_outputs() {
+    let d = common::scratch("cli", "grammar");
+    let run = |name: &str, axis: &[&str]| {
+        let out = d.join(format!("{name}.csv"));
+        let sum = d.join(format!("{name}-sum.csv"));
+        let mut args = vec!["bifurcation"];
+        args.extend(axis);
+        args.extend([
+            "--transient",
+            "20",
+            "--samples",
+            "10",
+            "--steps-per-period",
+            "100",
+            "--backend",
+            "cpu",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+            "--summary",
+            sum.to_str().unwrap(),
+        ]);
+        let o = common::run_binary(&args, &[]);
+        assert!(
+            o.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        (std::fs::read(out).unwrap(), std::fs::read(sum).unwrap())
+    };
+    let range_old = run(
+        "range-old",
+        &["--vary", "f", "--from", "0", "--to", "1.4", "--lanes", "30"],
+    );
+    let range_new = run("range-new", &["--vary", "f", "0:1.4:30"]);
+    assert!(
+        range_old == range_new,
+        "--vary f 0:1.4:30 differs from --from/--to/--lanes"
+    );
+    let list_old = run(
+        "list-old",
+        &["--vary", "mu-k", "--values", "0.03,0.05,0.07"],
+    );
+    let list_new = run("list-new", &["--vary", "mu-k", "0.03,0.05,0.07"]);
+    assert!(
+        list_old == list_new,
+        "--vary mu-k a,b,c differs from --values"
+    );
+    // Values given twice, or not at all: one line, exit 2.
+    for axis in [
+        vec!["--vary", "f", "0:1:5", "--values", "0.1"],
+        vec!["--vary", "f"],
+        vec!["--vary", "f", "0:1"],
+    ] {
+        let mut args = vec!["bifurcation"];
+        args.extend(&axis);
+        args.extend(["--backend", "cpu", "--summary", "/tmp/never-written.csv"]);
+        let o = common::run_binary(&args, &[]);
+        assert_eq!(o.status.code(), Some(2), "{axis:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("--vary f"), "{axis:?}: {err}");
+    }
+}

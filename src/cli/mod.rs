@@ -268,9 +268,13 @@ pub struct OrbitArgs {
 /// Flags of `bifurcation`.
 #[derive(Debug, Clone, Args)]
 pub struct BifurcationArgs {
-    /// The parameter swept (alpha, g1, mu-s, mu-k, v0, c, f, w).
-    #[arg(long)]
-    pub vary: String,
+    /// The parameter swept (alpha, g1, mu-s, mu-k, v0, c, f, w), and
+    /// optionally its values: `--vary f 0:1.4:4000` (A:B:N) or `--vary f
+    /// 0.1,0.2` (the grammar of every sweep); without them,
+    /// --from/--to/--lanes or --values give the values (and must, for a
+    /// range or list that starts below 0: a leading '-' reads as a flag).
+    #[arg(long, num_args = 1..=2, value_names = ["PARAM", "VALUES"], allow_negative_numbers = true)]
+    pub vary: Vec<String>,
     /// First value of an evenly spaced range.
     #[arg(long, allow_negative_numbers = true, requires_all = ["to", "lanes"], conflicts_with = "values")]
     pub from: Option<f64>,
@@ -337,14 +341,42 @@ pub struct BifurcationArgs {
 impl BifurcationArgs {
     /// The swept parameter and its values, validated.
     pub fn sweep_values(&self) -> Result<(Param, Vec<f64>), CliError> {
-        let param = Param::parse(&self.vary).ok_or_else(|| {
+        let name = self.vary.first().map_or("", String::as_str);
+        let param = Param::parse(name).ok_or_else(|| {
             CliError::Input(format!(
-                "--vary {}: unknown parameter; allowed: alpha, g1, mu-s, mu-k, v0, c, f, w",
-                self.vary
+                "--vary {name}: unknown parameter; allowed: alpha, g1, mu-s, mu-k, v0, c, f, w"
             ))
         })?;
-        let values = match (&self.values, self.from, self.to, self.lanes) {
-            (Some(v), None, None, None) => {
+        let given = self.values.is_some() || self.from.is_some();
+        let values = match (
+            self.vary.get(1),
+            &self.values,
+            self.from,
+            self.to,
+            self.lanes,
+        ) {
+            (Some(_), ..) if given => {
+                return Err(CliError::Input(format!(
+                    "--vary {name} {} and --from/--values: values given twice; allowed: one of --vary {name} A:B:N, --vary {name} a,b,c, --from A --to B --lanes N, --values a,b,c",
+                    self.vary[1]
+                )));
+            }
+            (Some(v), ..) if v.contains(':') => {
+                let r: GridRange = v
+                    .parse()
+                    .map_err(|e: String| CliError::Input(format!("--vary {name} {e}")))?;
+                r.values(&format!("--vary {name}"))?
+            }
+            (Some(v), ..) => v
+                .split(',')
+                .map(|t| t.trim().parse::<f64>())
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(|_| {
+                    CliError::Input(format!(
+                        "--vary {name} {v}: expected A:B:N or a,b,c (numbers)"
+                    ))
+                })?,
+            (None, Some(v), None, None, None) => {
                 if v.is_empty() {
                     return Err(CliError::Input(
                         "--values is empty; allowed: one or more numbers a,b,c".into(),
@@ -352,11 +384,11 @@ impl BifurcationArgs {
                 }
                 v.clone()
             }
-            (None, Some(a), Some(b), Some(n)) => linspace("--from/--to/--lanes", a, b, n)?,
+            (None, None, Some(a), Some(b), Some(n)) => linspace("--from/--to/--lanes", a, b, n)?,
             _ => {
-                return Err(CliError::Input(
-                    "give either --from A --to B --lanes N or --values a,b,c".into(),
-                ));
+                return Err(CliError::Input(format!(
+                    "--vary {name}: no values; allowed: --vary {name} A:B:N, --vary {name} a,b,c, --from A --to B --lanes N, or --values a,b,c"
+                )));
             }
         };
         if let Some(v) = values.iter().find(|v| !v.is_finite()) {
