@@ -471,6 +471,57 @@ fn the_vary_grammar_and_the_old_spellings_give_the_same_outputs() {
         list_old == list_new,
         "--vary mu-k a,b,c differs from --values"
     );
+    // basin: --vary x0/y0 and the --x/--y shorthands.
+    let basin = |name: &str, grid: &[&str]| {
+        let out = d.join(format!("{name}.csv"));
+        let mut args = vec!["basin"];
+        args.extend(grid);
+        args.extend([
+            "--transient",
+            "20",
+            "--samples",
+            "16",
+            "--p-max",
+            "8",
+            "--steps-per-period",
+            "100",
+            "--backend",
+            "cpu",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let o = common::run_binary(&args, &[]);
+        assert!(
+            o.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        (std::fs::read(out).unwrap(), o.stdout)
+    };
+    let old = basin("basin-old", &["--x", "0:1:8", "--y", "0:0.5:6"]);
+    let new = basin(
+        "basin-new",
+        &["--vary", "x0", "0:1:8", "--vary", "y0", "0:0.5:6"],
+    );
+    assert!(old == new, "basin --vary x0/y0 differs from --x/--y");
+    let o = common::run_binary(
+        &[
+            "basin",
+            "--vary",
+            "x0",
+            "0:1:8",
+            "--x",
+            "0:1:8",
+            "--y",
+            "0:1:4",
+            "--backend",
+            "cpu",
+        ],
+        &[],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("given twice"));
     // Values given twice, or not at all: one line, exit 2.
     for axis in [
         vec!["--vary", "f", "0:1:5", "--values", "0.1"],

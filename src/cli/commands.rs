@@ -419,16 +419,17 @@ pub(super) fn write_manifests(run: &RunInfo, outputs: &[&std::path::Path]) -> Re
 fn basin(a: &BasinArgs) -> Result<(), CliError> {
     // The labels and summaries of every cell are held until the labels are
     // final: the grid's size is checked before anything is built.
-    let cells = check_grid_lanes("basin --x by --y", a.x.n, a.y.n)?;
+    let (gx, gy) = a.grids()?;
+    let cells = check_grid_lanes("basin --x by --y", gx.n, gy.n)?;
     sdsweep::sweep::limits::check_host_bytes(
-        &format!("basin {} x {}", a.x.n, a.y.n),
+        &format!("basin {} x {}", gx.n, gy.n),
         cells,
         sdsweep::sweep::limits::BASIN_BYTES_PER_LANE,
         "cells",
     )
     .map_err(CliError::input)?;
-    let x = a.x.values("--x")?;
-    let y = a.y.values("--y")?;
+    let x = gx.values("--x")?;
+    let y = gy.values("--y")?;
     if a.samples == 0 {
         return Err(CliError::Input("--samples = 0; allowed: N >= 1".into()));
     }

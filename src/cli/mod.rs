@@ -573,15 +573,57 @@ impl GridRange {
     }
 }
 
+impl BasinArgs {
+    /// The x0 and x'0 grids, from --vary x0/y0 or the --x/--y shorthands,
+    /// each given once.
+    pub fn grids(&self) -> Result<(GridRange, GridRange), CliError> {
+        let mut x = self.x.map(|g| ("--x", g));
+        let mut y = self.y.map(|g| ("--y", g));
+        for pair in self.vary.chunks(2) {
+            let (name, range) = (&pair[0], &pair[1]);
+            let g: GridRange = range
+                .parse()
+                .map_err(|e: String| CliError::Input(format!("--vary {name} {e}")))?;
+            let slot = match name.as_str() {
+                "x0" => &mut x,
+                "y0" => &mut y,
+                _ => {
+                    return Err(CliError::Input(format!(
+                        "--vary {name}: not a start coordinate; allowed in basin: x0, y0"
+                    )));
+                }
+            };
+            if let Some((flag, _)) = slot {
+                return Err(CliError::Input(format!(
+                    "--vary {name} and {flag}: the {name} grid given twice; allowed: one of them"
+                )));
+            }
+            *slot = Some(("--vary", g));
+        }
+        match (x, y) {
+            (Some((_, x)), Some((_, y))) => Ok((x, y)),
+            _ => Err(CliError::Input(
+                "basin needs both grids; allowed: --vary x0 A:B:N --vary y0 A:B:N (or --x A:B:N --y A:B:N)"
+                    .into(),
+            )),
+        }
+    }
+}
+
 /// Flags of `basin`.
 #[derive(Debug, Clone, Args)]
 pub struct BasinArgs {
-    /// x0 grid, A:B:N.
+    /// The start grid in the grammar of every sweep: `--vary x0 A:B:N
+    /// --vary y0 A:B:N` (x0 and x'0; a range that starts below 0 takes the
+    /// shorthands --x and --y).
+    #[arg(long, num_args = 2, value_names = ["COORD", "A:B:N"], allow_negative_numbers = true, action = clap::ArgAction::Append)]
+    pub vary: Vec<String>,
+    /// x0 grid, A:B:N (shorthand of --vary x0 A:B:N).
     #[arg(long, allow_hyphen_values = true)]
-    pub x: GridRange,
-    /// x'0 grid, A:B:N.
+    pub x: Option<GridRange>,
+    /// x'0 grid, A:B:N (shorthand of --vary y0 A:B:N).
     #[arg(long, allow_hyphen_values = true)]
-    pub y: GridRange,
+    pub y: Option<GridRange>,
     /// Periods integrated before sampling.
     #[arg(long, default_value_t = 200)]
     pub transient: u32,
