@@ -1,4 +1,4 @@
-//! The GPU sweep on the SPEC section 7 workload (Fig. 12 parameters, f
+//! The GPU sweep on the benchmark workload (README, "Performance") (Fig. 12 parameters, f
 //! evenly in [0.3, 0.5], 500 steps per period), f32 and f64, events on and
 //! off, on the adapter wgpu picks (`--adapter`-style filter from
 //! SDSWEEP_ADAPTER). Throughput in lane-steps. Skips with a message when no

@@ -1,4 +1,4 @@
-//! The CPU reference integrator on the SPEC section 7 workload (Fig. 12
+//! The CPU reference integrator on the benchmark workload (README, "Performance") (Fig. 12
 //! parameters, f evenly in [0.3, 0.5], 500 steps per period, events on), one
 //! thread. Throughput is in lane-steps (aligned RK4 steps).
 //!

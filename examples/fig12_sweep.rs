@@ -1,4 +1,4 @@
-//! The library API in a dozen lines: a sweep of the forcing amplitude f over
+//! The library API in one example: a sweep of the forcing amplitude f over
 //! the paper's Fig. 12 range, on the GPU if one is found (else the CPU
 //! reference), summarised per lane.
 //!

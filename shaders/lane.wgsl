@@ -21,7 +21,7 @@
 //                                once its subgroup made that many loop
 //                                passes, as a driver's loop limit would
 //
-// No transcendental function is called anywhere (SPEC 6: lavapipe's f64
+// No transcendental function is called anywhere (lavapipe's f64
 // cos/sin/exp are wrong): the forcing at step j is cos(2 pi j / N) by an
 // exact octant reduction and a Taylor series (step_forcing), and a Taylor
 // rotation gives it at sub-step offsets.

@@ -1,5 +1,5 @@
 //! The benchmark behind `sdsweep bench`: lane-steps per second of every
-//! backend and precision on the SPEC's Fig. 12 workload, all measured in one
+//! backend and precision on the Fig. 12 benchmark workload (README, "Performance"), all measured in one
 //! call so ratios are fair. The binary only prints the report.
 
 use crate::gpu::GpuEngine;
@@ -128,7 +128,7 @@ pub struct BenchReport {
     pub rows: Vec<BenchRow>,
 }
 
-/// The SPEC section 7 workload: Fig. 12 parameters, f evenly in [0.3, 0.5].
+/// The benchmark workload (README, "Performance"): Fig. 12 parameters, f evenly in [0.3, 0.5].
 pub fn workload(lanes: usize, steps_per_period: u32, transient: u32, samples: u32) -> SweepSpec {
     let values = (0..lanes)
         .map(|i| 0.3 + 0.2 * i as f64 / (lanes.max(2) - 1) as f64)

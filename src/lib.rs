@@ -1,4 +1,5 @@
 #![doc = include_str!("crate_doc.md")]
+#![warn(missing_docs)]
 
 pub mod analysis;
 pub mod bench;

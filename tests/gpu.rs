@@ -126,7 +126,7 @@ fn shader_parses_and_validates_for_f32_and_f64_and_layout_matches() {
         }
     }
     assert!(kernel.len() >= gpu::layout::SHADER_CONSTANTS.len());
-    // No transcendental function in any variant (SPEC 6).
+    // No transcendental function in any variant (lavapipe's f64 cos, sin and exp are silently wrong).
     for name in ["cos(", "sin(", "exp(", "log(", "pow(", "tan("] {
         let hits: Vec<_> = gpu::LANE_WGSL
             .lines()
@@ -531,7 +531,7 @@ fn events_off_kernel_runs_and_f64_is_refused_where_absent() {
     }
 }
 
-/// Lane-steps per second on the SPEC 7 workload; run with
+/// Lane-steps per second on the benchmark workload (README, "Performance"); run with
 /// `cargo test --release --test gpu -- --ignored --nocapture bench`.
 #[test]
 #[ignore]

@@ -1,4 +1,4 @@
-//! One lane, one answer (SPEC section 8): a lane's result depends only on
+//! One lane, one answer (README, "One lane, one answer"): a lane's result depends only on
 //! its inputs and the precision, never on how the work is cut. Every run
 //! below is compared bit for bit with one reference run of the same lanes:
 //! chunk sizes, aligned steps per dispatch, loop-pass caps that bind inside

@@ -1,4 +1,4 @@
-//! Outputs that cannot be corrupted (SPEC section 8): exclusive temporaries
+//! Outputs that cannot be corrupted (README, "One lane, one answer"): exclusive temporaries
 //! under unpredictable names, every path checked before any work, all files
 //! of a run committed together or none, no temporary outliving the process,
 //! `merge` checking content, run directories that protect and tidy up.

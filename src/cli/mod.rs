@@ -76,7 +76,7 @@ pub struct Cli {
     pub command: Command,
 }
 
-/// The subcommands of SPEC section 4.
+/// The subcommands (README, "What it computes").
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// List GPU adapters: name, backend, type, f64 support.
@@ -400,7 +400,7 @@ impl BifurcationArgs {
     }
 }
 
-/// `n` evenly spaced values from `a` to `b` inclusive (the SPEC's A:B:N),
+/// `n` evenly spaced values from `a` to `b` inclusive (the A:B:N of every axis),
 /// checked against the sweep size limits before they are materialised.
 pub fn linspace(flag: &str, a: f64, b: f64, n: usize) -> Result<Vec<f64>, CliError> {
     if !a.is_finite() || !b.is_finite() {

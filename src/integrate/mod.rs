@@ -1,4 +1,4 @@
-//! The CPU reference integrator (SPEC section 3): f64, fixed-step RK4 inside
+//! The CPU reference integrator (README, "The numerical method"): f64, fixed-step RK4 inside
 //! each mode, switching and break-away events located inside the step, exact
 //! stick, steps aligned so that every Poincaré instant kT is a step boundary,
 //! time kept as (period index, step index, offset in the step).

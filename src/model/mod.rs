@@ -2,7 +2,7 @@
 //! vector field of each mode.
 //!
 //! Every function here has a WGSL mirror of the same name in
-//! `shaders/model.wgsl`; the GPU-vs-CPU tests bind the two. The forces are
+//! `shaders/lane.wgsl`; the GPU-vs-CPU tests bind the two. The forces are
 //! generic over the lane float [`Real`] (f64 for the reference, f32 for f32
 //! lanes), with the parameters converted to it once per lane
 //! ([`Params::cast`]).
@@ -306,7 +306,7 @@ pub fn cli_flag(p: Param) -> &'static str {
 }
 
 /// Which vector field a lane follows. The discriminants are the lane-state
-/// flag the GPU kernel stores (`MODE_*` in `shaders/model.wgsl`).
+/// flag the GPU kernel stores (`MODE_*` in `shaders/lane.wgsl`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[repr(u32)]
 pub enum Mode {
