@@ -243,31 +243,38 @@ fn spring_stretch(p: Params, x: Real) -> Real {
     return 1.0 - 1.0 / sqrt(x * x + p.alpha * p.alpha);
 }
 
+// The model's forces take the spring stretch at x (`s`, spring_stretch(p,
+// x)) as given: the kernel carries it from the state it was taken at, so
+// that a step computes each stretch once.
+
 // mirror of model::normal_force
-fn normal_force(p: Params, x: Real) -> Real {
-    return p.g1 - p.alpha * spring_stretch(p, x);
+fn normal_force_s(p: Params, s: Real) -> Real {
+    return p.g1 - p.alpha * s;
 }
 
 // mirror of model::static_force
-fn static_force(p: Params, x: Real, q: Real) -> Real {
-    return q - p.c * p.v0 - x * spring_stretch(p, x);
+fn static_force_s(p: Params, x: Real, s: Real, q: Real) -> Real {
+    return q - p.c * p.v0 - x * s;
 }
 
 // mirror of model::slip_acceleration
 fn slip_acceleration(p: Params, x: Real, y: Real, q: Real, sign: Real) -> Real {
-    let s = spring_stretch(p, x);
-    return q - p.c * y - x * s - sign * p.mu_k * (p.g1 - p.alpha * s);
+    return slip_acceleration_s(p, x, y, spring_stretch(p, x), q, sign);
+}
+
+// mirror of model::break_away_margin: |F| - mu_s fn, positive where a
+// stuck mass breaks away
+fn break_away_margin_s(p: Params, x: Real, s: Real, q: Real) -> Real {
+    return abs(static_force_s(p, x, s, q)) - p.mu_s * normal_force_s(p, s);
 }
 
 // mirror of model::mode_on_switching_surface
-fn mode_on_switching_surface(p: Params, x: Real, q: Real) -> u32 {
-    let force = static_force(p, x, q);
-    if abs(force) <= p.mu_s * normal_force(p, x) {
+fn mode_on_switching_surface(p: Params, x: Real, s: Real, q: Real) -> u32 {
+    let force = static_force_s(p, x, s, q);
+    if abs(force) <= p.mu_s * normal_force_s(p, s) {
         return MODE_STICK;
-    } else if force > 0.0 {
-        return MODE_SLIP_PLUS;
     }
-    return MODE_SLIP_MINUS;
+    return select(MODE_SLIP_MINUS, MODE_SLIP_PLUS, force > 0.0);
 }
 
 // mirror of model::Mode::slip_sign
@@ -370,7 +377,7 @@ fn forcing_at_cs(p: Params, tj: vec4<Real>, theta: Real) -> Real {
 
 // slip_acceleration with the spring stretch at x given.
 fn slip_acceleration_s(p: Params, x: Real, y: Real, s: Real, q: Real, sign: Real) -> Real {
-    return q - p.c * y - x * s - sign * p.mu_k * (p.g1 - p.alpha * s);
+    return q - p.c * y - x * s - sign * p.mu_k * normal_force_s(p, s);
 }
 
 // mirror of integrate::rk4_slip, with the first stage's stretch `s1` and
@@ -636,11 +643,10 @@ fn search_update(m: ptr<function, Search>, e: Eval, theta: Real, fb: Real) -> Ev
 // lane breaks away to the side of the static force; a slipping one on the
 // surface sticks or crosses (mirror of model::mode_on_switching_surface).
 fn mode_after_event(p: Params, stuck: bool, x: Real, s_cur: Real, q: Real) -> u32 {
-    let force = q - p.c * p.v0 - x * s_cur;
-    if !stuck && abs(force) <= p.mu_s * (p.g1 - p.alpha * s_cur) {
-        return MODE_STICK;
+    if stuck {
+        return select(MODE_SLIP_MINUS, MODE_SLIP_PLUS, static_force_s(p, x, s_cur, q) > 0.0);
     }
-    return select(MODE_SLIP_MINUS, MODE_SLIP_PLUS, force > 0.0);
+    return mode_on_switching_surface(p, x, s_cur, q);
 }
 
 // The switch into `new_mode` with its stick-segment bookkeeping (mirror of
@@ -686,7 +692,7 @@ fn eval_substep(p: Params, stuck: bool, sign: Real, x0: Real, y0: Real, s0: Real
     let xy = rk4_stages(p, sign, x0, y0, s0, h, h6, q, stuck, x_stick);
     var value = sign * (xy.y - p.v0);
     if stuck {
-        value = abs(q.z - p.c * p.v0 - x_stick * xy.z) - p.mu_s * (p.g1 - p.alpha * xy.z);
+        value = break_away_margin_s(p, x_stick, xy.z, q.z);
     }
     return Eval(select(xy.x, x_stick, stuck), select(xy.y, y0, stuck), value);
 }
@@ -770,7 +776,7 @@ struct Acc {
 fn domain_status(p: Params, s: Lane, s_cur: Real) -> u32 {
     if !(abs(s.x) <= DIVERGENCE_BOUND && abs(s.y) <= DIVERGENCE_BOUND) {
         return STATUS_DIVERGED;
-    } else if p.g1 - p.alpha * s_cur <= 0.0 {
+    } else if normal_force_s(p, s_cur) <= 0.0 {
         return STATUS_LOST_CONTACT;
     }
     return STATUS_OK;
