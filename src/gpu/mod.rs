@@ -11,6 +11,8 @@
 
 mod buffers;
 mod context;
+mod decode;
+mod dispatch;
 mod error;
 pub mod layout;
 pub mod naga_check;
