@@ -12,7 +12,7 @@ use super::layout::{STATE_REALS, STATE_WORDS};
 use super::pipeline::{PipelineKey, Pipelines, WORKGROUP_SIZE};
 use crate::integrate::LaneResult;
 use crate::sweep::density::DensityGrid;
-use crate::sweep::{EngineError, LaneEngine, Precision, SweepSpec};
+use crate::sweep::{EngineError, EngineResult, LaneEngine, Precision, SweepSpec};
 use std::ops::Range;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -146,7 +146,7 @@ impl GpuEngine {
         range: Range<usize>,
         precision: Precision,
         opts: RunOptions,
-    ) -> Result<Vec<LaneResult>, EngineError> {
+    ) -> EngineResult {
         self.run_inner(spec, range, precision, opts, None)
     }
 
@@ -160,7 +160,7 @@ impl GpuEngine {
         precision: Precision,
         opts: RunOptions,
         mut density: Option<(&mut DensityGrid, bool)>,
-    ) -> Result<Vec<LaneResult>, EngineError> {
+    ) -> EngineResult {
         self.check_run(spec, &range, precision)?;
         if range.is_empty() {
             return Ok(Vec::new());
@@ -230,11 +230,7 @@ impl GpuEngine {
     /// turn: a chunk's results are copied out and decoded on the host while
     /// the next chunk runs. A chunk whose kernel passes were cut runs again
     /// (see [`CutRetry`]); `out` holds the lanes before it.
-    fn run_chunks(
-        &self,
-        run: &ChunkRun,
-        range: Range<usize>,
-    ) -> Result<Vec<LaneResult>, EngineError> {
+    fn run_chunks(&self, run: &ChunkRun, range: Range<usize>) -> EngineResult {
         let spec = run.spec;
         let sched = &spec.schedule;
         let chunk = self.chunk_lanes_with(sched.samples, run.precision, spec.lyapunov);
@@ -401,12 +397,7 @@ impl LaneEngine for GpuEngine {
         format!("gpu {}", self.ctx.describe())
     }
 
-    fn run(
-        &self,
-        spec: &SweepSpec,
-        range: Range<usize>,
-        precision: Precision,
-    ) -> Result<Vec<LaneResult>, EngineError> {
+    fn run(&self, spec: &SweepSpec, range: Range<usize>, precision: Precision) -> EngineResult {
         self.run_with(spec, range, precision, RunOptions::default())
     }
 
@@ -417,7 +408,7 @@ impl LaneEngine for GpuEngine {
         precision: Precision,
         grid: &mut DensityGrid,
         keep_samples: bool,
-    ) -> Result<Vec<LaneResult>, EngineError> {
+    ) -> EngineResult {
         self.run_inner(
             spec,
             range,

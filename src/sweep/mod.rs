@@ -407,12 +407,7 @@ pub trait LaneEngine {
     fn describe(&self) -> String;
 
     /// Runs lanes `range` of `spec` to the end of the schedule, in order.
-    fn run(
-        &self,
-        spec: &SweepSpec,
-        range: Range<usize>,
-        precision: Precision,
-    ) -> Result<Vec<LaneResult>, EngineError>;
+    fn run(&self, spec: &SweepSpec, range: Range<usize>, precision: Precision) -> EngineResult;
 
     /// [`LaneEngine::run`], also counting every sample of the lanes that end
     /// `ok` into `grid` (column: the lane's axis-0 value; row: x). Without
@@ -426,7 +421,7 @@ pub trait LaneEngine {
         precision: Precision,
         grid: &mut density::DensityGrid,
         keep_samples: bool,
-    ) -> Result<Vec<LaneResult>, EngineError> {
+    ) -> EngineResult {
         let mut results = self.run(spec, range.clone(), precision)?;
         for (lane, r) in range.zip(results.iter_mut()) {
             let param = spec.lane_coords(lane).first().copied();
@@ -438,6 +433,9 @@ pub trait LaneEngine {
         Ok(results)
     }
 }
+
+/// What an engine returns: every lane of the range, in order, or why none.
+pub type EngineResult = Result<Vec<LaneResult>, EngineError>;
 
 /// A failure of an engine while running lanes.
 #[derive(Debug, thiserror::Error)]
@@ -467,12 +465,7 @@ impl LaneEngine for CpuEngine {
         )
     }
 
-    fn run(
-        &self,
-        spec: &SweepSpec,
-        range: Range<usize>,
-        precision: Precision,
-    ) -> Result<Vec<LaneResult>, EngineError> {
+    fn run(&self, spec: &SweepSpec, range: Range<usize>, precision: Precision) -> EngineResult {
         use rayon::prelude::*;
         spec.check_runnable(&range)?;
         let lanes: Vec<(Params, LaneState)> = range

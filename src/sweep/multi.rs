@@ -2,8 +2,7 @@
 //! per engine, run concurrently, and the results joined in lane order
 //! (`--adapter all`: every GPU adapter of the machine).
 
-use super::{EngineError, LaneEngine, Precision, SweepSpec};
-use crate::integrate::LaneResult;
+use super::{EngineError, EngineResult, LaneEngine, Precision, SweepSpec};
 use std::ops::Range;
 
 /// Engines sharing every run, each taking a share of the lanes in
@@ -46,14 +45,9 @@ impl LaneEngine for MultiEngine {
         format!("{} engines: {}", names.len(), names.join(" + "))
     }
 
-    fn run(
-        &self,
-        spec: &SweepSpec,
-        range: Range<usize>,
-        precision: Precision,
-    ) -> Result<Vec<LaneResult>, EngineError> {
+    fn run(&self, spec: &SweepSpec, range: Range<usize>, precision: Precision) -> EngineResult {
         let parts = self.split(range);
-        let results: Vec<Result<Vec<LaneResult>, EngineError>> = std::thread::scope(|s| {
+        let results: Vec<EngineResult> = std::thread::scope(|s| {
             let handles: Vec<_> = self
                 .engines
                 .iter()
