@@ -23,7 +23,10 @@ pub enum Backend {
 /// Float width asked of the lanes (`--precision`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PrecisionChoice {
-    /// f64 where the adapter has SHADER_F64, else f32; f64 on the CPU.
+    /// By adapter type ([`auto_precision`]): f32 on discrete, integrated
+    /// and virtual GPUs (where f64 runs at 1/2 to 1/64 of the f32 rate and
+    /// doubles the registers), f64 on CPU adapters with SHADER_F64 and on
+    /// the native CPU path.
     Auto,
     /// f32 lanes.
     F32,
@@ -39,6 +42,9 @@ pub struct Selected {
     pub precision: Precision,
     /// `gpu` or `cpu`.
     pub backend: &'static str,
+    /// Why the lanes run in `precision` (`asked`, or the auto rule that
+    /// chose it), for stderr and the manifest.
+    pub precision_reason: &'static str,
 }
 
 impl Selected {
@@ -73,6 +79,24 @@ pub struct Selection {
     pub fell_back: Option<GpuError>,
 }
 
+/// `--precision auto` on an adapter of type `device`: f32 on discrete, integrated and
+/// virtual GPUs, whose f64 units run at a fraction of the f32 rate (1/64 on
+/// consumer NVIDIA cards; on data-centre parts f64 sqrt and division are
+/// multi-instruction and double the registers per lane); f64 on CPU
+/// adapters (software Vulkan runs f64 at about 2/3 of the f32 rate) and
+/// on adapters of unknown type, where the adapter has SHADER_F64. With the
+/// reason, for stderr and the manifest.
+pub fn auto_precision(device: wgpu::DeviceType, supports_f64: bool) -> (Precision, &'static str) {
+    use wgpu::DeviceType as T;
+    match device {
+        T::DiscreteGpu => (Precision::F32, "auto: f32 on a discrete GPU"),
+        T::IntegratedGpu => (Precision::F32, "auto: f32 on an integrated GPU"),
+        T::VirtualGpu => (Precision::F32, "auto: f32 on a virtual GPU"),
+        T::Cpu | T::Other if supports_f64 => (Precision::F64, "auto: f64 on a CPU adapter"),
+        T::Cpu | T::Other => (Precision::F32, "auto: f32, the adapter has no SHADER_F64"),
+    }
+}
+
 /// A GPU engine on the first adapter whose name contains `filter`
 /// (case-insensitive), or the default adapter.
 pub fn gpu_engine(filter: Option<&str>) -> Result<GpuEngine, GpuError> {
@@ -97,23 +121,26 @@ pub fn select(
     if backend != Backend::Cpu {
         match gpu_engine(adapter) {
             Ok(gpu) => {
-                let precision = match precision {
-                    PrecisionChoice::F32 => Precision::F32,
-                    PrecisionChoice::F64 if !gpu.context().supports_f64() => {
+                let ctx = gpu.context();
+                let (precision, precision_reason) = match precision {
+                    PrecisionChoice::F32 => (Precision::F32, "asked"),
+                    PrecisionChoice::F64 if !ctx.supports_f64() => {
                         return Err(SelectError::Input(format!(
                             "--precision f64: adapter {} has no SHADER_F64; allowed: f32 or auto here",
                             gpu.describe()
                         )));
                     }
-                    PrecisionChoice::F64 => Precision::F64,
-                    PrecisionChoice::Auto if gpu.context().supports_f64() => Precision::F64,
-                    PrecisionChoice::Auto => Precision::F32,
+                    PrecisionChoice::F64 => (Precision::F64, "asked"),
+                    PrecisionChoice::Auto => {
+                        auto_precision(ctx.adapter_info().device_type, ctx.supports_f64())
+                    }
                 };
                 return Ok(Selection {
                     selected: Selected {
                         engine: Box::new(gpu),
                         precision,
                         backend: "gpu",
+                        precision_reason,
                     },
                     fell_back: None,
                 });
@@ -131,15 +158,17 @@ pub fn select(
         }
     }
     // The CPU has f64 everywhere: auto means the reference itself.
-    let precision = match precision {
-        PrecisionChoice::F32 => Precision::F32,
-        PrecisionChoice::F64 | PrecisionChoice::Auto => Precision::F64,
+    let (precision, precision_reason) = match precision {
+        PrecisionChoice::F32 => (Precision::F32, "asked"),
+        PrecisionChoice::F64 => (Precision::F64, "asked"),
+        PrecisionChoice::Auto => (Precision::F64, "auto: f64 on the native CPU path"),
     };
     Ok(Selection {
         selected: Selected {
             engine: Box::new(CpuEngine),
             precision,
             backend: "cpu",
+            precision_reason,
         },
         fell_back,
     })
@@ -160,15 +189,24 @@ fn all_adapters(backend: Backend, precision: PrecisionChoice) -> Result<Selected
         ));
     }
     let all_f64 = contexts.iter().all(|c| c.supports_f64());
-    let precision = match precision {
+    // Auto: f64 only where every adapter's own rule says f64.
+    let autos: Vec<_> = contexts
+        .iter()
+        .map(|c| auto_precision(c.adapter_info().device_type, c.supports_f64()))
+        .collect();
+    let (precision, precision_reason) = match precision {
         PrecisionChoice::F64 if !all_f64 => {
             return Err(SelectError::Input(
                 "--precision f64 with --adapter all: not every adapter has SHADER_F64; allowed: f32 or auto".into(),
             ));
         }
-        PrecisionChoice::F64 => Precision::F64,
-        PrecisionChoice::Auto if all_f64 => Precision::F64,
-        _ => Precision::F32,
+        PrecisionChoice::F64 => (Precision::F64, "asked"),
+        PrecisionChoice::F32 => (Precision::F32, "asked"),
+        PrecisionChoice::Auto => autos
+            .iter()
+            .copied()
+            .find(|(p, _)| *p == Precision::F32)
+            .unwrap_or(autos[0]),
     };
     let engines: Vec<(Box<dyn LaneEngine + Send + Sync>, f64)> = contexts
         .into_iter()
@@ -181,5 +219,33 @@ fn all_adapters(backend: Backend, precision: PrecisionChoice) -> Result<Selected
         engine: Box::new(MultiEngine::new(engines)),
         precision,
         backend: "gpu",
+        precision_reason,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn auto_precision_is_f32_on_gpus_and_f64_on_cpu_adapters() {
+        use wgpu::DeviceType as T;
+        for (t, f64_ok, want) in [
+            (T::DiscreteGpu, true, Precision::F32),
+            (T::DiscreteGpu, false, Precision::F32),
+            (T::IntegratedGpu, true, Precision::F32),
+            (T::VirtualGpu, true, Precision::F32),
+            (T::Cpu, true, Precision::F64),
+            (T::Cpu, false, Precision::F32),
+            (T::Other, true, Precision::F64),
+            (T::Other, false, Precision::F32),
+        ] {
+            let (got, why) = auto_precision(t, f64_ok);
+            assert_eq!(got, want, "{t:?} with SHADER_F64 {f64_ok}: {why}");
+            assert!(
+                why.starts_with("auto: ") && why.contains(got.name()),
+                "{why}"
+            );
+        }
+    }
 }
