@@ -129,10 +129,12 @@ impl SharedBuffers {
             )));
         }
         let make = |label: &str, data: &[f64]| {
+            let contents = to_real_bytes(data, precision);
+            ctx.count(|s| s.bytes_uploaded += contents.len() as u64);
             ctx.device
                 .create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some(label),
-                    contents: &to_real_bytes(data, precision),
+                    contents: &contents,
                     usage: wgpu::BufferUsages::STORAGE,
                 })
         };
@@ -150,6 +152,7 @@ impl SharedBuffers {
             // wgpu zero-initializes buffers: the grid starts empty
             mapped_at_creation: false,
         });
+        ctx.count(|s| s.bytes_uploaded += param_bin.len() as u64 * 4);
         Ok(SharedBuffers {
             uniforms: u,
             range_start: range.start,
@@ -293,6 +296,7 @@ pub(super) fn read_buffer(
         });
     enc.copy_buffer_to_buffer(src, 0, &staging, 0, len.div_ceil(16) * 16);
     ctx.queue.submit(Some(enc.finish()));
+    ctx.count(|s| s.submits += 1);
     map_and_read(ctx, &staging, len)
 }
 
@@ -317,6 +321,10 @@ pub(super) fn map_and_read(
         .map_err(|e| GpuError::Runtime(format!("mapped range: {e}")))?
         .to_vec();
     buffer.unmap();
+    ctx.count(|s| {
+        s.blocking_waits += 1;
+        s.bytes_read_back += len;
+    });
     Ok(data)
 }
 

@@ -3,6 +3,7 @@
 
 use super::error::GpuError;
 use super::pipeline::{PipelineKey, Pipelines};
+use crate::sweep::EngineStats;
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
 
@@ -100,6 +101,7 @@ pub struct GpuContext {
     subgroups: bool,
     pipelines: Mutex<HashMap<PipelineKey, Arc<Pipelines>>>,
     errors: Arc<Mutex<Vec<String>>>,
+    stats: Mutex<EngineStats>,
 }
 
 impl std::fmt::Debug for GpuContext {
@@ -195,6 +197,7 @@ impl GpuContext {
             subgroups,
             pipelines: Mutex::new(HashMap::new()),
             errors,
+            stats: Mutex::default(),
         })
     }
 
@@ -255,6 +258,18 @@ impl GpuContext {
         let p = Arc::new(Pipelines::new(&self.device, key)?);
         cache.insert(key, p.clone());
         Ok(p)
+    }
+
+    /// What every engine on this context did so far.
+    pub fn stats(&self) -> EngineStats {
+        self.stats.lock().map(|s| *s).unwrap_or_default()
+    }
+
+    /// Counts into [`GpuContext::stats`].
+    pub(crate) fn count(&self, f: impl FnOnce(&mut EngineStats)) {
+        if let Ok(mut s) = self.stats.lock() {
+            f(&mut s);
+        }
     }
 
     /// Errors the device reported outside any error scope since the last call.

@@ -46,6 +46,7 @@ pub(super) fn begin_readback(
         }
     }
     let index = ctx.queue.submit(Some(enc.finish()));
+    ctx.count(|s| s.submits += 1);
     let (tx, rx) = std::sync::mpsc::channel();
     b.readback.map_async(wgpu::MapMode::Read, .., move |r| {
         let _ = tx.send(r);
@@ -98,6 +99,10 @@ fn map_readback(
     };
     let (reals, words, samples) = (region(0)?, region(1)?, region(2)?);
     b.readback.unmap();
+    ctx.count(|s| {
+        s.blocking_waits += 1;
+        s.bytes_read_back += rb.lens.iter().sum::<u64>();
+    });
     Ok(ChunkData {
         reals: bytes_to_reals(&reals, precision),
         words: bytemuck::pod_collect_to_vec(&words),

@@ -142,6 +142,10 @@ impl DispatchPlan {
         }
         ctx.queue
             .write_buffer(&b.state_word, 0, bytemuck::cast_slice(&words));
+        ctx.count(|s| {
+            s.chunks += 1;
+            s.bytes_uploaded += (std::mem::size_of_val(&u) + words.len() * 4) as u64;
+        });
         Ok(ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("sdsweep lanes"),
             layout: &pipelines.layout,
@@ -222,6 +226,7 @@ impl DispatchPlan {
                 .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                     label: Some("sdsweep advance"),
                 });
+            let init = first;
             if first {
                 // The chunk's cut flag (progress[1]) starts clear.
                 enc.clear_buffer(&b.progress, 0, None);
@@ -234,6 +239,10 @@ impl DispatchPlan {
             first = false;
             enc.copy_buffer_to_buffer(&b.progress, 0, &b.progress_staging, 0, PROGRESS_BYTES);
             ctx.queue.submit(Some(enc.finish()));
+            ctx.count(|s| {
+                s.submits += 1;
+                s.dispatches += k + u64::from(init);
+            });
             if let Some(f) = hook.take() {
                 f()?;
             }
@@ -275,5 +284,9 @@ impl DispatchPlan {
             pass.dispatch_workgroups(self.gx as u32, self.gy as u32, samples.div_ceil(BIN_BLOCK));
         }
         ctx.queue.submit(Some(enc.finish()));
+        ctx.count(|s| {
+            s.submits += 1;
+            s.dispatches += 1;
+        });
     }
 }

@@ -12,7 +12,7 @@ use super::layout::{STATE_REALS, STATE_WORDS};
 use super::pipeline::{PipelineKey, Pipelines, WORKGROUP_SIZE};
 use crate::integrate::LaneResult;
 use crate::sweep::density::DensityGrid;
-use crate::sweep::{EngineError, EngineResult, LaneEngine, Precision, SweepSpec};
+use crate::sweep::{EngineError, EngineResult, EngineStats, LaneEngine, Precision, SweepSpec};
 use std::ops::Range;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -162,6 +162,7 @@ impl GpuEngine {
         mut density: Option<(&mut DensityGrid, bool)>,
     ) -> EngineResult {
         self.check_run(spec, &range, precision)?;
+        self.ctx.count(|s| s.calls += 1);
         if range.is_empty() {
             return Ok(Vec::new());
         }
@@ -416,6 +417,11 @@ impl LaneEngine for GpuEngine {
             RunOptions::default(),
             Some((grid, keep_samples)),
         )
+    }
+
+    /// What every engine on this engine's context did so far.
+    fn stats(&self) -> EngineStats {
+        self.ctx.stats()
     }
 }
 

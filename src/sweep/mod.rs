@@ -432,6 +432,61 @@ pub trait LaneEngine {
         }
         Ok(results)
     }
+
+    /// What the engine did so far (over its lifetime; zero where it does
+    /// not count, as on the CPU path, which has no device to meet).
+    fn stats(&self) -> EngineStats {
+        EngineStats::default()
+    }
+}
+
+/// What an engine did to run its lanes, summed over its calls: how the
+/// work was cut and how often the host and the device met. A run reports
+/// the difference of two readings ([`EngineStats::since`]) in its manifest.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct EngineStats {
+    /// Calls of [`LaneEngine::run`] or [`LaneEngine::run_density`].
+    pub calls: u64,
+    /// Chunks of lanes run on the device (a recomputed chunk counts again).
+    pub chunks: u64,
+    /// Compute dispatches (init, advance and bin passes).
+    pub dispatches: u64,
+    /// Queue submissions.
+    pub submits: u64,
+    /// Times the host blocked until the device finished queued work.
+    pub blocking_waits: u64,
+    /// Bytes written from the host to device buffers.
+    pub bytes_uploaded: u64,
+    /// Bytes copied from device buffers back to the host.
+    pub bytes_read_back: u64,
+}
+
+impl EngineStats {
+    /// What happened between `earlier` and this reading.
+    pub fn since(&self, earlier: &EngineStats) -> EngineStats {
+        EngineStats {
+            calls: self.calls - earlier.calls,
+            chunks: self.chunks - earlier.chunks,
+            dispatches: self.dispatches - earlier.dispatches,
+            submits: self.submits - earlier.submits,
+            blocking_waits: self.blocking_waits - earlier.blocking_waits,
+            bytes_uploaded: self.bytes_uploaded - earlier.bytes_uploaded,
+            bytes_read_back: self.bytes_read_back - earlier.bytes_read_back,
+        }
+    }
+
+    /// The sum of two readings (engines that split one run).
+    pub fn plus(&self, other: &EngineStats) -> EngineStats {
+        EngineStats {
+            calls: self.calls + other.calls,
+            chunks: self.chunks + other.chunks,
+            dispatches: self.dispatches + other.dispatches,
+            submits: self.submits + other.submits,
+            blocking_waits: self.blocking_waits + other.blocking_waits,
+            bytes_uploaded: self.bytes_uploaded + other.bytes_uploaded,
+            bytes_read_back: self.bytes_read_back + other.bytes_read_back,
+        }
+    }
 }
 
 /// What an engine returns: every lane of the range, in order, or why none.

@@ -2,7 +2,7 @@
 //! per engine, run concurrently, and the results joined in lane order
 //! (`--adapter all`: every GPU adapter of the machine).
 
-use super::{EngineError, EngineResult, LaneEngine, Precision, SweepSpec};
+use super::{EngineError, EngineResult, EngineStats, LaneEngine, Precision, SweepSpec};
 use std::ops::Range;
 
 /// Engines sharing every run, each taking a share of the lanes in
@@ -76,6 +76,12 @@ impl LaneEngine for MultiEngine {
             out.extend(r?);
         }
         Ok(out)
+    }
+
+    fn stats(&self) -> EngineStats {
+        self.engines
+            .iter()
+            .fold(EngineStats::default(), |sum, (e, _)| sum.plus(&e.stats()))
     }
 }
 

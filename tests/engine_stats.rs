@@ -1,0 +1,111 @@
+//! The GPU engine's statistics count what happens: one chunk per chunk of
+//! lanes, the sweep descriptor uploaded once per call whatever the
+//! chunking, and exactly the bytes of state, samples, progress words and
+//! density grid read back (none of the samples in a density-only run).
+
+mod common;
+
+use sdsweep::gpu::{GpuContext, GpuEngine, STATE_REALS, STATE_WORDS};
+use sdsweep::sweep::density::DensityGrid;
+use sdsweep::sweep::{EngineStats, LaneEngine, Precision, SweepSpec};
+use std::sync::Arc;
+
+const LANES: usize = 1000;
+const SAMPLES: u32 = 8;
+
+/// A context of its own, so that other tests' work does not count.
+fn engine(test: &str) -> Option<GpuEngine> {
+    common::context(test)?;
+    Some(GpuEngine::new(Arc::new(GpuContext::new(None).unwrap())))
+}
+
+fn spec() -> SweepSpec {
+    sdsweep::bench::workload(LANES, 64, 4, SAMPLES)
+}
+
+fn run(e: &GpuEngine, spec: &SweepSpec, grid: Option<&mut DensityGrid>) -> EngineStats {
+    let before = e.stats();
+    let lanes = match grid {
+        Some(g) => e.run_density(spec, 0..LANES, Precision::F32, g, false),
+        None => e.run(spec, 0..LANES, Precision::F32),
+    }
+    .unwrap();
+    assert_eq!(lanes.len(), LANES);
+    e.stats().since(&before)
+}
+
+/// Bytes of one f32 lane's state read back, and of its samples.
+fn lane_bytes() -> (u64, u64) {
+    let state = (STATE_REALS * 4 + STATE_WORDS * 4) as u64;
+    (state, u64::from(SAMPLES) * 4 * 4)
+}
+
+#[test]
+fn chunks_uploads_and_readbacks_are_counted_exactly() {
+    let Some(e) = engine("chunks_uploads_and_readbacks_are_counted_exactly") else {
+        return;
+    };
+    let spec = spec();
+    let whole = run(&e, &spec, None);
+    let cut = run(&e.clone().with_max_chunk_lanes(300), &spec, None);
+    assert_eq!((whole.calls, whole.chunks), (1, 1), "{whole:?}");
+    assert_eq!((cut.calls, cut.chunks), (1, 4), "{cut:?}");
+    // The descriptor goes up once per call: four chunks upload only three
+    // more sets of uniforms than one (start modes are per lane either way).
+    let uniforms = sdsweep::gpu::UNIFORMS_SIZE as u64;
+    assert_eq!(cut.bytes_uploaded - whole.bytes_uploaded, 3 * uniforms);
+    let (state, samples) = lane_bytes();
+    for s in [whole, cut] {
+        // Every blocking wait but the chunks' readbacks reads a progress word.
+        let progress = 4 * (s.blocking_waits - s.chunks);
+        assert_eq!(
+            s.bytes_read_back,
+            LANES as u64 * (state + samples) + progress,
+            "{s:?}"
+        );
+        assert!(
+            s.dispatches >= 2 * s.chunks && s.submits >= 2 * s.chunks,
+            "{s:?}"
+        );
+    }
+}
+
+#[test]
+fn a_density_only_run_reads_back_no_samples() {
+    let Some(e) = engine("a_density_only_run_reads_back_no_samples") else {
+        return;
+    };
+    let spec = spec();
+    let (nx, ny) = (40, 30);
+    let mut grid = DensityGrid::new(nx, ny, (0.3, 0.5), (-2.0, 2.0));
+    let s = run(&e, &spec, Some(&mut grid));
+    let (state, _) = lane_bytes();
+    let progress = 4 * (s.blocking_waits - s.chunks - 1);
+    let density = (2 * nx * ny * 4) as u64;
+    assert_eq!(
+        s.bytes_read_back,
+        LANES as u64 * state + progress + density,
+        "{s:?}"
+    );
+    assert!(grid.counts.iter().any(|&c| c > 0));
+}
+
+#[test]
+fn the_cpu_path_counts_nothing_and_readings_subtract() {
+    let a = EngineStats {
+        calls: 3,
+        chunks: 5,
+        dispatches: 9,
+        submits: 7,
+        blocking_waits: 4,
+        bytes_uploaded: 100,
+        bytes_read_back: 60,
+    };
+    let b = EngineStats {
+        calls: 1,
+        chunks: 1,
+        ..EngineStats::default()
+    };
+    assert_eq!(a.plus(&b).since(&b), a);
+    assert_eq!(sdsweep::sweep::CpuEngine.stats(), EngineStats::default());
+}
