@@ -115,27 +115,12 @@ impl GpuEngine {
     /// [`GpuEngine::chunk_lanes`], for lanes with or without a tangent.
     pub fn chunk_lanes_with(&self, samples: u32, precision: Precision, lyapunov: bool) -> usize {
         let rs = real_size(precision) as u64;
-        let limits = self.ctx.limits();
-        let cap = limits
-            .max_storage_buffer_binding_size
-            .min(limits.max_buffer_size);
         let per_lane = [
             STATE_REALS as u64 * rs,
             STATE_WORDS as u64 * 4,
             u64::from(sample_reals(lyapunov)) * u64::from(samples) * rs,
-        ]
-        .into_iter()
-        .max()
-        .unwrap_or(1)
-        .max(1);
-        let dim = u64::from(limits.max_compute_workgroups_per_dimension).max(1);
-        let by_dispatch = dim
-            .saturating_mul(dim)
-            .saturating_mul(u64::from(WORKGROUP_SIZE));
-        let n = (cap / per_lane)
-            .min(by_dispatch)
-            .min(u64::from(u32::MAX / 2))
-            .max(1) as usize;
+        ];
+        let n = chunk_lanes_within(self.ctx.limits(), per_lane);
         self.max_chunk_lanes.map_or(n, |m| m.min(n))
     }
 
@@ -351,6 +336,28 @@ impl GpuEngine {
     }
 }
 
+/// The most lanes of one chunk whose buffers fit `limits`, given each
+/// lane's bytes in the three per-lane buffers (state reals, state words,
+/// samples): each buffer within the storage binding and buffer size, the
+/// readback buffer that holds a copy of all three within the buffer size,
+/// and the workgroups within one 2-D dispatch.
+fn chunk_lanes_within(limits: &wgpu::Limits, per_lane: [u64; 3]) -> usize {
+    let binding = limits
+        .max_storage_buffer_binding_size
+        .min(limits.max_buffer_size);
+    let widest = per_lane.into_iter().max().unwrap_or(1).max(1);
+    let readback = per_lane.iter().sum::<u64>().max(1);
+    let dim = u64::from(limits.max_compute_workgroups_per_dimension).max(1);
+    let by_dispatch = dim
+        .saturating_mul(dim)
+        .saturating_mul(u64::from(WORKGROUP_SIZE));
+    (binding / widest)
+        .min(limits.max_buffer_size / readback)
+        .min(by_dispatch)
+        .min(u64::from(u32::MAX / 2))
+        .max(1) as usize
+}
+
 /// What every chunk of one run shares.
 struct ChunkRun<'a> {
     spec: &'a SweepSpec,
@@ -433,4 +440,29 @@ fn test_cut_at() -> u32 {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_readback_buffer_fits_the_buffer_size_limit() {
+        let limits = wgpu::Limits {
+            max_storage_buffer_binding_size: 1 << 30,
+            max_buffer_size: 1 << 30,
+            ..wgpu::Limits::default()
+        };
+        // Samples alone fit 2^30 / 2^12 lanes; the readback holds all three.
+        let per_lane = [1 << 10, 1 << 10, 1 << 12];
+        let n = chunk_lanes_within(&limits, per_lane) as u64;
+        assert_eq!(n, (1u64 << 30) / (6 << 10));
+        assert!(n * per_lane.iter().sum::<u64>() <= limits.max_buffer_size);
+        // A smaller binding limit binds each buffer.
+        let narrow = wgpu::Limits {
+            max_storage_buffer_binding_size: 1 << 20,
+            ..limits
+        };
+        assert_eq!(chunk_lanes_within(&narrow, per_lane), 1 << 8);
+    }
 }
