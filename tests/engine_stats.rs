@@ -1,6 +1,6 @@
 //! The GPU engine's statistics count what happens: one chunk per chunk of
-//! lanes, the sweep descriptor uploaded once per call whatever the
-//! chunking, and exactly the bytes of state, samples, progress words and
+//! lanes, the sweep descriptor uploaded once per sweep whatever the
+//! chunking and the engine calls, and exactly the bytes of state, samples, progress words and
 //! density grid read back (none of the samples in a density-only run).
 
 mod common;
@@ -50,10 +50,28 @@ fn chunks_uploads_and_readbacks_are_counted_exactly() {
     let cut = run(&e.clone().with_max_chunk_lanes(300), &spec, None);
     assert_eq!((whole.calls, whole.chunks), (1, 1), "{whole:?}");
     assert_eq!((cut.calls, cut.chunks), (1, 4), "{cut:?}");
-    // The descriptor goes up once per call: four chunks upload only three
-    // more sets of uniforms than one (start modes are per lane either way).
+    // The descriptor goes up once per sweep, not per call or chunk: the
+    // second call uploads only its chunks' uniforms and start modes.
     let uniforms = sdsweep::gpu::UNIFORMS_SIZE as u64;
-    assert_eq!(cut.bytes_uploaded - whole.bytes_uploaded, 3 * uniforms);
+    let modes = (LANES * STATE_WORDS * 4) as u64;
+    let no_grid = 16; // the density-column binding's placeholder, per call
+    assert_eq!(
+        cut.bytes_uploaded,
+        4 * uniforms + modes + no_grid,
+        "{cut:?}"
+    );
+    let descriptor = (11 + LANES) as u64 * 4;
+    assert_eq!(
+        whole.bytes_uploaded,
+        uniforms + modes + no_grid + descriptor,
+        "{whole:?}"
+    );
+    // Another sweep's descriptor goes up again.
+    let other = sdsweep::bench::workload(LANES + 1, 64, 4, SAMPLES);
+    let before = e.stats();
+    e.run(&other, 0..10, Precision::F32).unwrap();
+    let s = e.stats().since(&before);
+    assert!(s.bytes_uploaded >= descriptor, "{s:?}");
     let (state, samples) = lane_bytes();
     for s in [whole, cut] {
         // Every blocking wait but the chunks' readbacks reads a progress word.

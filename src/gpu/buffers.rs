@@ -9,6 +9,7 @@ use super::pipeline::Uniforms;
 use crate::sweep::density::DensityGrid;
 use crate::sweep::{Precision, SweepSpec};
 use std::ops::Range;
+use std::sync::{Arc, Mutex};
 use wgpu::util::DeviceExt;
 
 pub(super) fn real_size(p: Precision) -> usize {
@@ -39,7 +40,7 @@ pub(super) fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry
 /// itself), and for a density run each lane's grid column and the grid.
 pub(super) struct SharedBuffers {
     pub(super) uniforms: Uniforms,
-    pub(super) desc: wgpu::Buffer,
+    pub(super) desc: Arc<wgpu::Buffer>,
     /// The run's first lane.
     pub(super) range_start: usize,
     /// Per lane of the run, its density column or [`NO_BIN`] (a 16-byte
@@ -59,6 +60,7 @@ impl SharedBuffers {
         precision: Precision,
         range: &Range<usize>,
         grid: Option<&DensityGrid>,
+        cache: &DescriptorCache,
     ) -> Result<Self, GpuError> {
         let sched = &spec.schedule;
         let b = &spec.base;
@@ -128,16 +130,6 @@ impl SharedBuffers {
                 "sweep descriptor of {len} values exceeds the adapter's {cap}-byte buffer limit"
             )));
         }
-        let make = |label: &str, data: &[f64]| {
-            let contents = to_real_bytes(data, precision);
-            ctx.count(|s| s.bytes_uploaded += contents.len() as u64);
-            ctx.device
-                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some(label),
-                    contents: &contents,
-                    usage: wgpu::BufferUsages::STORAGE,
-                })
-        };
         let density_bytes = grid.map_or(0, |g| 2 * g.nx as u64 * g.ny as u64 * 4);
         if density_bytes > cap || param_bin.len() as u64 * 4 > cap {
             return Err(GpuError::Runtime(format!(
@@ -165,8 +157,69 @@ impl SharedBuffers {
                 }),
             density,
             binning: grid.is_some(),
-            desc: make("sdsweep descriptor", &desc),
+            desc: cache.buffer(ctx, precision, desc),
         })
+    }
+}
+
+/// The last sweep descriptor uploaded, kept across engine calls, so that
+/// the calls of one sweep (a run's chunks, each an engine call) upload it
+/// once: a call whose descriptor has the same bits and precision reuses
+/// the buffer.
+#[derive(Default)]
+pub(super) struct DescriptorCache(Mutex<Option<CachedDescriptor>>);
+
+struct CachedDescriptor {
+    precision: Precision,
+    values: Vec<f64>,
+    buffer: Arc<wgpu::Buffer>,
+}
+
+impl std::fmt::Debug for DescriptorCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let values = self
+            .0
+            .lock()
+            .map_or(0, |c| c.as_ref().map_or(0, |c| c.values.len()));
+        write!(f, "DescriptorCache({values} values)")
+    }
+}
+
+impl DescriptorCache {
+    fn buffer(
+        &self,
+        ctx: &GpuContext,
+        precision: Precision,
+        values: Vec<f64>,
+    ) -> Arc<wgpu::Buffer> {
+        let mut cached = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        let same = |c: &CachedDescriptor| {
+            c.precision == precision
+                && c.values.len() == values.len()
+                && c.values
+                    .iter()
+                    .zip(&values)
+                    .all(|(a, b)| a.to_bits() == b.to_bits())
+        };
+        if let Some(c) = cached.as_ref().filter(|c| same(c)) {
+            return c.buffer.clone();
+        }
+        let contents = to_real_bytes(&values, precision);
+        ctx.count(|s| s.bytes_uploaded += contents.len() as u64);
+        let buffer = Arc::new(
+            ctx.device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("sdsweep descriptor"),
+                    contents: &contents,
+                    usage: wgpu::BufferUsages::STORAGE,
+                }),
+        );
+        *cached = Some(CachedDescriptor {
+            precision,
+            values,
+            buffer: buffer.clone(),
+        });
+        buffer
     }
 }
 

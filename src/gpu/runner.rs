@@ -47,6 +47,7 @@ pub struct GpuEngine {
     iterations_per_dispatch: Option<u64>,
     test_cut_at: Option<u32>,
     retried: Arc<AtomicU64>,
+    descriptor: Arc<DescriptorCache>,
 }
 
 impl GpuEngine {
@@ -59,6 +60,7 @@ impl GpuEngine {
             iterations_per_dispatch: None,
             test_cut_at: None,
             retried: Arc::default(),
+            descriptor: Arc::default(),
         }
     }
 
@@ -165,6 +167,7 @@ impl GpuEngine {
             precision,
             &range,
             density.as_ref().map(|(g, _)| &**g),
+            &self.descriptor,
         )?;
         let run = ChunkRun {
             spec,
