@@ -2,6 +2,9 @@
 
 use super::*;
 
+/// Periods each walk's final state is settled again for on the f64 reference.
+const RESETTLE: u32 = 2000;
+
 /// One value of a continuation walk or plain scan.
 #[derive(Clone, Copy)]
 pub(super) struct Walked {
@@ -15,6 +18,25 @@ pub(super) struct Walk {
     pub(super) out: Vec<Option<Walked>>,
     pub(super) points: Vec<BifPoint>,
     pub(super) csv: Csv,
+}
+
+/// Both walks and the plain scan over the same values of f.
+struct Runs {
+    values: Vec<f64>,
+    up: Walk,
+    down: Walk,
+    /// Every value from the paper's start.
+    scan: Vec<Option<LaneSummary>>,
+    /// The samples of both walks, `direction,f,lane,k,x,y,mode`.
+    all: Csv,
+}
+
+/// What the long re-settling of the walks' final states found and drew.
+struct Resettled {
+    files: Vec<String>,
+    text: String,
+    /// The periods the walks settle on at the paper's f, with the walk.
+    at_paper: Vec<String>,
 }
 
 pub(super) fn ranges_of(values: &[f64], hit: impl Fn(usize) -> bool) -> String {
@@ -46,284 +68,13 @@ pub(super) fn continuation(fx: &mut Figures, sel: &Selected) -> Result<(), Paper
     fx.progress(&format!(
         "fig17_continuation: {CONT_VALUES} values of f in [0.36, 0.38], {CONT_RUNS} runs, up and down, and a plain scan"
     ));
-    let values = linspace(CONT_RANGE.0, CONT_RANGE.1, CONT_VALUES);
-    let sched = Schedule::new(CONT_STEPS, CONT_TRANSIENT, PERIOD_SAMPLES);
-    let tol = PeriodTolerance::for_precision(sel.precision == Precision::F32);
-    let mut all = Csv::new("direction,f,lane,k,x,y,mode");
-    let mut summary =
-        Csv::new("f,lane,period,stick_fraction,above_fraction,stick_episodes,status,direction");
-    let mut walked: Vec<Walk> = Vec::new();
-    for direction in [Direction::Up, Direction::Down] {
-        let c = Continuation {
-            base: Params::fig12(0.0),
-            start: START,
-            param: Param::F,
-            values: values.clone(),
-            runs: CONT_RUNS,
-            direction,
-            schedule: sched,
-            lyapunov: false,
-        };
-        let mut out: Vec<Option<Walked>> = vec![None; CONT_VALUES];
-        let mut points = Vec::new();
-        let mut csv = Csv::new("f,lane,k,x,y,mode");
-        c.run(&*sel.engine, sel.precision, |i, r: &LaneResult| {
-            let s = LaneSummary::new(&r.samples, &r.stats, r.status(), PERIOD_SAMPLES, &tol);
-            out[i] = Some(Walked {
-                summary: s,
-                last: r.final_state,
-            });
-            if r.status() == Status::Ok {
-                for q in &r.samples {
-                    csv.num(values[i])
-                        .int(i)
-                        .int(q.k)
-                        .num(q.x)
-                        .num(q.y)
-                        .text(q.mode.name())
-                        .end();
-                    all.text(direction.name())
-                        .num(values[i])
-                        .int(i)
-                        .int(q.k)
-                        .num(q.x)
-                        .num(q.y)
-                        .text(q.mode.name())
-                        .end();
-                    points.push(BifPoint {
-                        param: values[i],
-                        x: q.x,
-                        stuck: q.mode == Mode::Stick,
-                    });
-                }
-            }
-            Ok::<(), PaperError>(())
-        })?;
-        walked.push(Walk {
-            direction,
-            out,
-            points,
-            csv,
-        });
-    }
-    // The plain scan: every value from the paper's start.
-    let spec = SweepSpec::one_param(Params::fig12(0.0), START, Param::F, values.clone(), sched);
-    let mut scan: Vec<Option<LaneSummary>> = vec![None; CONT_VALUES];
-    for_each_lane(
-        &*sel.engine,
-        &spec,
-        sel.precision,
-        CONT_VALUES,
-        |_| {},
-        |i, r: &LaneResult| {
-            scan[i] = Some(LaneSummary::new(
-                &r.samples,
-                &r.stats,
-                r.status(),
-                PERIOD_SAMPLES,
-                &tol,
-            ));
-            Ok::<(), PaperError>(())
-        },
-    )?;
-    let period_of = |v: &Option<Walked>| v.map_or(u32::MAX, |w| w.summary.period);
-    for Walk { direction, out, .. } in &walked {
-        for (i, w) in out.iter().enumerate() {
-            if let Some(w) = w {
-                write_summary(&mut summary, values[i], i, &w.summary, direction.name());
-            }
-        }
-    }
-    for (i, s) in scan.iter().enumerate() {
-        if let Some(s) = s {
-            write_summary(&mut summary, values[i], i, s, "scan");
-        }
-    }
-    let mut files = Vec::new();
-    let title = "Fig. 17 continuation: x(kT) vs f, walked up and down (both)";
-    let both: Vec<BifPoint> = walked
-        .iter()
-        .flat_map(|w| w.points.iter().copied())
-        .collect();
-    files.push(fx.csv("fig17_continuation", &all)?);
-    files.push(fx.png("fig17_continuation", |path, o| {
-        plot::bifurcation(path, o, title, "f", &both, Some(CONT_RANGE))
-    })?);
-    for Walk {
-        direction,
-        points,
-        csv,
-        ..
-    } in &walked
-    {
-        let stem = format!("fig17_continuation_{}", direction.name());
-        let title = format!(
-            "Fig. 17 continuation, walked {}: x(kT) vs f",
-            direction.name()
-        );
-        files.push(fx.csv(&stem, csv)?);
-        files.push(fx.png(&stem, |path, o| {
-            plot::bifurcation(path, o, &title, "f", points, Some(CONT_RANGE))
-        })?);
-    }
-    files.push(fx.csv("fig17_continuation_summary", &summary)?);
-    let (up, down) = (&walked[0].out, &walked[1].out);
-    let near = |i: usize| (values[i] - 0.3734).abs();
-    let i_paper = (0..CONT_VALUES)
-        .min_by(|&a, &b| near(a).total_cmp(&near(b)))
-        .unwrap_or(0);
-    let describe = |w: &Option<Walked>| {
-        w.map_or("-".into(), |w| {
-            format!(
-                "{} (stick {:.5})",
-                period_name(w.summary.period),
-                w.summary.stick_fraction
-            )
-        })
-    };
-    let mut found = format!(
-        "{CONT_RUNS} runs of about {} values each walk f in [0.36, 0.38] ({CONT_VALUES} values, step 1e-4), each value \
-         started from the previous value's final state, {CONT_TRANSIENT} transient + {PERIOD_SAMPLES} sampled periods at \
-         {CONT_STEPS} steps per period, on {}; a plain scan starts every value from (0.12, 0.01).\n\n\
-         - Period 8 walking up: {}\n- Period 8 walking down: {}\n- Period 8 in the plain scan: {}\n\
-         - Up and down differ in period at: {}\n- Up and down differ in stick fraction (> 1e-3, same period) at: {}\n\
-         - At f = {:.4}: up {}, down {}, plain scan {}.\n",
-        CONT_VALUES / CONT_RUNS,
-        fx.engine,
-        ranges_of(&values, |i| period_of(&up[i]) == 8),
-        ranges_of(&values, |i| period_of(&down[i]) == 8),
-        ranges_of(&values, |i| scan[i].is_some_and(|s| s.period == 8)),
-        ranges_of(&values, |i| period_of(&up[i]) != period_of(&down[i])),
-        ranges_of(&values, |i| match (up[i], down[i]) {
-            (Some(u), Some(d)) =>
-                u.summary.period == d.summary.period
-                    && (u.summary.stick_fraction - d.summary.stick_fraction).abs() > 1e-3,
-            _ => false,
-        }),
-        values[i_paper],
-        describe(&up[i_paper]),
-        describe(&down[i_paper]),
-        scan[i_paper].map_or("-".into(), |s| format!(
-            "{} (stick {:.5})",
-            period_name(s.period),
-            s.stick_fraction
-        )),
-    );
-    let _ = writeln!(found, "\n| f | up | down | plain scan |\n|---|---|---|---|");
-    for i in (0..CONT_VALUES).filter(|&i| (values[i] - 0.3731).abs() < 6e-4) {
-        let _ = writeln!(
-            found,
-            "| {:.4} | {} | {} | {} |",
-            values[i],
-            describe(&up[i]),
-            describe(&down[i]),
-            scan[i].map_or("-".into(), |s| format!(
-                "{} (stick {:.5})",
-                period_name(s.period),
-                s.stick_fraction
-            ))
-        );
-    }
-    // The period-8 branch nearest the paper's f: each walk's final state at
-    // f = 0.3734 first, then the nearest values where a walk found period 8,
-    // settled again for long on the f64 reference and drawn.
-    let mut candidates: Vec<(usize, Direction, LaneState)> = Vec::new();
-    for (direction, out) in [(Direction::Up, up), (Direction::Down, down)] {
-        if let Some(w) = out[i_paper] {
-            candidates.push((i_paper, direction, w.last));
-        }
-    }
-    let mut p8: Vec<(usize, Direction, LaneState)> = (0..CONT_VALUES)
-        .flat_map(|i| [(i, Direction::Up, up[i]), (i, Direction::Down, down[i])])
-        .filter_map(|(i, d, w)| w.filter(|w| w.summary.period == 8).map(|w| (i, d, w.last)))
-        .collect();
-    p8.sort_by(|a, b| near(a.0).total_cmp(&near(b.0)));
-    candidates.extend(p8.into_iter().take(2));
-    let resettle = |i: usize, from: LaneState| {
-        let p = Params::fig12(values[i]);
-        let sched = Schedule::new(ORBIT_STEPS, 2000, PERIOD_SAMPLES);
-        let r = Stepper::new(&p, &sched).run(
-            from,
-            LaneOptions {
-                trajectory: false,
-                lyapunov: true,
-            },
-        );
-        Settled {
-            summary: LaneSummary::new(
-                &r.samples,
-                &r.stats,
-                r.status(),
-                PERIOD_SAMPLES,
-                &PeriodTolerance::default(),
-            ),
-            lyapunov: r.lyapunov,
-            result: r,
-        }
-    };
-    let mut drawn = false;
-    let mut at_paper: Vec<String> = Vec::new();
-    for (i, direction, from) in candidates {
-        let s = resettle(i, from);
-        if i == i_paper {
-            at_paper.push(format!(
-                "{} ({})",
-                period_name(s.summary.period),
-                direction.name()
-            ));
-        }
-        let _ = write!(
-            found,
-            "\nFrom the {} walk's final state at f = {:.4}, 2000 more periods on the f64 reference ({ORBIT_STEPS} steps per \
-             period) give period {}, stick fraction {:.5}, above fraction {:.5}, {:.3} stick episodes per period, Lyapunov exponent {}.",
-            direction.name(),
-            values[i],
-            period_name(s.summary.period),
-            s.summary.stick_fraction,
-            s.summary.above_fraction,
-            s.summary.stick_episodes,
-            s.lyapunov.map_or("-".into(), |l| format!("{l:.4}"))
-        );
-        if s.summary.period == 8 && !drawn {
-            drawn = true;
-            let p = Params::fig12(values[i]);
-            files.extend(orbit_figures(
-                fx,
-                "fig17_p8_a",
-                "fig17_p8_b",
-                "Fig. 17, period-8 branch",
-                &p,
-                &s,
-                8,
-                8,
-            )?);
-            let _ = write!(
-                found,
-                " This period-8 orbit is drawn in `fig17_p8_a/b`; the period-4 orbit the plain scan reaches there has stick \
-                 fraction {:.5}: two coexisting attractors, and which one the paper's start reaches depends on digits.",
-                scan[i].map_or(f64::NAN, |s| s.stick_fraction)
-            );
-        }
-    }
-    if !drawn {
-        found.push_str("\nNo period-8 orbit survived the long re-settling, so none is drawn.");
-    }
-    let window = |i: usize| (values[i] - 0.3731).abs() < 6e-4;
-    let p8_near = ranges_of(&values, |i| {
-        window(i)
-            && (period_of(&up[i]) == 8
-                || period_of(&down[i]) == 8
-                || scan[i].is_some_and(|s| s.period == 8))
-    });
-    let _ = write!(
-        found,
-        "\n\nIn short: near the paper's f the period-8 branch (stick fraction about 0.042, against 0.075 for the period-4 \
-         orbit it coexists with) is found at f = {p8_near} by the walks or the plain scan; at f = {:.4} itself both walks' \
-         final states, settled 2000 more periods, end on {}. The paper's period 8 at 0.3734 sits at the edge of this \
-         branch, within about 1e-4 in f, where its digits decide which attractor the start reaches.",
-        values[i_paper],
-        at_paper.join(" and ")
-    );
+    let runs = Runs::compute(sel)?;
+    let mut files = runs.write_files(fx)?;
+    let mut found = runs.walk_report(&fx.engine);
+    let resettled = runs.resettle(fx)?;
+    files.extend(resettled.files);
+    found.push_str(&resettled.text);
+    found.push_str(&runs.in_short(&resettled.at_paper));
     fx.entry(
         "Fig. 17 continuation",
         "the period-8 branch near f = 0.3734",
@@ -333,6 +84,344 @@ pub(super) fn continuation(fx: &mut Figures, sel: &Selected) -> Result<(), Paper
         found,
     );
     Ok(())
+}
+
+/// The schedule at each value of the continuation and the plain scan.
+fn cont_schedule() -> Schedule {
+    Schedule::new(CONT_STEPS, CONT_TRANSIENT, PERIOD_SAMPLES)
+}
+
+/// Walks `values` in `direction` on the engine, each value from the previous
+/// value's final state; adds the samples to `all`, prefixed by the direction.
+fn run_walk(
+    sel: &Selected,
+    values: &[f64],
+    direction: Direction,
+    all: &mut Csv,
+) -> Result<Walk, PaperError> {
+    let c = Continuation {
+        base: Params::fig12(0.0),
+        start: START,
+        param: Param::F,
+        values: values.to_vec(),
+        runs: CONT_RUNS,
+        direction,
+        schedule: cont_schedule(),
+        lyapunov: false,
+    };
+    let tol = sweep_tolerance(sel);
+    let mut walk = Walk {
+        direction,
+        out: vec![None; values.len()],
+        points: Vec::new(),
+        csv: Csv::new("f,lane,k,x,y,mode"),
+    };
+    c.run(&*sel.engine, sel.precision, |i, r: &LaneResult| {
+        walk.out[i] = Some(Walked {
+            summary: r.summary(PERIOD_SAMPLES, &tol),
+            last: r.final_state,
+        });
+        if r.status() == Status::Ok {
+            for q in &r.samples {
+                walk.csv.sample(values[i], i, q);
+                all.text(direction.name()).sample(values[i], i, q);
+                walk.points.push(bif_point(values[i], q));
+            }
+        }
+        Ok::<(), PaperError>(())
+    })?;
+    Ok(walk)
+}
+
+/// Every value of `values` on the engine from the paper's start.
+fn plain_scan(sel: &Selected, values: &[f64]) -> Result<Vec<Option<LaneSummary>>, PaperError> {
+    let spec = SweepSpec::one_param(
+        Params::fig12(0.0),
+        START,
+        Param::F,
+        values.to_vec(),
+        cont_schedule(),
+    );
+    let tol = sweep_tolerance(sel);
+    let mut scan = vec![None; values.len()];
+    for_each_lane(
+        &*sel.engine,
+        &spec,
+        sel.precision,
+        CONT_VALUES,
+        |_| {},
+        |i, r: &LaneResult| {
+            scan[i] = Some(r.summary(PERIOD_SAMPLES, &tol));
+            Ok::<(), PaperError>(())
+        },
+    )?;
+    Ok(scan)
+}
+
+/// The period of a walked value; `u32::MAX` where the walk has none.
+fn period_of(v: &Option<Walked>) -> u32 {
+    v.map_or(u32::MAX, |w| w.summary.period)
+}
+
+/// A summary for the index: period and stick fraction, `-` for none.
+fn describe(s: Option<LaneSummary>) -> String {
+    s.map_or("-".into(), |s| {
+        format!("{} (stick {:.5})", period_name(s.period), s.stick_fraction)
+    })
+}
+
+impl Runs {
+    /// Both walks, then the plain scan.
+    fn compute(sel: &Selected) -> Result<Self, PaperError> {
+        let values = linspace(CONT_RANGE.0, CONT_RANGE.1, CONT_VALUES);
+        let mut all = Csv::new("direction,f,lane,k,x,y,mode");
+        let up = run_walk(sel, &values, Direction::Up, &mut all)?;
+        let down = run_walk(sel, &values, Direction::Down, &mut all)?;
+        let scan = plain_scan(sel, &values)?;
+        Ok(Runs {
+            values,
+            up,
+            down,
+            scan,
+            all,
+        })
+    }
+
+    fn walks(&self) -> [&Walk; 2] {
+        [&self.up, &self.down]
+    }
+
+    /// Distance of value `i` from the paper's f = 0.3734.
+    fn distance_from_paper(&self, i: usize) -> f64 {
+        (self.values[i] - 0.3734).abs()
+    }
+
+    /// The value nearest the paper's f.
+    fn i_paper(&self) -> usize {
+        (0..CONT_VALUES)
+            .min_by(|&a, &b| {
+                self.distance_from_paper(a)
+                    .total_cmp(&self.distance_from_paper(b))
+            })
+            .unwrap_or(0)
+    }
+
+    /// Whether value `i` lies in the window the index tabulates.
+    fn in_window(&self, i: usize) -> bool {
+        (self.values[i] - 0.3731).abs() < 6e-4
+    }
+
+    /// Whether the up walk, the down walk or the plain scan found period 8 at `i`.
+    fn any_period_8(&self, i: usize) -> bool {
+        period_of(&self.up.out[i]) == 8
+            || period_of(&self.down.out[i]) == 8
+            || self.scan[i].is_some_and(|s| s.period == 8)
+    }
+
+    /// Value `i` of the up walk, the down walk and the plain scan, described.
+    fn describe_at(&self, i: usize) -> [String; 3] {
+        [
+            describe(self.up.out[i].map(|w| w.summary)),
+            describe(self.down.out[i].map(|w| w.summary)),
+            describe(self.scan[i]),
+        ]
+    }
+
+    /// Every summary, `f,lane,period,...,direction`: the walks, then the scan.
+    fn summary_csv(&self) -> Csv {
+        let mut csv =
+            Csv::new("f,lane,period,stick_fraction,above_fraction,stick_episodes,status,direction");
+        for walk in self.walks() {
+            for (i, w) in walk.out.iter().enumerate() {
+                if let Some(w) = w {
+                    write_summary(
+                        &mut csv,
+                        self.values[i],
+                        i,
+                        &w.summary,
+                        walk.direction.name(),
+                    );
+                }
+            }
+        }
+        for (i, s) in self.scan.iter().enumerate() {
+            if let Some(s) = s {
+                write_summary(&mut csv, self.values[i], i, s, "scan");
+            }
+        }
+        csv
+    }
+
+    /// The CSVs and bifurcation diagrams of both walks together and apart,
+    /// and the summary CSV; returns the files.
+    fn write_files(&self, fx: &Figures) -> Result<Vec<String>, PaperError> {
+        let mut files = Vec::new();
+        let title = "Fig. 17 continuation: x(kT) vs f, walked up and down (both)";
+        let both: Vec<BifPoint> = self
+            .walks()
+            .iter()
+            .flat_map(|w| w.points.iter().copied())
+            .collect();
+        files.push(fx.csv("fig17_continuation", &self.all)?);
+        files.push(fx.png("fig17_continuation", |path, o| {
+            plot::bifurcation(path, o, title, "f", &both, Some(CONT_RANGE))
+        })?);
+        for walk in self.walks() {
+            let stem = format!("fig17_continuation_{}", walk.direction.name());
+            let title = format!(
+                "Fig. 17 continuation, walked {}: x(kT) vs f",
+                walk.direction.name()
+            );
+            files.push(fx.csv(&stem, &walk.csv)?);
+            files.push(fx.png(&stem, |path, o| {
+                plot::bifurcation(path, o, &title, "f", &walk.points, Some(CONT_RANGE))
+            })?);
+        }
+        files.push(fx.csv("fig17_continuation_summary", &self.summary_csv())?);
+        Ok(files)
+    }
+
+    /// Where the walks and the scan find period 8 and disagree, and the
+    /// table of the values near the paper's f.
+    fn walk_report(&self, engine: &str) -> String {
+        let (up, down) = (&self.up.out, &self.down.out);
+        let values = &self.values;
+        let i_paper = self.i_paper();
+        let [up_paper, down_paper, scan_paper] = self.describe_at(i_paper);
+        let mut found = format!(
+            "{CONT_RUNS} runs of about {} values each walk f in [0.36, 0.38] ({CONT_VALUES} values, step 1e-4), each value \
+             started from the previous value's final state, {CONT_TRANSIENT} transient + {PERIOD_SAMPLES} sampled periods at \
+             {CONT_STEPS} steps per period, on {}; a plain scan starts every value from (0.12, 0.01).\n\n\
+             - Period 8 walking up: {}\n- Period 8 walking down: {}\n- Period 8 in the plain scan: {}\n\
+             - Up and down differ in period at: {}\n- Up and down differ in stick fraction (> 1e-3, same period) at: {}\n\
+             - At f = {:.4}: up {}, down {}, plain scan {}.\n",
+            CONT_VALUES / CONT_RUNS,
+            engine,
+            ranges_of(values, |i| period_of(&up[i]) == 8),
+            ranges_of(values, |i| period_of(&down[i]) == 8),
+            ranges_of(values, |i| self.scan[i].is_some_and(|s| s.period == 8)),
+            ranges_of(values, |i| period_of(&up[i]) != period_of(&down[i])),
+            ranges_of(values, |i| match (up[i], down[i]) {
+                (Some(u), Some(d)) =>
+                    u.summary.period == d.summary.period
+                        && (u.summary.stick_fraction - d.summary.stick_fraction).abs() > 1e-3,
+                _ => false,
+            }),
+            values[i_paper],
+            up_paper,
+            down_paper,
+            scan_paper,
+        );
+        let _ = writeln!(found, "\n| f | up | down | plain scan |\n|---|---|---|---|");
+        for i in (0..CONT_VALUES).filter(|&i| self.in_window(i)) {
+            let [u, d, s] = self.describe_at(i);
+            let _ = writeln!(found, "| {:.4} | {u} | {d} | {s} |", values[i]);
+        }
+        found
+    }
+
+    /// The period-8 branch nearest the paper's f: each walk's final state at
+    /// f = 0.3734 first, then the nearest values where a walk found period 8.
+    fn candidates(&self) -> Vec<(usize, Direction, LaneState)> {
+        let i_paper = self.i_paper();
+        let mut candidates: Vec<(usize, Direction, LaneState)> = Vec::new();
+        for walk in self.walks() {
+            if let Some(w) = walk.out[i_paper] {
+                candidates.push((i_paper, walk.direction, w.last));
+            }
+        }
+        let (up, down) = (&self.up.out, &self.down.out);
+        let mut p8: Vec<(usize, Direction, LaneState)> = (0..CONT_VALUES)
+            .flat_map(|i| [(i, Direction::Up, up[i]), (i, Direction::Down, down[i])])
+            .filter_map(|(i, d, w)| w.filter(|w| w.summary.period == 8).map(|w| (i, d, w.last)))
+            .collect();
+        p8.sort_by(|a, b| {
+            self.distance_from_paper(a.0)
+                .total_cmp(&self.distance_from_paper(b.0))
+        });
+        candidates.extend(p8.into_iter().take(2));
+        candidates
+    }
+
+    /// Settles each candidate again for long on the f64 reference and draws
+    /// the first that stays period 8.
+    fn resettle(&self, fx: &Figures) -> Result<Resettled, PaperError> {
+        let i_paper = self.i_paper();
+        let mut out = Resettled {
+            files: Vec::new(),
+            text: String::new(),
+            at_paper: Vec::new(),
+        };
+        let mut drawn = false;
+        for (i, direction, from) in self.candidates() {
+            let p = Params::fig12(self.values[i]);
+            let s = settle_from(&p, from, ORBIT_STEPS, RESETTLE);
+            if i == i_paper {
+                out.at_paper.push(format!(
+                    "{} ({})",
+                    period_name(s.summary.period),
+                    direction.name()
+                ));
+            }
+            let _ = write!(
+                out.text,
+                "\nFrom the {} walk's final state at f = {:.4}, {RESETTLE} more periods on the f64 reference ({ORBIT_STEPS} steps per \
+                 period) give period {}, stick fraction {:.5}, above fraction {:.5}, {:.3} stick episodes per period, Lyapunov exponent {}.",
+                direction.name(),
+                self.values[i],
+                period_name(s.summary.period),
+                s.summary.stick_fraction,
+                s.summary.above_fraction,
+                s.summary.stick_episodes,
+                lyapunov_text(s.lyapunov)
+            );
+            if s.summary.period == 8 && !drawn {
+                drawn = true;
+                out.files.extend(self.draw_period_8(fx, &p, &s)?);
+                let _ = write!(
+                    out.text,
+                    " This period-8 orbit is drawn in `fig17_p8_a/b`; the period-4 orbit the plain scan reaches there has stick \
+                     fraction {:.5}: two coexisting attractors, and which one the paper's start reaches depends on digits.",
+                    self.scan[i].map_or(f64::NAN, |s| s.stick_fraction)
+                );
+            }
+        }
+        if !drawn {
+            out.text
+                .push_str("\nNo period-8 orbit survived the long re-settling, so none is drawn.");
+        }
+        Ok(out)
+    }
+
+    /// `fig17_p8_a/b`: the re-settled period-8 orbit.
+    fn draw_period_8(
+        &self,
+        fx: &Figures,
+        p: &Params,
+        s: &Settled,
+    ) -> Result<Vec<String>, PaperError> {
+        let view = OrbitView {
+            stem_a: "fig17_p8_a",
+            stem_b: "fig17_p8_b",
+            id: "Fig. 17, period-8 branch",
+            shown: 8,
+            space_periods: 8,
+        };
+        orbit_figures(fx, &view, p, s)
+    }
+
+    /// The closing paragraph: where the period-8 branch lies.
+    fn in_short(&self, at_paper: &[String]) -> String {
+        let p8_near = ranges_of(&self.values, |i| self.in_window(i) && self.any_period_8(i));
+        format!(
+            "\n\nIn short: near the paper's f the period-8 branch (stick fraction about 0.042, against 0.075 for the period-4 \
+             orbit it coexists with) is found at f = {p8_near} by the walks or the plain scan; at f = {:.4} itself both walks' \
+             final states, settled {RESETTLE} more periods, end on {}. The paper's period 8 at 0.3734 sits at the edge of this \
+             branch, within about 1e-4 in f, where its digits decide which attractor the start reaches.",
+            self.values[self.i_paper()],
+            at_paper.join(" and ")
+        )
+    }
 }
 
 pub(super) fn write_summary(csv: &mut Csv, f: f64, lane: usize, s: &LaneSummary, direction: &str) {

@@ -37,7 +37,7 @@ pub(super) fn fig12(fx: &mut Figures, sel: &Selected) -> Result<(), PaperError> 
     let sched = Schedule::new(FIG12_STEPS, FIG12_TRANSIENT, FIG12_SAMPLES);
     let spec = SweepSpec::one_param(Params::fig12(0.0), START, Param::F, values.clone(), sched);
     spec.validate().map_err(PaperError::runtime)?;
-    let tol = PeriodTolerance::for_precision(sel.precision == Precision::F32);
+    let tol = sweep_tolerance(sel);
     let mut csv = Csv::new("f,lane,k,x,y,mode");
     let mut points = Vec::with_capacity(FIG12_LANES * FIG12_SAMPLES as usize);
     let mut periods = vec![0u32; FIG12_LANES];
@@ -51,25 +51,14 @@ pub(super) fn fig12(fx: &mut Figures, sel: &Selected) -> Result<(), PaperError> 
         |_| {},
         |lane, r: &LaneResult| {
             let f = values[lane];
-            let s = LaneSummary::new(&r.samples, &r.stats, r.status(), FIG12_SAMPLES, &tol);
-            periods[lane] = s.period;
+            periods[lane] = r.summary(FIG12_SAMPLES, &tol).period;
             if r.status() != Status::Ok {
                 bad += 1;
                 return Ok::<(), PaperError>(());
             }
             for q in &r.samples {
-                csv.num(f)
-                    .int(lane)
-                    .int(q.k)
-                    .num(q.x)
-                    .num(q.y)
-                    .text(q.mode.name())
-                    .end();
-                points.push(BifPoint {
-                    param: f,
-                    x: q.x,
-                    stuck: q.mode == Mode::Stick,
-                });
+                csv.sample(f, lane, q);
+                points.push(bif_point(f, q));
             }
             Ok(())
         },
@@ -111,25 +100,26 @@ pub(super) struct Settled {
     pub(super) result: LaneResult,
 }
 
+/// The orbit of the Fig. 12 case at `f` from the paper's start, settled
+/// for [`SETTLE`] periods at `steps` steps per period.
 pub(super) fn settle(f: f64, steps: u32) -> Settled {
     let p = Params::fig12(f);
-    let sched = Schedule::new(steps, SETTLE, PERIOD_SAMPLES);
-    let r = Stepper::new(&p, &sched).run(
-        LaneState::start(&p, START.0, START.1),
+    settle_from(&p, LaneState::start(&p, START.0, START.1), steps, SETTLE)
+}
+
+/// The orbit of `p` from `from` after `transient` periods at `steps` steps
+/// per period: [`PERIOD_SAMPLES`] sampled periods, with the Lyapunov exponent.
+pub(super) fn settle_from(p: &Params, from: LaneState, steps: u32, transient: u32) -> Settled {
+    let sched = Schedule::new(steps, transient, PERIOD_SAMPLES);
+    let r = Stepper::new(p, &sched).run(
+        from,
         LaneOptions {
             trajectory: false,
             lyapunov: true,
         },
     );
-    let summary = LaneSummary::new(
-        &r.samples,
-        &r.stats,
-        r.status(),
-        PERIOD_SAMPLES,
-        &PeriodTolerance::default(),
-    );
     Settled {
-        summary,
+        summary: r.summary(PERIOD_SAMPLES, &PeriodTolerance::default()),
         lyapunov: r.lyapunov,
         result: r,
     }
@@ -212,47 +202,75 @@ pub(super) fn trajectory_csv(tr: &[TrajectoryPoint], t0: f64) -> Csv {
     csv
 }
 
+/// What [`orbit_figures`] draws of a settled orbit, and under which names.
+pub(super) struct OrbitView<'a> {
+    /// Stem of the phase portrait (a).
+    pub(super) stem_a: &'a str,
+    /// Stem of the state-space view (b, or c for chaos).
+    pub(super) stem_b: &'a str,
+    /// The figure's name in the titles ("Fig. 13").
+    pub(super) id: &'a str,
+    /// Periods of dense trajectory drawn in the phase portrait.
+    pub(super) shown: u32,
+    /// Periods of it drawn in the state-space view.
+    pub(super) space_periods: u32,
+}
+
 /// Phase portrait (a) and state-space view (b or c) of a settled orbit;
 /// returns the files.
-#[allow(clippy::too_many_arguments)]
 pub(super) fn orbit_figures(
     fx: &Figures,
-    stem_a: &str,
-    stem_b: &str,
-    id: &str,
+    view: &OrbitView,
     p: &Params,
     s: &Settled,
-    shown: u32,
-    space_periods: u32,
 ) -> Result<Vec<String>, PaperError> {
-    let tr = dense(p, s.result.final_state, shown);
+    let tr = dense(p, s.result.final_state, view.shown);
     let t0 = tr.first().map_or(0.0, |q| q.t);
     let curve = portrait_curve(&tr, pixel_eps(&tr))
         .with_colour(Rgb::BLUE)
-        .with_label(format!("settled orbit, {shown} period(s)"));
-    let marks: Vec<Mark> = if s.summary.period > 0 {
-        s.result.samples[s.result.samples.len() - s.summary.period as usize..]
-            .iter()
-            .map(|q| Mark {
-                x: q.x,
-                y: q.y,
-                label: None,
-                colour: Rgb::RED,
-            })
-            .collect()
-    } else {
-        Vec::new()
-    };
+        .with_label(format!("settled orbit, {} period(s)", view.shown));
+    let marks = cycle_marks(s);
     let title_a = format!(
-        "{id}: f = {}, period {}, stick {:.3}",
+        "{}: f = {}, period {}, stick {:.3}",
+        view.id,
         p.f,
         period_name(s.summary.period),
         s.summary.stick_fraction
     );
-    let mut files = vec![fx.csv(stem_a, &trajectory_csv(&tr, t0))?];
-    files.push(fx.png(stem_a, |path, o| {
+    let mut files = vec![fx.csv(view.stem_a, &trajectory_csv(&tr, t0))?];
+    files.push(fx.png(view.stem_a, |path, o| {
         plot::phase_portrait(path, o, &title_a, &[curve], &marks, Some(p.v0))
     })?);
+    files.extend(space_figure(fx, view, p, &tr, t0)?);
+    Ok(files)
+}
+
+/// Red dots at the Poincaré samples of the orbit's last cycle (none for chaos).
+fn cycle_marks(s: &Settled) -> Vec<Mark> {
+    if s.summary.period == 0 {
+        return Vec::new();
+    }
+    s.result.samples[s.result.samples.len() - s.summary.period as usize..]
+        .iter()
+        .map(|q| Mark {
+            x: q.x,
+            y: q.y,
+            label: None,
+            colour: Rgb::RED,
+        })
+        .collect()
+}
+
+/// The state-space view: the first `view.space_periods` periods of the dense
+/// trajectory `tr` (time from `t0`) in (x, x', t); returns the files.
+fn space_figure(
+    fx: &Figures,
+    view: &OrbitView,
+    p: &Params,
+    tr: &[TrajectoryPoint],
+    t0: f64,
+) -> Result<Vec<String>, PaperError> {
+    let space_periods = view.space_periods;
     let cut = tr
         .iter()
         .position(|q| q.t - t0 > f64::from(space_periods) * std::f64::consts::TAU / p.w)
@@ -267,172 +285,90 @@ pub(super) fn orbit_figures(
             stuck: q.mode == Mode::Stick,
         })
         .collect();
-    let title_b = format!("{id} (x, x', t): f = {}, {space_periods} period(s)", p.f);
-    files.push(fx.csv(stem_b, &trajectory_csv(part, t0))?);
-    files.push(fx.png(stem_b, |path, o| {
-        plot::state_space(path, o, &title_b, &pts, Some(p.v0))
-    })?);
+    let title_b = format!(
+        "{} (x, x', t): f = {}, {space_periods} period(s)",
+        view.id, p.f
+    );
+    let files = vec![
+        fx.csv(view.stem_b, &trajectory_csv(part, t0))?,
+        fx.png(view.stem_b, |path, o| {
+            plot::state_space(path, o, &title_b, &pts, Some(p.v0))
+        })?,
+    ];
     Ok(files)
 }
 
+/// One settled orbit of Fig. 13-20 and what the paper says of it.
+struct OrbitCase {
+    /// The figure's number.
+    n: u32,
+    /// The forcing amplitude.
+    f: f64,
+    /// The paper's period; 0 for chaos.
+    paper_period: u32,
+    /// What the paper's panel (a) shows.
+    paper: &'static str,
+}
+
+/// Fig. 13-20: the Fig. 12 case at eight forcing amplitudes.
+const ORBIT_CASES: [OrbitCase; 8] = [
+    OrbitCase {
+        n: 13,
+        f: 0.06,
+        paper_period: 1,
+        paper: "a stick-slip period-1 motion whose slip part stays below the stick line (x' < v0)",
+    },
+    OrbitCase {
+        n: 14,
+        f: 0.12,
+        paper_period: 1,
+        paper: "a stick-slip period-1 motion whose slip part crosses the switching surface (a stick phase, a slip phase above x' = v0 and one below)",
+    },
+    OrbitCase {
+        n: 15,
+        f: 0.35,
+        paper_period: 2,
+        paper: "a pure-slip period-2 motion",
+    },
+    OrbitCase {
+        n: 16,
+        f: 0.372,
+        paper_period: 4,
+        paper: "a stick-slip period-4 motion",
+    },
+    OrbitCase {
+        n: 17,
+        f: 0.3734,
+        paper_period: 8,
+        paper: "a stick-slip period-8 motion (period doubling from Fig. 16)",
+    },
+    OrbitCase {
+        n: 18,
+        f: 0.42,
+        paper_period: 0,
+        paper: "stick-slip chaos; (b) the chaotic attractor, (c) part of the orbit in (x, x', t)",
+    },
+    OrbitCase {
+        n: 19,
+        f: 0.7,
+        paper_period: 0,
+        paper: "stick-slip chaos with less stick; (b) the chaotic attractor, (c) the orbit in (x, x', t), the sliding region a curved ribbon",
+    },
+    OrbitCase {
+        n: 20,
+        f: 1.3,
+        paper_period: 1,
+        paper: "a pure-slip period-1 motion of large amplitude, no stick",
+    },
+];
+
 pub(super) fn fig13_20(fx: &mut Figures) -> Result<(), PaperError> {
-    let cases: [(u32, f64, u32, &str); 8] = [
-        (
-            13,
-            0.06,
-            1,
-            "a stick-slip period-1 motion whose slip part stays below the stick line (x' < v0)",
-        ),
-        (
-            14,
-            0.12,
-            1,
-            "a stick-slip period-1 motion whose slip part crosses the switching surface (a stick phase, a slip phase above x' = v0 and one below)",
-        ),
-        (15, 0.35, 2, "a pure-slip period-2 motion"),
-        (16, 0.372, 4, "a stick-slip period-4 motion"),
-        (
-            17,
-            0.3734,
-            8,
-            "a stick-slip period-8 motion (period doubling from Fig. 16)",
-        ),
-        (
-            18,
-            0.42,
-            0,
-            "stick-slip chaos; (b) the chaotic attractor, (c) part of the orbit in (x, x', t)",
-        ),
-        (
-            19,
-            0.7,
-            0,
-            "stick-slip chaos with less stick; (b) the chaotic attractor, (c) the orbit in (x, x', t), the sliding region a curved ribbon",
-        ),
-        (
-            20,
-            1.3,
-            1,
-            "a pure-slip period-1 motion of large amplitude, no stick",
-        ),
-    ];
     let mut summary_table = String::from(
         "| Fig. | f | paper | period | stick fraction | above fraction | stick episodes / period | Lyapunov |\n|---|---|---|---|---|---|---|---|\n",
     );
-    for (n, f, paper_period, paper) in cases {
-        fx.progress(&format!("fig{n}: settled orbit at f = {f}"));
-        let p = Params::fig12(f);
-        let s = settle(f, ORBIT_STEPS);
-        let chaotic = s.summary.period == 0;
-        let shown = if chaotic { 30 } else { s.summary.period };
-        let space = if chaotic { 8 } else { s.summary.period.max(2) };
-        let id = format!("Fig. {n}");
-        let (stem_a, stem_b) = (
-            format!("fig{n}a"),
-            if chaotic {
-                format!("fig{n}c")
-            } else {
-                format!("fig{n}b")
-            },
-        );
-        let mut files = orbit_figures(
-            fx,
-            &stem_a,
-            &stem_b,
-            &id,
-            &p,
-            &s,
-            shown.max(if chaotic { 30 } else { 2 }),
-            space,
-        )?;
-        if chaotic {
-            // (b): the chaotic attractor as a Poincaré section.
-            let sched = Schedule::new(ORBIT_STEPS, 0, 4000);
-            let r = Stepper::new(&p, &sched).run(s.result.final_state, LaneOptions::default());
-            let mut csv = Csv::new("k,x,y,mode");
-            let mut slip = Vec::new();
-            let mut stuck = Vec::new();
-            for q in &r.samples {
-                csv.int(q.k).num(q.x).num(q.y).text(q.mode.name()).end();
-                let to = if q.mode == Mode::Stick {
-                    &mut stuck
-                } else {
-                    &mut slip
-                };
-                to.push((q.x, q.y));
-                to.push((f64::NAN, f64::NAN));
-            }
-            let mut curves = vec![
-                Curve::new(slip)
-                    .with_colour(Rgb::BLACK)
-                    .with_label("x(kT), x'(kT)"),
-            ];
-            if !stuck.is_empty() {
-                curves.push(
-                    Curve::new(stuck)
-                        .with_colour(Rgb::STICK_GREEN)
-                        .with_label("stuck at kT"),
-                );
-            }
-            let stem = format!("fig{n}b");
-            let title = format!(
-                "Fig. {n}b: Poincaré section (chaotic attractor), f = {f}, {} samples",
-                r.samples.len()
-            );
-            files.push(fx.csv(&stem, &csv)?);
-            files.push(fx.png(&stem, |path, o| {
-                plot::phase_portrait(path, o, &title, &curves, &[], Some(p.v0))
-            })?);
-        }
-        let agrees = match (paper_period, s.summary.period) {
-            (0, 0) => s.lyapunov.is_some_and(|l| l > 0.0),
-            (a, b) => a == b,
-        };
-        let stick_word = if s.summary.stick_fraction > 0.0 {
-            "stick-slip"
-        } else {
-            "pure slip"
-        };
-        let found = format!(
-            "{stick_word}, period {} (classify::period on {PERIOD_SAMPLES} samples after {SETTLE} periods, {ORBIT_STEPS} steps per period), \
-             stick fraction {:.5}, above-belt fraction {:.5}, {:.3} stick episodes per period, largest Lyapunov exponent {}; {}.",
-            period_name(s.summary.period),
-            s.summary.stick_fraction,
-            s.summary.above_fraction,
-            s.summary.stick_episodes,
-            s.lyapunov.map_or("-".into(), |l| format!("{l:.4}")),
-            if agrees {
-                "agrees with the paper"
-            } else {
-                "differs from the paper: see the borderline sections below"
-            }
-        );
-        let _ = writeln!(
-            summary_table,
-            "| {n} | {f} | {} | {} | {:.5} | {:.5} | {:.3} | {} |",
-            if paper_period == 0 {
-                "chaos".into()
-            } else {
-                format!("P{paper_period}")
-            },
-            period_name(s.summary.period),
-            s.summary.stick_fraction,
-            s.summary.above_fraction,
-            s.summary.stick_episodes,
-            s.lyapunov.map_or("-".into(), |l| format!("{l:.4}"))
-        );
-        let params = format!(
-            "Fig. 12 case at f = {f}, start (0.12, 0.01); shown: {} period(s) after the {SETTLE}-period transient; red dots: the Poincaré samples of one cycle",
-            shown.max(if chaotic { 30 } else { 2 })
-        );
-        fx.entry(
-            &id,
-            &format!("settled orbit at f = {f}"),
-            files,
-            &params,
-            &format!("Fig. {n}a shows {paper}."),
-            found,
-        );
+    for case in &ORBIT_CASES {
+        let s = orbit_case(fx, case)?;
+        write_orbit_row(&mut summary_table, case, &s);
     }
     fx.entry(
         "Fig. 13-20",
@@ -444,6 +380,142 @@ pub(super) fn fig13_20(fx: &mut Figures) -> Result<(), PaperError> {
         summary_table,
     );
     Ok(())
+}
+
+/// Fig. n: settles the orbit, draws it, adds its entry; returns the orbit.
+fn orbit_case(fx: &mut Figures, case: &OrbitCase) -> Result<Settled, PaperError> {
+    let (n, f) = (case.n, case.f);
+    fx.progress(&format!("fig{n}: settled orbit at f = {f}"));
+    let p = Params::fig12(f);
+    let s = settle(f, ORBIT_STEPS);
+    let chaotic = s.summary.period == 0;
+    let (shown, space) = if chaotic {
+        (30, 8)
+    } else {
+        (s.summary.period.max(2), s.summary.period.max(2))
+    };
+    let id = format!("Fig. {n}");
+    let stem_a = format!("fig{n}a");
+    let stem_b = format!("fig{n}{}", if chaotic { 'c' } else { 'b' });
+    let view = OrbitView {
+        stem_a: &stem_a,
+        stem_b: &stem_b,
+        id: &id,
+        shown,
+        space_periods: space,
+    };
+    let mut files = orbit_figures(fx, &view, &p, &s)?;
+    if chaotic {
+        files.extend(poincare_section(fx, case, &p, &s)?);
+    }
+    let params = format!(
+        "Fig. 12 case at f = {f}, start (0.12, 0.01); shown: {shown} period(s) after the {SETTLE}-period transient; red dots: the Poincaré samples of one cycle"
+    );
+    fx.entry(
+        &id,
+        &format!("settled orbit at f = {f}"),
+        files,
+        &params,
+        &format!("Fig. {n}a shows {}.", case.paper),
+        orbit_found(case, &s),
+    );
+    Ok(s)
+}
+
+/// Fig. nb of a chaotic orbit: the attractor as a Poincaré section of 4000
+/// periods from the settled state; returns the files.
+fn poincare_section(
+    fx: &Figures,
+    case: &OrbitCase,
+    p: &Params,
+    s: &Settled,
+) -> Result<Vec<String>, PaperError> {
+    let sched = Schedule::new(ORBIT_STEPS, 0, 4000);
+    let r = Stepper::new(p, &sched).run(s.result.final_state, LaneOptions::default());
+    let mut csv = Csv::new("k,x,y,mode");
+    let mut slip = Vec::new();
+    let mut stuck = Vec::new();
+    for q in &r.samples {
+        csv.int(q.k).num(q.x).num(q.y).text(q.mode.name()).end();
+        let to = if q.mode == Mode::Stick {
+            &mut stuck
+        } else {
+            &mut slip
+        };
+        to.push((q.x, q.y));
+        to.push((f64::NAN, f64::NAN));
+    }
+    let mut curves = vec![
+        Curve::new(slip)
+            .with_colour(Rgb::BLACK)
+            .with_label("x(kT), x'(kT)"),
+    ];
+    if !stuck.is_empty() {
+        curves.push(
+            Curve::new(stuck)
+                .with_colour(Rgb::STICK_GREEN)
+                .with_label("stuck at kT"),
+        );
+    }
+    let (n, f) = (case.n, case.f);
+    let stem = format!("fig{n}b");
+    let title = format!(
+        "Fig. {n}b: Poincaré section (chaotic attractor), f = {f}, {} samples",
+        r.samples.len()
+    );
+    Ok(vec![
+        fx.csv(&stem, &csv)?,
+        fx.png(&stem, |path, o| {
+            plot::phase_portrait(path, o, &title, &curves, &[], Some(p.v0))
+        })?,
+    ])
+}
+
+/// What the index says we found for one orbit of Fig. 13-20.
+fn orbit_found(case: &OrbitCase, s: &Settled) -> String {
+    let agrees = match (case.paper_period, s.summary.period) {
+        (0, 0) => s.lyapunov.is_some_and(|l| l > 0.0),
+        (a, b) => a == b,
+    };
+    let stick_word = if s.summary.stick_fraction > 0.0 {
+        "stick-slip"
+    } else {
+        "pure slip"
+    };
+    format!(
+        "{stick_word}, period {} (classify::period on {PERIOD_SAMPLES} samples after {SETTLE} periods, {ORBIT_STEPS} steps per period), \
+         stick fraction {:.5}, above-belt fraction {:.5}, {:.3} stick episodes per period, largest Lyapunov exponent {}; {}.",
+        period_name(s.summary.period),
+        s.summary.stick_fraction,
+        s.summary.above_fraction,
+        s.summary.stick_episodes,
+        lyapunov_text(s.lyapunov),
+        if agrees {
+            "agrees with the paper"
+        } else {
+            "differs from the paper: see the borderline sections below"
+        }
+    )
+}
+
+/// One row of the Fig. 13-20 table.
+fn write_orbit_row(table: &mut String, case: &OrbitCase, s: &Settled) {
+    let paper = if case.paper_period == 0 {
+        "chaos".into()
+    } else {
+        format!("P{}", case.paper_period)
+    };
+    let _ = writeln!(
+        table,
+        "| {} | {} | {paper} | {} | {:.5} | {:.5} | {:.3} | {} |",
+        case.n,
+        case.f,
+        period_name(s.summary.period),
+        s.summary.stick_fraction,
+        s.summary.above_fraction,
+        s.summary.stick_episodes,
+        lyapunov_text(s.lyapunov)
+    );
 }
 
 // ---------------------------------------------------------------- f = 0.12
@@ -508,16 +580,14 @@ pub(super) fn crossing_onset(fx: &mut Figures) -> Result<(), PaperError> {
     let f_show = ((f_c + 0.005) * 1e4).round() / 1e4;
     let p = Params::fig12(f_show);
     let s = settle(f_show, ORBIT_STEPS);
-    let files = orbit_figures(
-        fx,
-        "fig14_crossing_a",
-        "fig14_crossing_b",
-        "Fig. 14 past the onset",
-        &p,
-        &s,
-        s.summary.period.max(2),
-        s.summary.period.max(2),
-    )?;
+    let view = OrbitView {
+        stem_a: "fig14_crossing_a",
+        stem_b: "fig14_crossing_b",
+        id: "Fig. 14 past the onset",
+        shown: s.summary.period.max(2),
+        space_periods: s.summary.period.max(2),
+    };
+    let files = orbit_figures(fx, &view, &p, &s)?;
     let mut found = format!(
         "Bracketed by a scan of f in [0.10, 0.14] (step 0.001) and bisection on the f64 reference ({evals} settled runs, \
          {ORBIT_STEPS} steps per period, {SETTLE} + {PERIOD_SAMPLES} periods each): **f_c = {f_c:.6}** \
@@ -576,5 +646,3 @@ pub(super) fn crossing_onset(fx: &mut Figures) -> Result<(), PaperError> {
     );
     Ok(())
 }
-
-// ---------------------------------------------------------------- f = 0.3734

@@ -30,7 +30,7 @@ use crate::analysis::{self, Energies, FoldParam, PureSlipRegion, SlidingGrid, St
 use crate::classify::{LaneSummary, PeriodTolerance};
 use crate::engine::Selected;
 use crate::integrate::{
-    LaneOptions, LaneResult, LaneState, Schedule, Status, Stepper, TrajectoryPoint,
+    LaneOptions, LaneResult, LaneState, Sample, Schedule, Status, Stepper, TrajectoryPoint,
 };
 use crate::model::{self, Mode, Param, Params};
 use crate::output::{AtomicFile, push_f64};
@@ -71,6 +71,21 @@ const COLOURS: [Rgb; 5] = [
     Rgb(230, 120, 0),
     Rgb(0, 150, 170),
 ];
+
+/// The period tolerance of a sweep's precision.
+fn sweep_tolerance(sel: &Selected) -> PeriodTolerance {
+    PeriodTolerance::for_precision(sel.precision == Precision::F32)
+}
+
+/// A Poincaré sample of the lane at parameter value `param` as a point of a
+/// bifurcation diagram.
+fn bif_point(param: f64, q: &Sample) -> BifPoint {
+    BifPoint {
+        param,
+        x: q.x,
+        stuck: q.mode == Mode::Stick,
+    }
+}
 
 /// Why a figure could not be made, sorted as the command line sorts exit
 /// codes.
@@ -318,6 +333,18 @@ impl Csv {
         self.text.push('\n');
         self.fresh = true;
     }
+
+    /// Ends the row with the Poincaré sample `q` of lane `lane` at parameter
+    /// value `f`: `f,lane,k,x,y,mode`.
+    fn sample(&mut self, f: f64, lane: usize, q: &Sample) {
+        self.num(f)
+            .int(lane)
+            .int(q.k)
+            .num(q.x)
+            .num(q.y)
+            .text(q.mode.name())
+            .end();
+    }
 }
 
 /// Bisection for a sign change of `g` in [a, b] (g(a) < 0 <= g(b) or the
@@ -394,9 +421,12 @@ fn kind_name(k: analysis::EquilibriumKind) -> &'static str {
     }
 }
 
+/// A largest Lyapunov exponent as text for the index, `-` for none.
+fn lyapunov_text(l: Option<f64>) -> String {
+    l.map_or("-".into(), |l| format!("{l:.4}"))
+}
+
 /// `(x, y)` as text for the index.
 fn pt(p: (f64, f64)) -> String {
     format!("({:.4}, {:.4})", p.0, p.1)
 }
-
-// ---------------------------------------------------------------- Fig. 2
