@@ -83,89 +83,169 @@ pub(super) fn topology_text(r: &analysis::SlidingRegionReport) -> String {
     )
 }
 
+/// The forcing amplitudes of Fig. 10a-f.
+const FIG10_F: [f64; 6] = [0.0, 0.05, 0.1, 0.5342, 0.5535, 0.6];
+
+/// One forcing period of `p`: the t range of every sliding-region panel.
+fn forcing_period(p: &Params) -> f64 {
+    std::f64::consts::TAU / p.w
+}
+
+/// The roots of L1 (eq. 45) and L2 (eq. 46) in `range` at 361 times over
+/// one period of `p`, as CSV rows `t,boundary,x`, after `f` when given.
+fn boundary_rows(csv: &mut Csv, p: &Params, range: (f64, f64), f: Option<f64>) {
+    for t in linspace(0.0, forcing_period(p), 361) {
+        let (l1, l2) = analysis::sliding_boundaries(p, t, range);
+        for (name, roots) in [("L1", l1), ("L2", l2)] {
+            for x in roots {
+                if let Some(f) = f {
+                    csv.num(f);
+                }
+                csv.num(t).text(name).num(x).end();
+            }
+        }
+    }
+}
+
+/// A sliding-region PNG: the stick region of a case sampled on an (x, t)
+/// grid over one period, curves over it.
+struct RegionPanel<'a> {
+    stem: &'a str,
+    title: &'a str,
+    /// The x range.
+    range: (f64, f64),
+    /// Samples in x and in t.
+    grid: (usize, usize),
+    overlays: &'a [Curve],
+}
+
+/// Draws `panel` for the stick region of `p`; returns the file name.
+fn region_png(fx: &Figures, panel: &RegionPanel, p: &Params) -> Result<String, PaperError> {
+    let (nx, nt) = panel.grid;
+    let inside = analysis::sliding_region_mask(p, panel.range, nx, nt);
+    let region = plot::SlidingRegion {
+        x_range: panel.range,
+        t_range: (0.0, forcing_period(p)),
+        nx,
+        nt,
+        inside: &inside,
+        overlays: panel.overlays,
+    };
+    fx.png(panel.stem, |path, o| {
+        plot::sliding_region(path, o, panel.title, &region)
+    })
+}
+
 pub(super) fn fig10_11(fx: &mut Figures) -> Result<(), PaperError> {
     fx.progress("fig10a-f, fig11: sliding regions and their transitions");
-    let fs = [0.0, 0.05, 0.1, 0.5342, 0.5535, 0.6];
-    let range = (-2.0, 2.0);
     let base = Params::fig12(0.0);
-    let period = std::f64::consts::TAU / base.w;
     let grid = SlidingGrid::default();
     let transitions = analysis::sliding_region_transitions(&base, 0.0, 0.7, 0.01, 1e-6, &grid)
         .map_err(PaperError::runtime)?;
     let critical = analysis::sliding_critical_amplitudes(&base, (grid.x_min, grid.x_max));
-    let mut table = String::from(
+    let mut found = String::from(
         "| f | shape of the stick region (grid 1200 x 720 over x in [-3, 3], one period) |\n|---|---|\n",
     );
-    for (k, &f) in fs.iter().enumerate() {
-        let p = Params::fig12(f);
-        let letter = (b'a' + k as u8) as char;
-        let stem = format!("fig10{letter}");
-        let mut csv = Csv::new("t,boundary,x");
-        for t in linspace(0.0, period, 361) {
-            let (l1, l2) = analysis::sliding_boundaries(&p, t, range);
-            for x in l1 {
-                csv.num(t).text("L1").num(x).end();
-            }
-            for x in l2 {
-                csv.num(t).text("L2").num(x).end();
-            }
-        }
-        let (nx, nt) = (800, 400);
-        let inside = analysis::sliding_region_mask(&p, range, nx, nt);
-        let region = plot::SlidingRegion {
-            x_range: range,
-            t_range: (0.0, period),
-            nx,
-            nt,
-            inside: &inside,
-            overlays: &[],
-        };
-        let title = format!("Fig. 10{letter}: stick region in (x, t), f = {f}");
-        let csv_name = fx.csv(&stem, &csv)?;
-        let png_name = fx.png(&stem, |path, o| {
-            plot::sliding_region(path, o, &title, &region)
-        })?;
-        let topo =
-            analysis::sliding_region_topology(&p, grid.nx, grid.nt, (grid.x_min, grid.x_max))
-                .map_err(PaperError::runtime)?;
-        let _ = writeln!(table, "| {f} | {} |", topology_text(&topo));
-        let mut found = topology_text(&topo);
-        if let Some(t) = transitions
-            .iter()
-            .min_by(|a, b| (a.f - f).abs().total_cmp(&(b.f - f).abs()))
-            && (t.f - f).abs() < 0.01
-        {
-            let _ = write!(
-                found,
-                ". The nearest change of shape is at f = {:.6} ({} part(s), {} oval(s) below; {} part(s), {} oval(s) above): \
-                 this panel sits {:.1e} {} it.",
-                t.f,
-                t.below.components,
-                t.below.holes,
-                t.above.components,
-                t.above.holes,
-                (t.f - f).abs(),
-                if f < t.f { "below" } else { "above" }
-            );
-        }
-        fx.entry(
-            &format!("Fig. 10{letter}"),
-            &format!("sliding region, f = {f}"),
-            vec![png_name, csv_name],
-            &format!("alpha 0.4, v0 0.2, g1 2, w 1.08, mu_s 0.1, c 0.048, f = {f}; grey: Sigma_s (eq. 41), CSV: roots of L1 (eq. 45) and L2 (eq. 46) at 361 times"),
-            match k {
-                0 => "f = 0: three separate parallel strips.",
-                1 => "f = 0.05: the strips bend but stay separate.",
-                2 => "f = 0.1: the strips join into one multiply connected region with irregular white ovals (crossing regions).",
-                3 | 4 => "The ovals grow with f; the region becomes a single ribbon-like strip (Fig. 10d-f).",
-                _ => "f = 0.6: a single ribbon.",
-            },
+    for (k, &f) in FIG10_F.iter().enumerate() {
+        let shape = fig10_panel(fx, k, f, &grid, &transitions)?;
+        let _ = writeln!(found, "| {f} | {shape} |");
+    }
+    found.push_str(&transitions_table(&transitions, &critical));
+    fx.entry(
+        "Fig. 10",
+        "where the sliding region changes shape",
+        Vec::new(),
+        "as Fig. 10a-f, f scanned over [0, 0.7] in steps of 0.01",
+        "Three strips (f = 0) bend (0.05), join into one multiply connected region with crossing ovals (0.1), \
+         the ovals grow and the region becomes one ribbon (0.5342, 0.5535, 0.6); the paper's panels sit close to \
+         the changes (expected at f = 0.066907, 0.086107, 0.534260, 0.553460).",
+        found,
+    );
+    fig11(fx)
+}
+
+/// Fig. 10a-f, panel `k` at forcing amplitude `f`: draws it and adds its
+/// entry; returns the shape of its stick region in words.
+fn fig10_panel(
+    fx: &mut Figures,
+    k: usize,
+    f: f64,
+    grid: &SlidingGrid,
+    transitions: &[analysis::SlidingTransition],
+) -> Result<String, PaperError> {
+    let p = Params::fig12(f);
+    let letter = (b'a' + k as u8) as char;
+    let stem = format!("fig10{letter}");
+    let range = (-2.0, 2.0);
+    let mut csv = Csv::new("t,boundary,x");
+    boundary_rows(&mut csv, &p, range, None);
+    let title = format!("Fig. 10{letter}: stick region in (x, t), f = {f}");
+    let panel = RegionPanel {
+        stem: &stem,
+        title: &title,
+        range,
+        grid: (800, 400),
+        overlays: &[],
+    };
+    let csv_name = fx.csv(&stem, &csv)?;
+    let png_name = region_png(fx, &panel, &p)?;
+    let topo = analysis::sliding_region_topology(&p, grid.nx, grid.nt, (grid.x_min, grid.x_max))
+        .map_err(PaperError::runtime)?;
+    let mut found = topology_text(&topo);
+    if let Some(t) = transitions
+        .iter()
+        .min_by(|a, b| (a.f - f).abs().total_cmp(&(b.f - f).abs()))
+        && (t.f - f).abs() < 0.01
+    {
+        let _ = write!(
             found,
+            ". The nearest change of shape is at f = {:.6} ({} part(s), {} oval(s) below; {} part(s), {} oval(s) above): \
+             this panel sits {:.1e} {} it.",
+            t.f,
+            t.below.components,
+            t.below.holes,
+            t.above.components,
+            t.above.holes,
+            (t.f - f).abs(),
+            if f < t.f { "below" } else { "above" }
         );
     }
-    let mut found = table;
-    found.push_str("\nShape changes on f in [0, 0.7] (grid topology, bisected to 1e-6), and the nearest closed-form critical amplitude (extremum of L1 or L2 meeting q = +-f):\n\n| f (grid) | below | above | closed form | extremum |\n|---|---|---|---|---|\n");
-    for t in &transitions {
+    fx.entry(
+        &format!("Fig. 10{letter}"),
+        &format!("sliding region, f = {f}"),
+        vec![png_name, csv_name],
+        &format!("alpha 0.4, v0 0.2, g1 2, w 1.08, mu_s 0.1, c 0.048, f = {f}; grey: Sigma_s (eq. 41), CSV: roots of L1 (eq. 45) and L2 (eq. 46) at 361 times"),
+        fig10_paper(k),
+        found,
+    );
+    Ok(topology_text(&topo))
+}
+
+/// What the paper says of Fig. 10's panel `k`.
+fn fig10_paper(k: usize) -> &'static str {
+    match k {
+        0 => "f = 0: three separate parallel strips.",
+        1 => "f = 0.05: the strips bend but stay separate.",
+        2 => {
+            "f = 0.1: the strips join into one multiply connected region with irregular white ovals (crossing regions)."
+        }
+        3 | 4 => {
+            "The ovals grow with f; the region becomes a single ribbon-like strip (Fig. 10d-f)."
+        }
+        _ => "f = 0.6: a single ribbon.",
+    }
+}
+
+/// The shape changes found on the grid, each beside the nearest closed-form
+/// critical amplitude, as a markdown table.
+fn transitions_table(
+    transitions: &[analysis::SlidingTransition],
+    critical: &[analysis::CriticalAmplitude],
+) -> String {
+    let mut found = String::from(
+        "\nShape changes on f in [0, 0.7] (grid topology, bisected to 1e-6), and the nearest closed-form critical amplitude (extremum of L1 or L2 meeting q = +-f):\n\n| f (grid) | below | above | closed form | extremum |\n|---|---|---|---|---|\n",
+    );
+    for t in transitions {
         let near = critical
             .iter()
             .min_by(|a, b| (a.f - t.f).abs().total_cmp(&(b.f - t.f).abs()));
@@ -185,17 +265,12 @@ pub(super) fn fig10_11(fx: &mut Figures) -> Result<(), PaperError> {
             ))
         );
     }
-    fx.entry(
-        "Fig. 10",
-        "where the sliding region changes shape",
-        Vec::new(),
-        "as Fig. 10a-f, f scanned over [0, 0.7] in steps of 0.01",
-        "Three strips (f = 0) bend (0.05), join into one multiply connected region with crossing ovals (0.1), \
-         the ovals grow and the region becomes one ribbon (0.5342, 0.5535, 0.6); the paper's panels sit close to \
-         the changes (expected at f = 0.066907, 0.086107, 0.534260, 0.553460).",
-        found,
-    );
-    // Fig. 11: f = 1, 2, 4 overlaid.
+    found
+}
+
+/// Fig. 11: the boundaries for f = 1, 2, 4 overlaid on the stick region of
+/// f = 1.
+fn fig11(fx: &mut Figures) -> Result<(), PaperError> {
     let range11 = (-6.0, 6.0);
     let mut csv = Csv::new("f,t,boundary,x");
     let mut overlays = Vec::new();
@@ -206,15 +281,7 @@ pub(super) fn fig10_11(fx: &mut Figures) -> Result<(), PaperError> {
         (4.0, Rgb::BLUE, "blue"),
     ] {
         let p = Params::fig12(f);
-        for t in linspace(0.0, period, 361) {
-            let (l1, l2) = analysis::sliding_boundaries(&p, t, range11);
-            for x in l1 {
-                csv.num(f).num(t).text("L1").num(x).end();
-            }
-            for x in l2 {
-                csv.num(f).num(t).text("L2").num(x).end();
-            }
-        }
+        boundary_rows(&mut csv, &p, range11, Some(f));
         for (i, c) in boundary_curves(&p, range11).into_iter().enumerate() {
             let mut curve = Curve::new(c).with_colour(colour);
             if i == 0 {
@@ -227,21 +294,15 @@ pub(super) fn fig10_11(fx: &mut Figures) -> Result<(), PaperError> {
         let _ = writeln!(found, "- f = {f} ({name}): {}", topology_text(&topo));
     }
     // Grey: the stick region of f = 1, for orientation.
-    let (nx, nt) = (1200, 400);
-    let inside = analysis::sliding_region_mask(&Params::fig12(1.0), range11, nx, nt);
-    let region = plot::SlidingRegion {
-        x_range: range11,
-        t_range: (0.0, period),
-        nx,
-        nt,
-        inside: &inside,
+    let panel = RegionPanel {
+        stem: "fig11",
+        title: "Fig. 11: boundaries L1, L2 for f = 1 (black, region grey), 2 (red), 4 (blue)",
+        range: range11,
+        grid: (1200, 400),
         overlays: &overlays,
     };
-    let title = "Fig. 11: boundaries L1, L2 for f = 1 (black, region grey), 2 (red), 4 (blue)";
     let csv_name = fx.csv("fig11", &csv)?;
-    let png_name = fx.png("fig11", |path, o| {
-        plot::sliding_region(path, o, title, &region)
-    })?;
+    let png_name = region_png(fx, &panel, &Params::fig12(1.0))?;
     found.push_str("\nThe region stays one winding ribbon that narrows as f grows and sweeps a wider x range (its boundaries are the curves f cos(w t) = L1,2(x)).");
     fx.entry(
         "Fig. 11",
@@ -253,5 +314,3 @@ pub(super) fn fig10_11(fx: &mut Figures) -> Result<(), PaperError> {
     );
     Ok(())
 }
-
-// ---------------------------------------------------------------- Fig. 12
