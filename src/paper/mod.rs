@@ -63,14 +63,13 @@ const CONT_TRANSIENT: u32 = 300;
 const CONT_STEPS: u32 = 500;
 /// Green for the saddle mark of Fig. 3 (the paper's colours).
 const SADDLE_GREEN: Rgb = Rgb(0, 160, 0);
-/// Trajectory colours (no green: green marks stick).
-const COLOURS: [Rgb; 5] = [
-    Rgb(0, 60, 220),
-    Rgb(210, 20, 20),
-    Rgb(140, 60, 180),
-    Rgb(230, 120, 0),
-    Rgb(0, 150, 170),
-];
+
+/// The colour of the `i`-th simulated trajectory: the plots' green-free line
+/// palette without its black, which the closed-form orbits are drawn in.
+fn trajectory_colour(i: usize) -> Rgb {
+    let colours = &plot::LINE_PALETTE[1..];
+    colours[i % colours.len()]
+}
 
 /// The period tolerance of a sweep's precision.
 fn sweep_tolerance(sel: &Selected) -> PeriodTolerance {

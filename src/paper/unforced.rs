@@ -44,6 +44,23 @@ pub(super) fn orbit_curve(p: &Params, v: &dyn Fn(f64) -> f64, o: &StickSlipOrbit
     Curve::new(pts).with_stuck(stuck)
 }
 
+/// One unforced case of Fig. 4-6: its parameters, energies and closed-form
+/// stick-slip orbits.
+struct Unforced {
+    /// The figure's number.
+    n: u32,
+    p: Params,
+    e: Energies,
+    orbits: Vec<StickSlipOrbit>,
+}
+
+impl Unforced {
+    /// V(x) = H(x, 0) - h0: the potential, zero at the saddle.
+    fn v(&self, x: f64) -> f64 {
+        analysis::hamiltonian(&self.p, x, 0.0) - self.e.h0
+    }
+}
+
 pub(super) fn fig4_6(fx: &mut Figures) -> Result<(), PaperError> {
     let cases = [
         (
@@ -73,11 +90,19 @@ pub(super) fn fig4_6(fx: &mut Figures) -> Result<(), PaperError> {
         let p = Params::unforced(v0);
         let e = analysis::energies(&p).map_err(PaperError::runtime)?;
         let orbits = analysis::stick_slip_orbits(&p).map_err(PaperError::runtime)?;
-        let v = |x: f64| analysis::hamiltonian(&p, x, 0.0) - e.h0;
-        fig_unforced_a(fx, n, &p, &e, &orbits, &v, paper)?;
-        fig_unforced_b(fx, n, &p, &e, &orbits, &v)?;
+        let case = Unforced { n, p, e, orbits };
+        fig_unforced_a(fx, &case, paper)?;
+        fig_unforced_b(fx, &case)?;
     }
     Ok(())
+}
+
+/// The name of the stick-slip orbit of a well.
+fn orbit_name(w: analysis::Well) -> &'static str {
+    match w {
+        analysis::Well::Right => "Gamma_s",
+        analysis::Well::Left => "Gamma'_s",
+    }
 }
 
 /// The pure-slip bound of the left well (eq. 19, 27, 28).
@@ -97,202 +122,31 @@ pub(super) fn region_name(r: PureSlipRegion) -> &'static str {
     }
 }
 
-pub(super) fn fig_unforced_a(
-    fx: &mut Figures,
-    n: u32,
-    p: &Params,
-    e: &Energies,
-    orbits: &[StickSlipOrbit],
-    v: &dyn Fn(f64) -> f64,
-    paper: &str,
-) -> Result<(), PaperError> {
-    // Starts inside chi_s: at rest halfway up each well towards its bound;
-    // outside: Fig. 7's p0 = (-1.5, 0), a far start on the right, one above the belt.
-    let mut starts: Vec<(f64, f64)> = Vec::new();
-    let right_level = v(e.x2) + 0.5 * (e.e_b - v(e.x2));
-    starts.push((solve_v(v, right_level, e.x2, e.x2 + 4.0), 0.0));
-    let left_level = v(e.x1) + 0.5 * (left_bound(e) - v(e.x1));
-    starts.push((solve_v(v, left_level, e.x1 - 4.0, e.x1), 0.0));
-    starts.extend([(-1.5, 0.0), (2.0, 0.0), (0.3, p.v0 + 0.4)]);
+/// A simulated start of Fig. 4a-6a as drawn and reported.
+struct Simulated {
+    curve: Curve,
+    mark: Mark,
+    /// Its line in the index.
+    line: String,
+}
+
+/// Fig. na: the boundary of chi_s, simulated starts in and outside it and
+/// the closed-form stick-slip orbits in the phase plane.
+fn fig_unforced_a(fx: &mut Figures, case: &Unforced, paper: &str) -> Result<(), PaperError> {
+    let (n, p) = (case.n, &case.p);
     let sched = Schedule::new(400, 0, 25);
     let stepper = Stepper::new(p, &sched);
     let mut csv = Csv::new("curve,t,x,y,mode");
-    let mut curves = Vec::new();
-    let mut marks = Vec::new();
-    let mut found = format!(
-        "Equilibria x1 = {:.5} (centre), x0 = {:.5} (saddle), x2 = {:.5} (centre); h0 = {:.6}; v0* = {:.5}, v0** = {:.5}, \
-         so v0 = {} lies in {}. E_b = {:.6}, E'_b = {:.6}; Gamma_s: E_s = {:.6}, stick on [x_r1, x_r2] = [{:.5}, {:.5}]",
-        e.x1,
-        e.x0,
-        e.x2,
-        e.h0,
-        e.v0_star,
-        e.v0_star2,
-        p.v0,
-        region_name(e.region),
-        e.e_b,
-        e.e_b_prime,
-        e.e_s,
-        e.x_r1,
-        e.x_r2
-    );
-    if let (Some(es), Some(l1), Some(l2)) = (e.e_s_prime, e.x_l1, e.x_l2) {
-        let _ = write!(
-            found,
-            "; Gamma'_s: E'_s = {es:.6}, stick on [x_l1, x_l2] = [{l1:.5}, {l2:.5}]"
-        );
-    }
-    found.push_str(
-        ".\n\nSimulated starts (f64 reference, 400 steps per 2 pi / 1.08, 25 periods):\n\n",
-    );
+    let mut found = case.energies_text();
     // Boundary of chi_s (grey) and the closed-form orbits (black).
-    let bound = |level: f64, keep: &dyn Fn(f64) -> bool| -> Vec<Curve> {
-        level_curves(v, level, (-4.0, 4.0), 3000)
-            .into_iter()
-            .map(|c| {
-                Curve::new(
-                    c.into_iter()
-                        .map(|(x, y)| {
-                            if keep(x) {
-                                (x, y)
-                            } else {
-                                (f64::NAN, f64::NAN)
-                            }
-                        })
-                        .collect(),
-                )
-                .with_colour(Rgb(150, 150, 150))
-            })
-            .collect()
-    };
-    let mut chi = match e.region {
-        PureSlipRegion::ChiS1 => bound(e.e_b, &|_| true),
-        _ => {
-            let mut c = bound(left_bound(e), &|x| x <= e.x0);
-            c.extend(bound(e.e_b, &|x| x > e.x0));
-            c
-        }
-    };
-    if let Some(first) = chi.first_mut() {
-        first.label = Some(format!("boundary of {}", region_name(e.region)));
-    }
-    for (i, c) in chi.iter().enumerate() {
-        for &(x, y) in c.points.iter().filter(|q| q.0.is_finite()) {
-            csv.text(&format!("chi_s_boundary_{i}"))
-                .num(f64::NAN)
-                .num(x)
-                .num(y)
-                .text("")
-                .end();
-        }
-    }
-    curves.extend(chi);
-    let mut closed = Vec::new();
-    for o in orbits {
-        let name = match o.well {
-            analysis::Well::Right => "Gamma_s",
-            analysis::Well::Left => "Gamma'_s",
-        };
-        let c = orbit_curve(p, v, o)
-            .with_colour(Rgb::BLACK)
-            .with_label(format!("{name} (closed form)"));
-        for (&(x, y), &s) in c.points.iter().zip(&c.stuck) {
-            csv.text(name)
-                .num(f64::NAN)
-                .num(x)
-                .num(y)
-                .text(if s { "stick" } else { "slip-" })
-                .end();
-        }
-        closed.push(c);
-    }
-    for (i, &(x0, y0)) in starts.iter().enumerate() {
-        let inside = e.contains_pure_slip(p, x0, y0);
-        let r = stepper.run(
-            LaneState::start(p, x0, y0),
-            LaneOptions {
-                trajectory: true,
-                lyapunov: false,
-            },
-        );
-        let tr = r.trajectory.unwrap_or_default();
-        let name = format!("P{}", i + 1);
-        for q in &tr {
-            csv.text(&name)
-                .num(q.t)
-                .num(q.x)
-                .num(q.y)
-                .text(q.mode.name())
-                .end();
-        }
-        let colour = COLOURS[i % COLOURS.len()];
-        let label = format!(
-            "{name} = {}, {} chi_s",
-            pt((x0, y0)),
-            if inside { "in" } else { "outside" }
-        );
-        // A closed pure-slip orbit is drawn once round: retraced, it frays.
-        let once = if inside { first_return(&tr) } else { tr.len() };
-        curves.push(
-            portrait_curve(&tr[..once], (0.004, 0.002))
-                .with_colour(colour)
-                .with_label(label),
-        );
-        marks.push(Mark {
-            x: x0,
-            y: y0,
-            label: Some(name.clone()),
-            colour,
-        });
-        let fate = match r.last_stick {
-            Some((a, b)) => {
-                let best = orbits.iter().min_by(|o, q| {
-                    let d = |o: &&StickSlipOrbit| (o.x_start - a).abs() + (o.x_end - b).abs();
-                    d(o).total_cmp(&d(q))
-                });
-                match best {
-                    Some(o) => format!(
-                        "ends on {} (last stick on [{a:.6}, {b:.6}]; closed form [{:.6}, {:.6}], differences {:.1e}, {:.1e})",
-                        if o.well == analysis::Well::Right {
-                            "Gamma_s"
-                        } else {
-                            "Gamma'_s"
-                        },
-                        o.x_start,
-                        o.x_end,
-                        (a - o.x_start).abs(),
-                        (b - o.x_end).abs()
-                    ),
-                    None => format!("sticks on [{a:.6}, {b:.6}] (no closed-form orbit to compare)"),
-                }
-            }
-            None if tr.iter().any(|q| q.mode == Mode::Stick) => {
-                "sticks, but never breaks away again".to_string()
-            }
-            None => {
-                let e0 = v(x0) + 0.5 * y0 * y0;
-                let drift = tr
-                    .iter()
-                    .map(|q| (v(q.x) + 0.5 * q.y * q.y - e0).abs())
-                    .fold(0.0, f64::max);
-                let above = tr.iter().any(|q| q.mode != Mode::SlipMinus);
-                format!(
-                    "pure slip{} on H~ = {e0:.6} (largest drift of H~ over the run {drift:.1e})",
-                    if above {
-                        " (leaves x' < v0!)"
-                    } else {
-                        ", never reaches x' = v0,"
-                    }
-                )
-            }
-        };
-        let _ = writeln!(
-            found,
-            "- {name} = {} ({} chi_s): {fate}; status {}",
-            pt((x0, y0)),
-            if inside { "inside" } else { "outside" },
-            r.final_state.status
-        );
+    let mut curves = case.chi_boundary(&mut csv);
+    let closed = case.closed_orbits(&mut csv);
+    let mut marks = Vec::new();
+    for (i, &start) in case.starts().iter().enumerate() {
+        let s = case.simulate(&stepper, &mut csv, i, start);
+        curves.push(s.curve);
+        marks.push(s.mark);
+        found.push_str(&s.line);
     }
     // The closed forms on top of the trajectories that end on them.
     curves.extend(closed);
@@ -320,49 +174,315 @@ pub(super) fn fig_unforced_a(
     Ok(())
 }
 
-pub(super) fn fig_unforced_b(
-    fx: &mut Figures,
-    n: u32,
-    p: &Params,
-    e: &Energies,
-    orbits: &[StickSlipOrbit],
-    v: &dyn Fn(f64) -> f64,
-) -> Result<(), PaperError> {
-    let lo = orbits.iter().map(|o| o.x_slip_min).fold(e.x1, f64::min) - 0.25;
-    let hi = orbits.iter().map(|o| o.x_slip_max).fold(e.x2, f64::max) + 0.25;
-    let xs = linspace(lo, hi, 1200);
-    let vs: Vec<f64> = xs.iter().map(|&x| v(x)).collect();
-    let mut levels = Vec::new();
-    let flat = |label: &str, level: f64, (a, b): (f64, f64)| EnergyLevel {
-        label: format!("{label} = {level:.4}"),
-        points: vec![(a, level), (b, level)],
-        colour: None,
-    };
-    levels.push(flat("E_b", e.e_b, component(v, e.e_b, e.x2)));
-    if e.region == PureSlipRegion::ChiS3 {
-        levels.push(flat("E'_b", e.e_b_prime, component(v, e.e_b_prime, e.x1)));
+impl Unforced {
+    /// Starts inside chi_s: at rest halfway up each well towards its bound;
+    /// outside: Fig. 7's p0 = (-1.5, 0), a far start on the right, one above
+    /// the belt.
+    fn starts(&self) -> Vec<(f64, f64)> {
+        let e = &self.e;
+        let v = |x: f64| self.v(x);
+        let mut starts: Vec<(f64, f64)> = Vec::new();
+        let right_level = v(e.x2) + 0.5 * (e.e_b - v(e.x2));
+        starts.push((solve_v(&v, right_level, e.x2, e.x2 + 4.0), 0.0));
+        let left_level = v(e.x1) + 0.5 * (left_bound(e) - v(e.x1));
+        starts.push((solve_v(&v, left_level, e.x1 - 4.0, e.x1), 0.0));
+        starts.extend([(-1.5, 0.0), (2.0, 0.0), (0.3, self.p.v0 + 0.4)]);
+        starts
     }
-    for o in orbits {
-        let right = o.well == analysis::Well::Right;
-        let (es, ek) = if right {
-            ("E_s", "E_k")
-        } else {
-            ("E'_s", "E'_k")
-        };
-        levels.push(flat(es, o.energy, (o.x_slip_min, o.x_slip_max)));
-        let mut stick = Vec::new();
-        for x in linspace(o.x_start, o.x_end, 100) {
-            stick.push((
-                x,
-                analysis::stick_energy(p, x).map_err(PaperError::runtime)?,
-            ));
+
+    /// The equilibria, energies and stick segments of the closed forms, for
+    /// the index.
+    fn energies_text(&self) -> String {
+        let e = &self.e;
+        let mut found = format!(
+            "Equilibria x1 = {:.5} (centre), x0 = {:.5} (saddle), x2 = {:.5} (centre); h0 = {:.6}; v0* = {:.5}, v0** = {:.5}, \
+             so v0 = {} lies in {}. E_b = {:.6}, E'_b = {:.6}; Gamma_s: E_s = {:.6}, stick on [x_r1, x_r2] = [{:.5}, {:.5}]",
+            e.x1,
+            e.x0,
+            e.x2,
+            e.h0,
+            e.v0_star,
+            e.v0_star2,
+            self.p.v0,
+            region_name(e.region),
+            e.e_b,
+            e.e_b_prime,
+            e.e_s,
+            e.x_r1,
+            e.x_r2
+        );
+        if let (Some(es), Some(l1), Some(l2)) = (e.e_s_prime, e.x_l1, e.x_l2) {
+            let _ = write!(
+                found,
+                "; Gamma'_s: E'_s = {es:.6}, stick on [x_l1, x_l2] = [{l1:.5}, {l2:.5}]"
+            );
         }
-        levels.push(EnergyLevel {
-            label: format!("{ek} (stick, x in [{:.3}, {:.3}])", o.x_start, o.x_end),
-            points: stick,
-            colour: Some(Rgb::STICK_GREEN),
-        });
+        found.push_str(
+            ".\n\nSimulated starts (f64 reference, 400 steps per 2 pi / 1.08, 25 periods):\n\n",
+        );
+        found
     }
+
+    /// The boundary of the pure-slip region chi_s as grey curves, their
+    /// points as CSV rows.
+    fn chi_boundary(&self, csv: &mut Csv) -> Vec<Curve> {
+        let e = &self.e;
+        let v = |x: f64| self.v(x);
+        let bound = |level: f64, keep: &dyn Fn(f64) -> bool| -> Vec<Curve> {
+            level_curves(&v, level, (-4.0, 4.0), 3000)
+                .into_iter()
+                .map(|c| {
+                    Curve::new(
+                        c.into_iter()
+                            .map(|(x, y)| {
+                                if keep(x) {
+                                    (x, y)
+                                } else {
+                                    (f64::NAN, f64::NAN)
+                                }
+                            })
+                            .collect(),
+                    )
+                    .with_colour(Rgb(150, 150, 150))
+                })
+                .collect()
+        };
+        let mut chi = match e.region {
+            PureSlipRegion::ChiS1 => bound(e.e_b, &|_| true),
+            _ => {
+                let mut c = bound(left_bound(e), &|x| x <= e.x0);
+                c.extend(bound(e.e_b, &|x| x > e.x0));
+                c
+            }
+        };
+        if let Some(first) = chi.first_mut() {
+            first.label = Some(format!("boundary of {}", region_name(e.region)));
+        }
+        for (i, c) in chi.iter().enumerate() {
+            for &(x, y) in c.points.iter().filter(|q| q.0.is_finite()) {
+                csv.text(&format!("chi_s_boundary_{i}"))
+                    .num(f64::NAN)
+                    .num(x)
+                    .num(y)
+                    .text("")
+                    .end();
+            }
+        }
+        chi
+    }
+
+    /// The closed-form stick-slip orbits as black curves, their points as
+    /// CSV rows.
+    fn closed_orbits(&self, csv: &mut Csv) -> Vec<Curve> {
+        let v = |x: f64| self.v(x);
+        let mut closed = Vec::new();
+        for o in &self.orbits {
+            let name = orbit_name(o.well);
+            let c = orbit_curve(&self.p, &v, o)
+                .with_colour(Rgb::BLACK)
+                .with_label(format!("{name} (closed form)"));
+            for (&(x, y), &s) in c.points.iter().zip(&c.stuck) {
+                csv.text(name)
+                    .num(f64::NAN)
+                    .num(x)
+                    .num(y)
+                    .text(if s { "stick" } else { "slip-" })
+                    .end();
+            }
+            closed.push(c);
+        }
+        closed
+    }
+
+    /// Start `i` at `(x0, y0)` on the f64 reference: its trajectory as CSV
+    /// rows, its curve (once round for a closed pure-slip orbit: retraced, it
+    /// frays), its mark and its line in the index.
+    fn simulate(
+        &self,
+        stepper: &Stepper,
+        csv: &mut Csv,
+        i: usize,
+        (x0, y0): (f64, f64),
+    ) -> Simulated {
+        let p = &self.p;
+        let inside = self.e.contains_pure_slip(p, x0, y0);
+        let mut r = stepper.run(
+            LaneState::start(p, x0, y0),
+            LaneOptions {
+                trajectory: true,
+                lyapunov: false,
+            },
+        );
+        let tr = r.trajectory.take().unwrap_or_default();
+        let name = format!("P{}", i + 1);
+        for q in &tr {
+            csv.text(&name)
+                .num(q.t)
+                .num(q.x)
+                .num(q.y)
+                .text(q.mode.name())
+                .end();
+        }
+        let colour = trajectory_colour(i);
+        let label = format!(
+            "{name} = {}, {} chi_s",
+            pt((x0, y0)),
+            if inside { "in" } else { "outside" }
+        );
+        let once = if inside { first_return(&tr) } else { tr.len() };
+        let line = format!(
+            "- {name} = {} ({} chi_s): {}; status {}\n",
+            pt((x0, y0)),
+            if inside { "inside" } else { "outside" },
+            self.fate(&r, &tr, (x0, y0)),
+            r.final_state.status
+        );
+        Simulated {
+            curve: portrait_curve(&tr[..once], (0.004, 0.002))
+                .with_colour(colour)
+                .with_label(label),
+            mark: Mark {
+                x: x0,
+                y: y0,
+                label: Some(name),
+                colour,
+            },
+            line,
+        }
+    }
+
+    /// Where a simulated start ends: on which closed-form orbit, stuck, or
+    /// in pure slip on its energy level.
+    fn fate(&self, r: &LaneResult, tr: &[TrajectoryPoint], (x0, y0): (f64, f64)) -> String {
+        let v = |x: f64| self.v(x);
+        match r.last_stick {
+            Some((a, b)) => {
+                let best = self.orbits.iter().min_by(|o, q| {
+                    let d = |o: &&StickSlipOrbit| (o.x_start - a).abs() + (o.x_end - b).abs();
+                    d(o).total_cmp(&d(q))
+                });
+                match best {
+                    Some(o) => format!(
+                        "ends on {} (last stick on [{a:.6}, {b:.6}]; closed form [{:.6}, {:.6}], differences {:.1e}, {:.1e})",
+                        orbit_name(o.well),
+                        o.x_start,
+                        o.x_end,
+                        (a - o.x_start).abs(),
+                        (b - o.x_end).abs()
+                    ),
+                    None => format!("sticks on [{a:.6}, {b:.6}] (no closed-form orbit to compare)"),
+                }
+            }
+            None if tr.iter().any(|q| q.mode == Mode::Stick) => {
+                "sticks, but never breaks away again".to_string()
+            }
+            None => {
+                let e0 = v(x0) + 0.5 * y0 * y0;
+                let drift = tr
+                    .iter()
+                    .map(|q| (v(q.x) + 0.5 * q.y * q.y - e0).abs())
+                    .fold(0.0, f64::max);
+                let above = tr.iter().any(|q| q.mode != Mode::SlipMinus);
+                format!(
+                    "pure slip{} on H~ = {e0:.6} (largest drift of H~ over the run {drift:.1e})",
+                    if above {
+                        " (leaves x' < v0!)"
+                    } else {
+                        ", never reaches x' = v0,"
+                    }
+                )
+            }
+        }
+    }
+
+    /// The levels of Fig. nb: E_b (and E'_b for chi_s3), and per orbit its
+    /// slip level and its stick energy E_k over the stick segment.
+    fn energy_levels(&self) -> Result<Vec<EnergyLevel>, PaperError> {
+        let (p, e) = (&self.p, &self.e);
+        let v = |x: f64| self.v(x);
+        let mut levels = Vec::new();
+        let flat = |label: &str, level: f64, (a, b): (f64, f64)| EnergyLevel {
+            label: format!("{label} = {level:.4}"),
+            points: vec![(a, level), (b, level)],
+            colour: None,
+        };
+        levels.push(flat("E_b", e.e_b, component(&v, e.e_b, e.x2)));
+        if e.region == PureSlipRegion::ChiS3 {
+            levels.push(flat("E'_b", e.e_b_prime, component(&v, e.e_b_prime, e.x1)));
+        }
+        for o in &self.orbits {
+            let right = o.well == analysis::Well::Right;
+            let (es, ek) = if right {
+                ("E_s", "E_k")
+            } else {
+                ("E'_s", "E'_k")
+            };
+            levels.push(flat(es, o.energy, (o.x_slip_min, o.x_slip_max)));
+            let mut stick = Vec::new();
+            for x in linspace(o.x_start, o.x_end, 100) {
+                stick.push((
+                    x,
+                    analysis::stick_energy(p, x).map_err(PaperError::runtime)?,
+                ));
+            }
+            levels.push(EnergyLevel {
+                label: format!("{ek} (stick, x in [{:.3}, {:.3}])", o.x_start, o.x_end),
+                points: stick,
+                colour: Some(Rgb::STICK_GREEN),
+            });
+        }
+        Ok(levels)
+    }
+
+    /// What the index says we found for Fig. nb.
+    fn levels_found(&self) -> Result<String, PaperError> {
+        let (p, e) = (&self.p, &self.e);
+        // E_k equals E_s at both ends of the stick segment and dips inside it.
+        let ek_min = linspace(e.x_r1, e.x_r2, 200)
+            .into_iter()
+            .map(|x| analysis::stick_energy(p, x))
+            .try_fold(f64::INFINITY, |m, r| r.map(|v| m.min(v)))
+            .map_err(PaperError::runtime)?;
+        let mut found = format!(
+            "V(x) has minima V(x1) = {:.6}, V(x2) = {:.6} and the saddle maximum V(x0) = 0. E_b = {:.6}, E_s = {:.6} \
+             (E_s {} E_b by {:.2e}); E_k = v0^2/2 + V(x) over [x_r1, x_r2] meets E_s at both ends and dips to {:.6} inside.",
+            self.v(e.x1),
+            self.v(e.x2),
+            e.e_b,
+            e.e_s,
+            if e.e_s > e.e_b { ">" } else { "<=" },
+            (e.e_s - e.e_b).abs(),
+            ek_min
+        );
+        if let (Some(es), Some(l1), Some(l2)) = (e.e_s_prime, e.x_l1, e.x_l2) {
+            let _ = write!(
+                found,
+                " E'_b = {:.6}, E'_s = {es:.6}, E'_k over [x_l1, x_l2] = [{l1:.5}, {l2:.5}].",
+                e.e_b_prime
+            );
+        }
+        Ok(found)
+    }
+}
+
+/// Fig. nb: the Hamiltonian levels over the potential V(x).
+fn fig_unforced_b(fx: &mut Figures, case: &Unforced) -> Result<(), PaperError> {
+    let (n, p, e) = (case.n, &case.p, &case.e);
+    let lo = case
+        .orbits
+        .iter()
+        .map(|o| o.x_slip_min)
+        .fold(e.x1, f64::min)
+        - 0.25;
+    let hi = case
+        .orbits
+        .iter()
+        .map(|o| o.x_slip_max)
+        .fold(e.x2, f64::max)
+        + 0.25;
+    let xs = linspace(lo, hi, 1200);
+    let vs: Vec<f64> = xs.iter().map(|&x| case.v(x)).collect();
+    let levels = case.energy_levels()?;
     let mut csv = Csv::new("series,x,value");
     for (&x, &vx) in xs.iter().zip(&vs) {
         csv.text("V").num(x).num(vx).end();
@@ -380,30 +500,6 @@ pub(super) fn fig_unforced_b(
     let png_name = fx.png(&stem, |path, o| {
         plot::energy_curves(path, o, &title, &xs, &vs, &levels)
     })?;
-    // E_k equals E_s at both ends of the stick segment and dips inside it.
-    let ek_min = linspace(e.x_r1, e.x_r2, 200)
-        .into_iter()
-        .map(|x| analysis::stick_energy(p, x))
-        .try_fold(f64::INFINITY, |m, r| r.map(|v| m.min(v)))
-        .map_err(PaperError::runtime)?;
-    let mut found = format!(
-        "V(x) has minima V(x1) = {:.6}, V(x2) = {:.6} and the saddle maximum V(x0) = 0. E_b = {:.6}, E_s = {:.6} \
-         (E_s {} E_b by {:.2e}); E_k = v0^2/2 + V(x) over [x_r1, x_r2] meets E_s at both ends and dips to {:.6} inside.",
-        v(e.x1),
-        v(e.x2),
-        e.e_b,
-        e.e_s,
-        if e.e_s > e.e_b { ">" } else { "<=" },
-        (e.e_s - e.e_b).abs(),
-        ek_min
-    );
-    if let (Some(es), Some(l1), Some(l2)) = (e.e_s_prime, e.x_l1, e.x_l2) {
-        let _ = write!(
-            found,
-            " E'_b = {:.6}, E'_s = {es:.6}, E'_k over [x_l1, x_l2] = [{l1:.5}, {l2:.5}].",
-            e.e_b_prime
-        );
-    }
     fx.entry(
         &id,
         &format!("Hamiltonian levels and V(x), v0 = {}", p.v0),
@@ -412,9 +508,7 @@ pub(super) fn fig_unforced_b(
         "V(x) (blue) is an asymmetric double well (centres at its minima, the saddle at its local maximum); \
          H~ stays constant during pure slip for E <= E_b; E_s is the slip stage and E_k (green) the stick stage of Gamma_s \
          (and E'_b, E'_s, E'_k for Gamma'_s at v0 = 0.2).",
-        found,
+        case.levels_found()?,
     );
     Ok(())
 }
-
-// ---------------------------------------------------------------- Fig. 10-11
