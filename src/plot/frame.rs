@@ -388,6 +388,17 @@ pub(crate) enum Swatch {
     Dot(Rgb),
 }
 
+impl Swatch {
+    /// A solid line of `width` pixels at 100 dpi.
+    pub(crate) fn solid(colour: Rgb, width: f64) -> Self {
+        Swatch::Line {
+            colour,
+            width,
+            dashed: false,
+        }
+    }
+}
+
 /// One row of a legend.
 #[derive(Debug, Clone)]
 pub(crate) struct Entry {

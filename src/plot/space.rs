@@ -5,11 +5,13 @@
 use std::path::Path;
 
 use plotters::coord::CoordTranslate;
+use plotters::coord::cartesian::Cartesian3d;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::frame;
-use super::{PlotError, PlotOptions, Rgb, render};
+use super::frame::{self, Entry, Style, Swatch};
+use super::{Area, PlotError, PlotOptions, Rgb, render};
 
 /// One point of a trajectory in (t, x, x').
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -24,6 +26,45 @@ pub struct StatePoint {
     pub stuck: bool,
 }
 
+impl StatePoint {
+    fn is_finite(&self) -> bool {
+        self.t.is_finite() && self.x.is_finite() && self.y.is_finite()
+    }
+
+    /// The point in the chart's coordinates (x, x', t).
+    fn coords(&self) -> (f64, f64, f64) {
+        (self.x, self.y, self.t)
+    }
+}
+
+/// A 3D chart over f64 axes (x, x', t).
+type Chart3d<'a, 'b> = ChartContext<
+    'a,
+    BitMapBackend<'b>,
+    Cartesian3d<RangedCoordf64, RangedCoordf64, RangedCoordf64>,
+>;
+
+/// The axis ranges of the view.
+#[derive(Debug, Clone, Copy)]
+struct Ranges {
+    x: (f64, f64),
+    /// x', the belt speed included.
+    y: (f64, f64),
+    t: (f64, f64),
+}
+
+impl Ranges {
+    /// The ranges of the finite points, x and x' with 4% room, t exact.
+    fn of(points: &[StatePoint], belt_speed: Option<f64>) -> Result<Self, PlotError> {
+        let finite = || points.iter().filter(|p| p.is_finite());
+        Ok(Ranges {
+            x: frame::data_range("state space", finite().map(|p| p.x), 0.04)?,
+            y: frame::data_range("state space", finite().map(|p| p.y).chain(belt_speed), 0.04)?,
+            t: frame::data_range("state space", finite().map(|p| p.t), 0.0)?,
+        })
+    }
+}
+
 /// Draws `points` in an oblique projection of (x, x', t): the slip parts in
 /// blue, stick segments thick green, and with `belt_speed` the switching
 /// surface x' = v0 as a translucent green plane. Axes are labelled x, x'
@@ -35,132 +76,16 @@ pub fn state_space(
     points: &[StatePoint],
     belt_speed: Option<f64>,
 ) -> Result<(), PlotError> {
-    let finite = || {
-        points
-            .iter()
-            .filter(|p| p.t.is_finite() && p.x.is_finite() && p.y.is_finite())
-    };
-    let xr = frame::data_range("state space", finite().map(|p| p.x), 0.04)?;
-    let yr = frame::data_range(
-        "state space",
-        finite()
-            .map(|p| p.y)
-            .chain(belt_speed.filter(|v| v.is_finite())),
-        0.04,
-    )?;
-    let tr = frame::data_range("state space", finite().map(|p| p.t), 0.0)?;
-
+    let finite_belt = belt_speed.filter(|v| v.is_finite());
+    let r = Ranges::of(points, finite_belt)?;
+    let entries = legend_entries(points, belt_speed.is_some());
     render(path, opts, |root, st| {
-        let mut b = ChartBuilder::on(root);
-        b.margin(st.px(24.0));
-        if !title.is_empty() {
-            b.caption(title, st.title());
+        let mut chart = axes_3d(root, st, title, &r)?;
+        if let Some(v0) = finite_belt {
+            draw_switching_surface(&mut chart, st, &r, v0)?;
         }
-        let mut chart = b.build_cartesian_3d(xr.0..xr.1, yr.0..yr.1, tr.0..tr.1)?;
-        chart.with_projection(|mut p| {
-            p.yaw = 0.75;
-            p.pitch = 0.35;
-            p.scale = 0.8;
-            p.into_matrix()
-        });
-        chart
-            .configure_axes()
-            .label_style(st.tick())
-            .tick_size(st.px(6.0))
-            .x_labels(6)
-            .y_labels(6)
-            .z_labels(6)
-            .max_light_lines(1)
-            .axis_panel_style(RGBColor(246, 246, 246).filled())
-            .bold_grid_style(RGBColor(210, 210, 210).stroke_width(st.px(1.0)))
-            .light_grid_style(RGBColor(232, 232, 232).stroke_width(st.px(1.0)))
-            .draw()?;
-
-        if let Some(v0) = belt_speed.filter(|v| v.is_finite()) {
-            let plane = vec![
-                (xr.0, v0, tr.0),
-                (xr.1, v0, tr.0),
-                (xr.1, v0, tr.1),
-                (xr.0, v0, tr.1),
-            ];
-            chart.draw_series(std::iter::once(Polygon::new(
-                plane.clone(),
-                Rgb::STICK_GREEN.to_plotters().mix(0.12).filled(),
-            )))?;
-            let mut rim = plane;
-            rim.push(rim[0]);
-            chart.draw_series(std::iter::once(PathElement::new(
-                rim,
-                Rgb::STICK_GREEN
-                    .to_plotters()
-                    .mix(0.5)
-                    .stroke_width(st.px(1.0)),
-            )))?;
-        }
-
-        let ok = |p: &StatePoint| p.t.is_finite() && p.x.is_finite() && p.y.is_finite();
-        let slip = Rgb::BLUE.to_plotters().stroke_width(st.px(1.5));
-        for run in points.split(|p| !ok(p)).filter(|r| r.len() >= 2) {
-            chart.draw_series(std::iter::once(PathElement::new(
-                run.iter().map(|p| (p.x, p.y, p.t)).collect::<Vec<_>>(),
-                slip,
-            )))?;
-        }
-        let stick = Rgb::STICK_GREEN.to_plotters().stroke_width(st.px(4.0));
-        for pair in points.windows(2) {
-            if pair.iter().all(|p| p.stuck && ok(p)) {
-                chart.draw_series(std::iter::once(PathElement::new(
-                    pair.iter().map(|p| (p.x, p.y, p.t)).collect::<Vec<_>>(),
-                    stick,
-                )))?;
-            }
-        }
-
-        // Axis names outside the tick labels of the edges plotters labels
-        // with this projection: x along (t = max, x' = min), t along
-        // (x = max, x' = min), x' up the edge (x = min, t = max).
-        let coords = chart.as_coord_spec();
-        let at = |x: f64, y: f64, t: f64, dx: f64, dy: f64| {
-            let (px, py) = coords.translate(&(x, y, t));
-            (px + st.ipx(dx), py + st.ipx(dy))
-        };
-        let name_style = st.label().pos(Pos::new(HPos::Center, VPos::Center));
-        let xm = 0.5 * (xr.0 + xr.1);
-        let ym = 0.5 * (yr.0 + yr.1);
-        let tm = 0.5 * (tr.0 + tr.1);
-        let names = [
-            ("x", at(xm, yr.0, tr.1, -40.0, 50.0)),
-            ("t", at(xr.1, yr.0, tm, 50.0, 45.0)),
-            ("x'", at(xr.0, ym, tr.1, -85.0, 0.0)),
-        ];
-        for (name, pos) in names {
-            root.draw(&Text::new(name, pos, name_style.clone()))?;
-        }
-        let stuck_any = points.iter().any(|p| p.stuck);
-        let mut entries = vec![frame::Entry::new(
-            frame::Swatch::Line {
-                colour: Rgb::BLUE,
-                width: 1.5,
-                dashed: false,
-            },
-            "slip",
-        )];
-        if stuck_any {
-            entries.push(frame::Entry::new(
-                frame::Swatch::Line {
-                    colour: Rgb::STICK_GREEN,
-                    width: 4.0,
-                    dashed: false,
-                },
-                "stick (x' = v0)",
-            ));
-        }
-        if belt_speed.is_some() {
-            entries.push(frame::Entry::new(
-                frame::Swatch::Block(frame::lerp(Rgb::WHITE, Rgb::STICK_GREEN, 0.12)),
-                "switching surface x' = v0",
-            ));
-        }
+        draw_trajectory(&mut chart, st, points)?;
+        draw_axis_names(root, &chart, st, &r)?;
         let (w, _) = frame::legend_size(root, st, &entries)?;
         let top = if title.is_empty() {
             st.ipx(12.0)
@@ -172,7 +97,141 @@ pub fn state_space(
             st,
             &entries,
             (root.dim_in_pixel().0 as i32 - w - st.ipx(12.0), top),
-        )?;
-        Ok(())
+        )
     })
+}
+
+/// The title, the projection and the three axes with their panels and grid.
+fn axes_3d<'a, 'b>(
+    root: &'a Area<'b>,
+    st: &Style,
+    title: &str,
+    r: &Ranges,
+) -> Result<Chart3d<'a, 'b>, PlotError> {
+    let mut b = ChartBuilder::on(root);
+    b.margin(st.px(24.0));
+    if !title.is_empty() {
+        b.caption(title, st.title());
+    }
+    let mut chart = b.build_cartesian_3d(r.x.0..r.x.1, r.y.0..r.y.1, r.t.0..r.t.1)?;
+    chart.with_projection(|mut p| {
+        p.yaw = 0.75;
+        p.pitch = 0.35;
+        p.scale = 0.8;
+        p.into_matrix()
+    });
+    chart
+        .configure_axes()
+        .label_style(st.tick())
+        .tick_size(st.px(6.0))
+        .x_labels(6)
+        .y_labels(6)
+        .z_labels(6)
+        .max_light_lines(1)
+        .axis_panel_style(RGBColor(246, 246, 246).filled())
+        .bold_grid_style(RGBColor(210, 210, 210).stroke_width(st.px(1.0)))
+        .light_grid_style(RGBColor(232, 232, 232).stroke_width(st.px(1.0)))
+        .draw()?;
+    Ok(chart)
+}
+
+/// The plane x' = `v0` over the x and t ranges: translucent green, rimmed.
+fn draw_switching_surface(
+    chart: &mut Chart3d<'_, '_>,
+    st: &Style,
+    r: &Ranges,
+    v0: f64,
+) -> Result<(), PlotError> {
+    let plane = vec![
+        (r.x.0, v0, r.t.0),
+        (r.x.1, v0, r.t.0),
+        (r.x.1, v0, r.t.1),
+        (r.x.0, v0, r.t.1),
+    ];
+    chart.draw_series(std::iter::once(Polygon::new(
+        plane.clone(),
+        Rgb::STICK_GREEN.to_plotters().mix(0.12).filled(),
+    )))?;
+    let mut rim = plane;
+    rim.push(rim[0]);
+    chart.draw_series(std::iter::once(PathElement::new(
+        rim,
+        Rgb::STICK_GREEN
+            .to_plotters()
+            .mix(0.5)
+            .stroke_width(st.px(1.0)),
+    )))?;
+    Ok(())
+}
+
+/// The trajectory in blue, broken at non-finite points, then each segment
+/// whose two ends stick thick green over it.
+fn draw_trajectory(
+    chart: &mut Chart3d<'_, '_>,
+    st: &Style,
+    points: &[StatePoint],
+) -> Result<(), PlotError> {
+    let slip = Rgb::BLUE.to_plotters().stroke_width(st.px(1.5));
+    for run in points.split(|p| !p.is_finite()).filter(|r| r.len() >= 2) {
+        chart.draw_series(std::iter::once(PathElement::new(
+            run.iter().map(StatePoint::coords).collect::<Vec<_>>(),
+            slip,
+        )))?;
+    }
+    let stick = Rgb::STICK_GREEN.to_plotters().stroke_width(st.px(4.0));
+    for pair in points.windows(2) {
+        if pair.iter().all(|p| p.stuck && p.is_finite()) {
+            chart.draw_series(std::iter::once(PathElement::new(
+                pair.iter().map(StatePoint::coords).collect::<Vec<_>>(),
+                stick,
+            )))?;
+        }
+    }
+    Ok(())
+}
+
+/// Axis names outside the tick labels of the edges plotters labels with
+/// this projection: x along (t = max, x' = min), t along (x = max,
+/// x' = min), x' up the edge (x = min, t = max).
+fn draw_axis_names(
+    root: &Area<'_>,
+    chart: &Chart3d<'_, '_>,
+    st: &Style,
+    r: &Ranges,
+) -> Result<(), PlotError> {
+    let coords = chart.as_coord_spec();
+    let at = |x: f64, y: f64, t: f64, dx: f64, dy: f64| {
+        let (px, py) = coords.translate(&(x, y, t));
+        (px + st.ipx(dx), py + st.ipx(dy))
+    };
+    let name_style = st.label().pos(Pos::new(HPos::Center, VPos::Center));
+    let mid = |(lo, hi): (f64, f64)| 0.5 * (lo + hi);
+    let names = [
+        ("x", at(mid(r.x), r.y.0, r.t.1, -40.0, 50.0)),
+        ("t", at(r.x.1, r.y.0, mid(r.t), 50.0, 45.0)),
+        ("x'", at(r.x.0, mid(r.y), r.t.1, -85.0, 0.0)),
+    ];
+    for (name, pos) in names {
+        root.draw(&Text::new(name, pos, name_style.clone()))?;
+    }
+    Ok(())
+}
+
+/// Slip, stick (when any point sticks) and the switching surface (when
+/// drawn).
+fn legend_entries(points: &[StatePoint], belt: bool) -> Vec<Entry> {
+    let mut entries = vec![Entry::new(Swatch::solid(Rgb::BLUE, 1.5), "slip")];
+    if points.iter().any(|p| p.stuck) {
+        entries.push(Entry::new(
+            Swatch::solid(Rgb::STICK_GREEN, 4.0),
+            "stick (x' = v0)",
+        ));
+    }
+    if belt {
+        entries.push(Entry::new(
+            Swatch::Block(frame::lerp(Rgb::WHITE, Rgb::STICK_GREEN, 0.12)),
+            "switching surface x' = v0",
+        ));
+    }
+    entries
 }
