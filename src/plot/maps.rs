@@ -34,11 +34,23 @@ pub fn basin(
     title: &str,
     map: &BasinMap<'_>,
 ) -> Result<(), PlotError> {
-    let (nx, ny) = (map.x_values.len(), map.y_values.len());
-    frame::check_grid("basin labels", nx, ny, map.labels.len())?;
-    let xr = frame::cell_range("basin x values", map.x_values)?;
-    let yr = frame::cell_range("basin y values", map.y_values)?;
+    let entries = basin_entries(map);
+    let view = MapView {
+        title,
+        names: ("x0", "x'0"),
+        cells: Cells::checked(
+            ["basin labels", "basin x values", "basin y values"],
+            map.x_values,
+            map.y_values,
+            map.labels.len(),
+        )?,
+    };
+    view.render_with_legend(path, opts, &entries, |k| Some(label_colour(map.labels[k])))
+}
 
+/// The legend of a basin map: the named labels in their order, then those
+/// found in the data but not named.
+fn basin_entries(map: &BasinMap<'_>) -> Vec<Entry> {
     let mut entries: Vec<Entry> = map
         .legend
         .iter()
@@ -57,18 +69,7 @@ pub fn basin(
             entries.push(Entry::new(Swatch::Block(label_colour(l)), name));
         }
     }
-
-    render(path, opts, |root, st| {
-        let main = with_side_legend(root, st, &entries)?;
-        let mut chart = frame::chart(&main, st, title, xr, yr)?;
-        let (cx, cy) = pixel_cells(&chart, map.x_values, map.y_values);
-        frame::raster_pixels(&chart, |col, row| {
-            Some(label_colour(map.labels[cy[row] * nx + cx[col]]))
-        })?;
-        frame::axes(&mut chart, st, "x0", "x'0", false)?;
-        frame::border(&chart, st)?;
-        side_legend(root, &chart, st, &entries)
-    })
+    entries
 }
 
 /// How a regime layer's values are coloured.
@@ -110,65 +111,65 @@ pub fn regime(
     title: &str,
     map: &RegimeMap<'_>,
 ) -> Result<(), PlotError> {
-    let (nx, ny) = (map.v1.len(), map.v2.len());
-    frame::check_grid("regime values", nx, ny, map.values.len())?;
-    let xr = frame::cell_range("regime first parameter values", map.v1)?;
-    let yr = frame::cell_range("regime second parameter values", map.v2)?;
-    let any_nan = map.values.iter().any(|v| !v.is_finite());
+    let view = MapView {
+        title,
+        names: (map.p1, map.p2),
+        cells: Cells::checked(
+            [
+                "regime values",
+                "regime first parameter values",
+                "regime second parameter values",
+            ],
+            map.v1,
+            map.v2,
+            map.values.len(),
+        )?,
+    };
+    // No value (lost contact, diverged) is grey whatever the layer.
+    let cell = |colour: &dyn Fn(f64) -> Rgb, k: usize| {
+        let v = map.values[k];
+        Some(if v.is_finite() {
+            colour(v)
+        } else {
+            Rgb::NO_VALUE
+        })
+    };
     match map.kind {
         LayerKind::Categorical => {
-            let mut classes = BTreeMap::new();
-            for v in map.values.iter().filter(|v| v.is_finite()) {
-                let k = category(*v);
-                classes.entry(k).or_insert(label_colour(k));
-            }
-            let mut entries: Vec<Entry> = classes
-                .iter()
-                .map(|(k, c)| Entry::new(Swatch::Block(*c), format!("{} = {k}", map.layer)))
-                .collect();
-            if any_nan {
-                entries.push(Entry::new(Swatch::Block(Rgb::NO_VALUE), "no value"));
-            }
-            render(path, opts, |root, st| {
-                let main = with_side_legend(root, st, &entries)?;
-                let mut chart = frame::chart(&main, st, title, xr, yr)?;
-                let (cx, cy) = pixel_cells(&chart, map.v1, map.v2);
-                frame::raster_pixels(&chart, |col, row| {
-                    let v = map.values[cy[row] * nx + cx[col]];
-                    Some(if v.is_finite() {
-                        label_colour(category(v))
-                    } else {
-                        Rgb::NO_VALUE
-                    })
-                })?;
-                frame::axes(&mut chart, st, map.p1, map.p2, false)?;
-                frame::border(&chart, st)?;
-                side_legend(root, &chart, st, &entries)
-            })
+            let colour = |v: f64| label_colour(category(v));
+            view.render_with_legend(path, opts, &regime_entries(map), |k| cell(&colour, k))
         }
         LayerKind::Continuous => {
             let vr = frame::data_range("regime values", map.values.iter().copied(), 0.0)
                 .unwrap_or((0.0, 1.0));
-            let t = |v: f64| (v - vr.0) / (vr.1 - vr.0);
+            let colour = |v: f64| frame::viridis((v - vr.0) / (vr.1 - vr.0));
             render(path, opts, |root, st| {
                 let bar_w = st.ipx(180.0);
                 let (main, side) = root.split_horizontally(root.dim_in_pixel().0 as i32 - bar_w);
-                let mut chart = frame::chart(&main, st, title, xr, yr)?;
-                let (cx, cy) = pixel_cells(&chart, map.v1, map.v2);
-                frame::raster_pixels(&chart, |col, row| {
-                    let v = map.values[cy[row] * nx + cx[col]];
-                    Some(if v.is_finite() {
-                        frame::viridis(t(v))
-                    } else {
-                        Rgb::NO_VALUE
-                    })
-                })?;
-                frame::axes(&mut chart, st, map.p1, map.p2, false)?;
+                let chart = view.draw(&main, st, |k| cell(&colour, k))?;
                 frame::border(&chart, st)?;
                 colour_bar(&side, st, title, map.layer, vr)
             })
         }
     }
+}
+
+/// The legend of a categorical regime map: one row per class found, then
+/// "no value" if any cell has none.
+fn regime_entries(map: &RegimeMap<'_>) -> Vec<Entry> {
+    let mut classes = BTreeMap::new();
+    for v in map.values.iter().filter(|v| v.is_finite()) {
+        let k = category(*v);
+        classes.entry(k).or_insert(label_colour(k));
+    }
+    let mut entries: Vec<Entry> = classes
+        .iter()
+        .map(|(k, c)| Entry::new(Swatch::Block(*c), format!("{} = {k}", map.layer)))
+        .collect();
+    if map.values.iter().any(|v| !v.is_finite()) {
+        entries.push(Entry::new(Swatch::Block(Rgb::NO_VALUE), "no value"));
+    }
+    entries
 }
 
 /// The class of a categorical value: the nearest whole number.
@@ -248,22 +249,99 @@ pub fn sliding_region(
             .collect()
     };
     let (xs, ts) = (samples(nx, xr), samples(nt, tr));
+    let view = MapView {
+        title,
+        names: ("x", "t"),
+        cells: Cells {
+            xs: &xs,
+            ys: &ts,
+            xr,
+            yr: tr,
+        },
+    };
     let mut entries = vec![
         Entry::new(Swatch::Block(Rgb::STICK_REGION), "stick region"),
         Entry::new(Swatch::Block(Rgb::WHITE), "crossing"),
     ];
     entries.extend(super::lines::curve_entries(region.overlays));
     render(path, opts, |root, st| {
-        let mut chart = frame::chart(root, st, title, xr, tr)?;
-        let (cx, cy) = pixel_cells(&chart, &xs, &ts);
-        frame::raster_pixels(&chart, |col, row| {
-            region.inside[cy[row] * nx + cx[col]].then_some(Rgb::STICK_REGION)
-        })?;
-        frame::axes(&mut chart, st, "x", "t", false)?;
+        let mut chart = view.draw(root, st, |k| region.inside[k].then_some(Rgb::STICK_REGION))?;
         draw_curves(&mut chart, st, region.overlays)?;
         frame::border(&chart, st)?;
         frame::legend_upper_right(root, &chart, st, &entries)
     })
+}
+
+/// The grid of a map: the samples of its columns and rows (`k = j * nx +
+/// i` for column i, row j) and the axis ranges they are drawn over.
+struct Cells<'a> {
+    xs: &'a [f64],
+    ys: &'a [f64],
+    xr: (f64, f64),
+    yr: (f64, f64),
+}
+
+impl<'a> Cells<'a> {
+    /// The grid of `xs` by `ys` cells holding `got` values, each sample
+    /// owning the pixels nearest to it; `what` names the values, `xs` and
+    /// `ys` in errors.
+    fn checked(
+        what: [&'static str; 3],
+        xs: &'a [f64],
+        ys: &'a [f64],
+        got: usize,
+    ) -> Result<Self, PlotError> {
+        frame::check_grid(what[0], xs.len(), ys.len(), got)?;
+        Ok(Cells {
+            xs,
+            ys,
+            xr: frame::cell_range(what[1], xs)?,
+            yr: frame::cell_range(what[2], ys)?,
+        })
+    }
+}
+
+/// A map as drawn: its title, axis names (x, y) and grid.
+struct MapView<'a> {
+    title: &'a str,
+    names: (&'a str, &'a str),
+    cells: Cells<'a>,
+}
+
+impl MapView<'_> {
+    /// The chart on `area`, each plot pixel coloured `colour(k)` of the cell
+    /// nearest to it (`None` leaves it white), then the axes.
+    fn draw<'c, 'b>(
+        &self,
+        area: &'c Area<'b>,
+        st: &frame::Style,
+        colour: impl Fn(usize) -> Option<Rgb>,
+    ) -> Result<frame::Chart2d<'c, 'b>, PlotError> {
+        let c = &self.cells;
+        let mut chart = frame::chart(area, st, self.title, c.xr, c.yr)?;
+        let (cx, cy) = pixel_cells(&chart, c.xs, c.ys);
+        let nx = c.xs.len();
+        frame::raster_pixels(&chart, |col, row| colour(cy[row] * nx + cx[col]))?;
+        frame::axes(&mut chart, st, self.names.0, self.names.1, false)?;
+        Ok(chart)
+    }
+
+    /// Draws the map to `path` with the legend `entries` beside it, level
+    /// with the plot area's top.
+    fn render_with_legend(
+        &self,
+        path: &Path,
+        opts: &PlotOptions,
+        entries: &[Entry],
+        colour: impl Fn(usize) -> Option<Rgb>,
+    ) -> Result<(), PlotError> {
+        render(path, opts, |root, st| {
+            let main = with_side_legend(root, st, entries)?;
+            let chart = self.draw(&main, st, colour)?;
+            frame::border(&chart, st)?;
+            side_legend(root, &chart, st, entries)
+        })
+    }
 }
 
 /// For each plot column and row, the nearest grid column and row.
