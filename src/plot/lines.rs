@@ -87,6 +87,9 @@ pub struct Branch {
     pub saddle: bool,
 }
 
+/// The grey of the switching line x' = v0.
+const BELT_GREY: Rgb = Rgb(110, 110, 110);
+
 /// Draws a phase portrait x against x': each curve in its colour, its
 /// stick segments thick green, the marks as labelled dots, and with
 /// `belt_speed` the switching line x' = v0 dashed.
@@ -101,41 +104,37 @@ pub fn phase_portrait(
     belt_speed: Option<f64>,
 ) -> Result<(), PlotError> {
     check_curves(curves)?;
-    let pts = || {
-        curves
-            .iter()
-            .flat_map(|c| c.points.iter().copied())
-            .chain(marks.iter().map(|m| (m.x, m.y)))
-    };
-    let xr = frame::data_range("phase portrait", pts().map(|p| p.0), 0.05)?;
-    let yr = frame::data_range("phase portrait", pts().map(|p| p.1).chain(belt_speed), 0.05)?;
+    let belt = belt_speed.filter(|v| v.is_finite());
     let mut entries = curve_entries(curves);
-    if let Some(v0) = belt_speed.filter(|v| v.is_finite()) {
+    if let Some(v0) = belt {
         entries.push(Entry::new(
             Swatch::Line {
-                colour: Rgb(110, 110, 110),
+                colour: BELT_GREY,
                 width: 1.5,
                 dashed: true,
             },
             format!("x' = v0 = {v0}"),
         ));
     }
-    render(path, opts, |root, st| {
-        let mut chart = frame::chart(root, st, title, xr, yr)?;
-        frame::axes(&mut chart, st, "x", "x'", true)?;
-        if let Some(v0) = belt_speed.filter(|v| v.is_finite()) {
+    let plot = LinePlot {
+        title,
+        names: ("x", "x'"),
+        lines: curves.iter().map(|c| c.points.as_slice()).collect(),
+        marks,
+        entries,
+    };
+    let r = plot.ranges("phase portrait", (0.05, 0.05), belt_speed)?;
+    plot.draw(path, opts, r, |chart, st| {
+        if let Some(v0) = belt {
             frame::path(
-                &mut chart,
-                &[(xr.0, v0), (xr.1, v0)],
-                Rgb(110, 110, 110),
+                chart,
+                &[(r.x.0, v0), (r.x.1, v0)],
+                BELT_GREY,
                 st.px(1.5),
                 Some(frame::dash_pattern(st)),
             )?;
         }
-        draw_curves(&mut chart, st, curves)?;
-        frame::marks(&mut chart, st, marks)?;
-        frame::border(&chart, st)?;
-        frame::legend_best(root, &chart, st, &entries, pts())
+        draw_curves(chart, st, curves)
     })
 }
 
@@ -157,14 +156,6 @@ pub fn energy_curves(
         });
     }
     let potential: Vec<(f64, f64)> = x.iter().copied().zip(v.iter().copied()).collect();
-    let pts = || {
-        potential
-            .iter()
-            .copied()
-            .chain(levels.iter().flat_map(|l| l.points.iter().copied()))
-    };
-    let xr = frame::data_range("energy curves", pts().map(|p| p.0), 0.03)?;
-    let yr = frame::data_range("energy curves", pts().map(|p| p.1), 0.06)?;
     // Level colours skip V(x)'s blue.
     let palette: Vec<Rgb> = LINE_PALETTE
         .iter()
@@ -172,33 +163,29 @@ pub fn energy_curves(
         .filter(|c| *c != Rgb::BLUE)
         .collect();
     let colour = |i: usize, l: &EnergyLevel| l.colour.unwrap_or(palette[i % palette.len()]);
-    let mut entries = vec![Entry::new(
-        Swatch::Line {
-            colour: Rgb::BLUE,
-            width: LINE_W,
-            dashed: false,
-        },
-        "V(x)",
-    )];
-    entries.extend(levels.iter().enumerate().map(|(i, l)| {
-        Entry::new(
-            Swatch::Line {
-                colour: colour(i, l),
-                width: LINE_W,
-                dashed: false,
-            },
-            l.label.clone(),
-        )
-    }));
-    render(path, opts, |root, st| {
-        let mut chart = frame::chart(root, st, title, xr, yr)?;
-        frame::axes(&mut chart, st, "x", "H(x, x'), V(x)", true)?;
-        frame::path(&mut chart, &potential, Rgb::BLUE, st.px(LINE_W), None)?;
+    let mut entries = vec![Entry::new(Swatch::solid(Rgb::BLUE, LINE_W), "V(x)")];
+    entries.extend(
+        levels
+            .iter()
+            .enumerate()
+            .map(|(i, l)| Entry::new(Swatch::solid(colour(i, l), LINE_W), l.label.clone())),
+    );
+    let plot = LinePlot {
+        title,
+        names: ("x", "H(x, x'), V(x)"),
+        lines: std::iter::once(potential.as_slice())
+            .chain(levels.iter().map(|l| l.points.as_slice()))
+            .collect(),
+        marks: &[],
+        entries,
+    };
+    let ranges = plot.ranges("energy curves", (0.03, 0.06), None)?;
+    plot.draw(path, opts, ranges, |chart, st| {
+        frame::path(chart, &potential, Rgb::BLUE, st.px(LINE_W), None)?;
         for (i, l) in levels.iter().enumerate() {
-            frame::path(&mut chart, &l.points, colour(i, l), st.px(LINE_W), None)?;
+            frame::path(chart, &l.points, colour(i, l), st.px(LINE_W), None)?;
         }
-        frame::border(&chart, st)?;
-        frame::legend_best(root, &chart, st, &entries, pts())
+        Ok(())
     })
 }
 
@@ -212,14 +199,6 @@ pub fn equilibrium_curves(
     branches: &[Branch],
     marks: &[Mark],
 ) -> Result<(), PlotError> {
-    let pts = || {
-        branches
-            .iter()
-            .flat_map(|b| b.points.iter().copied())
-            .chain(marks.iter().map(|m| (m.x, m.y)))
-    };
-    let xr = frame::data_range("equilibrium curves", pts().map(|p| p.0), 0.03)?;
-    let yr = frame::data_range("equilibrium curves", pts().map(|p| p.1), 0.06)?;
     let mut entries = Vec::new();
     for (saddle, name) in [(false, "centre"), (true, "saddle")] {
         if branches.iter().any(|b| b.saddle == saddle) {
@@ -238,17 +217,84 @@ pub fn equilibrium_curves(
             .iter()
             .filter_map(|m| Some(Entry::new(Swatch::Dot(m.colour), m.label.clone()?))),
     );
-    render(path, opts, |root, st| {
-        let mut chart = frame::chart(root, st, title, xr, yr)?;
-        frame::axes(&mut chart, st, param_name, "x", true)?;
+    let plot = LinePlot {
+        title,
+        names: (param_name, "x"),
+        lines: branches.iter().map(|b| b.points.as_slice()).collect(),
+        marks,
+        entries,
+    };
+    let ranges = plot.ranges("equilibrium curves", (0.03, 0.06), None)?;
+    plot.draw(path, opts, ranges, |chart, st| {
         for b in branches {
             let dashes = b.saddle.then(|| frame::dash_pattern(st));
-            frame::path(&mut chart, &b.points, Rgb::BLACK, st.px(LINE_W), dashes)?;
+            frame::path(chart, &b.points, Rgb::BLACK, st.px(LINE_W), dashes)?;
         }
-        frame::marks(&mut chart, st, marks)?;
-        frame::border(&chart, st)?;
-        frame::legend_best(root, &chart, st, &entries, pts())
+        Ok(())
     })
+}
+
+/// The axis ranges of a plot.
+#[derive(Debug, Clone, Copy)]
+struct Ranges {
+    x: (f64, f64),
+    y: (f64, f64),
+}
+
+/// What every line plot shares around its own lines: a frame with light
+/// grid lines, the marks as labelled dots, a border, and the legend in the
+/// corner that covers the fewest points.
+struct LinePlot<'a> {
+    title: &'a str,
+    /// Axis names, x then y.
+    names: (&'a str, &'a str),
+    /// The points of each line (non-finite ones break it).
+    lines: Vec<&'a [(f64, f64)]>,
+    marks: &'a [Mark],
+    entries: Vec<Entry>,
+}
+
+impl LinePlot<'_> {
+    /// Every point plotted: the lines', then the marks'.
+    fn points(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
+        self.lines
+            .iter()
+            .flat_map(|l| l.iter().copied())
+            .chain(self.marks.iter().map(|m| (m.x, m.y)))
+    }
+
+    /// The axis ranges spanning every finite point (and `extra_y`, on the y
+    /// axis), widened by `pad` (x, y) of their spans.
+    fn ranges(
+        &self,
+        what: &'static str,
+        pad: (f64, f64),
+        extra_y: Option<f64>,
+    ) -> Result<Ranges, PlotError> {
+        Ok(Ranges {
+            x: frame::data_range(what, self.points().map(|p| p.0), pad.0)?,
+            y: frame::data_range(what, self.points().map(|p| p.1).chain(extra_y), pad.1)?,
+        })
+    }
+
+    /// Draws the plot over `ranges` to `path`: the frame, `lines` drawing
+    /// the lines, then the marks, the border and the legend.
+    fn draw(
+        &self,
+        path: &Path,
+        opts: &PlotOptions,
+        r: Ranges,
+        lines: impl FnOnce(&mut Chart2d<'_, '_>, &Style) -> Result<(), PlotError>,
+    ) -> Result<(), PlotError> {
+        render(path, opts, |root, st| {
+            let mut chart = frame::chart(root, st, self.title, r.x, r.y)?;
+            frame::axes(&mut chart, st, self.names.0, self.names.1, true)?;
+            lines(&mut chart, st)?;
+            frame::marks(&mut chart, st, self.marks)?;
+            frame::border(&chart, st)?;
+            frame::legend_best(root, &chart, st, &self.entries, self.points())
+        })
+    }
 }
 
 fn check_curves(curves: &[Curve]) -> Result<(), PlotError> {
@@ -275,23 +321,12 @@ pub(crate) fn curve_entries(curves: &[Curve]) -> Vec<Entry> {
         .enumerate()
         .filter_map(|(i, c)| {
             let label = c.label.clone()?;
-            Some(Entry::new(
-                Swatch::Line {
-                    colour: curve_colour(i, c),
-                    width: LINE_W,
-                    dashed: false,
-                },
-                label,
-            ))
+            Some(Entry::new(Swatch::solid(curve_colour(i, c), LINE_W), label))
         })
         .collect();
     if curves.iter().any(|c| c.stuck.iter().any(|s| *s)) {
         entries.push(Entry::new(
-            Swatch::Line {
-                colour: Rgb::STICK_GREEN,
-                width: STICK_W,
-                dashed: false,
-            },
+            Swatch::solid(Rgb::STICK_GREEN, STICK_W),
             "stick (x' = v0)",
         ));
     }
