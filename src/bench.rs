@@ -42,7 +42,7 @@ impl BenchConfig {
             self.samples,
         )
         .validate()
-        .map_err(|e| BenchError::Input(e.to_string()))
+        .map_err(BenchError::Workload)
     }
 }
 
@@ -52,9 +52,24 @@ pub enum BenchError {
     /// A lane count or the workload's schedule is not allowed.
     #[error("{0}")]
     Input(String),
+    /// The workload's sweep does not validate (its schedule's flags).
+    #[error(transparent)]
+    Workload(crate::sweep::SweepError),
     /// An engine failed while measured.
-    #[error("{0}")]
+    #[error(transparent)]
     Engine(#[from] EngineError),
+}
+
+impl BenchError {
+    /// Whether this is bad input (a flag), not a failure.
+    pub fn is_input(&self) -> bool {
+        match self {
+            BenchError::Input(_) | BenchError::Workload(_) => true,
+            // An engine failure while measured is a failure even when the
+            // engine calls it a spec problem (the workload was checked).
+            BenchError::Engine(_) => false,
+        }
+    }
 }
 
 /// User + system CPU time of this process so far, all threads included

@@ -62,6 +62,22 @@ pub enum SelectError {
     /// No engine of the kind asked for could be made.
     #[error("{0}")]
     Runtime(String),
+    /// The GPU asked for (`asked`: the flags, as the user wrote them) could
+    /// not be opened.
+    #[error("{asked}: {source}")]
+    NoGpu {
+        /// The flags that asked for it (`--backend gpu --adapter NAME`).
+        asked: String,
+        /// Why the adapter could not be opened.
+        source: GpuError,
+    },
+}
+
+impl SelectError {
+    /// Whether the request itself is not allowed (bad input, not a failure).
+    pub fn is_input(&self) -> bool {
+        matches!(self, SelectError::Input(_))
+    }
 }
 
 /// A choice made: the engine, and the GPU error that made `Backend::Auto`
@@ -118,14 +134,14 @@ pub fn select(
                     fell_back: None,
                 });
             }
-            Err(err) if backend == Backend::Gpu || adapter.is_some() => {
+            Err(source) if backend == Backend::Gpu || adapter.is_some() => {
                 // Name what the user asked for: the adapter, or the backend.
                 let asked = match (adapter, backend) {
                     (Some(name), Backend::Gpu) => format!("--backend gpu --adapter {name}"),
                     (Some(name), _) => format!("--adapter {name}"),
                     (None, _) => "--backend gpu".to_string(),
                 };
-                return Err(SelectError::Runtime(format!("{asked}: {err}")));
+                return Err(SelectError::NoGpu { asked, source });
             }
             Err(err) => fell_back = Some(err),
         }
@@ -182,4 +198,29 @@ fn all_adapters(backend: Backend, precision: PrecisionChoice) -> Result<Selected
         precision,
         backend: "gpu",
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::EngineError;
+    use std::error::Error;
+
+    #[test]
+    fn a_gpu_error_stays_whole_as_the_engine_errors_source() {
+        let e: EngineError = GpuError::NoAdapter(" matching \"xyz\"".into()).into();
+        assert_eq!(e.to_string(), "GPU: no GPU adapter found matching \"xyz\"");
+        let source = e.source().expect("a source");
+        assert!(matches!(
+            source.downcast_ref::<GpuError>(),
+            Some(GpuError::NoAdapter(_))
+        ));
+        let s = SelectError::NoGpu {
+            asked: "--adapter xyz".into(),
+            source: GpuError::NoAdapter(String::new()),
+        };
+        assert_eq!(s.to_string(), "--adapter xyz: no GPU adapter found");
+        assert!(s.source().unwrap().downcast_ref::<GpuError>().is_some());
+        assert!(!s.is_input());
+    }
 }

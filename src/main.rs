@@ -1,4 +1,5 @@
-//! The `sdsweep` binary: parse, run, print the error once, exit 0/1/2.
+//! The `sdsweep` binary: parse, run, print the error chain on one line,
+//! exit 0/1/2.
 
 mod cli;
 
@@ -17,7 +18,7 @@ fn main() -> ExitCode {
     let code = match cli::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("sdsweep: {e}");
+            eprintln!("sdsweep: {}", cli::one_line(&e));
             ExitCode::from(e.exit_code())
         }
     };

@@ -537,3 +537,64 @@ fn the_vary_grammar_and_the_old_spellings_give_the_same_outputs() {
         assert!(err.contains("--vary f"), "{axis:?}: {err}");
     }
 }
+
+#[test]
+fn errors_print_their_chain_on_one_line_with_the_exit_code_of_their_kind() {
+    let d = scratch("chain");
+    let (rd, s) = (d.join("rd"), d.join("s.csv"));
+    let run = |extra: &[&str], env: &[(&str, &str)]| {
+        let mut args = vec![
+            "bifurcation",
+            "--vary",
+            "f",
+            "0:1:8",
+            "--transient",
+            "2",
+            "--samples",
+            "4",
+            "--p-max",
+            "2",
+            "--steps-per-period",
+            "32",
+            "--chunk-lanes",
+            "2",
+            "--backend",
+            "cpu",
+            "--quiet",
+            "--summary",
+            s.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let o = common::run_binary(&args, env);
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        (o.status.code(), err)
+    };
+    // A failure while running: exit 1, the engine's error and what is kept.
+    let (code, err) = run(
+        &["--run-dir", rd.to_str().unwrap()],
+        &[("SDSWEEP_FAIL_ENGINE_AT_CHUNK", "1")],
+    );
+    assert_eq!(code, Some(1), "{err}");
+    let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("sdsweep: ")).collect();
+    assert_eq!(lines.len(), 2, "{err}"); // "running on", then the error
+    assert!(
+        lines[1].starts_with(
+            "sdsweep: GPU: device lost (SDSWEEP_FAIL_ENGINE_AT_CHUNK) (chunk 1); the finished chunks are kept"
+        ),
+        "{err}"
+    );
+    // Bad input found below the command line (a run directory that is a
+    // file): exit 2, one line naming the flag.
+    let (code, err) = run(
+        &[
+            "--run-dir",
+            s.to_str().unwrap().replace("s.csv", "rd/run.json").as_str(),
+        ],
+        &[],
+    );
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.lines().any(|l| l.starts_with("sdsweep: --run-dir ")),
+        "{err}"
+    );
+}

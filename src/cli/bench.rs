@@ -3,7 +3,7 @@
 
 use super::report::{Format, render};
 use super::{BenchArgs, CliError};
-use sdsweep::bench::{BenchConfig, BenchError, measure};
+use sdsweep::bench::{BenchConfig, measure};
 
 /// Runs the benchmark and prints it.
 pub fn bench(a: &BenchArgs) -> Result<(), CliError> {
@@ -14,11 +14,7 @@ pub fn bench(a: &BenchArgs) -> Result<(), CliError> {
         transient: a.transient,
         samples: a.samples,
     };
-    let to_cli = |e| match e {
-        BenchError::Input(m) => CliError::Input(m),
-        BenchError::Engine(e) => CliError::runtime(e),
-    };
-    cfg.check().map_err(to_cli)?;
+    cfg.check()?;
     let gpu = if a.cpu_only {
         None
     } else {
@@ -30,7 +26,7 @@ pub fn bench(a: &BenchArgs) -> Result<(), CliError> {
             }
         }
     };
-    let report = measure(&cfg, gpu.as_ref()).map_err(to_cli)?;
+    let report = measure(&cfg, gpu.as_ref())?;
     let text = if a.json {
         render(&report, Format::Json).map_err(CliError::runtime)?
     } else {

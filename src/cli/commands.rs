@@ -314,7 +314,7 @@ pub(super) use sdsweep::engine::Selected;
 /// says on stderr where the lanes run (and why not on a GPU, when `auto`
 /// found none).
 pub(super) fn select_engine(e: &EngineArgs) -> Result<Selected, CliError> {
-    use sdsweep::engine::{Backend, PrecisionChoice as P, SelectError};
+    use sdsweep::engine::{Backend, PrecisionChoice as P};
     let backend = match e.backend {
         BackendChoice::Auto => Backend::Auto,
         BackendChoice::Gpu => Backend::Gpu,
@@ -325,11 +325,7 @@ pub(super) fn select_engine(e: &EngineArgs) -> Result<Selected, CliError> {
         PrecisionChoice::F32 => P::F32,
         PrecisionChoice::F64 => P::F64,
     };
-    let chosen =
-        sdsweep::engine::select(backend, precision, e.adapter.as_deref()).map_err(|e| match e {
-            SelectError::Input(m) => CliError::Input(m),
-            SelectError::Runtime(m) => CliError::Runtime(m),
-        })?;
+    let chosen = sdsweep::engine::select(backend, precision, e.adapter.as_deref())?;
     if let Some(err) = &chosen.fell_back {
         eprintln!("sdsweep: no GPU adapter ({err}); falling back to the native CPU path");
     }

@@ -4,7 +4,7 @@
 
 use super::commands::select_engine;
 use super::{CliError, EngineArgs, FiguresArgs, PngArgs, PrecisionChoice};
-use sdsweep::paper::{PaperError, write_figures};
+use sdsweep::paper::write_figures;
 
 /// Writes every figure of the paper into `a.out`.
 pub fn figures(a: &FiguresArgs) -> Result<(), CliError> {
@@ -42,10 +42,7 @@ pub fn figures(a: &FiguresArgs) -> Result<(), CliError> {
             eprintln!("sdsweep figures: {line}");
         }
     };
-    let written = write_figures(&a.out, opts, &sel, &log).map_err(|e| match e {
-        PaperError::Input(m) => CliError::Input(m),
-        PaperError::Runtime(m) => CliError::Runtime(m),
-    })?;
+    let written = write_figures(&a.out, opts, &sel, &log)?;
     if !a.quiet {
         eprintln!(
             "sdsweep figures: {} PNGs in {:.1} s",

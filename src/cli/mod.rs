@@ -15,54 +15,86 @@ use std::path::PathBuf;
 
 pub use commands::run;
 
+/// An error of any layer, boxed, as a [`CliError`] keeps it.
+pub type BoxError = sdsweep::sweep::BoxError;
+
 /// A failure, sorted by exit code: bad input (2) or a runtime failure (1).
+/// The library's errors are kept whole, as the source of the chain that
+/// `main` prints on one line.
 #[derive(Debug, thiserror::Error)]
 pub enum CliError {
-    /// Bad input: one line naming the flag and what is allowed.
+    /// Bad input the command line found itself: one line naming the flag
+    /// and what is allowed.
     #[error("{0}")]
     Input(String),
-    /// Something failed while running.
-    #[error("{0}")]
-    Runtime(String),
+    /// Bad input a library check refused (a parameter, a path, a size).
+    #[error(transparent)]
+    Refused(BoxError),
+    /// Something failed while running (a file, a plot, stdout).
+    #[error(transparent)]
+    Failed(BoxError),
+    /// A run, its run directory, or `merge`.
+    #[error(transparent)]
+    Run(#[from] sdsweep::run::RunError),
+    /// An engine (a spec it refuses before running is bad input).
+    #[error(transparent)]
+    Engine(#[from] sdsweep::sweep::EngineError),
+    /// Choosing the engine.
+    #[error(transparent)]
+    Select(#[from] sdsweep::engine::SelectError),
+    /// The benchmark.
+    #[error(transparent)]
+    Bench(#[from] sdsweep::bench::BenchError),
+    /// The paper's figures.
+    #[error(transparent)]
+    Paper(#[from] sdsweep::paper::PaperError),
 }
 
 impl CliError {
     /// The process exit code: 2 for bad input, 1 otherwise.
     pub fn exit_code(&self) -> u8 {
-        match self {
-            CliError::Input(_) => 2,
-            CliError::Runtime(_) => 1,
-        }
+        let input = match self {
+            CliError::Input(_) | CliError::Refused(_) => true,
+            CliError::Failed(_) => false,
+            CliError::Run(e) => e.is_input(),
+            CliError::Engine(e) => e.is_input(),
+            CliError::Select(e) => e.is_input(),
+            CliError::Bench(e) => e.is_input(),
+            CliError::Paper(e) => matches!(e, sdsweep::paper::PaperError::Input(_)),
+        };
+        if input { 2 } else { 1 }
     }
 
-    /// Wraps any displayable error as bad input.
-    pub fn input(e: impl std::fmt::Display) -> Self {
-        CliError::Input(e.to_string())
+    /// Bad input from a library check, its error kept as the source.
+    pub fn input(e: impl std::error::Error + Send + Sync + 'static) -> Self {
+        CliError::Refused(Box::new(e))
     }
 
-    /// Wraps any displayable error as a runtime failure.
-    pub fn runtime(e: impl std::fmt::Display) -> Self {
-        CliError::Runtime(e.to_string())
+    /// A runtime failure, its error kept as the source.
+    pub fn runtime(e: impl std::error::Error + Send + Sync + 'static) -> Self {
+        CliError::Failed(Box::new(e))
     }
 }
 
-impl From<sdsweep::run::RunError> for CliError {
-    fn from(e: sdsweep::run::RunError) -> Self {
-        match e {
-            sdsweep::run::RunError::Input(m) => CliError::Input(m),
-            sdsweep::run::RunError::Runtime(m) => CliError::Runtime(m),
+/// The error and its causes on one line: `X: caused by Y`, leaving out a
+/// cause whose text the line already shows (the library's messages are
+/// whole, so that `{e}` alone says everything), newlines folded.
+pub fn one_line(e: &dyn std::error::Error) -> String {
+    let mut line = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        let text = c.to_string();
+        if !line.contains(&text) {
+            line.push_str(": caused by ");
+            line.push_str(&text);
         }
+        cause = c.source();
     }
-}
-
-impl From<sdsweep::sweep::EngineError> for CliError {
-    fn from(e: sdsweep::sweep::EngineError) -> Self {
-        match e {
-            // A spec the engine refuses before running is bad input.
-            sdsweep::sweep::EngineError::Spec(_) => CliError::Input(e.to_string()),
-            _ => CliError::Runtime(e.to_string()),
-        }
-    }
+    line.split('\n')
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 /// sdsweep: GPU-parallel sweeps of the self-excited SD oscillator with
@@ -910,4 +942,36 @@ pub struct BenchArgs {
     /// Use the first adapter whose name contains this.
     #[arg(long)]
     pub adapter: Option<String>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_line_shows_every_cause_once_on_one_line() {
+        // A cause the message does not show is appended ...
+        #[derive(Debug, thiserror::Error)]
+        #[error("reading run.json")]
+        struct Outer(#[source] std::io::Error);
+        let e = Outer(std::io::Error::other("disk gone\n  second line"));
+        assert_eq!(
+            one_line(&e),
+            "reading run.json: caused by disk gone second line"
+        );
+        // ... one it shows is not repeated; the kind gives the exit code.
+        let e = CliError::from(sdsweep::run::RunError::io(
+            "--run-dir d",
+            std::io::Error::other("denied"),
+        ));
+        assert_eq!(one_line(&e), "--run-dir d: denied");
+        assert_eq!(e.exit_code(), 1);
+        let e = CliError::input(sdsweep::model::ParamError::NotFinite {
+            flag: "alpha",
+            value: f64::NAN,
+            allowed: "alpha > 0",
+        });
+        assert_eq!(e.exit_code(), 2);
+        assert!(std::error::Error::source(&e).is_none(), "transparent");
+    }
 }

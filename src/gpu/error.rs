@@ -43,6 +43,6 @@ pub enum GpuError {
 
 impl From<GpuError> for crate::sweep::EngineError {
     fn from(e: GpuError) -> Self {
-        crate::sweep::EngineError::Gpu(e.to_string())
+        crate::sweep::EngineError::Gpu(Box::new(e))
     }
 }

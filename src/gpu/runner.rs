@@ -183,13 +183,13 @@ impl GpuEngine {
             return Err(EngineError::Precision("f64", self.ctx.describe()));
         }
         if spec.axes.len() > 2 {
-            return Err(EngineError::Gpu(format!(
+            return Err(EngineError::gpu(format!(
                 "{} sweep axes; allowed: at most 2",
                 spec.axes.len()
             )));
         }
         if range.end > spec.lanes() || range.start > range.end {
-            return Err(EngineError::Gpu(format!(
+            return Err(EngineError::gpu(format!(
                 "lane range {range:?} outside the sweep's {} lanes",
                 spec.lanes()
             )));
@@ -197,7 +197,7 @@ impl GpuEngine {
         if let Some(starts) = &spec.starts
             && starts.len() != spec.lanes()
         {
-            return Err(EngineError::Gpu(format!(
+            return Err(EngineError::gpu(format!(
                 "{} per-lane starts for {} lanes",
                 starts.len(),
                 spec.lanes()
@@ -208,14 +208,14 @@ impl GpuEngine {
         }
         let sched = &spec.schedule;
         if precision == Precision::F32 && sched.samples > MAX_F32_SAMPLES {
-            return Err(EngineError::Gpu(format!(
+            return Err(EngineError::gpu(format!(
                 "{} samples per lane; allowed in f32 on a GPU: at most {MAX_F32_SAMPLES}",
                 sched.samples
             )));
         }
         let periods = sched.total_periods();
         if periods >= u64::from(u32::MAX) || sched.steps_per_period == 0 {
-            return Err(EngineError::Gpu(format!(
+            return Err(EngineError::gpu(format!(
                 "schedule of {periods} periods x {} steps does not fit the kernel's u32 counters",
                 sched.steps_per_period
             )));
@@ -321,7 +321,7 @@ impl GpuEngine {
             pending = Some(self.begin_readback(spec, b, slot, start, count, keep_samples)?);
             let errors = self.ctx.take_errors();
             if !errors.is_empty() {
-                return Err(EngineError::Gpu(errors.join("; ")));
+                return Err(EngineError::gpu(errors.join("; ")));
             }
             start += count;
             slot ^= 1;

@@ -240,20 +240,24 @@ pub fn run_chunks(
         let results = fail_hook(c)
             .map_or_else(
                 || match chunk_grid.as_mut().or(w.density.as_mut()) {
-                    Some(grid) => {
-                        sel.engine
-                            .run_density(spec, range.clone(), sel.precision, grid, keep_samples)
-                    }
+                    Some(grid) => sel.engine.run_density(
+                        spec,
+                        range.clone(),
+                        sel.precision,
+                        grid,
+                        keep_samples,
+                    ),
                     None => sel.engine.run(spec, range.clone(), sel.precision),
                 },
                 Err,
             )
-            .map_err(|e| match &rundir {
-                Some(rd) => RunError::Runtime(format!(
-                    "{e} (chunk {c}); the finished chunks are kept: rerun with --resume to continue {}",
-                    rd.dir().display()
-                )),
-                None => RunError::from(e),
+            .map_err(|source| match &rundir {
+                Some(rd) => RunError::Chunk {
+                    chunk: c,
+                    dir: rd.dir().to_path_buf(),
+                    source,
+                },
+                None => RunError::from(source),
             })?;
         for (lane, r) in range.clone().zip(&results) {
             w.lane(&spec.lane_coords(lane), lane, r, None);
@@ -302,7 +306,6 @@ pub fn run_chunks(
 /// as a lost device would.
 fn fail_hook(chunk: usize) -> Option<crate::sweep::EngineError> {
     let k = std::env::var("SDSWEEP_FAIL_ENGINE_AT_CHUNK").ok()?;
-    (k.trim().parse::<usize>().ok()? == chunk).then(|| {
-        crate::sweep::EngineError::Gpu("device lost (SDSWEEP_FAIL_ENGINE_AT_CHUNK)".into())
-    })
+    (k.trim().parse::<usize>().ok()? == chunk)
+        .then(|| crate::sweep::EngineError::gpu("device lost (SDSWEEP_FAIL_ENGINE_AT_CHUNK)"))
 }

@@ -153,7 +153,7 @@ impl RunDir {
             )));
         }
         std::fs::create_dir_all(dir)
-            .map_err(|e| RunError::Runtime(format!("--run-dir {}: {e}", dir.display())))?;
+            .map_err(|e| RunError::io(format_args!("--run-dir {}", dir.display()), e))?;
         state.done.clear();
         let rd = RunDir {
             dir: dir.to_path_buf(),

@@ -90,8 +90,7 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(), RunError> {
     let mut bodies: Vec<Vec<u8>> = Vec::with_capacity(order.len());
     for &i in &order {
         let (_, path, m) = &parts[i];
-        let body = std::fs::read(path)
-            .map_err(|e| RunError::Runtime(format!("{}: {e}", path.display())))?;
+        let body = std::fs::read(path).map_err(|e| RunError::io(path.display(), e))?;
         if let Some(want) = m.bytes_of(path)
             && want != body.len() as u64
         {

@@ -14,37 +14,116 @@ pub use dir::{ChunkPlan, ChunkRecord, RunDir, RunState, fnv1a};
 pub use merge::merge;
 pub use rows::{SweepWriter, is_npy};
 
+use crate::sweep::{BoxError, EngineError};
+use std::path::PathBuf;
+
 /// A run-directory or merge failure, sorted as the command line sorts its
 /// exit codes: bad input (a flag, a directory or a shard that does not
-/// fit) or a failure while running.
+/// fit) or a failure while running. Every variant's message is whole (it
+/// shows its cause); the cause is also kept as the error's `source()`.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
     /// Bad input: one line naming the flag or file and what is allowed.
     #[error("{0}")]
     Input(String),
-    /// Something failed while running (I/O, the engine).
-    #[error("{0}")]
-    Runtime(String),
+    /// Bad input a check below refused (an output path): its error.
+    #[error(transparent)]
+    Refused(BoxError),
+    /// A failure while running (I/O, JSON): its error.
+    #[error(transparent)]
+    Failed(BoxError),
+    /// An I/O failure, and what was being done (`--run-dir DIR`).
+    #[error("{context}: {source}")]
+    Io {
+        /// What failed, naming the flag or the file.
+        context: String,
+        /// The operating system's error.
+        source: std::io::Error,
+    },
+    /// The engine failed (a spec it refuses is bad input).
+    #[error(transparent)]
+    Engine(#[from] EngineError),
+    /// The engine failed in a chunk of a run directory, whose finished
+    /// chunks are kept for `--resume`.
+    #[error(
+        "{source} (chunk {chunk}); the finished chunks are kept: rerun with --resume to continue {}",
+        dir.display()
+    )]
+    Chunk {
+        /// The chunk that failed.
+        chunk: usize,
+        /// The run directory.
+        dir: PathBuf,
+        /// The engine's error.
+        source: EngineError,
+    },
 }
 
 impl RunError {
-    /// Wraps any displayable error as bad input.
-    pub fn input(e: impl std::fmt::Display) -> Self {
-        RunError::Input(e.to_string())
+    /// Wraps an error as bad input, keeping it as the source.
+    pub fn input(e: impl std::error::Error + Send + Sync + 'static) -> Self {
+        RunError::Refused(Box::new(e))
     }
 
-    /// Wraps any displayable error as a runtime failure.
-    pub fn runtime(e: impl std::fmt::Display) -> Self {
-        RunError::Runtime(e.to_string())
+    /// Wraps an error as a runtime failure, keeping it as the source.
+    pub fn runtime(e: impl std::error::Error + Send + Sync + 'static) -> Self {
+        RunError::Failed(Box::new(e))
+    }
+
+    /// An I/O failure while doing `context` (`--run-dir DIR`, a file).
+    pub fn io(context: impl std::fmt::Display, source: std::io::Error) -> Self {
+        RunError::Io {
+            context: context.to_string(),
+            source,
+        }
+    }
+
+    /// Whether this is bad input (exit code 2 on the command line).
+    pub fn is_input(&self) -> bool {
+        match self {
+            RunError::Input(_) | RunError::Refused(_) => true,
+            RunError::Engine(e) => e.is_input(),
+            RunError::Failed(_) | RunError::Io { .. } | RunError::Chunk { .. } => false,
+        }
     }
 }
 
-impl From<crate::sweep::EngineError> for RunError {
-    fn from(e: crate::sweep::EngineError) -> Self {
-        match e {
-            // A spec the engine refuses before running is bad input.
-            crate::sweep::EngineError::Spec(_) => RunError::Input(e.to_string()),
-            _ => RunError::Runtime(e.to_string()),
-        }
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::error::Error;
+
+    #[test]
+    fn run_errors_keep_their_causes_and_their_kind() {
+        let io = std::io::Error::new(std::io::ErrorKind::PermissionDenied, "denied");
+        let e = RunError::io("--run-dir /x", io);
+        assert_eq!(e.to_string(), "--run-dir /x: denied");
+        assert!(
+            e.source()
+                .unwrap()
+                .downcast_ref::<std::io::Error>()
+                .is_some()
+        );
+        assert!(!e.is_input());
+        let e = RunError::Chunk {
+            chunk: 2,
+            dir: "/rd".into(),
+            source: EngineError::gpu("device lost"),
+        };
+        assert!(e.to_string().starts_with("GPU: device lost (chunk 2); "));
+        assert!(e.source().unwrap().downcast_ref::<EngineError>().is_some());
+        let spec = RunError::from(EngineError::Spec("no lanes".into()));
+        assert!(spec.is_input());
+        let out = crate::output::OutputError::BadExtension {
+            flag: "--out".into(),
+            path: "a.txt".into(),
+            allowed: "a .csv file",
+        };
+        let e = RunError::input(out);
+        assert!(e.is_input());
+        assert_eq!(
+            e.to_string(),
+            "--out a.txt: unsupported file type; allowed: a .csv file"
+        );
     }
 }

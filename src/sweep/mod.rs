@@ -439,6 +439,10 @@ pub trait LaneEngine {
     }
 }
 
+/// An error of any layer, boxed: the cause an [`EngineError`] keeps from a
+/// module this one does not depend on (the GPU's `GpuError`).
+pub type BoxError = Box<dyn std::error::Error + Send + Sync + 'static>;
+
 /// A failure of an engine while running lanes.
 #[derive(Debug, thiserror::Error)]
 pub enum EngineError {
@@ -448,9 +452,25 @@ pub enum EngineError {
     /// The precision is not available on this engine.
     #[error("precision {0} is not available on {1}")]
     Precision(&'static str, String),
-    /// The GPU failed.
+    /// The GPU failed: its `crate::gpu::GpuError` kept whole (get it back
+    /// with `downcast_ref`), or the runner's own message. Boxed because
+    /// `gpu` depends on this module (`LaneEngine`, `SweepSpec`), so naming
+    /// `GpuError` here would make the two import each other.
     #[error("GPU: {0}")]
-    Gpu(String),
+    Gpu(#[source] BoxError),
+}
+
+impl EngineError {
+    /// Whether the engine refused the sweep before running it (bad input,
+    /// not a failure).
+    pub fn is_input(&self) -> bool {
+        matches!(self, EngineError::Spec(_))
+    }
+
+    /// A GPU failure from an error (kept as the source) or a message.
+    pub fn gpu(e: impl Into<BoxError>) -> Self {
+        EngineError::Gpu(e.into())
+    }
 }
 
 /// The native CPU path: the reference integrator on rayon, groups of

@@ -71,9 +71,8 @@ impl LaneEngine for MultiEngine {
             handles
                 .into_iter()
                 .map(|h| {
-                    h.join().unwrap_or_else(|_| {
-                        Err(EngineError::Gpu("an engine thread panicked".into()))
-                    })
+                    h.join()
+                        .unwrap_or_else(|_| Err(EngineError::gpu("an engine thread panicked")))
                 })
                 .collect()
         });
