@@ -443,8 +443,7 @@ fn basin(a: &BasinArgs) -> Result<(), CliError> {
         schedule(&a.steps, a.transient, a.samples),
     );
     validate_spec(&spec, &a.steps)?;
-    let chunk = chunk_lanes(&spec);
-    check_chunk_memory(chunk, spec.lanes(), a.samples)?;
+    let chunk = sdsweep::run::chunk_size(None, None, &spec)?;
     for (flag, path) in [("--out", &a.out), ("--labels", &a.labels)] {
         if let Some(p) = path {
             check_csv(p, flag)?;
@@ -679,11 +678,4 @@ fn sliding_region(a: &SlidingRegionArgs) -> Result<(), CliError> {
         plot::sliding_region(png, &plot_opts, &title, &region).map_err(CliError::runtime)?;
     }
     emit(&out, a.format)
-}
-
-/// Lanes handed to an engine at a time: enough to fill it, few enough that a
-/// chunk's samples stay within ~64 MiB of host memory and progress moves.
-pub(super) fn chunk_lanes(spec: &SweepSpec) -> usize {
-    let per_lane = 40 * spec.schedule.samples as usize + 200;
-    ((64usize << 20) / per_lane).clamp(256, 1 << 20)
 }

@@ -497,29 +497,6 @@ pub fn p_max(given: Option<u32>, samples: u32) -> Result<u32, CliError> {
     }
 }
 
-/// Host memory of one chunk's results (what the chunk loop holds at once):
-/// first one lane's samples, then the chunk's.
-pub fn check_chunk_memory(chunk: usize, lanes: usize, samples: u32) -> Result<(), CliError> {
-    let most = limits::max_samples_per_lane();
-    if u64::from(samples) > most {
-        return Err(CliError::Input(format!(
-            "--samples {samples}: one lane's samples need about {} of host memory, more than the {} available; \
-             allowed: --samples <= {most} here",
-            limits::human_bytes(limits::result_bytes(samples)),
-            limits::human_bytes(limits::host_memory_budget()),
-        )));
-    }
-    let held = chunk.min(lanes).max(1) as u64;
-    limits::check_host_bytes_held(
-        &format!("a chunk of {held} lanes with --samples {samples}"),
-        held,
-        limits::result_bytes(samples),
-        "lanes",
-        "held at once",
-    )
-    .map_err(CliError::input)
-}
-
 /// [`SweepSpec::validate`], and `--period` only where some lane has w = 0
 /// (elsewhere T = 2 pi / w and the flag would be ignored).
 pub fn validate_spec(spec: &sdsweep::sweep::SweepSpec, steps: &StepArgs) -> Result<(), CliError> {

@@ -5,8 +5,8 @@
 //! picture as an uninterrupted one.
 
 use super::commands::{
-    RunInfo, Selected, check_csv, check_outputs, chunk_lanes, describe_params, schedule,
-    select_engine, write_manifests,
+    RunInfo, Selected, check_csv, check_outputs, describe_params, schedule, select_engine,
+    write_manifests,
 };
 use super::*;
 use sdsweep::output::npy::write_matrix;
@@ -24,31 +24,14 @@ impl ScaleArgs {
         self.shard.map_or(0..total, |s| s.lanes(total))
     }
 
-    /// Lanes per chunk: --chunk-lanes, else sized from --max-memory (MiB of
-    /// host memory for one chunk's rows and results), else the default.
+    /// Lanes per chunk: --chunk-lanes, else sized from --max-memory
+    /// ([`sdsweep::run::chunk_size`]).
     fn chunk(&self, spec: &SweepSpec) -> Result<usize, CliError> {
-        if self.chunk_lanes == Some(0) {
-            return Err(CliError::Input("--chunk-lanes = 0; allowed: N >= 1".into()));
-        }
-        let n = self.chunk_inner(spec)?;
-        check_chunk_memory(n, spec.lanes(), spec.schedule.samples)?;
-        Ok(n)
-    }
-
-    fn chunk_inner(&self, spec: &SweepSpec) -> Result<usize, CliError> {
-        if let Some(n) = self.chunk_lanes {
-            return Ok(n);
-        }
-        match self.max_memory {
-            Some(mib) if mib < 1 => Err(CliError::Input(format!(
-                "--max-memory {mib}: allowed: >= 1 (MiB)"
-            ))),
-            Some(mib) => {
-                let per_lane = 160 * spec.schedule.samples as usize + 512;
-                Ok((((mib as usize) << 20) / per_lane).max(1))
-            }
-            None => Ok(chunk_lanes(spec)),
-        }
+        Ok(sdsweep::run::chunk_size(
+            self.chunk_lanes,
+            self.max_memory,
+            spec,
+        )?)
     }
 
     fn check(&self) -> Result<(), CliError> {
@@ -224,7 +207,7 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
     if a.continuation.is_some() {
         // Each stage runs one lane per run at once.
         let runs = a.runs.unwrap_or_else(|| default_runs(values.len()));
-        check_chunk_memory(runs, runs, a.samples)?;
+        sdsweep::sweep::limits::check_chunk(runs, runs, a.samples).map_err(CliError::input)?;
     }
     a.scale.check()?;
     let chunk = a.scale.chunk(&spec)?;

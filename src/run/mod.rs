@@ -14,7 +14,7 @@ pub use dir::{ChunkPlan, ChunkRecord, RunDir, RunState, fnv1a};
 pub use merge::merge;
 pub use rows::{SweepWriter, is_npy};
 
-use crate::sweep::{BoxError, EngineError};
+use crate::sweep::{BoxError, EngineError, SweepSpec, limits};
 use std::path::PathBuf;
 
 /// A run-directory or merge failure, sorted as the command line sorts its
@@ -88,6 +88,35 @@ impl RunError {
     }
 }
 
+/// Lanes per chunk as a run asks for them: `chunk_lanes` (`--chunk-lanes`)
+/// when given, else as many as fit `max_memory_mib` MiB (`--max-memory`,
+/// default [`limits::DEFAULT_CHUNK_MEMORY_MIB`]) by
+/// [`limits::chunk_lanes_in`]; then checked against the host's memory
+/// ([`limits::check_chunk`]).
+pub fn chunk_size(
+    chunk_lanes: Option<usize>,
+    max_memory_mib: Option<u64>,
+    spec: &SweepSpec,
+) -> Result<usize, RunError> {
+    let samples = spec.schedule.samples;
+    let n = match (chunk_lanes, max_memory_mib) {
+        (Some(0), _) => {
+            return Err(RunError::Input("--chunk-lanes = 0; allowed: N >= 1".into()));
+        }
+        (Some(n), _) => n,
+        (None, Some(0)) => {
+            return Err(RunError::Input(
+                "--max-memory 0: allowed: >= 1 (MiB)".into(),
+            ));
+        }
+        (None, mib) => {
+            limits::chunk_lanes_in(mib.unwrap_or(limits::DEFAULT_CHUNK_MEMORY_MIB), samples)
+        }
+    };
+    limits::check_chunk(n, spec.lanes(), samples).map_err(RunError::input)?;
+    Ok(n)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -125,5 +154,26 @@ mod tests {
             e.to_string(),
             "--out a.txt: unsupported file type; allowed: a .csv file"
         );
+    }
+
+    #[test]
+    fn one_memory_model_sizes_the_default_chunk_and_max_memory() {
+        let spec = SweepSpec::one_param(
+            crate::model::Params::default(),
+            (0.12, 0.01),
+            crate::model::Param::F,
+            vec![0.1; 10],
+            crate::integrate::Schedule::default(),
+        );
+        let default = limits::chunk_lanes_in(limits::DEFAULT_CHUNK_MEMORY_MIB, 100);
+        assert_eq!(chunk_size(None, None, &spec).unwrap(), default);
+        assert_eq!(
+            chunk_size(None, Some(64), &spec).unwrap(),
+            chunk_size(None, None, &spec).unwrap()
+        );
+        assert_eq!(chunk_size(Some(7), Some(1), &spec).unwrap(), 7);
+        for (lanes, mib) in [(Some(0), None), (None, Some(0))] {
+            assert!(chunk_size(lanes, mib, &spec).unwrap_err().is_input());
+        }
     }
 }

@@ -38,6 +38,46 @@ pub fn result_bytes(samples: u32) -> u64 {
     size_of::<LaneResult>() as u64 + u64::from(samples) * (size_of::<Sample>() as u64 + 80)
 }
 
+/// Host memory one chunk's results may take unless asked otherwise
+/// (`--max-memory`), MiB: thousands of lanes at the default 100 samples,
+/// enough to keep an engine busy, few enough that progress moves.
+pub const DEFAULT_CHUNK_MEMORY_MIB: u64 = 64;
+
+/// Most lanes of a chunk sized from memory: past it a chunk only makes
+/// progress reports coarser.
+pub const MAX_CHUNK_LANES: u64 = 1 << 20;
+
+/// Lanes per chunk whose results fit `mib` MiB of host memory, each lane
+/// counted at [`result_bytes`] (its result, its samples and their rendered
+/// rows: what the chunk loop holds while a chunk is written); at least one,
+/// at most [`MAX_CHUNK_LANES`]. It does not count the engine's own buffers
+/// (the GPU engine cuts its dispatches to fit the device by itself).
+pub fn chunk_lanes_in(mib: u64, samples: u32) -> usize {
+    (mib.saturating_mul(1 << 20) / result_bytes(samples)).clamp(1, MAX_CHUNK_LANES) as usize
+}
+
+/// Checks that one lane's results ([`max_samples_per_lane`]), then a chunk
+/// of `chunk` of a sweep's `lanes` lanes, fit the host memory budget.
+pub fn check_chunk(chunk: usize, lanes: usize, samples: u32) -> Result<(), SizeError> {
+    let most = max_samples_per_lane();
+    if u64::from(samples) > most {
+        return Err(SizeError::Samples {
+            samples,
+            need: result_bytes(samples),
+            have: host_memory_budget(),
+            most,
+        });
+    }
+    let held = chunk.min(lanes).max(1) as u64;
+    check_host_bytes_held(
+        &format!("a chunk of {held} lanes with --samples {samples}"),
+        held,
+        result_bytes(samples),
+        "lanes",
+        "held at once",
+    )
+}
+
 /// Most sampled periods one lane may keep in host memory: its samples and
 /// their rows must fit the budget on their own.
 pub fn max_samples_per_lane() -> u64 {
@@ -67,6 +107,23 @@ pub enum SizeError {
         what: String,
         /// Transient + samples.
         periods: u64,
+    },
+    /// More samples than one lane's results can hold in host memory.
+    #[error(
+        "--samples {samples}: one lane's samples need about {} of host memory, more than the {} available; \
+         allowed: --samples <= {most} here",
+        human_bytes(*need),
+        human_bytes(*have)
+    )]
+    Samples {
+        /// Samples per lane asked for.
+        samples: u32,
+        /// Bytes of one lane's results.
+        need: u64,
+        /// The budget, bytes.
+        have: u64,
+        /// The most samples the budget holds.
+        most: u64,
     },
     /// More host memory than is available.
     #[error(
@@ -209,6 +266,17 @@ mod tests {
         assert!(check_lanes("x", &[MAX_LANES + 1]).is_err());
         assert!(check_lanes("x", &[u64::MAX, 2]).is_err());
         assert!(check_lanes("x", &[1_000_000, 1_000_000]).is_err());
+    }
+
+    #[test]
+    fn chunks_sized_from_memory_hold_their_results_in_the_budget() {
+        for samples in [1, 100, 10_000] {
+            let n = chunk_lanes_in(64, samples) as u64;
+            assert!(n * result_bytes(samples) <= 64 << 20, "{samples}");
+            assert!((n + 1) * result_bytes(samples) > 64 << 20 || n == MAX_CHUNK_LANES);
+        }
+        assert_eq!(chunk_lanes_in(1, 100_000_000), 1, "at least one lane");
+        assert_eq!(chunk_lanes_in(u64::MAX, 1), MAX_CHUNK_LANES as usize);
     }
 
     #[test]
