@@ -9,11 +9,11 @@
 use proptest::prelude::*;
 use sdsweep::analysis;
 use sdsweep::classify::labels::{AttractorKind, DEFAULT_MATCH_TOLERANCE, Labelling};
-use sdsweep::classify::{PeriodTolerance, period};
+use sdsweep::classify::{DEFAULT_P_MAX, PeriodTolerance, period};
 use sdsweep::gpu::GpuEngine;
 use sdsweep::integrate::{LaneResult, Schedule, Status};
 use sdsweep::model::{Param, Params};
-use sdsweep::sweep::maps::basin_map;
+use sdsweep::sweep::maps::{BasinSpec, basin_map};
 use sdsweep::sweep::{Axis, AxisValues, CpuEngine, LaneEngine, Precision, SweepSpec};
 use std::time::Instant;
 
@@ -300,19 +300,15 @@ fn gpu_forced_basin_maps_match_the_cpu_on_99_percent_of_cells() {
     let sched = Schedule::new(250, 300, 64);
     for f in [0.06, 0.372] {
         let map = |e: &dyn LaneEngine, precision: Precision| {
-            basin_map(
-                e,
-                Params::fig12(f),
-                xs.clone(),
-                ys.clone(),
-                sched,
-                precision,
-                &PeriodTolerance::for_precision(precision == Precision::F32),
-                DEFAULT_MATCH_TOLERANCE,
-                1 << 20,
-                |_| {},
-            )
-            .expect("basin map")
+            let spec = BasinSpec {
+                params: Params::fig12(f),
+                x: xs.clone(),
+                y: ys.clone(),
+                schedule: sched,
+                p_max: DEFAULT_P_MAX,
+                match_tol: DEFAULT_MATCH_TOLERANCE,
+            };
+            basin_map(e, &spec, precision, 1 << 20, |_| {}).expect("basin map")
         };
         let t = Instant::now();
         let cpu = map(&CpuEngine, Precision::F64);

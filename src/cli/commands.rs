@@ -7,7 +7,7 @@ use sdsweep::integrate::{LaneState, Schedule, Status, run_lane};
 use sdsweep::output::manifest::Manifest;
 use sdsweep::output::{AtomicFile, OutputError, OutputSet, check_output_path, push_f64};
 use sdsweep::plot;
-use sdsweep::sweep::maps::{basin_spec, basins_fractions};
+use sdsweep::sweep::maps::{BasinSpec, basin_map};
 use sdsweep::sweep::{Precision, SweepSpec};
 use serde::Serialize;
 use std::io::Write;
@@ -436,12 +436,15 @@ fn basin(a: &BasinArgs) -> Result<(), CliError> {
             a.match_tol
         )));
     }
-    let spec = basin_spec(
-        a.params.params(),
-        x.clone(),
-        y.clone(),
-        schedule(&a.steps, a.transient, a.samples),
-    );
+    let basin = BasinSpec {
+        params: a.params.params(),
+        x,
+        y,
+        schedule: schedule(&a.steps, a.transient, a.samples),
+        p_max,
+        match_tol: a.match_tol,
+    };
+    let spec = basin.sweep();
     validate_spec(&spec, &a.steps)?;
     let chunk = sdsweep::run::chunk_size(None, None, &spec)?;
     for (flag, path) in [("--out", &a.out), ("--labels", &a.labels)] {
@@ -460,21 +463,15 @@ fn basin(a: &BasinArgs) -> Result<(), CliError> {
     let started = std::time::Instant::now();
     let sel = select_engine(&a.engine)?;
     let (engine, precision) = (&sel.engine, sel.precision);
-    let tol = sel.tolerance(p_max);
     let progress = super::progress::Progress::new(
         spec.lanes() as u64,
         spec.schedule.total_steps(),
         a.engine.quiet,
     );
-    let (labelling, summaries) = basins_fractions(
-        engine.as_ref(),
-        &spec,
-        precision,
-        &tol,
-        a.match_tol,
-        chunk,
-        |n| progress.advance(n as u64),
-    )?;
+    let map = basin_map(engine.as_ref(), &basin, precision, chunk, |n| {
+        progress.advance(n as u64)
+    })?;
+    let (labelling, summaries) = (map.labelling, map.summaries);
     progress.finish();
     if let Some(path) = &a.out {
         // Rows streamed to the file in blocks, not rendered whole.
@@ -510,8 +507,8 @@ fn basin(a: &BasinArgs) -> Result<(), CliError> {
     if let Some(png) = &a.png.png {
         let legend: Vec<(i32, String)> = rows.iter().map(|r| (r.label, r.name.clone())).collect();
         let map = plot::BasinMap {
-            x_values: &x,
-            y_values: &y,
+            x_values: &basin.x,
+            y_values: &basin.y,
             labels: &labelling.labels,
             legend: &legend,
         };

@@ -93,51 +93,84 @@ pub fn basins_fractions(
     Ok((labeller.finish(), summaries))
 }
 
-/// `basin_of_attraction`: one lane per (x0, y0) of the grid `x` x `y` (x
-/// fastest), labelled by [`basins_fractions`].
-#[allow(clippy::too_many_arguments)]
+/// A basin map to compute: the start grid (x0 fastest), the parameters
+/// every cell shares, the schedule, and how periods and orbits are told
+/// apart. [`basin_map`] runs it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BasinSpec {
+    /// Parameters of every cell.
+    pub params: Params,
+    /// x0 values (grid columns).
+    pub x: Vec<f64>,
+    /// x'0 values (grid rows).
+    pub y: Vec<f64>,
+    /// Transient and sampled periods of every cell.
+    pub schedule: Schedule,
+    /// Largest period searched ([`crate::classify::DEFAULT_P_MAX`] unless
+    /// fewer than twice as many samples are taken).
+    pub p_max: u32,
+    /// Orbit matching tolerance, relative to the orbit's size
+    /// ([`crate::classify::labels::DEFAULT_MATCH_TOLERANCE`]).
+    pub match_tol: f64,
+}
+
+impl BasinSpec {
+    /// The sweep of the grid: one lane per (x0, y0), axes x0 then y0.
+    pub fn sweep(&self) -> SweepSpec {
+        SweepSpec {
+            base: self.params,
+            start: (0.0, 0.0),
+            axes: vec![
+                AxisValues {
+                    axis: Axis::X0,
+                    values: self.x.clone(),
+                },
+                AxisValues {
+                    axis: Axis::Y0,
+                    values: self.y.clone(),
+                },
+            ],
+            starts: None,
+            lyapunov: false,
+            schedule: self.schedule,
+        }
+    }
+
+    /// The period tolerance for lanes of `precision`, up to `p_max`.
+    pub fn tolerance(&self, precision: Precision) -> PeriodTolerance {
+        PeriodTolerance {
+            p_max: self.p_max,
+            ..PeriodTolerance::for_precision(precision == Precision::F32)
+        }
+    }
+}
+
+/// `basin_of_attraction`: one lane per (x0, y0) of `spec`'s grid (x
+/// fastest), in chunks of at most `chunk` lanes (`done(lanes)` after each),
+/// labelled by [`basins_fractions`].
 pub fn basin_map(
     engine: &dyn LaneEngine,
-    base: Params,
-    x: Vec<f64>,
-    y: Vec<f64>,
-    schedule: Schedule,
+    spec: &BasinSpec,
     precision: Precision,
-    tol: &PeriodTolerance,
-    match_tol: f64,
     chunk: usize,
     done: impl FnMut(usize),
 ) -> Result<BasinMap, EngineError> {
-    let spec = basin_spec(base, x.clone(), y.clone(), schedule);
-    let (labelling, summaries) =
-        basins_fractions(engine, &spec, precision, tol, match_tol, chunk, done)?;
+    let tol = spec.tolerance(precision);
+    let (labelling, summaries) = basins_fractions(
+        engine,
+        &spec.sweep(),
+        precision,
+        &tol,
+        spec.match_tol,
+        chunk,
+        done,
+    )?;
     Ok(BasinMap {
-        x,
-        y,
+        x: spec.x.clone(),
+        y: spec.y.clone(),
         labelling,
         summaries,
     })
-}
-
-/// The sweep of a basin grid: axes x0 then y0.
-pub fn basin_spec(base: Params, x: Vec<f64>, y: Vec<f64>, schedule: Schedule) -> SweepSpec {
-    SweepSpec {
-        base,
-        start: (0.0, 0.0),
-        axes: vec![
-            AxisValues {
-                axis: Axis::X0,
-                values: x,
-            },
-            AxisValues {
-                axis: Axis::Y0,
-                values: y,
-            },
-        ],
-        starts: None,
-        lyapunov: false,
-        schedule,
-    }
 }
 
 /// Direction of a continuation walk through the parameter values.

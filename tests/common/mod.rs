@@ -78,19 +78,16 @@ pub fn unforced_basin_agreement(
     let xs = grid(-2.0, 2.0, n, true);
     let ys = grid(-1.5, v0, n, false);
     let (dx, dy) = (xs[1] - xs[0], ys[1] - ys[0]);
-    let map = sdsweep::sweep::maps::basin_map(
-        engine,
-        p,
-        xs.clone(),
-        ys.clone(),
-        sched,
-        precision,
-        &sdsweep::classify::PeriodTolerance::for_precision(precision == Precision::F32),
-        DEFAULT_MATCH_TOLERANCE,
-        1 << 20,
-        |_| {},
-    )
-    .expect("basin map");
+    let spec = sdsweep::sweep::maps::BasinSpec {
+        params: p,
+        x: xs.clone(),
+        y: ys.clone(),
+        schedule: sched,
+        p_max: sdsweep::classify::DEFAULT_P_MAX,
+        match_tol: DEFAULT_MATCH_TOLERANCE,
+    };
+    let map = sdsweep::sweep::maps::basin_map(engine, &spec, precision, 1 << 20, |_| {})
+        .expect("basin map");
     let (mut agree, mut counted) = (0usize, 0usize);
     for (j, &y) in ys.iter().enumerate() {
         for (i, &x) in xs.iter().enumerate() {
