@@ -105,6 +105,83 @@ impl Labelling {
             self.lost as f64 / n,
         )
     }
+
+    /// The label table: one row per attractor, in label order, then a
+    /// label -1 row for the lanes that left the model's domain (if any).
+    pub fn table(&self) -> Vec<AttractorRow> {
+        let (fractions, lost) = self.fractions();
+        let mut rows: Vec<AttractorRow> = self
+            .attractors
+            .iter()
+            .zip(fractions)
+            .map(|(a, fraction)| AttractorRow {
+                label: a.label,
+                name: a.describe(),
+                kind: a.kind,
+                period: a.period,
+                stick_fraction: a.stick_fraction,
+                above_fraction: a.above_fraction,
+                well: a.well,
+                stick_in: a.stick_segment.map(|s| s.0),
+                stick_out: a.stick_segment.map(|s| s.1),
+                cells: a.lanes,
+                fraction,
+                points: a
+                    .points
+                    .iter()
+                    .map(|(x, y)| format!("{x:?} {y:?}"))
+                    .collect::<Vec<_>>()
+                    .join(";"),
+            })
+            .collect();
+        if self.lost > 0 {
+            rows.push(AttractorRow {
+                label: -1,
+                name: "lost contact or diverged".into(),
+                kind: AttractorKind::Aperiodic,
+                period: 0,
+                stick_fraction: f64::NAN,
+                above_fraction: f64::NAN,
+                well: WellSide::Single,
+                stick_in: None,
+                stick_out: None,
+                cells: self.lost,
+                fraction: lost,
+                points: String::new(),
+            });
+        }
+        rows
+    }
+}
+
+/// One row of a label table ([`Labelling::table`]): an attractor, its
+/// basin's cells and share (the basin fractions).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct AttractorRow {
+    /// The label (-1: the lanes that left the model's domain).
+    pub label: i32,
+    /// What it is, in words ([`Attractor::describe`]).
+    pub name: String,
+    /// Its kind.
+    pub kind: AttractorKind,
+    /// Its period (0 when not periodic).
+    pub period: u32,
+    /// Stick fraction of its first lane.
+    pub stick_fraction: f64,
+    /// Above-belt fraction of its first lane.
+    pub above_fraction: f64,
+    /// Which well.
+    pub well: WellSide,
+    /// x where a stick-slip orbit sticks.
+    pub stick_in: Option<f64>,
+    /// x where it breaks away.
+    pub stick_out: Option<f64>,
+    /// Cells in its basin.
+    pub cells: usize,
+    /// Their share of the grid.
+    pub fraction: f64,
+    /// Its representative points, `x y;x y;...` in round-trip precision.
+    pub points: String,
 }
 
 /// How close two orbits must be to be one attractor, relative to the orbit

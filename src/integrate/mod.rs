@@ -15,10 +15,12 @@
 
 mod events;
 mod lanes;
+mod orbit;
 
 pub use crate::model::Real;
 pub use events::{RootBracket, find_root};
 pub use lanes::{INTERLEAVE, run_lane, run_lanes, run_lanes_in};
+pub use orbit::dense_orbit;
 
 use crate::model::{self, Mode, Params};
 use serde::{Deserialize, Serialize};

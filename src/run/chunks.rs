@@ -1,8 +1,9 @@
 //! The chunk loop: a sweep's lanes run chunk by chunk into a
-//! [`SweepWriter`], straight into the files or through a run directory
-//! whose finished chunks survive a kill and are skipped on resume.
+//! [`LaneSink`] (a [`super::SweepWriter`], a basin's labeller), straight
+//! into the files or through a run directory whose finished chunks survive
+//! a kill and are skipped on resume.
 
-use super::rows::SweepWriter;
+use super::sink::LaneSink;
 use super::{ChunkPlan, RunDir, RunError, RunState};
 use crate::engine::Selected;
 use crate::sweep::SweepSpec;
@@ -118,7 +119,7 @@ pub fn run_chunks(
     lanes: std::ops::Range<usize>,
     chunk: usize,
     scale: &ChunkOptions,
-    w: &mut SweepWriter,
+    w: &mut dyn LaneSink,
     outputs: &[&Path],
     events: &mut dyn FnMut(ChunkEvent),
 ) -> Result<Option<ChunksDone>, RunError> {
@@ -132,7 +133,7 @@ pub fn run_chunks(
     // A run directory keeps each chunk's density grid as one more file kind
     // (its text names the grid's shape and ranges), summed at the end.
     let mut kinds = w.kinds();
-    if w.density.is_some() {
+    if w.density().is_some() {
         kinds.push(DENSITY_KIND.to_string());
     }
     let mut rundir = match &scale.run_dir {
@@ -206,7 +207,7 @@ pub fn run_chunks(
     };
     // A resumed run's chunk grids must be of this run's grid: checked on the
     // first finished chunk before any lane runs.
-    if let (Some(rd), Some(grid)) = (&rundir, &w.density)
+    if let (Some(rd), Some(grid)) = (&rundir, w.density())
         && let Some(c) = (0..plan.count()).find(|&c| rd.has(c))
     {
         grid.empty_like()
@@ -231,15 +232,14 @@ pub fn run_chunks(
         chunks_computed += 1;
         // Samples are read back only where something writes them or
         // classifies them (the summary's period).
-        let keep_samples = w.has_samples() || w.has_summary();
+        let keep_samples = w.keeps_samples();
         let mut chunk_grid = w
-            .density
-            .as_ref()
+            .density()
             .filter(|_| rundir.is_some())
             .map(DensityGrid::empty_like);
         let results = fail_hook(c)
             .map_or_else(
-                || match chunk_grid.as_mut().or(w.density.as_mut()) {
+                || match chunk_grid.as_mut().or(w.density_mut()) {
                     Some(grid) => sel.engine.run_density(
                         spec,
                         range.clone(),
@@ -260,7 +260,7 @@ pub fn run_chunks(
                 None => RunError::from(source),
             })?;
         for (lane, r) in range.clone().zip(&results) {
-            w.lane(&spec.lane_coords(lane), lane, r, None);
+            w.lane(&spec.lane_coords(lane), lane, r);
         }
         match rundir.as_mut() {
             Some(rd) => {
@@ -287,7 +287,7 @@ pub fn run_chunks(
                 .iter()
                 .map(|k| rd.read_chunk(c, k))
                 .collect::<Result<Vec<_>, _>>()?;
-            if let Some(grid) = w.density.as_mut() {
+            if let Some(grid) = w.density_mut() {
                 let text = texts.pop().unwrap_or_default();
                 grid.add_text(&text)
                     .map_err(|e| density_mismatch(rd, c, e))?;

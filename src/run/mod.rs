@@ -3,16 +3,22 @@
 //! `run.json` state, and `merge`, which joins shard outputs and refuses
 //! gaps and doubles. `--shard i/N` computes lanes [i L / N, (i + 1) L / N).
 
+mod basin;
 mod chunks;
+mod continuation;
 mod dir;
 mod merge;
 mod rows;
+mod sink;
 
 pub use crate::sweep::Shard;
+pub use basin::{run_basin, write_basin_csv};
 pub use chunks::{ChunkEvent, ChunkOptions, ChunksDone, run_chunks};
+pub use continuation::write_continuation;
 pub use dir::{ChunkPlan, ChunkRecord, RunDir, RunState, fnv1a};
 pub use merge::merge;
 pub use rows::{SweepWriter, is_npy};
+pub use sink::LaneSink;
 
 use crate::sweep::{BoxError, EngineError, SweepSpec, limits};
 use std::path::PathBuf;

@@ -1,0 +1,268 @@
+//! Basin maps through the chunk loop: chunks, `--run-dir` and `--resume`
+//! as every sweep has them. A basin's labels are final only once every
+//! lane is seen, so a chunk keeps what the labeller needs of each lane (its
+//! samples, stick statistics, status and last stick segment, in round-trip
+//! precision); the labeller reads the chunks in lane order at the end, the
+//! same whether they were computed now or by a killed run.
+
+use super::{ChunkEvent, ChunkOptions, ChunksDone, LaneSink, RunError, run_chunks};
+use crate::classify::labels::{Labeller, LaneObservation};
+use crate::classify::{LaneSummary, PeriodTolerance};
+use crate::engine::Selected;
+use crate::integrate::{LaneResult, LaneStats, Sample, Status};
+use crate::model::Mode;
+use crate::output::{AtomicFile, push_f64};
+use crate::sweep::maps::{BasinMap, BasinSpec, saddle_x};
+use std::io::Write;
+use std::path::Path;
+
+/// The run-directory file kind of a basin chunk.
+const KIND: &str = "observations";
+
+/// Runs `spec`'s lanes in chunks of `chunk` through [`run_chunks`] (with
+/// `options`: a run directory, a resume) and labels them. `None`: a
+/// `--resume` of a basin that finished already. `outputs` are the files the
+/// run will write (a finished run directory refuses others).
+pub fn run_basin(
+    spec: &BasinSpec,
+    sel: &Selected,
+    chunk: usize,
+    options: &ChunkOptions,
+    outputs: &[&Path],
+    events: &mut dyn FnMut(ChunkEvent),
+) -> Result<Option<(BasinMap, ChunksDone)>, RunError> {
+    let sweep = spec.sweep();
+    let lanes = sweep.lanes();
+    let mut sink = BasinSink {
+        text: String::new(),
+        labeller: Labeller::new(spec.match_tol),
+        summaries: Vec::with_capacity(lanes),
+        tol: sel.tolerance(spec.p_max),
+        sampled_periods: spec.schedule.samples,
+        autonomous: spec.params.f == 0.0,
+        saddle: saddle_x(&spec.params),
+    };
+    let done = run_chunks(
+        "basin",
+        sel,
+        &sweep,
+        0..lanes,
+        chunk,
+        options,
+        &mut sink,
+        outputs,
+        events,
+    )?;
+    Ok(done.map(|done| {
+        let map = BasinMap {
+            x: spec.x.clone(),
+            y: spec.y.clone(),
+            labelling: sink.labeller.finish(),
+            summaries: sink.summaries,
+        };
+        (map, done)
+    }))
+}
+
+/// The labeller fed from chunk text.
+struct BasinSink {
+    /// Rows rendered since the last take or flush.
+    text: String,
+    labeller: Labeller,
+    summaries: Vec<LaneSummary>,
+    tol: PeriodTolerance,
+    sampled_periods: u32,
+    autonomous: bool,
+    saddle: Option<f64>,
+}
+
+impl BasinSink {
+    /// Labels the lanes of `text`, in order.
+    fn push(&mut self, text: &str) -> Result<(), RunError> {
+        for line in text.lines() {
+            let o = Observed::parse(line).ok_or_else(|| {
+                RunError::Input(format!(
+                    "a basin chunk holds an unreadable row ({}); allowed: chunks this version wrote",
+                    line.chars().take(60).collect::<String>()
+                ))
+            })?;
+            let summary = LaneSummary::new(
+                &o.samples,
+                &o.stats,
+                o.status,
+                self.sampled_periods,
+                &self.tol,
+            );
+            self.labeller.push(&LaneObservation {
+                summary,
+                samples: &o.samples,
+                last_stick: o.last_stick,
+                autonomous: self.autonomous,
+                saddle_x: self.saddle,
+            });
+            self.summaries.push(summary);
+        }
+        Ok(())
+    }
+}
+
+impl LaneSink for BasinSink {
+    fn kinds(&self) -> Vec<String> {
+        vec![KIND.to_string()]
+    }
+
+    fn keeps_samples(&self) -> bool {
+        true
+    }
+
+    fn lane(&mut self, _coords: &[f64], _lane: usize, r: &LaneResult) {
+        Observed::render(r, &mut self.text);
+    }
+
+    fn take(&mut self) -> Vec<String> {
+        vec![std::mem::take(&mut self.text)]
+    }
+
+    fn append(&mut self, texts: &[String]) -> Result<(), RunError> {
+        texts.iter().try_for_each(|t| self.push(t))
+    }
+
+    fn flush(&mut self) -> Result<(), RunError> {
+        let text = std::mem::take(&mut self.text);
+        self.push(&text)
+    }
+}
+
+/// What the labeller needs of one lane, as a chunk row keeps it:
+/// `status,stick_time,above_time,sampled_time,stick_episodes,last_stick,samples`
+/// (status as its code, last_stick `in out` or empty, samples `k x y
+/// mode;...`, numbers in round-trip precision).
+struct Observed {
+    status: Status,
+    stats: LaneStats,
+    last_stick: Option<(f64, f64)>,
+    samples: Vec<Sample>,
+}
+
+impl Observed {
+    fn render(r: &LaneResult, text: &mut String) {
+        let s = &r.stats;
+        text.push_str(&format!("{},", r.status() as u32));
+        for v in [s.stick_time, s.above_time, s.sampled_time] {
+            push_f64(text, v);
+            text.push(',');
+        }
+        text.push_str(&format!("{},", s.stick_episodes));
+        if let Some((a, b)) = r.last_stick {
+            push_f64(text, a);
+            text.push(' ');
+            push_f64(text, b);
+        }
+        text.push(',');
+        for (i, p) in r.samples.iter().enumerate() {
+            if i > 0 {
+                text.push(';');
+            }
+            text.push_str(&format!("{} ", p.k));
+            push_f64(text, p.x);
+            text.push(' ');
+            push_f64(text, p.y);
+            text.push_str(&format!(" {}", p.mode.as_u32()));
+        }
+        text.push('\n');
+    }
+
+    fn parse(line: &str) -> Option<Observed> {
+        let f: Vec<&str> = line.split(',').collect();
+        let [status, stick, above, sampled, episodes, last, samples] = f[..] else {
+            return None;
+        };
+        let last_stick = match last.split_once(' ') {
+            Some((a, b)) => Some((a.parse().ok()?, b.parse().ok()?)),
+            None if last.is_empty() => None,
+            None => return None,
+        };
+        let samples = samples
+            .split(';')
+            .filter(|p| !p.is_empty())
+            .map(|p| {
+                let mut v = p.split(' ');
+                let s = Sample {
+                    k: v.next()?.parse().ok()?,
+                    x: v.next()?.parse().ok()?,
+                    y: v.next()?.parse().ok()?,
+                    mode: Mode::from_u32(v.next()?.parse().ok()?)?,
+                };
+                v.next().is_none().then_some(s)
+            })
+            .collect::<Option<Vec<_>>>()?;
+        Some(Observed {
+            status: Status::from_u32(status.parse().ok()?)?,
+            stats: LaneStats {
+                stick_time: stick.parse().ok()?,
+                above_time: above.parse().ok()?,
+                sampled_time: sampled.parse().ok()?,
+                stick_episodes: episodes.parse().ok()?,
+            },
+            last_stick,
+            samples,
+        })
+    }
+}
+
+/// Writes `map` as the basin CSV, `x0,y0,label,period,stick_fraction,status`
+/// one row per cell (x0 fastest), in blocks (not rendered whole); a cell
+/// outside the model's domain has no period or stick fraction.
+pub fn write_basin_csv(path: &Path, map: &BasinMap) -> Result<(), RunError> {
+    let mut file = AtomicFile::create(path).map_err(RunError::runtime)?;
+    let mut write = |text: &mut String| {
+        let written = file.writer().write_all(text.as_bytes());
+        text.clear();
+        written.map_err(|e| RunError::io(format_args!("writing {}", path.display()), e))
+    };
+    let mut text = String::from("x0,y0,label,period,stick_fraction,status\n");
+    let nx = map.x.len().max(1);
+    let cells = map.labelling.labels.iter().zip(&map.summaries);
+    for (lane, (label, s)) in cells.enumerate() {
+        push_f64(&mut text, map.x[lane % nx]);
+        text.push(',');
+        push_f64(&mut text, map.y[lane / nx]);
+        text.push_str(&format!(",{label},"));
+        if s.status == Status::Ok {
+            text.push_str(&format!("{},", s.period));
+            push_f64(&mut text, s.stick_fraction);
+        } else {
+            text.push(',');
+        }
+        text.push(',');
+        text.push_str(s.status.name());
+        text.push('\n');
+        if text.len() > 1 << 16 {
+            write(&mut text)?;
+        }
+    }
+    write(&mut text)?;
+    file.commit().map_err(RunError::runtime)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::integrate::LaneState;
+
+    #[test]
+    fn a_lane_read_back_from_its_row_is_the_lane_the_labeller_saw() {
+        let p = crate::model::Params::fig12(0.06);
+        let sched = crate::integrate::Schedule::new(100, 20, 12);
+        let r = crate::integrate::run_lane(&p, &sched, LaneState::start(&p, 0.12, 0.01), false);
+        assert!(r.last_stick.is_some() && !r.samples.is_empty());
+        let mut text = String::new();
+        Observed::render(&r, &mut text);
+        let o = Observed::parse(text.trim_end()).expect("its own row parses");
+        assert_eq!(o.samples, r.samples);
+        assert_eq!(o.stats, r.stats);
+        assert_eq!(o.last_stick, r.last_stick);
+        assert_eq!(o.status, r.status());
+        assert!(Observed::parse("0,1,2").is_none());
+    }
+}

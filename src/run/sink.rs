@@ -1,0 +1,79 @@
+//! What the chunk loop ([`super::run_chunks`]) hands finished lanes to: a
+//! sink that renders each lane as text, so that a chunk is the same text
+//! whether it was computed now or read back from a run directory.
+
+use super::RunError;
+use super::rows::SweepWriter;
+use crate::integrate::LaneResult;
+use crate::sweep::density::DensityGrid;
+
+/// Where the chunk loop puts finished lanes. Each lane is rendered as text
+/// ([`LaneSink::lane`]); a chunk's text either goes on at once
+/// ([`LaneSink::flush`], no run directory) or is taken
+/// ([`LaneSink::take`]) into the run directory's chunk files, whose texts
+/// come back, every chunk in order, through [`LaneSink::append`].
+pub trait LaneSink {
+    /// The file kinds of a chunk, in the order [`LaneSink::take`] gives
+    /// their texts (a run directory names its chunk files by them).
+    fn kinds(&self) -> Vec<String>;
+
+    /// Whether the engine must read the lanes' samples back.
+    fn keeps_samples(&self) -> bool;
+
+    /// Renders one finished lane (`coords`: its axis values).
+    fn lane(&mut self, coords: &[f64], lane: usize, r: &LaneResult);
+
+    /// The text rendered since the last take or flush, one per kind.
+    fn take(&mut self) -> Vec<String>;
+
+    /// Goes on with finished text, one per kind, as `take` gave it.
+    fn append(&mut self, texts: &[String]) -> Result<(), RunError>;
+
+    /// Goes on with the text rendered since the last take or flush.
+    fn flush(&mut self) -> Result<(), RunError>;
+
+    /// The density grid the engine fills, if the sink keeps one.
+    fn density(&self) -> Option<&DensityGrid> {
+        None
+    }
+
+    /// The density grid, to be filled.
+    fn density_mut(&mut self) -> Option<&mut DensityGrid> {
+        None
+    }
+}
+
+impl LaneSink for SweepWriter {
+    fn kinds(&self) -> Vec<String> {
+        SweepWriter::kinds(self)
+    }
+
+    fn keeps_samples(&self) -> bool {
+        // Samples are written, or classified (the summary's period).
+        self.has_samples() || self.has_summary()
+    }
+
+    fn lane(&mut self, coords: &[f64], lane: usize, r: &LaneResult) {
+        SweepWriter::lane(self, coords, lane, r, None);
+    }
+
+    fn take(&mut self) -> Vec<String> {
+        SweepWriter::take(self)
+    }
+
+    fn append(&mut self, texts: &[String]) -> Result<(), RunError> {
+        SweepWriter::append(self, texts)
+    }
+
+    fn flush(&mut self) -> Result<(), RunError> {
+        SweepWriter::flush(self)
+    }
+
+    fn density(&self) -> Option<&DensityGrid> {
+        self.density.as_ref()
+    }
+
+    fn density_mut(&mut self) -> Option<&mut DensityGrid> {
+        self.density.as_mut()
+    }
+}
