@@ -67,7 +67,8 @@ fn fold_prints_the_librarys_mu_k_star_0_1331() {
 
 #[test]
 fn energies_prints_the_librarys_numbers() {
-    let v = json(&["energies", "--v0", "0.2", "--c", "0", "--format", "json"]);
+    // The energies are those of the unforced, undamped system: c = f = 0.
+    let v = json(&["energies", "--v0", "0.2", "--format", "json"]);
     let e = analysis::energies(&Params::unforced(0.2)).unwrap();
     for (key, want) in [
         ("h0", e.h0),
@@ -597,4 +598,275 @@ fn errors_print_their_chain_on_one_line_with_the_exit_code_of_their_kind() {
         err.lines().any(|l| l.starts_with("sdsweep: --run-dir ")),
         "{err}"
     );
+}
+
+/// The `--help` text of a subcommand.
+fn help(command: &str) -> String {
+    let o = sdsweep(&[command, "--help"]);
+    assert!(o.status.success(), "{command} --help");
+    String::from_utf8(o.stdout).unwrap()
+}
+
+/// The help paragraph of `flag` (from its line to the next flag's).
+fn flag_help<'a>(help: &'a str, flag: &str) -> &'a str {
+    let start = help
+        .find(&format!("      {flag} "))
+        .or_else(|| help.find(&format!("      {flag}\n")))
+        .unwrap_or_else(|| panic!("{flag} in\n{help}"));
+    let rest = &help[start + 6..];
+    let end = rest[2..].find("\n      --").map_or(rest.len(), |e| e + 2);
+    &rest[..end]
+}
+
+#[test]
+fn every_sweep_takes_the_same_scale_flags_and_every_shared_flag_has_one_default() {
+    for command in ["bifurcation", "basin", "regime"] {
+        let h = help(command);
+        for flag in [
+            "--run-dir",
+            "--resume",
+            "--shard",
+            "--chunk-lanes",
+            "--max-memory",
+        ] {
+            flag_help(&h, flag);
+        }
+        let mib = sdsweep::sweep::limits::DEFAULT_CHUNK_MEMORY_MIB;
+        assert!(
+            flag_help(&h, "--max-memory").contains(&format!("[default: {mib}]")),
+            "{command}: {}",
+            flag_help(&h, "--max-memory")
+        );
+    }
+    let d = sdsweep::integrate::Schedule::default();
+    for command in ["bifurcation", "basin", "regime", "bench"] {
+        let h = help(command);
+        for (flag, value) in [
+            ("--samples", d.samples),
+            ("--transient", d.transient),
+            ("--steps-per-period", d.steps_per_period),
+        ] {
+            assert!(
+                flag_help(&h, flag).contains(&format!("[default: {value}]")),
+                "{command} {flag}: {}",
+                flag_help(&h, flag)
+            );
+        }
+    }
+    for command in ["bifurcation", "basin", "regime", "orbit", "sliding-region"] {
+        let h = help(command);
+        assert!(
+            flag_help(&h, "--png-size").contains("[default: 1200x800]"),
+            "{command}"
+        );
+        assert!(
+            flag_help(&h, "--alpha").contains("[default: 0.4]"),
+            "{command}"
+        );
+    }
+}
+
+#[test]
+fn every_table_on_stdout_takes_format_and_bench_keeps_json_as_an_alias() {
+    for command in [
+        "devices",
+        "equilibria",
+        "fold",
+        "energies",
+        "basin",
+        "sliding-region",
+        "bench",
+    ] {
+        assert!(
+            flag_help(&help(command), "--format").contains("json"),
+            "{command}"
+        );
+    }
+    assert!(
+        !help("bench").contains("--json"),
+        "the old spelling is hidden"
+    );
+    let bench = |extra: &[&str]| {
+        let mut args = vec![
+            "bench",
+            "--cpu-only",
+            "--cpu-lanes",
+            "4",
+            "--transient",
+            "2",
+            "--samples",
+            "4",
+            "--steps-per-period",
+            "32",
+        ];
+        args.extend(extra);
+        sdsweep(&args)
+    };
+    let keys = |o: &Output| -> Vec<String> {
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
+        v.as_object().unwrap().keys().cloned().collect()
+    };
+    assert_eq!(
+        keys(&bench(&["--json"])),
+        keys(&bench(&["--format", "json"]))
+    );
+    let csv = bench(&["--format", "csv"]);
+    assert!(csv.status.success());
+    let text = String::from_utf8(csv.stdout).unwrap();
+    assert!(
+        text.lines().next().unwrap().contains("lane_steps_per_s"),
+        "{text}"
+    );
+    let table = String::from_utf8(bench(&[]).stdout).unwrap();
+    assert!(table.starts_with("machine: "), "{table}");
+    assert_eq!(bench(&["--json", "--format", "csv"]).status.code(), Some(2));
+    let devices = sdsweep(&["devices", "--format", "json"]);
+    assert!(devices.status.success());
+    if !devices.stdout.is_empty() {
+        let v: serde_json::Value = serde_json::from_slice(&devices.stdout).expect("JSON");
+        assert!(
+            v.as_array().is_some_and(|a| a[0]["name"].is_string()),
+            "{v}"
+        );
+    }
+}
+
+#[test]
+fn subcommands_refuse_the_model_flags_they_do_not_use() {
+    for args in [
+        &["energies", "--c", "0"][..],
+        &["energies", "--f", "0.3"],
+        &["equilibria", "--v0", "0.3"],
+        &["equilibria", "--w", "1"],
+        &["fold", "--vary", "alpha", "--c", "0.1"],
+        &["merge", "--alpha", "0.3", "--out", "x.csv", "a.csv"],
+        &["bench", "--alpha", "0.3"],
+        &["devices", "--alpha", "0.3"],
+        &["basin", "--x0", "0.1", "--x", "0:1:2", "--y", "0:1:2"],
+    ] {
+        let o = sdsweep(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains("unexpected argument"),
+            "{args:?}"
+        );
+    }
+    // What they use they take (mu_s decides whether mu_k is allowed).
+    for args in [
+        &["equilibria", "--mu-s", "0.3", "--mu-k", "0.2"][..],
+        &["energies", "--v0", "0.1"],
+        &["fold", "--vary", "mu-k", "--alpha", "0.3"],
+    ] {
+        assert!(sdsweep(args).status.success(), "{args:?}");
+    }
+}
+
+#[test]
+fn a_png_alone_asks_for_a_picture() {
+    let d = scratch("png-alone");
+    let png = d.join("b.png");
+    let o = sdsweep(&[
+        "bifurcation",
+        "--vary",
+        "f",
+        "0:1.4:40",
+        "--transient",
+        "20",
+        "--samples",
+        "8",
+        "--p-max",
+        "4",
+        "--steps-per-period",
+        "64",
+        "--backend",
+        "cpu",
+        "--quiet",
+        "--png",
+        png.to_str().unwrap(),
+        "--png-size",
+        "300x200",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(png.exists());
+    let png = d.join("o.png");
+    let o = sdsweep(&[
+        "orbit",
+        "--periods",
+        "4",
+        "--png",
+        png.to_str().unwrap(),
+        "--png-size",
+        "300x200",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(png.exists());
+    // Nothing asked for at all is still refused.
+    let o = sdsweep(&["orbit", "--periods", "4"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("nothing to write"));
+}
+
+#[test]
+fn basin_runs_through_chunks_run_dirs_and_resume_to_the_same_bytes() {
+    let d = scratch("basin-scale");
+    let run = |name: &str, extra: &[&str], env: &[(&str, &str)]| {
+        let (out, labels) = (
+            d.join(format!("{name}.csv")),
+            d.join(format!("{name}-labels.csv")),
+        );
+        let mut args = vec![
+            "basin",
+            "--x=-0.4:0.4:6",
+            "--y=-0.3:0.3:5",
+            "--transient",
+            "20",
+            "--samples",
+            "16",
+            "--p-max",
+            "8",
+            "--steps-per-period",
+            "100",
+            "--backend",
+            "cpu",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+            "--labels",
+            labels.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let o = common::run_binary(&args, env);
+        let files = (std::fs::read(&out).ok(), std::fs::read(&labels).ok());
+        (o, files)
+    };
+    let (whole, want) = run("whole", &[], &[]);
+    assert!(
+        whole.status.success(),
+        "{}",
+        String::from_utf8_lossy(&whole.stderr)
+    );
+    let rd = d.join("rd");
+    let rd = rd.to_str().unwrap();
+    let chunked = ["--run-dir", rd, "--chunk-lanes", "7"];
+    let (killed, files) = run("resumed", &chunked, &[("SDSWEEP_ABORT_AFTER_CHUNK", "1")]);
+    assert_eq!(killed.status.code(), Some(1));
+    assert_eq!(files, (None, None), "a killed basin writes nothing");
+    let mut resume = chunked.to_vec();
+    resume.push("--resume");
+    let (resumed, files) = run("resumed", &resume, &[]);
+    let err = String::from_utf8_lossy(&resumed.stderr);
+    assert!(resumed.status.success(), "{err}");
+    assert!(err.contains("reused 2 finished chunks (14 lanes)"), "{err}");
+    assert!(files == want, "a resumed basin differs from a whole one");
+    assert_eq!(resumed.stdout, whole.stdout, "the same basin fractions");
+    let (small, files) = run("small", &["--max-memory", "1"], &[]);
+    assert!(small.status.success());
+    assert!(
+        files == want,
+        "--max-memory changes the chunks, not the map"
+    );
+    let (sharded, _) = run("shard", &["--shard", "0/2"], &[]);
+    assert_eq!(sharded.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&sharded.stderr).contains("--shard: a basin's labels"));
 }

@@ -28,12 +28,17 @@ fuzz_target!(|data: &[u8]| {
         Command::Bifurcation(b) => {
             // The validation stage only: values, then the sweep descriptor.
             if let Ok((param, values)) = b.sweep_values() {
+                let (run, sweep) = (&b.run, &b.run.sweep);
                 let spec = sdsweep::sweep::SweepSpec::one_param(
-                    b.params.params(),
-                    (b.start.x0, b.start.y0),
+                    sweep.params.params(),
+                    (run.start.x0, run.start.y0),
                     param,
                     values,
-                    sdsweep::integrate::Schedule::new(b.steps.steps_per_period, b.transient, b.samples),
+                    sdsweep::integrate::Schedule::new(
+                        sweep.steps.steps_per_period,
+                        sweep.periods.transient,
+                        sweep.periods.samples,
+                    ),
                 );
                 let _ = spec.validate();
             }

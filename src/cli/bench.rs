@@ -11,8 +11,8 @@ pub fn bench(a: &BenchArgs) -> Result<(), CliError> {
         gpu_lanes: a.gpu_lanes,
         cpu_lanes: a.cpu_lanes,
         steps_per_period: a.steps_per_period,
-        transient: a.transient,
-        samples: a.samples,
+        transient: a.periods.transient,
+        samples: a.periods.samples,
     };
     cfg.check()?;
     let gpu = if a.cpu_only {
@@ -27,16 +27,20 @@ pub fn bench(a: &BenchArgs) -> Result<(), CliError> {
         }
     };
     let report = measure(&cfg, gpu.as_ref())?;
-    let text = if a.json {
-        render(&report, Format::Json).map_err(CliError::runtime)?
+    let format = if a.json {
+        Format::Json
     } else {
-        let mut s = format!(
-            "machine: {}\nworkload: {}\n",
-            report.machine, report.workload
-        );
-        s.push_str(&render(&report.rows, Format::Table).map_err(CliError::runtime)?);
-        s
+        a.format.format
     };
-    print!("{text}");
-    Ok(())
+    let text = match format {
+        Format::Json => render(&report, Format::Json),
+        Format::Csv => render(&report.rows, Format::Csv),
+        Format::Table => render(&report.rows, Format::Table).map(|rows| {
+            format!(
+                "machine: {}\nworkload: {}\n{rows}",
+                report.machine, report.workload
+            )
+        }),
+    };
+    super::commands::print(&text.map_err(CliError::runtime)?)
 }

@@ -3,11 +3,10 @@
 use super::report::{Format, render};
 use super::*;
 use sdsweep::analysis;
-use sdsweep::integrate::{LaneState, Schedule, Status, run_lane};
+use sdsweep::integrate::{LaneState, Schedule, Status, TrajectoryPoint, dense_orbit};
 use sdsweep::output::manifest::Manifest;
 use sdsweep::output::{AtomicFile, OutputError, OutputSet, check_output_path, push_f64};
 use sdsweep::plot;
-use sdsweep::sweep::maps::{BasinSpec, basin_map};
 use sdsweep::sweep::{Precision, SweepSpec};
 use serde::Serialize;
 use std::io::Write;
@@ -15,13 +14,13 @@ use std::io::Write;
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
-        Command::Devices => devices(),
+        Command::Devices(a) => devices(&a),
         Command::Equilibria(a) => equilibria(&a),
         Command::Fold(a) => fold(&a),
         Command::Energies(a) => energies(&a),
         Command::Orbit(a) => orbit(&a),
         Command::Bifurcation(a) => super::sweeps::bifurcation(&a),
-        Command::Basin(a) => basin(&a),
+        Command::Basin(a) => super::basin::basin(&a),
         Command::Regime(a) => super::sweeps::regime(&a),
         Command::Merge(a) => Ok(sdsweep::run::merge(&a.out, &a.shards)?),
         Command::SlidingRegion(a) => sliding_region(&a),
@@ -30,7 +29,8 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
     }
 }
 
-fn print(s: &str) -> Result<(), CliError> {
+/// Writes `s` to stdout; a closed pipe (`| head`) is not an error.
+pub(super) fn print(s: &str) -> Result<(), CliError> {
     let mut out = std::io::stdout().lock();
     match out.write_all(s.as_bytes()).and_then(|_| out.flush()) {
         Ok(()) => Ok(()),
@@ -40,12 +40,12 @@ fn print(s: &str) -> Result<(), CliError> {
     }
 }
 
-fn emit<T: Serialize>(value: &T, format: Format) -> Result<(), CliError> {
+/// Prints `value` on stdout in `format`.
+pub(super) fn emit<T: Serialize>(value: &T, format: Format) -> Result<(), CliError> {
     print(&render(value, format).map_err(CliError::runtime)?)
 }
 
-fn valid_params(a: &ParamArgs) -> Result<Params, CliError> {
-    let p = a.params();
+fn valid_params(p: Params) -> Result<Params, CliError> {
     p.validate().map_err(CliError::input)?;
     Ok(p)
 }
@@ -59,7 +59,7 @@ struct DeviceRow {
     f64: bool,
 }
 
-fn devices() -> Result<(), CliError> {
+fn devices(a: &DevicesArgs) -> Result<(), CliError> {
     let rows: Vec<DeviceRow> = sdsweep::gpu::list_adapters()
         .into_iter()
         .map(|a| DeviceRow {
@@ -75,7 +75,7 @@ fn devices() -> Result<(), CliError> {
         );
         return Ok(());
     }
-    emit(&rows, Format::Table)
+    emit(&rows, a.format.format)
 }
 
 /// The GPU engine on the adapter `filter` picks (or the best one).
@@ -94,8 +94,8 @@ struct EquilibriumRow {
     eigenvalue_2_im: f64,
 }
 
-fn equilibria(a: &AnalysisArgs) -> Result<(), CliError> {
-    let p = valid_params(&a.params)?;
+fn equilibria(a: &EquilibriaArgs) -> Result<(), CliError> {
+    let p = valid_params(a.params.params())?;
     let closed = analysis::equilibria_closed_form(&p);
     let rows: Vec<EquilibriumRow> = analysis::equilibria(&p)
         .into_iter()
@@ -112,11 +112,11 @@ fn equilibria(a: &AnalysisArgs) -> Result<(), CliError> {
             eigenvalue_2_im: e.eigenvalues[1].1,
         })
         .collect();
-    emit(&rows, a.format)
+    emit(&rows, a.format.format)
 }
 
 fn fold(a: &FoldArgs) -> Result<(), CliError> {
-    let p = valid_params(&a.analysis.params)?;
+    let p = valid_params(a.params.params())?;
     let (key, result) = match a.vary {
         FoldVary::Alpha => ("alpha_star", analysis::fold_alpha(&p)),
         FoldVary::MuK => ("mu_k_star", analysis::fold_mu_k(&p)),
@@ -131,13 +131,13 @@ fn fold(a: &FoldArgs) -> Result<(), CliError> {
         FoldVary::MuK => m.insert("alpha".into(), p.alpha.into()),
     };
     m.insert("g1".into(), p.g1.into());
-    emit(&m, a.analysis.format)
+    emit(&m, a.format.format)
 }
 
-fn energies(a: &AnalysisArgs) -> Result<(), CliError> {
-    let p = valid_params(&a.params)?;
+fn energies(a: &EnergiesArgs) -> Result<(), CliError> {
+    let p = valid_params(a.params.params())?;
     let e = analysis::energies(&p).map_err(CliError::runtime)?;
-    emit(&e, a.format)
+    emit(&e, a.format.format)
 }
 
 pub(super) fn schedule(steps: &StepArgs, transient: u32, samples: u32) -> Schedule {
@@ -145,13 +145,6 @@ pub(super) fn schedule(steps: &StepArgs, transient: u32, samples: u32) -> Schedu
         user_period: steps.period,
         ..Schedule::new(steps.steps_per_period, transient, samples)
     }
-}
-
-/// Periods of an orbit integrated at a time: the rows of one segment are
-/// written before the next is computed, so memory stays bounded however
-/// long the orbit (about 64k trajectory points per segment).
-fn orbit_segment_periods(steps_per_period: u32) -> u32 {
-    (65_536 / steps_per_period.max(1)).max(1)
 }
 
 /// Most trajectory points an orbit's PNG draws: the last ones (the settled
@@ -170,96 +163,48 @@ fn orbit(a: &OrbitArgs) -> Result<(), CliError> {
     if let Some(t) = a.steps.period {
         check_period_used(t, p.w == 0.0, p.w)?;
     }
-    check_csv(&a.out, "--out")?;
+    if let Some(out) = &a.out {
+        check_csv(out, "--out")?;
+    } else if a.png.png.is_none() {
+        return Err(CliError::Input(
+            "nothing to write: give --out FILE.csv or --png FILE.png".into(),
+        ));
+    }
     let plot_opts = a.png.options()?;
-    check_outputs(&[
-        ("--out", Some(a.out.as_path())),
-        ("--png", a.png.png.as_deref()),
-    ])?;
+    let named = [("--out", a.out.as_deref()), ("--png", a.png.png.as_deref())];
+    check_outputs(&named)?;
     let set = OutputSet::begin();
     let started = std::time::Instant::now();
+    let mut file = a.out.as_deref().map(OrbitCsv::create).transpose()?;
+    let mut points = a.png.png.as_ref().map(|_| PlotTail::default());
     let t_from = f64::from(a.transient) * sched.period(&p);
-    let mut file = AtomicFile::create(&a.out).map_err(CliError::runtime)?;
-    let mut line = String::from("t,x,y,mode\n");
-    let mut plot_points: std::collections::VecDeque<(f64, f64, bool)> =
-        std::collections::VecDeque::new();
-    let mut dropped = 0u64;
-    // The orbit in segments of whole periods, each continued from the last
-    // one's final state (the state carries the time, so the points are the
-    // same as one run's), its rows streamed to the file.
-    let total = sched.total_periods();
-    let segment = u64::from(orbit_segment_periods(sched.steps_per_period));
-    let mut state = LaneState::start(&p, a.start.x0, a.start.y0);
-    let mut done = 0u64;
-    let mut first = true;
-    while done < total && state.status == Status::Ok {
-        let n = segment.min(total - done);
-        let seg = Schedule {
-            transient: 0,
-            samples: n as u32,
-            ..sched
-        };
-        let r = run_lane(&p, &seg, state, true);
-        // Each segment starts with the point the previous one ended on.
-        let skip = usize::from(!first);
-        first = false;
-        for pt in r
-            .trajectory
-            .iter()
-            .flatten()
-            .skip(skip)
-            .filter(|pt| pt.t >= t_from)
-        {
-            push_f64(&mut line, pt.t);
-            line.push(',');
-            push_f64(&mut line, pt.x);
-            line.push(',');
-            push_f64(&mut line, pt.y);
-            line.push(',');
-            line.push_str(pt.mode.name());
-            line.push('\n');
-            if line.len() > 1 << 16 {
-                write_str(&mut file, &mut line, &a.out)?;
-            }
-            if a.png.png.is_some() {
-                if plot_points.len() == ORBIT_PLOT_POINTS {
-                    plot_points.pop_front();
-                    dropped += 1;
-                }
-                plot_points.push_back((pt.x, pt.y, pt.mode == sdsweep::model::Mode::Stick));
-            }
+    let start = LaneState::start(&p, a.start.x0, a.start.y0);
+    let state = dense_orbit(&p, &sched, start, t_from, |pt| {
+        if let Some(tail) = points.as_mut() {
+            tail.push((pt.x, pt.y, pt.mode == sdsweep::model::Mode::Stick));
         }
-        state = r.final_state;
-        done += n;
+        file.as_mut().map_or(Ok(()), |f| f.row(pt))
+    })?;
+    if let Some(f) = file {
+        f.commit()?;
     }
-    write_str(&mut file, &mut line, &a.out)?;
-    file.commit().map_err(CliError::runtime)?;
-    if let Some(png) = &a.png.png {
-        let curve = plot::Curve::new(plot_points.iter().map(|&(x, y, _)| (x, y)).collect())
-            .with_stuck(plot_points.iter().map(|&(_, _, s)| s).collect());
+    if let (Some(png), Some(tail)) = (&a.png.png, points) {
+        let curve = plot::Curve::new(tail.points.iter().map(|&(x, y, _)| (x, y)).collect())
+            .with_stuck(tail.points.iter().map(|&(_, _, s)| s).collect());
         let mut title = format!("orbit, {}", describe_params(&p));
-        if dropped > 0 {
+        if tail.dropped > 0 {
             title.push_str(&format!(", last {ORBIT_PLOT_POINTS} points"));
         }
         plot::phase_portrait(png, &plot_opts, &title, &[curve], &[], Some(p.v0))
             .map_err(CliError::runtime)?;
     }
-    let mut outputs = vec![a.out.as_path()];
-    outputs.extend(a.png.png.as_deref());
-    write_manifests(
-        &RunInfo {
-            command: "orbit",
-            sweep: None,
-            sel: None,
-            shard: None,
-            started,
-            lane_steps: state.period * u64::from(sched.steps_per_period),
-            steps_per_period: sched.steps_per_period,
-            density: None,
-            lanes: None,
-        },
-        &outputs,
-    )?;
+    let outputs: Vec<&std::path::Path> = named.iter().filter_map(|n| n.1).collect();
+    let run = RunInfo {
+        lane_steps: state.period * u64::from(sched.steps_per_period),
+        steps_per_period: sched.steps_per_period,
+        ..RunInfo::new("orbit")
+    };
+    write_manifests(&run, None, started, &outputs)?;
     set.commit().map_err(CliError::runtime)?;
     if state.status != Status::Ok {
         eprintln!(
@@ -271,24 +216,76 @@ fn orbit(a: &OrbitArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-pub(super) fn write_str(
-    file: &mut AtomicFile,
-    buf: &mut String,
-    path: &std::path::Path,
-) -> Result<(), CliError> {
-    file.writer().write_all(buf.as_bytes()).map_err(|source| {
-        CliError::runtime(OutputError::Io {
-            path: path.to_path_buf(),
-            source,
-        })
-    })?;
-    buf.clear();
-    Ok(())
+/// The last [`ORBIT_PLOT_POINTS`] points of an orbit, for its PNG.
+#[derive(Default)]
+struct PlotTail {
+    points: std::collections::VecDeque<(f64, f64, bool)>,
+    dropped: u64,
 }
 
-/// Checks, before any work, that no two of a run's outputs (their
-/// manifests included) are one file, and removes the temporaries that
-/// killed runs left for them.
+impl PlotTail {
+    fn push(&mut self, point: (f64, f64, bool)) {
+        if self.points.len() == ORBIT_PLOT_POINTS {
+            self.points.pop_front();
+            self.dropped += 1;
+        }
+        self.points.push_back(point);
+    }
+}
+
+/// An orbit's CSV (t,x,y,mode), its rows streamed to the file in blocks.
+struct OrbitCsv {
+    file: AtomicFile,
+    path: std::path::PathBuf,
+    text: String,
+}
+
+impl OrbitCsv {
+    fn create(path: &std::path::Path) -> Result<Self, CliError> {
+        Ok(OrbitCsv {
+            file: AtomicFile::create(path).map_err(CliError::runtime)?,
+            path: path.to_path_buf(),
+            text: String::from("t,x,y,mode\n"),
+        })
+    }
+
+    fn row(&mut self, pt: &TrajectoryPoint) -> Result<(), CliError> {
+        let line = &mut self.text;
+        push_f64(line, pt.t);
+        line.push(',');
+        push_f64(line, pt.x);
+        line.push(',');
+        push_f64(line, pt.y);
+        line.push(',');
+        line.push_str(pt.mode.name());
+        line.push('\n');
+        if line.len() > 1 << 16 {
+            self.write()?;
+        }
+        Ok(())
+    }
+
+    fn write(&mut self) -> Result<(), CliError> {
+        let path = &self.path;
+        self.file
+            .writer()
+            .write_all(self.text.as_bytes())
+            .map_err(|source| {
+                CliError::runtime(OutputError::Io {
+                    path: path.clone(),
+                    source,
+                })
+            })?;
+        self.text.clear();
+        Ok(())
+    }
+
+    fn commit(mut self) -> Result<(), CliError> {
+        self.write()?;
+        self.file.commit().map_err(CliError::runtime)
+    }
+}
+
 /// Checks a run's outputs, by flag (`None`: not asked for), before any
 /// work: no two on one file (manifests included); and removes dead runs'
 /// temporaries of their names.
@@ -345,12 +342,8 @@ pub(super) struct RunInfo<'a> {
     pub command: &'a str,
     /// The sweep, when there is one.
     pub sweep: Option<&'a SweepSpec>,
-    /// The engine, when one ran (else the single-thread reference).
-    pub sel: Option<&'a Selected>,
     /// The shard computed.
     pub shard: Option<sdsweep::run::Shard>,
-    /// When the run started.
-    pub started: std::time::Instant,
     /// Aligned lane-steps computed.
     pub lane_steps: u64,
     /// Steps per period.
@@ -361,14 +354,43 @@ pub(super) struct RunInfo<'a> {
     pub lanes: Option<sdsweep::output::manifest::LaneCounts>,
 }
 
-/// Writes the run's manifest beside each of its outputs.
-pub(super) fn write_manifests(run: &RunInfo, outputs: &[&std::path::Path]) -> Result<(), CliError> {
+impl<'a> RunInfo<'a> {
+    /// A run of `command` without a sweep, nothing computed yet.
+    pub fn new(command: &'a str) -> Self {
+        RunInfo {
+            command,
+            sweep: None,
+            shard: None,
+            lane_steps: 0,
+            steps_per_period: 0,
+            density: None,
+            lanes: None,
+        }
+    }
+
+    /// A run of `command` over every lane of `spec`.
+    pub fn of(command: &'a str, spec: &'a SweepSpec) -> Self {
+        RunInfo {
+            sweep: Some(spec),
+            lane_steps: spec.lane_steps(),
+            steps_per_period: spec.schedule.steps_per_period,
+            ..RunInfo::new(command)
+        }
+    }
+}
+
+/// Writes the run's manifest beside each of its outputs: the run, the
+/// engine it ran on (`None`: the single-thread reference), since `started`.
+pub(super) fn write_manifests(
+    run: &RunInfo,
+    sel: Option<&Selected>,
+    started: std::time::Instant,
+    outputs: &[&std::path::Path],
+) -> Result<(), CliError> {
     let RunInfo {
         command,
         sweep,
-        sel,
         shard,
-        started,
         lane_steps,
         steps_per_period,
         density,
@@ -412,194 +434,6 @@ pub(super) fn write_manifests(run: &RunInfo, outputs: &[&std::path::Path]) -> Re
     Ok(())
 }
 
-fn basin(a: &BasinArgs) -> Result<(), CliError> {
-    // The labels and summaries of every cell are held until the labels are
-    // final: the grid's size is checked before anything is built.
-    let (gx, gy) = a.grids()?;
-    let cells = check_grid_lanes("basin --x by --y", gx.n, gy.n)?;
-    sdsweep::sweep::limits::check_host_bytes(
-        &format!("basin {} x {}", gx.n, gy.n),
-        cells,
-        sdsweep::sweep::limits::BASIN_BYTES_PER_LANE,
-        "cells",
-    )
-    .map_err(CliError::input)?;
-    let x = gx.values("--x")?;
-    let y = gy.values("--y")?;
-    if a.samples == 0 {
-        return Err(CliError::Input("--samples = 0; allowed: N >= 1".into()));
-    }
-    let p_max = super::p_max(a.p_max, a.samples)?;
-    if !(a.match_tol.is_finite() && a.match_tol > 0.0) {
-        return Err(CliError::Input(format!(
-            "--match-tol = {}; allowed: a finite tolerance > 0",
-            a.match_tol
-        )));
-    }
-    let basin = BasinSpec {
-        params: a.params.params(),
-        x,
-        y,
-        schedule: schedule(&a.steps, a.transient, a.samples),
-        p_max,
-        match_tol: a.match_tol,
-    };
-    let spec = basin.sweep();
-    validate_spec(&spec, &a.steps)?;
-    let chunk = sdsweep::run::chunk_size(None, None, &spec)?;
-    for (flag, path) in [("--out", &a.out), ("--labels", &a.labels)] {
-        if let Some(p) = path {
-            check_csv(p, flag)?;
-        }
-    }
-    let plot_opts = a.png.options()?;
-    let named = [
-        ("--out", a.out.as_deref()),
-        ("--labels", a.labels.as_deref()),
-        ("--png", a.png.png.as_deref()),
-    ];
-    check_outputs(&named)?;
-    let set = OutputSet::begin();
-    let started = std::time::Instant::now();
-    let sel = select_engine(&a.engine)?;
-    let (engine, precision) = (&sel.engine, sel.precision);
-    let progress = super::progress::Progress::new(
-        spec.lanes() as u64,
-        spec.schedule.total_steps(),
-        a.engine.quiet,
-    );
-    let map = basin_map(engine.as_ref(), &basin, precision, chunk, |n| {
-        progress.advance(n as u64)
-    })?;
-    let (labelling, summaries) = (map.labelling, map.summaries);
-    progress.finish();
-    if let Some(path) = &a.out {
-        // Rows streamed to the file in blocks, not rendered whole.
-        let mut file = AtomicFile::create(path).map_err(CliError::runtime)?;
-        let mut text = String::from("x0,y0,label,period,stick_fraction,status\n");
-        for (lane, (label, s)) in labelling.labels.iter().zip(&summaries).enumerate() {
-            let c = spec.lane_coords(lane);
-            push_f64(&mut text, c[0]);
-            text.push(',');
-            push_f64(&mut text, c[1]);
-            text.push_str(&format!(",{label},"));
-            if s.status == Status::Ok {
-                text.push_str(&format!("{},", s.period));
-                push_f64(&mut text, s.stick_fraction);
-            } else {
-                text.push(',');
-            }
-            text.push(',');
-            text.push_str(s.status.name());
-            text.push('\n');
-            if text.len() > 1 << 16 {
-                write_str(&mut file, &mut text, path)?;
-            }
-        }
-        write_str(&mut file, &mut text, path)?;
-        file.commit().map_err(CliError::runtime)?;
-    }
-    let rows = label_rows(&labelling);
-    if let Some(path) = &a.labels {
-        let text = render(&rows, Format::Csv).map_err(CliError::runtime)?;
-        AtomicFile::write_all(path, text.as_bytes()).map_err(CliError::runtime)?;
-    }
-    if let Some(png) = &a.png.png {
-        let legend: Vec<(i32, String)> = rows.iter().map(|r| (r.label, r.name.clone())).collect();
-        let map = plot::BasinMap {
-            x_values: &basin.x,
-            y_values: &basin.y,
-            labels: &labelling.labels,
-            legend: &legend,
-        };
-        let title = format!("basins of attraction, {}", describe_params(&spec.base));
-        plot::basin(png, &plot_opts, &title, &map).map_err(CliError::runtime)?;
-    }
-    let outputs: Vec<&std::path::Path> =
-        [a.out.as_deref(), a.labels.as_deref(), a.png.png.as_deref()]
-            .into_iter()
-            .flatten()
-            .collect();
-    write_manifests(
-        &RunInfo {
-            command: "basin",
-            sweep: Some(&spec),
-            sel: Some(&sel),
-            shard: None,
-            started,
-            lane_steps: spec.lane_steps(),
-            steps_per_period: spec.schedule.steps_per_period,
-            density: None,
-            lanes: None,
-        },
-        &outputs,
-    )?;
-    set.commit().map_err(CliError::runtime)?;
-    emit(&rows, a.format)
-}
-
-/// One attractor as the label table and the basin fractions print it.
-#[derive(Serialize)]
-struct LabelRow {
-    label: i32,
-    name: String,
-    kind: sdsweep::classify::labels::AttractorKind,
-    period: u32,
-    stick_fraction: f64,
-    above_fraction: f64,
-    well: sdsweep::classify::labels::WellSide,
-    stick_in: Option<f64>,
-    stick_out: Option<f64>,
-    cells: usize,
-    fraction: f64,
-    points: String,
-}
-
-fn label_rows(l: &sdsweep::classify::labels::Labelling) -> Vec<LabelRow> {
-    let (fractions, lost) = l.fractions();
-    let mut rows: Vec<LabelRow> = l
-        .attractors
-        .iter()
-        .zip(fractions)
-        .map(|(a, fraction)| LabelRow {
-            label: a.label,
-            name: a.describe(),
-            kind: a.kind,
-            period: a.period,
-            stick_fraction: a.stick_fraction,
-            above_fraction: a.above_fraction,
-            well: a.well,
-            stick_in: a.stick_segment.map(|s| s.0),
-            stick_out: a.stick_segment.map(|s| s.1),
-            cells: a.lanes,
-            fraction,
-            points: a
-                .points
-                .iter()
-                .map(|(x, y)| format!("{x:?} {y:?}"))
-                .collect::<Vec<_>>()
-                .join(";"),
-        })
-        .collect();
-    if l.lost > 0 {
-        rows.push(LabelRow {
-            label: -1,
-            name: "lost contact or diverged".into(),
-            kind: sdsweep::classify::labels::AttractorKind::Aperiodic,
-            period: 0,
-            stick_fraction: f64::NAN,
-            above_fraction: f64::NAN,
-            well: sdsweep::classify::labels::WellSide::Single,
-            stick_in: None,
-            stick_out: None,
-            cells: l.lost,
-            fraction: lost,
-            points: String::new(),
-        });
-    }
-    rows
-}
-
 /// `alpha 0.4, g1 2, ...`: a plot subtitle naming every parameter.
 pub(super) fn describe_params(p: &Params) -> String {
     sdsweep::model::Param::ALL
@@ -610,13 +444,13 @@ pub(super) fn describe_params(p: &Params) -> String {
 }
 
 fn sliding_region(a: &SlidingRegionArgs) -> Result<(), CliError> {
-    let p = valid_params(&a.params)?;
+    let p = valid_params(a.params.params())?;
     if p.w == 0.0 {
         return Err(CliError::Input(
             "--w = 0: the stick region is drawn over one forcing period; allowed: w > 0".into(),
         ));
     }
-    let (x_lo, x_hi) = (a.x_range.lo, a.x_range.hi);
+    let (x_lo, x_hi) = a.x_range;
     if a.nx < 3 || a.nt < 3 {
         return Err(CliError::Input(format!(
             "--nx {} --nt {}: allowed: each >= 3",
@@ -674,5 +508,5 @@ fn sliding_region(a: &SlidingRegionArgs) -> Result<(), CliError> {
         let title = format!("stick region over one period, f = {}", p.f);
         plot::sliding_region(png, &plot_opts, &title, &region).map_err(CliError::runtime)?;
     }
-    emit(&out, a.format)
+    emit(&out, a.format.format)
 }

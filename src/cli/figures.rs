@@ -10,8 +10,7 @@ use sdsweep::paper::write_figures;
 pub fn figures(a: &FiguresArgs) -> Result<(), CliError> {
     let opts = PngArgs {
         png: None,
-        png_size: a.png_size,
-        dpi: a.dpi,
+        style: a.style.clone(),
     }
     .options()?;
     if a.out.exists() && !a.out.is_dir() {

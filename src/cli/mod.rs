@@ -1,6 +1,8 @@
 //! The command line: clap structs (raw flags), their validation into run
 //! specs, and one function per subcommand.
 
+mod args;
+mod basin;
 pub mod bench;
 mod commands;
 mod figures;
@@ -8,15 +10,11 @@ mod progress;
 pub mod report;
 mod sweeps;
 
-use clap::{Args, Parser, Subcommand, ValueEnum};
 use sdsweep::model::{Param, Params};
 use sdsweep::sweep::limits;
-use std::path::PathBuf;
 
+pub use args::*;
 pub use commands::run;
-
-/// An error of any layer, boxed, as a [`CliError`] keeps it.
-pub type BoxError = sdsweep::sweep::BoxError;
 
 /// A failure, sorted by exit code: bad input (2) or a runtime failure (1).
 /// The library's errors are kept whole, as the source of the chain that
@@ -27,13 +25,8 @@ pub enum CliError {
     /// and what is allowed.
     #[error("{0}")]
     Input(String),
-    /// Bad input a library check refused (a parameter, a path, a size).
-    #[error(transparent)]
-    Refused(BoxError),
-    /// Something failed while running (a file, a plot, stdout).
-    #[error(transparent)]
-    Failed(BoxError),
-    /// A run, its run directory, or `merge`.
+    /// A run: a library check that refused the flags, a file, a plot, the
+    /// run directory, `merge` (its kind says which exit code).
     #[error(transparent)]
     Run(#[from] sdsweep::run::RunError),
     /// An engine (a spec it refuses before running is bad input).
@@ -54,8 +47,7 @@ impl CliError {
     /// The process exit code: 2 for bad input, 1 otherwise.
     pub fn exit_code(&self) -> u8 {
         let input = match self {
-            CliError::Input(_) | CliError::Refused(_) => true,
-            CliError::Failed(_) => false,
+            CliError::Input(_) => true,
             CliError::Run(e) => e.is_input(),
             CliError::Engine(e) => e.is_input(),
             CliError::Select(e) => e.is_input(),
@@ -65,14 +57,16 @@ impl CliError {
         if input { 2 } else { 1 }
     }
 
-    /// Bad input from a library check, its error kept as the source.
+    /// Bad input from a library check, its error kept as the source
+    /// ([`sdsweep::run::RunError::input`]).
     pub fn input(e: impl std::error::Error + Send + Sync + 'static) -> Self {
-        CliError::Refused(Box::new(e))
+        CliError::Run(sdsweep::run::RunError::input(e))
     }
 
-    /// A runtime failure, its error kept as the source.
+    /// A runtime failure, its error kept as the source
+    /// ([`sdsweep::run::RunError::runtime`]).
     pub fn runtime(e: impl std::error::Error + Send + Sync + 'static) -> Self {
-        CliError::Failed(Box::new(e))
+        CliError::Run(sdsweep::run::RunError::runtime(e))
     }
 }
 
@@ -95,279 +89,6 @@ pub fn one_line(e: &dyn std::error::Error) -> String {
         .filter(|l| !l.is_empty())
         .collect::<Vec<_>>()
         .join(" ")
-}
-
-/// sdsweep: GPU-parallel sweeps of the self-excited SD oscillator with
-/// Coulomb friction (stick-slip), every result checkable against an f64 CPU
-/// reference.
-#[derive(Debug, Parser)]
-#[command(name = "sdsweep", version, about, long_about = None)]
-pub struct Cli {
-    /// The subcommand.
-    #[command(subcommand)]
-    pub command: Command,
-}
-
-/// The subcommands (README, "What it computes").
-#[derive(Debug, Subcommand)]
-pub enum Command {
-    /// List GPU adapters: name, backend, type, f64 support.
-    Devices,
-    /// Equilibria of eq. 8 (closed form of eq. 10, checked by the quartic eq. 9) and their type.
-    Equilibria(AnalysisArgs),
-    /// The centre-saddle point alpha* (for mu_k) or mu_k* (for alpha).
-    Fold(FoldArgs),
-    /// h0, E_b, E_s, x_r1, x_r2, x_l1, x_l2, v0*, v0** of the unforced undamped system.
-    Energies(AnalysisArgs),
-    /// One trajectory, densely: every step and every mode switch, CSV t,x,y,mode.
-    Orbit(OrbitArgs),
-    /// A one-parameter sweep: Poincaré samples and per-lane summaries.
-    Bifurcation(BifurcationArgs),
-    /// Basins of attraction: one lane per (x0, y0), labelled by the attractor it reaches.
-    Basin(BasinArgs),
-    /// A two-parameter regime map: period, stick fraction, Lyapunov exponent per cell.
-    Regime(RegimeArgs),
-    /// The stick region of the forced system over one period: parts, crossing ovals, x extent.
-    #[command(name = "sliding-region")]
-    SlidingRegion(SlidingRegionArgs),
-    /// Every figure of the paper, with CSVs and an index, in one go.
-    Figures(FiguresArgs),
-    /// Lane-steps per second per backend and precision on the Fig. 12 sweep.
-    Bench(BenchArgs),
-    /// Join the outputs of --shard runs; refuses a missing or doubled shard.
-    Merge(MergeArgs),
-}
-
-/// The parameters of eq. 34, defaulting to the paper's Fig. 12 case.
-#[derive(Debug, Clone, Args)]
-pub struct ParamArgs {
-    /// H/L, spring anchor height.
-    #[arg(long, default_value_t = 0.4, allow_negative_numbers = true)]
-    pub alpha: f64,
-    /// g/(L w0^2).
-    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
-    pub g1: f64,
-    /// Static friction coefficient.
-    #[arg(long = "mu-s", default_value_t = 0.1, allow_negative_numbers = true)]
-    pub mu_s: f64,
-    /// Kinetic friction coefficient.
-    #[arg(long = "mu-k", default_value_t = 0.05, allow_negative_numbers = true)]
-    pub mu_k: f64,
-    /// Belt speed.
-    #[arg(long, default_value_t = 0.2, allow_negative_numbers = true)]
-    pub v0: f64,
-    /// Viscous damping.
-    #[arg(long, default_value_t = 0.048, allow_negative_numbers = true)]
-    pub c: f64,
-    /// Forcing amplitude.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    pub f: f64,
-    /// Forcing frequency omega.
-    #[arg(long, default_value_t = 1.08, allow_negative_numbers = true)]
-    pub w: f64,
-}
-
-impl ParamArgs {
-    /// The parameter struct, unvalidated.
-    pub fn params(&self) -> Params {
-        Params {
-            alpha: self.alpha,
-            g1: self.g1,
-            mu_s: self.mu_s,
-            mu_k: self.mu_k,
-            v0: self.v0,
-            c: self.c,
-            f: self.f,
-            w: self.w,
-        }
-    }
-}
-
-/// Start of a simulation, the paper's (0.12, 0.01) by default.
-#[derive(Debug, Clone, Args)]
-pub struct StartArgs {
-    /// Initial position x(0).
-    #[arg(long, default_value_t = 0.12, allow_negative_numbers = true)]
-    pub x0: f64,
-    /// Initial velocity x'(0).
-    #[arg(long, default_value_t = 0.01, allow_negative_numbers = true)]
-    pub y0: f64,
-}
-
-/// Time stepping shared by simulations.
-#[derive(Debug, Clone, Args)]
-pub struct StepArgs {
-    /// RK4 steps per sampling period (dt = T / N), 16 ..= 1000000.
-    #[arg(long = "steps-per-period", default_value_t = 500)]
-    pub steps_per_period: u32,
-    /// Sampling period T when w = 0 (with w > 0, T = 2 pi / w).
-    #[arg(long, allow_negative_numbers = true)]
-    pub period: Option<f64>,
-}
-
-/// Where lanes run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum BackendChoice {
-    /// A GPU adapter if one is found, else the native CPU path.
-    Auto,
-    /// A GPU adapter (the software adapter counts); fail if none.
-    Gpu,
-    /// The native CPU path (the reference integrator on every core).
-    Cpu,
-}
-
-/// Float width of the lanes, on a GPU or on the CPU.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum PrecisionChoice {
-    /// f64 where the adapter has SHADER_F64, else f32; f64 on the CPU.
-    Auto,
-    /// f32 lanes.
-    F32,
-    /// f64 lanes (needs SHADER_F64 on a GPU).
-    F64,
-}
-
-/// Engine selection shared by sweeps.
-#[derive(Debug, Clone, Args)]
-pub struct EngineArgs {
-    /// Where the lanes run.
-    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
-    pub backend: BackendChoice,
-    /// Float width of the lanes.
-    #[arg(long, value_enum, default_value_t = PrecisionChoice::Auto)]
-    pub precision: PrecisionChoice,
-    /// Use the first adapter whose name contains this (case-insensitive);
-    /// `all` splits the lanes across every adapter.
-    #[arg(long)]
-    pub adapter: Option<String>,
-    /// No progress bar.
-    #[arg(long)]
-    pub quiet: bool,
-}
-
-/// Flags of the analytic subcommands.
-#[derive(Debug, Clone, Args)]
-pub struct AnalysisArgs {
-    #[command(flatten)]
-    pub params: ParamArgs,
-    /// Output format.
-    #[arg(long, value_enum, default_value_t = report::Format::Table)]
-    pub format: report::Format,
-}
-
-/// Which parameter the fold varies.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum FoldVary {
-    /// alpha* for the given mu_k and g1.
-    Alpha,
-    /// mu_k* for the given alpha and g1.
-    #[value(name = "mu-k", alias = "mu_k")]
-    MuK,
-}
-
-/// Flags of `fold`.
-#[derive(Debug, Clone, Args)]
-pub struct FoldArgs {
-    /// The parameter solved for.
-    #[arg(long, value_enum)]
-    pub vary: FoldVary,
-    #[command(flatten)]
-    pub analysis: AnalysisArgs,
-}
-
-/// Flags of `orbit`.
-#[derive(Debug, Clone, Args)]
-pub struct OrbitArgs {
-    #[command(flatten)]
-    pub params: ParamArgs,
-    #[command(flatten)]
-    pub start: StartArgs,
-    #[command(flatten)]
-    pub steps: StepArgs,
-    /// Periods to integrate.
-    #[arg(long, default_value_t = 20)]
-    pub periods: u32,
-    /// Periods integrated before the written part starts.
-    #[arg(long, default_value_t = 0)]
-    pub transient: u32,
-    /// Output CSV (t,x,y,mode).
-    #[arg(long)]
-    pub out: PathBuf,
-    #[command(flatten)]
-    pub png: PngArgs,
-}
-
-/// Flags of `bifurcation`.
-#[derive(Debug, Clone, Args)]
-pub struct BifurcationArgs {
-    /// The parameter swept (alpha, g1, mu-s, mu-k, v0, c, f, w), and
-    /// optionally its values: `--vary f 0:1.4:4000` (A:B:N) or `--vary f
-    /// 0.1,0.2` (the grammar of every sweep); without them,
-    /// --from/--to/--lanes or --values give the values (and must, for a
-    /// range or list that starts below 0: a leading '-' reads as a flag).
-    #[arg(long, num_args = 1..=2, value_names = ["PARAM", "VALUES"], allow_negative_numbers = true)]
-    pub vary: Vec<String>,
-    /// First value of an evenly spaced range.
-    #[arg(long, allow_negative_numbers = true, requires_all = ["to", "lanes"], conflicts_with = "values")]
-    pub from: Option<f64>,
-    /// Last value of the range (inclusive).
-    #[arg(long, allow_negative_numbers = true, requires = "from")]
-    pub to: Option<f64>,
-    /// Number of values (lanes) in the range.
-    #[arg(long, requires = "from")]
-    pub lanes: Option<usize>,
-    /// An explicit list of values: a,b,c.
-    #[arg(long, allow_hyphen_values = true, value_delimiter = ',')]
-    pub values: Option<Vec<f64>>,
-    /// Periods integrated before sampling.
-    #[arg(long, default_value_t = 200)]
-    pub transient: u32,
-    /// Periods sampled (one Poincaré sample each).
-    #[arg(long, default_value_t = 100)]
-    pub samples: u32,
-    /// Samples, .csv (<param>,lane,k,x,y,mode) or .npy (float64 rows; mode
-    /// 0 slip+, 1 slip-, 2 stick).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Summary, .csv (<param>,lane,period,stick_fraction,above_fraction,stick_episodes,status)
-    /// or .npy (status 0 ok, 1 lost_contact, 2 diverged; direction 0 up, 1 down).
-    #[arg(long)]
-    pub summary: Option<PathBuf>,
-    /// Accumulate the samples into a WxH (parameter bin x x bin) count grid
-    /// instead of keeping them: no per-sample output needed.
-    #[arg(long)]
-    pub density: Option<PngSize>,
-    /// Where the density grid goes (.npy, shape (H, W), x bins from low x).
-    #[arg(long = "density-out", requires = "density")]
-    pub density_out: Option<PathBuf>,
-    /// x range of the density grid, A:B.
-    #[arg(long = "x-range", default_value = "-5:5", allow_hyphen_values = true)]
-    pub x_range: Span,
-    /// Largest period searched, 1 ..= samples / 2 (default 64, or samples / 2
-    /// when fewer samples are taken).
-    #[arg(long = "p-max")]
-    pub p_max: Option<u32>,
-    /// Walk the values, each started from the previous value's final state.
-    #[arg(long, value_enum)]
-    pub continuation: Option<ContinuationChoice>,
-    /// Continuation runs walked in parallel (default: walks of 50 values).
-    #[arg(long, requires = "continuation")]
-    pub runs: Option<usize>,
-    /// Add the largest Lyapunov exponent of each lane to the summary.
-    #[arg(long)]
-    pub lyapunov: bool,
-    #[command(flatten)]
-    pub params: ParamArgs,
-    #[command(flatten)]
-    pub start: StartArgs,
-    #[command(flatten)]
-    pub steps: StepArgs,
-    #[command(flatten)]
-    pub png: PngArgs,
-    #[command(flatten)]
-    pub scale: ScaleArgs,
-    #[command(flatten)]
-    pub engine: EngineArgs,
 }
 
 impl BifurcationArgs {
@@ -526,25 +247,12 @@ pub fn check_period_used(t: f64, some_w_zero: bool, w: f64) -> Result<(), CliErr
     )))
 }
 
-/// `A:B`: an interval with finite ends, A < B.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Span {
-    /// Lower end.
-    pub lo: f64,
-    /// Upper end.
-    pub hi: f64,
-}
-
-impl std::str::FromStr for Span {
-    type Err = String;
-
-    fn from_str(s: &str) -> Result<Self, String> {
-        s.split_once(':')
-            .and_then(|(l, h)| Some((l.trim().parse::<f64>().ok()?, h.trim().parse::<f64>().ok()?)))
-            .filter(|(l, h)| l.is_finite() && h.is_finite() && l < h)
-            .map(|(lo, hi)| Span { lo, hi })
-            .ok_or_else(|| format!("{s}: expected A:B with finite A < B, e.g. -3:3"))
-    }
+/// `A:B`: an interval (lo, hi) with finite ends, A < B (`--x-range`).
+pub fn parse_span(s: &str) -> Result<(f64, f64), String> {
+    s.split_once(':')
+        .and_then(|(l, h)| Some((l.trim().parse::<f64>().ok()?, h.trim().parse::<f64>().ok()?)))
+        .filter(|(l, h)| l.is_finite() && h.is_finite() && l < h)
+        .ok_or_else(|| format!("{s}: expected A:B with finite A < B, e.g. -3:3"))
 }
 
 /// `A:B:N`: N points from A to B inclusive.
@@ -619,88 +327,6 @@ impl BasinArgs {
     }
 }
 
-/// Flags of `basin`.
-#[derive(Debug, Clone, Args)]
-pub struct BasinArgs {
-    /// The start grid in the grammar of every sweep: `--vary x0 A:B:N
-    /// --vary y0 A:B:N` (x0 and x'0; a range that starts below 0 takes the
-    /// shorthands --x and --y).
-    #[arg(long, num_args = 2, value_names = ["COORD", "A:B:N"], allow_negative_numbers = true, action = clap::ArgAction::Append)]
-    pub vary: Vec<String>,
-    /// x0 grid, A:B:N (shorthand of --vary x0 A:B:N).
-    #[arg(long, allow_hyphen_values = true)]
-    pub x: Option<GridRange>,
-    /// x'0 grid, A:B:N (shorthand of --vary y0 A:B:N).
-    #[arg(long, allow_hyphen_values = true)]
-    pub y: Option<GridRange>,
-    /// Periods integrated before sampling.
-    #[arg(long, default_value_t = 200)]
-    pub transient: u32,
-    /// Periods sampled.
-    #[arg(long, default_value_t = 64)]
-    pub samples: u32,
-    /// Basin CSV: x0,y0,label,period,stick_fraction,status.
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Label table CSV: one row per attractor.
-    #[arg(long)]
-    pub labels: Option<PathBuf>,
-    /// Orbit matching tolerance, relative to the orbit size.
-    #[arg(long = "match-tol", default_value_t = sdsweep::classify::labels::DEFAULT_MATCH_TOLERANCE)]
-    pub match_tol: f64,
-    /// Largest period searched, 1 ..= samples / 2 (default 64, or samples / 2
-    /// when fewer samples are taken).
-    #[arg(long = "p-max")]
-    pub p_max: Option<u32>,
-    /// Output format of the basin fractions on stdout.
-    #[arg(long, value_enum, default_value_t = report::Format::Table)]
-    pub format: report::Format,
-    #[command(flatten)]
-    pub params: ParamArgs,
-    #[command(flatten)]
-    pub steps: StepArgs,
-    #[command(flatten)]
-    pub png: PngArgs,
-    #[command(flatten)]
-    pub engine: EngineArgs,
-}
-
-/// Flags of `regime`.
-#[derive(Debug, Clone, Args)]
-pub struct RegimeArgs {
-    /// A swept parameter and its grid: `--vary f 0:1.4:100 --vary w 0.8:1.4:80`.
-    #[arg(long, num_args = 2, value_names = ["PARAM", "A:B:N"], allow_hyphen_values = true, action = clap::ArgAction::Append)]
-    pub vary: Vec<String>,
-    /// Periods integrated before sampling.
-    #[arg(long, default_value_t = 200)]
-    pub transient: u32,
-    /// Periods sampled.
-    #[arg(long, default_value_t = 64)]
-    pub samples: u32,
-    /// Regime CSV: P1,P2,lane,period,stick_fraction,above_fraction,stick_episodes,status[,lyapunov].
-    #[arg(long)]
-    pub out: PathBuf,
-    /// Add the Lyapunov exponent layer.
-    #[arg(long)]
-    pub lyapunov: bool,
-    /// Largest period searched, 1 ..= samples / 2 (default 64, or samples / 2
-    /// when fewer samples are taken).
-    #[arg(long = "p-max")]
-    pub p_max: Option<u32>,
-    #[command(flatten)]
-    pub params: ParamArgs,
-    #[command(flatten)]
-    pub start: StartArgs,
-    #[command(flatten)]
-    pub steps: StepArgs,
-    #[command(flatten)]
-    pub png: PngArgs,
-    #[command(flatten)]
-    pub scale: ScaleArgs,
-    #[command(flatten)]
-    pub engine: EngineArgs,
-}
-
 impl RegimeArgs {
     /// The two axes, validated.
     pub fn axes(&self) -> Result<[(Param, Vec<f64>); 2], CliError> {
@@ -737,40 +363,6 @@ impl RegimeArgs {
     }
 }
 
-/// Directions of a continuation sweep.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum ContinuationChoice {
-    /// Increasing values.
-    Up,
-    /// Decreasing values.
-    Down,
-    /// Up, then down; both written, so hysteresis shows.
-    Both,
-}
-
-/// PNG output shared by the data-writing subcommands.
-#[derive(Debug, Clone, Args)]
-pub struct PngArgs {
-    /// Also draw the result as a PNG here.
-    #[arg(long)]
-    pub png: Option<PathBuf>,
-    /// PNG size in pixels, WxH.
-    #[arg(long = "png-size", default_value = "1200x800")]
-    pub png_size: PngSize,
-    /// PNG resolution: text and lines scale with dpi / 100.
-    #[arg(long, default_value_t = 100.0)]
-    pub dpi: f64,
-}
-
-/// `WxH` in pixels.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct PngSize {
-    /// Width.
-    pub width: u32,
-    /// Height.
-    pub height: u32,
-}
-
 impl std::str::FromStr for PngSize {
     type Err = String;
 
@@ -788,9 +380,9 @@ impl PngArgs {
     /// The plot options, checked against the plotter's limits.
     pub fn options(&self) -> Result<sdsweep::plot::PlotOptions, CliError> {
         let o = sdsweep::plot::PlotOptions {
-            width: self.png_size.width,
-            height: self.png_size.height,
-            dpi: self.dpi,
+            width: self.style.png_size.width,
+            height: self.style.png_size.height,
+            dpi: self.style.dpi,
         };
         let (lo, hi) = sdsweep::plot::PlotOptions::SIDE_RANGE;
         let (dlo, dhi) = sdsweep::plot::PlotOptions::DPI_RANGE;
@@ -814,116 +406,15 @@ impl PngArgs {
     }
 }
 
-/// Flags of `sliding-region`.
-#[derive(Debug, Clone, Args)]
-pub struct SlidingRegionArgs {
-    #[command(flatten)]
-    pub params: ParamArgs,
-    /// Grid nodes in x.
-    #[arg(long, default_value_t = 1200)]
-    pub nx: usize,
-    /// Grid nodes in t over one period.
-    #[arg(long, default_value_t = 720)]
-    pub nt: usize,
-    /// x range of the grid, A:B.
-    #[arg(long = "x-range", default_value = "-3:3", allow_hyphen_values = true)]
-    pub x_range: Span,
-    /// Also locate every f in [0, F] where the region's shape changes.
-    #[arg(long = "transitions-to", allow_negative_numbers = true)]
-    pub transitions_to: Option<f64>,
-    /// Output format.
-    #[arg(long, value_enum, default_value_t = report::Format::Table)]
-    pub format: report::Format,
-    #[command(flatten)]
-    pub png: PngArgs,
-}
-
-/// Flags of `figures`.
-#[derive(Debug, Clone, Args)]
-pub struct FiguresArgs {
-    /// Directory to write the figures, their CSVs and index.md into (created if missing).
-    #[arg(long)]
-    pub out: PathBuf,
-    /// Where the sweeps run.
-    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
-    pub backend: BackendChoice,
-    /// Use the first adapter whose name contains this.
-    #[arg(long)]
-    pub adapter: Option<String>,
-    /// PNG size in pixels, WxH.
-    #[arg(long = "png-size", default_value = "1200x800")]
-    pub png_size: PngSize,
-    /// PNG resolution.
-    #[arg(long, default_value_t = 100.0)]
-    pub dpi: f64,
-    /// No progress bar.
-    #[arg(long)]
-    pub quiet: bool,
-}
-
-/// Chunking, sharding and run directories of the large sweeps.
-#[derive(Debug, Clone, Args)]
-pub struct ScaleArgs {
-    /// Keep every finished chunk in DIR (with checksums in DIR/run.json).
-    #[arg(long = "run-dir")]
-    pub run_dir: Option<PathBuf>,
-    /// Continue the killed run in --run-dir without recomputing finished chunks.
-    #[arg(long)]
-    pub resume: bool,
-    /// Compute only shard i of N (lanes [i L / N, (i + 1) L / N)); join with `merge`.
-    #[arg(long)]
-    pub shard: Option<sdsweep::run::Shard>,
-    /// Host memory budget for one chunk, MiB.
-    #[arg(long = "max-memory")]
-    pub max_memory: Option<u64>,
-    /// Lanes per chunk (overrides --max-memory).
-    #[arg(long = "chunk-lanes")]
-    pub chunk_lanes: Option<usize>,
-}
-
-/// Flags of `merge`.
-#[derive(Debug, Clone, Args)]
-pub struct MergeArgs {
-    /// The joined file.
-    #[arg(long)]
-    pub out: PathBuf,
-    /// The shards' files (each with its .manifest.json beside it), any order.
-    #[arg(required = true)]
-    pub shards: Vec<PathBuf>,
-}
-
-/// Flags of `bench`.
-#[derive(Debug, Clone, Args)]
-pub struct BenchArgs {
-    /// Lanes on the GPU (f evenly in [0.3, 0.5]).
-    #[arg(long = "gpu-lanes", default_value_t = 8192)]
-    pub gpu_lanes: usize,
-    /// Lanes on the CPU reference.
-    #[arg(long = "cpu-lanes", default_value_t = 512)]
-    pub cpu_lanes: usize,
-    /// Periods before sampling.
-    #[arg(long, default_value_t = 50)]
-    pub transient: u32,
-    /// Periods sampled.
-    #[arg(long, default_value_t = 50)]
-    pub samples: u32,
-    /// Steps per period.
-    #[arg(long = "steps-per-period", default_value_t = 500)]
-    pub steps_per_period: u32,
-    /// Print one JSON object instead of a table.
-    #[arg(long)]
-    pub json: bool,
-    /// Skip the GPU.
-    #[arg(long = "cpu-only")]
-    pub cpu_only: bool,
-    /// Use the first adapter whose name contains this.
-    #[arg(long)]
-    pub adapter: Option<String>,
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_flags_are_consistent() {
+        use clap::CommandFactory;
+        Cli::command().debug_assert();
+    }
 
     #[test]
     fn one_line_shows_every_cause_once_on_one_line() {

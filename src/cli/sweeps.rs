@@ -1,5 +1,7 @@
-//! The sweep subcommands that write rows per lane: `bifurcation` and
-//! `regime`. Lanes run in chunks (a deterministic plan), optionally only a
+//! The sweep subcommands that write rows per lane, `bifurcation` and
+//! `regime`, and what every sweep shares (`basin` too): the scale flags,
+//! the chunk loop with its progress bar, the run's outputs committed
+//! together. Lanes run in chunks (a deterministic plan), optionally only a
 //! shard of them, optionally through a run directory that survives a kill;
 //! the PNG is drawn from the finished CSV, so a resumed run draws the same
 //! picture as an uninterrupted one.
@@ -9,10 +11,11 @@ use super::commands::{
     write_manifests,
 };
 use super::*;
+use sdsweep::integrate::Schedule;
 use sdsweep::output::npy::write_matrix;
 use sdsweep::output::{OutputSet, check_output_path};
 use sdsweep::plot;
-use sdsweep::run::{ChunkEvent, ChunkOptions, ChunksDone, SweepWriter, is_npy};
+use sdsweep::run::{ChunkEvent, ChunkOptions, ChunksDone, RunError, SweepWriter, is_npy};
 use sdsweep::sweep::density::DensityGrid;
 use sdsweep::sweep::maps::{Continuation, Direction};
 use sdsweep::sweep::{Axis, AxisValues, SweepSpec};
@@ -20,13 +23,18 @@ use std::path::{Path, PathBuf};
 
 impl ScaleArgs {
     /// The lanes this run computes: all, or this shard's.
-    fn lanes(&self, total: usize) -> std::ops::Range<usize> {
+    pub(super) fn lanes(&self, total: usize) -> std::ops::Range<usize> {
         self.shard.map_or(0..total, |s| s.lanes(total))
     }
 
     /// Lanes per chunk: --chunk-lanes, else sized from --max-memory
-    /// ([`sdsweep::run::chunk_size`]).
-    fn chunk(&self, spec: &SweepSpec) -> Result<usize, CliError> {
+    /// ([`sdsweep::run::chunk_size`]); and --resume only with --run-dir.
+    pub(super) fn chunk(&self, spec: &SweepSpec) -> Result<usize, CliError> {
+        if self.resume && self.run_dir.is_none() {
+            return Err(CliError::Input(
+                "--resume needs --run-dir DIR (the directory of the run to continue)".into(),
+            ));
+        }
         Ok(sdsweep::run::chunk_size(
             self.chunk_lanes,
             self.max_memory,
@@ -34,65 +42,123 @@ impl ScaleArgs {
         )?)
     }
 
-    fn check(&self) -> Result<(), CliError> {
-        if self.resume && self.run_dir.is_none() {
-            return Err(CliError::Input(
-                "--resume needs --run-dir DIR (the directory of the run to continue)".into(),
-            ));
+    /// The chunk loop's options.
+    fn options(&self) -> ChunkOptions {
+        ChunkOptions {
+            run_dir: self.run_dir.clone(),
+            resume: self.resume,
+            chunk_lanes: self.chunk_lanes,
+            max_memory_given: self.max_memory.is_some(),
         }
-        Ok(())
     }
 }
 
-/// The library's chunk loop ([`sdsweep::run::run_chunks`]) with the
-/// progress bar (unless `quiet`) and its notices on stderr.
-#[allow(clippy::too_many_arguments)]
-fn run_chunks(
-    command: &str,
-    sel: &Selected,
-    spec: &SweepSpec,
-    lanes: std::ops::Range<usize>,
-    chunk: usize,
-    scale: &ScaleArgs,
-    w: &mut SweepWriter,
-    quiet: bool,
-    outputs: &[&Path],
-) -> Result<Option<ChunksDone>, CliError> {
-    let options = ChunkOptions {
-        run_dir: scale.run_dir.clone(),
-        resume: scale.resume,
-        chunk_lanes: scale.chunk_lanes,
-        max_memory_given: scale.max_memory.is_some(),
-    };
-    let mut progress = None;
-    let mut events = |e: ChunkEvent| match e {
-        ChunkEvent::Start {
-            lanes,
-            steps_per_lane,
-        } => progress = Some(super::progress::Progress::new(lanes, steps_per_lane, quiet)),
-        ChunkEvent::Advance(n) => {
-            if let Some(p) = &progress {
-                p.advance(n);
-            }
+impl SweepArgs {
+    /// The largest period searched: --p-max within --samples (>= 1).
+    pub(super) fn p_max(&self) -> Result<u32, CliError> {
+        if self.periods.samples == 0 {
+            return Err(CliError::Input("--samples = 0; allowed: N >= 1".into()));
         }
-        ChunkEvent::Finish => {
-            if let Some(p) = &progress {
-                p.finish();
-            }
+        super::p_max(self.p_max, self.periods.samples)
+    }
+
+    /// Every lane's schedule.
+    pub(super) fn schedule(&self) -> Schedule {
+        schedule(&self.steps, self.periods.transient, self.periods.samples)
+    }
+}
+
+/// A sweep under way: its engine, its clock, and its files, which appear
+/// together at [`Running::commit`] or not at all.
+pub(super) struct Running {
+    set: OutputSet,
+    started: std::time::Instant,
+    /// The engine the lanes run on.
+    pub sel: Selected,
+}
+
+/// Checks the outputs asked for (by flag), stages every file of the run
+/// from here on, and chooses the engine.
+pub(super) fn start(
+    named: &[(&str, Option<&Path>)],
+    engine: &EngineArgs,
+) -> Result<Running, CliError> {
+    check_outputs(named)?;
+    let set = OutputSet::begin();
+    let started = std::time::Instant::now();
+    let sel = select_engine(engine)?;
+    Ok(Running { set, started, sel })
+}
+
+impl Running {
+    /// Writes the run's manifest beside each of `outputs`, commits every
+    /// file, and (`done`) lets the run directory record them and drop its
+    /// chunk files (a failure there loses nothing: warned).
+    pub(super) fn commit(
+        self,
+        run: &RunInfo,
+        outputs: &[&Path],
+        done: Option<ChunksDone>,
+    ) -> Result<(), CliError> {
+        write_manifests(run, Some(&self.sel), self.started, outputs)?;
+        let committed = self.set.commit().map_err(CliError::runtime)?;
+        if let Some(Err((dir, e))) = done.map(|d| d.finish(&committed)) {
+            eprintln!(
+                "sdsweep: the outputs are complete, but {} could not be tidied: {e}",
+                dir.display()
+            );
         }
-        ChunkEvent::Notice(line) => eprintln!("sdsweep: {line}"),
-    };
-    Ok(sdsweep::run::run_chunks(
-        command,
-        sel,
-        spec,
-        lanes,
-        chunk,
-        &options,
-        w,
-        outputs,
-        &mut events,
-    )?)
+        Ok(())
+    }
+
+    /// The library's chunk loop (`run`: [`sdsweep::run::run_chunks`] or
+    /// [`sdsweep::run::run_basin`]) with the choices of `scale`, the
+    /// progress bar (unless `quiet`) and its notices on stderr.
+    pub(super) fn chunks<T>(
+        &self,
+        scale: &ScaleArgs,
+        quiet: bool,
+        run: impl FnOnce(&Selected, &ChunkOptions, &mut dyn FnMut(ChunkEvent)) -> Result<T, RunError>,
+    ) -> Result<T, CliError> {
+        let mut progress = None;
+        let mut events = |e: ChunkEvent| match e {
+            ChunkEvent::Start {
+                lanes,
+                steps_per_lane,
+            } => progress = Some(super::progress::Progress::new(lanes, steps_per_lane, quiet)),
+            ChunkEvent::Advance(n) => {
+                if let Some(p) = &progress {
+                    p.advance(n);
+                }
+            }
+            ChunkEvent::Finish => {
+                if let Some(p) = &progress {
+                    p.finish();
+                }
+            }
+            ChunkEvent::Notice(line) => eprintln!("sdsweep: {line}"),
+        };
+        Ok(run(&self.sel, &scale.options(), &mut events)?)
+    }
+
+    /// The rows of `spec`'s lanes (this shard's) into `w`, chunk by chunk.
+    /// `None`: a --resume of a run that finished already.
+    fn rows(
+        &self,
+        command: &str,
+        spec: &SweepSpec,
+        a: &SweepArgs,
+        chunk: usize,
+        w: &mut SweepWriter,
+        outputs: &[&Path],
+    ) -> Result<Option<ChunksDone>, CliError> {
+        let lanes = a.scale.lanes(spec.lanes());
+        self.chunks(&a.scale, a.engine.quiet, |sel, options, events| {
+            sdsweep::run::run_chunks(
+                command, sel, spec, lanes, chunk, options, w, outputs, events,
+            )
+        })
+    }
 }
 
 /// Commits the rows' files and says how many of `lanes` left the model's
@@ -107,44 +173,35 @@ fn commit_rows(w: SweepWriter, lanes: usize) -> Result<(), CliError> {
     Ok(())
 }
 
-/// After the outputs are committed: the run directory records them and
-/// drops its chunk files (a failure there loses nothing: warned).
-fn finish(done: ChunksDone, committed: &[PathBuf]) {
-    if let Err((dir, e)) = done.finish(committed) {
-        eprintln!(
-            "sdsweep: the outputs are complete, but {} could not be tidied: {e}",
-            dir.display()
-        );
-    }
+/// A bifurcation's flags, checked before anything runs.
+struct BifPlan {
+    param: Param,
+    spec: SweepSpec,
+    p_max: u32,
+    density: Option<DensityGrid>,
+    chunk: usize,
+    plot: sdsweep::plot::PlotOptions,
 }
 
-/// `bifurcation`.
-pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
+/// Checks every flag of a bifurcation, in the order the errors say them.
+fn bifurcation_plan(a: &BifurcationArgs) -> Result<BifPlan, CliError> {
     let (param, mut values) = a.sweep_values()?;
-    if a.samples == 0 {
-        return Err(CliError::Input("--samples = 0; allowed: N >= 1".into()));
-    }
-    let p_max = super::p_max(a.p_max, a.samples)?;
+    let p_max = a.run.sweep.p_max()?;
     if a.continuation.is_some() {
         // A walk goes through the values in order.
         values.sort_by(f64::total_cmp);
-        if a.scale.run_dir.is_some() || a.scale.shard.is_some() {
+        if a.run.sweep.scale.run_dir.is_some() || a.run.sweep.scale.shard.is_some() {
             return Err(CliError::Input(
                 "--continuation walks values in sequence; allowed without --run-dir and --shard"
                     .into(),
             ));
         }
     }
-    let mut spec = SweepSpec::one_param(
-        a.params.params(),
-        (a.start.x0, a.start.y0),
-        param,
-        values,
-        schedule(&a.steps, a.transient, a.samples),
-    );
-    spec.lyapunov = a.lyapunov;
-    let values = &spec.axes[0].values;
-    super::validate_spec(&spec, &a.steps)?;
+    let params = a.run.sweep.params.params();
+    let start = (a.run.start.x0, a.run.start.y0);
+    let mut spec = SweepSpec::one_param(params, start, param, values, a.run.sweep.schedule());
+    spec.lyapunov = a.run.lyapunov;
+    super::validate_spec(&spec, &a.run.sweep.steps)?;
     for (flag, path) in [("--out", &a.out), ("--summary", &a.summary)] {
         if let Some(p) = path {
             check_output_path(flag, p, &["csv", "npy"], "a .csv or .npy file")
@@ -154,47 +211,14 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
     if let Some(p) = &a.density_out {
         check_output_path("--density-out", p, &["npy"], "a .npy file").map_err(CliError::input)?;
     }
-    if a.out.is_none() && a.summary.is_none() && a.density_out.is_none() {
+    let png = a.run.sweep.png.png.as_ref();
+    if a.out.is_none() && a.summary.is_none() && a.density_out.is_none() && png.is_none() {
         return Err(CliError::Input(
-            "nothing to write: give --out FILE, --summary FILE or --density WxH --density-out FILE.npy".into(),
+            "nothing to write: give --out FILE, --summary FILE, --density WxH --density-out FILE.npy or --png FILE.png".into(),
         ));
     }
-    if a.png.png.is_some() && a.density.is_none() && a.out.as_ref().is_none_or(|p| is_npy(p)) {
-        return Err(CliError::Input(
-            "--png of a bifurcation needs --out samples.csv or --density WxH".into(),
-        ));
-    }
-    let density = match a.density {
-        Some(size) => {
-            if a.density_out.is_none() && a.png.png.is_none() {
-                return Err(CliError::Input(
-                    "--density needs --density-out FILE.npy or --png FILE.png".into(),
-                ));
-            }
-            let bins = u64::from(size.width) * u64::from(size.height);
-            if size.width == 0 || size.height == 0 || bins > 1 << 28 {
-                return Err(CliError::Input(format!(
-                    "--density {}x{}: allowed: W, H >= 1 and W x H <= 2^28 bins",
-                    size.width, size.height
-                )));
-            }
-            // Counts and stuck counts on the host and the device, and the
-            // f64 matrix written.
-            sdsweep::sweep::limits::check_host_bytes(
-                &format!("--density {}x{}", size.width, size.height),
-                bins,
-                24,
-                "bins",
-            )
-            .map_err(CliError::input)?;
-            let x_range = (a.x_range.lo, a.x_range.hi);
-            let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            let (nx, ny) = (size.width as usize, size.height as usize);
-            Some(DensityGrid::new(nx, ny, (lo, hi), x_range))
-        }
-        None => None,
-    };
+    let values = &spec.axes[0].values;
+    let density = density_grid(a, values)?;
     if let Some(runs) = a.runs
         && (runs == 0 || runs > values.len())
     {
@@ -207,142 +231,111 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
     if a.continuation.is_some() {
         // Each stage runs one lane per run at once.
         let runs = a.runs.unwrap_or_else(|| default_runs(values.len()));
-        sdsweep::sweep::limits::check_chunk(runs, runs, a.samples).map_err(CliError::input)?;
+        let samples = a.run.sweep.periods.samples;
+        limits::check_chunk(runs, runs, samples).map_err(CliError::input)?;
     }
-    a.scale.check()?;
-    let chunk = a.scale.chunk(&spec)?;
-    let plot_opts = a.png.options()?;
+    let chunk = a.run.sweep.scale.chunk(&spec)?;
+    let plot = a.run.sweep.png.options()?;
+    Ok(BifPlan {
+        param,
+        spec,
+        p_max,
+        density,
+        chunk,
+        plot,
+    })
+}
+
+/// The density grid: --density WxH, or, for a --png with no samples CSV to
+/// draw from, one at the PNG's size; checked against the host's memory.
+fn density_grid(a: &BifurcationArgs, values: &[f64]) -> Result<Option<DensityGrid>, CliError> {
+    let png = a.run.sweep.png.png.as_ref();
+    let scatter = a.out.as_ref().is_some_and(|p| !is_npy(p));
+    let (size, flag) = match (a.density, png) {
+        (Some(size), _) => (size, "--density"),
+        (None, Some(_)) if !scatter => (a.run.sweep.png.style.png_size, "--png-size"),
+        (None, _) => return Ok(None),
+    };
+    if a.density_out.is_none() && png.is_none() {
+        return Err(CliError::Input(
+            "--density needs --density-out FILE.npy or --png FILE.png".into(),
+        ));
+    }
+    let bins = u64::from(size.width) * u64::from(size.height);
+    if size.width == 0 || size.height == 0 || bins > 1 << 28 {
+        return Err(CliError::Input(format!(
+            "{flag} {}x{}: allowed: W, H >= 1 and W x H <= 2^28 bins",
+            size.width, size.height
+        )));
+    }
+    // Counts and stuck counts on the host and the device, and the f64
+    // matrix written.
+    limits::check_host_bytes(
+        &format!("{flag} {}x{}", size.width, size.height),
+        bins,
+        24,
+        "bins",
+    )
+    .map_err(CliError::input)?;
+    let x_range = a.x_range;
+    let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let (nx, ny) = (size.width as usize, size.height as usize);
+    Ok(Some(DensityGrid::new(nx, ny, (lo, hi), x_range)))
+}
+
+/// `bifurcation`.
+pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
+    let plan = bifurcation_plan(a)?;
+    let (param, spec) = (plan.param, &plan.spec);
     let named = [
         ("--out", a.out.as_deref()),
         ("--summary", a.summary.as_deref()),
         ("--density-out", a.density_out.as_deref()),
-        ("--png", a.png.png.as_deref()),
+        ("--png", a.run.sweep.png.png.as_deref()),
     ];
-    check_outputs(&named)?;
     // Every file of the run (manifests and PNG included) appears at the end,
     // together, or none does.
-    let set = OutputSet::begin();
-    let started = std::time::Instant::now();
-    let sel = select_engine(&a.engine)?;
-    let tol = sel.tolerance(p_max);
+    let running = start(&named, &a.run.sweep.engine)?;
     let mut w = SweepWriter::new(
         a.out.as_ref(),
         a.summary.as_ref(),
         &[param.name()],
-        tol,
-        a.samples,
+        running.sel.tolerance(plan.p_max),
+        a.run.sweep.periods.samples,
         a.continuation.is_some(),
-        a.lyapunov,
+        a.run.lyapunov,
     )?;
-    w.density = density;
-    let lanes = a.scale.lanes(spec.lanes());
-    let total = lanes.len();
-    let mut computed = total;
-    let mut done = None;
-    match a.continuation {
+    w.density = plan.density;
+    let outputs: Vec<&Path> = named.iter().filter_map(|n| n.1).collect();
+    let total = a.run.sweep.scale.lanes(spec.lanes()).len();
+    let (computed, done) = match a.continuation {
         None => {
-            let Some(d) = run_chunks(
+            let rows = running.rows(
                 "bifurcation",
-                &sel,
-                &spec,
-                lanes,
-                chunk,
-                &a.scale,
+                spec,
+                &a.run.sweep,
+                plan.chunk,
                 &mut w,
-                a.engine.quiet,
-                &named.iter().filter_map(|n| n.1).collect::<Vec<_>>(),
-            )?
-            else {
+                &outputs,
+            )?;
+            let Some(d) = rows else {
                 return Ok(());
             };
-            computed = d.computed;
-            done = Some(d);
+            (d.computed, Some(d))
         }
         Some(choice) => {
-            let directions: &[Direction] = match choice {
-                ContinuationChoice::Up => &[Direction::Up],
-                ContinuationChoice::Down => &[Direction::Down],
-                ContinuationChoice::Both => &[Direction::Up, Direction::Down],
-            };
-            let runs = a.runs.unwrap_or_else(|| default_runs(values.len()));
-            let steps = spec.schedule.total_steps();
-            let progress = super::progress::Progress::new(
-                (values.len() * directions.len()) as u64,
-                steps,
-                a.engine.quiet,
-            );
-            for &direction in directions {
-                let c = Continuation {
-                    base: spec.base,
-                    start: spec.start,
-                    param,
-                    values: values.clone(),
-                    runs,
-                    direction,
-                    schedule: spec.schedule,
-                    lyapunov: a.lyapunov,
-                };
-                let mut buffered = 0usize;
-                c.run(sel.engine.as_ref(), sel.precision, |i, r| {
-                    if let Some(d) = w.density.as_mut() {
-                        d.add_lane(values[i], r);
-                    }
-                    w.lane(&[values[i]], i, r, Some(direction));
-                    progress.advance(1);
-                    // Rows go to the file as they come: memory stays bounded
-                    // by one batch of lanes, not the whole walk.
-                    buffered += 1;
-                    if buffered >= CONTINUATION_FLUSH_LANES {
-                        buffered = 0;
-                        w.flush()?;
-                    }
-                    Ok::<(), CliError>(())
-                })?;
-                w.flush()?;
-            }
-            progress.finish();
+            continuation(a, choice, spec, param, &running.sel, &mut w)?;
+            (total, None)
         }
-    }
+    };
     let sweeps: u64 = match a.continuation {
         Some(ContinuationChoice::Both) => 2,
         _ => 1,
     };
     let density = w.density.take();
     commit_rows(w, total)?;
-    let title = format!("bifurcation diagram, {}", describe_params(&spec.base));
-    if let Some(d) = &density {
-        if let Some(path) = &a.density_out {
-            let data: Vec<f64> = d.counts.iter().map(|&c| f64::from(c)).collect();
-            write_matrix(path, d.ny, d.nx, &data).map_err(CliError::runtime)?;
-        }
-        if let Some(png) = &a.png.png {
-            let grid = plot::DensityGrid {
-                counts: &d.counts,
-                stuck_counts: Some(&d.stuck),
-                nx: d.nx,
-                ny: d.ny,
-                param_range: d.param_range,
-                x_range: d.x_range,
-            };
-            plot::bifurcation_density(png, &plot_opts, &title, param.name(), &grid)
-                .map_err(CliError::runtime)?;
-        }
-    } else if let Some(png) = &a.png.png {
-        let samples = a.out.as_ref().filter(|p| !is_npy(p)).ok_or_else(|| {
-            CliError::Input(
-                "--png of a bifurcation needs --out samples.csv or --density WxH".into(),
-            )
-        })?;
-        let points = bifurcation_points(&OutputSet::readable(samples))?;
-        let (lo, hi) = (values[0], values[values.len() - 1]);
-        let range = (lo < hi).then_some((lo.min(hi), lo.max(hi)));
-        plot::bifurcation(png, &plot_opts, &title, param.name(), &points, range)
-            .map_err(CliError::runtime)?;
-    }
-    let mut outputs: Vec<&Path> = a.out.iter().map(PathBuf::as_path).collect();
-    outputs.extend(a.summary.as_deref());
-    outputs.extend(a.density_out.as_deref());
-    outputs.extend(a.png.png.as_deref());
+    draw_bifurcation(a, spec, param, density.as_ref(), &plan.plot)?;
     let density_output = density
         .as_ref()
         .zip(a.density_out.as_ref())
@@ -353,23 +346,95 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
             param_range: d.param_range,
             x_range: d.x_range,
         });
-    write_manifests(
-        &RunInfo {
-            command: "bifurcation",
-            sweep: Some(&spec),
-            sel: Some(&sel),
-            shard: a.scale.shard,
-            started,
-            lane_steps: sweeps * computed as u64 * spec.schedule.total_steps(),
-            steps_per_period: spec.schedule.steps_per_period,
-            density: density_output.as_ref(),
-            lanes: done.as_ref().and_then(ChunksDone::counts),
-        },
-        &outputs,
-    )?;
-    let committed = set.commit().map_err(CliError::runtime)?;
-    if let Some(d) = done {
-        finish(d, &committed);
+    let run = RunInfo {
+        shard: a.run.sweep.scale.shard,
+        lane_steps: sweeps * computed as u64 * spec.schedule.total_steps(),
+        density: density_output.as_ref(),
+        lanes: done.as_ref().and_then(ChunksDone::counts),
+        ..RunInfo::of("bifurcation", spec)
+    };
+    running.commit(&run, &outputs, done)
+}
+
+/// A continuation bifurcation: every direction asked for walked into `w`.
+fn continuation(
+    a: &BifurcationArgs,
+    choice: ContinuationChoice,
+    spec: &SweepSpec,
+    param: Param,
+    sel: &Selected,
+    w: &mut SweepWriter,
+) -> Result<(), CliError> {
+    let directions: &[Direction] = match choice {
+        ContinuationChoice::Up => &[Direction::Up],
+        ContinuationChoice::Down => &[Direction::Down],
+        ContinuationChoice::Both => &[Direction::Up, Direction::Down],
+    };
+    let values = &spec.axes[0].values;
+    let runs = a.runs.unwrap_or_else(|| default_runs(values.len()));
+    let progress = super::progress::Progress::new(
+        (values.len() * directions.len()) as u64,
+        spec.schedule.total_steps(),
+        a.run.sweep.engine.quiet,
+    );
+    for &direction in directions {
+        let c = Continuation {
+            base: spec.base,
+            start: spec.start,
+            param,
+            values: values.clone(),
+            runs,
+            direction,
+            schedule: spec.schedule,
+            lyapunov: a.run.lyapunov,
+        };
+        sdsweep::run::write_continuation(&c, sel, w, &mut |n| progress.advance(n))?;
+    }
+    progress.finish();
+    Ok(())
+}
+
+/// The density matrix (--density-out) and the PNG: the density grid's, or
+/// every sample of the finished samples CSV.
+fn draw_bifurcation(
+    a: &BifurcationArgs,
+    spec: &SweepSpec,
+    param: Param,
+    density: Option<&DensityGrid>,
+    opts: &plot::PlotOptions,
+) -> Result<(), CliError> {
+    let title = format!("bifurcation diagram, {}", describe_params(&spec.base));
+    let png = a.run.sweep.png.png.as_ref();
+    if let Some(d) = density {
+        if let Some(path) = &a.density_out {
+            let data: Vec<f64> = d.counts.iter().map(|&c| f64::from(c)).collect();
+            write_matrix(path, d.ny, d.nx, &data).map_err(CliError::runtime)?;
+        }
+        if let Some(png) = png {
+            let grid = plot::DensityGrid {
+                counts: &d.counts,
+                stuck_counts: Some(&d.stuck),
+                nx: d.nx,
+                ny: d.ny,
+                param_range: d.param_range,
+                x_range: d.x_range,
+            };
+            plot::bifurcation_density(png, opts, &title, param.name(), &grid)
+                .map_err(CliError::runtime)?;
+        }
+    } else if let Some(png) = png {
+        // Without a density grid there is a samples CSV (density_grid).
+        let samples = a.out.as_ref().filter(|p| !is_npy(p)).ok_or_else(|| {
+            CliError::Input(
+                "--png of a bifurcation needs --out samples.csv or --density WxH".into(),
+            )
+        })?;
+        let points = bifurcation_points(&OutputSet::readable(samples))?;
+        let values = &spec.axes[0].values;
+        let (lo, hi) = (values[0], values[values.len() - 1]);
+        let range = (lo < hi).then_some((lo.min(hi), lo.max(hi)));
+        plot::bifurcation(png, opts, &title, param.name(), &points, range)
+            .map_err(CliError::runtime)?;
     }
     Ok(())
 }
@@ -415,9 +480,6 @@ fn bifurcation_points(samples: &Path) -> Result<Vec<plot::BifPoint>, CliError> {
     Ok(points)
 }
 
-/// Lanes of a continuation whose rows are buffered before they are written.
-const CONTINUATION_FLUSH_LANES: usize = 4096;
-
 /// Runs of a continuation when --runs is not given: walks of 50 values, so
 /// that branches are followed over a stretch and runs still fill the lanes.
 fn default_runs(values: usize) -> usize {
@@ -426,23 +488,70 @@ fn default_runs(values: usize) -> usize {
 
 /// `regime`.
 pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
-    let [(p1, v1), (p2, v2)] = a.axes()?;
-    if a.samples == 0 {
-        return Err(CliError::Input("--samples = 0; allowed: N >= 1".into()));
+    let (spec, p_max) = regime_spec(a)?;
+    let chunk = a.run.sweep.scale.chunk(&spec)?;
+    let plot_opts = a.run.sweep.png.options()?;
+    let mut named = vec![("--out".to_string(), a.out.clone())];
+    if let Some(png) = &a.run.sweep.png.png {
+        named.push(("--png".into(), png.clone()));
+        for layer in ["stick_fraction", "lyapunov"]
+            .iter()
+            .take(a.run.lyapunov as usize + 1)
+        {
+            named.push((format!("--png ({layer} layer)"), layer_path(png, layer)));
+        }
     }
-    let p_max = super::p_max(a.p_max, a.samples)?;
-    if a.png.png.is_some() {
-        sdsweep::sweep::limits::check_host_bytes(
+    let checked: Vec<(&str, Option<&Path>)> = named
+        .iter()
+        .map(|(f, p)| (f.as_str(), Some(p.as_path())))
+        .collect();
+    let running = start(&checked, &a.run.sweep.engine)?;
+    let [p1, p2] = [0, 1].map(|i| spec.axes[i].axis.name());
+    let mut w = SweepWriter::new(
+        None,
+        Some(&a.out),
+        &[p1, p2],
+        running.sel.tolerance(p_max),
+        a.run.sweep.periods.samples,
+        false,
+        a.run.lyapunov,
+    )?;
+    let all = a.run.sweep.scale.lanes(spec.lanes()).len();
+    let outputs: Vec<&Path> = named.iter().map(|n| n.1.as_path()).collect();
+    let Some(done) = running.rows("regime", &spec, &a.run.sweep, chunk, &mut w, &outputs)? else {
+        return Ok(());
+    };
+    commit_rows(w, all)?;
+    let mut outputs = vec![a.out.clone()];
+    if let Some(png) = &a.run.sweep.png.png {
+        outputs.extend(draw_regime(a, &spec, png, &plot_opts)?);
+    }
+    let outputs: Vec<&Path> = outputs.iter().map(PathBuf::as_path).collect();
+    let run = RunInfo {
+        shard: a.run.sweep.scale.shard,
+        lane_steps: done.computed as u64 * spec.schedule.total_steps(),
+        lanes: done.counts(),
+        ..RunInfo::of("regime", &spec)
+    };
+    running.commit(&run, &outputs, Some(done))
+}
+
+/// A regime map's flags, checked: its sweep and the largest period searched.
+fn regime_spec(a: &RegimeArgs) -> Result<(SweepSpec, u32), CliError> {
+    let [(p1, v1), (p2, v2)] = a.axes()?;
+    let p_max = a.run.sweep.p_max()?;
+    if a.run.sweep.png.png.is_some() {
+        limits::check_host_bytes(
             "regime --png",
             (v1.len() * v2.len()) as u64,
-            sdsweep::sweep::limits::REGIME_PLOT_BYTES_PER_LANE,
+            limits::REGIME_PLOT_BYTES_PER_LANE,
             "cells",
         )
         .map_err(CliError::input)?;
     }
     let spec = SweepSpec {
-        base: a.params.params(),
-        start: (a.start.x0, a.start.y0),
+        base: a.run.sweep.params.params(),
+        start: (a.run.start.x0, a.run.start.y0),
         axes: vec![
             AxisValues {
                 axis: Axis::Param(p1),
@@ -454,108 +563,50 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
             },
         ],
         starts: None,
-        lyapunov: a.lyapunov,
-        schedule: schedule(&a.steps, a.transient, a.samples),
+        lyapunov: a.run.lyapunov,
+        schedule: a.run.sweep.schedule(),
     };
-    super::validate_spec(&spec, &a.steps)?;
+    super::validate_spec(&spec, &a.run.sweep.steps)?;
     check_csv(&a.out, "--out")?;
-    a.scale.check()?;
-    let chunk = a.scale.chunk(&spec)?;
-    let plot_opts = a.png.options()?;
-    let mut named = vec![("--out".to_string(), a.out.clone())];
-    if let Some(png) = &a.png.png {
-        named.push(("--png".into(), png.clone()));
-        for layer in ["stick_fraction", "lyapunov"]
-            .iter()
-            .take(a.lyapunov as usize + 1)
-        {
-            named.push((format!("--png ({layer} layer)"), layer_path(png, layer)));
-        }
-    }
-    check_outputs(
-        &named
-            .iter()
-            .map(|(f, p)| (f.as_str(), Some(p.as_path())))
-            .collect::<Vec<_>>(),
-    )?;
-    let set = OutputSet::begin();
-    let started = std::time::Instant::now();
-    let sel = select_engine(&a.engine)?;
-    let tol = sel.tolerance(p_max);
-    let mut w = SweepWriter::new(
-        None,
-        Some(&a.out),
-        &[p1.name(), p2.name()],
-        tol,
-        a.samples,
-        false,
-        a.lyapunov,
-    )?;
-    let lanes = a.scale.lanes(spec.lanes());
-    let all = lanes.len();
-    let Some(done) = run_chunks(
-        "regime",
-        &sel,
-        &spec,
-        lanes,
-        chunk,
-        &a.scale,
-        &mut w,
-        a.engine.quiet,
-        &named.iter().map(|n| n.1.as_path()).collect::<Vec<_>>(),
-    )?
-    else {
-        return Ok(());
-    };
-    let computed = done.computed;
-    commit_rows(w, all)?;
-    let mut outputs = vec![a.out.clone()];
-    if let Some(png) = &a.png.png {
-        let layers = regime_layers(&OutputSet::readable(&a.out), spec.lanes())?;
-        let names = ["period", "stick_fraction", "lyapunov"];
-        let count = if a.lyapunov { 3 } else { 2 };
-        for (k, name) in names.iter().enumerate().take(count) {
-            let path = if k == 0 {
-                png.clone()
+    Ok((spec, p_max))
+}
+
+/// The regime map's PNGs, one per layer (period at `png`, the others beside
+/// it), drawn from the finished CSV; their paths.
+fn draw_regime(
+    a: &RegimeArgs,
+    spec: &SweepSpec,
+    png: &Path,
+    opts: &plot::PlotOptions,
+) -> Result<Vec<PathBuf>, CliError> {
+    let layers = regime_layers(&OutputSet::readable(&a.out), spec.lanes())?;
+    let names = ["period", "stick_fraction", "lyapunov"];
+    let count = if a.run.lyapunov { 3 } else { 2 };
+    let mut written = Vec::new();
+    for (k, name) in names.iter().enumerate().take(count) {
+        let path = if k == 0 {
+            png.to_path_buf()
+        } else {
+            layer_path(png, name)
+        };
+        let map = plot::RegimeMap {
+            p1: spec.axes[0].axis.name(),
+            v1: &spec.axes[0].values,
+            p2: spec.axes[1].axis.name(),
+            v2: &spec.axes[1].values,
+            layer: name,
+            values: &layers[k],
+            kind: if k == 0 {
+                plot::LayerKind::Categorical
             } else {
-                layer_path(png, name)
-            };
-            let map = plot::RegimeMap {
-                p1: p1.name(),
-                v1: &spec.axes[0].values,
-                p2: p2.name(),
-                v2: &spec.axes[1].values,
-                layer: name,
-                values: &layers[k],
-                kind: if k == 0 {
-                    plot::LayerKind::Categorical
-                } else {
-                    plot::LayerKind::Continuous
-                },
-            };
-            let title = format!("regime map: {name}, {}", describe_params(&spec.base));
-            plot::regime(&path, &plot_opts, &title, &map).map_err(CliError::runtime)?;
-            outputs.push(path);
-        }
+                plot::LayerKind::Continuous
+            },
+        };
+        let title = format!("regime map: {name}, {}", describe_params(&spec.base));
+        plot::regime(&path, opts, &title, &map).map_err(CliError::runtime)?;
+        written.push(path);
     }
-    let outputs: Vec<&Path> = outputs.iter().map(PathBuf::as_path).collect();
-    write_manifests(
-        &RunInfo {
-            command: "regime",
-            sweep: Some(&spec),
-            sel: Some(&sel),
-            shard: a.scale.shard,
-            started,
-            lane_steps: computed as u64 * spec.schedule.total_steps(),
-            steps_per_period: spec.schedule.steps_per_period,
-            density: None,
-            lanes: done.counts(),
-        },
-        &outputs,
-    )?;
-    let committed = set.commit().map_err(CliError::runtime)?;
-    finish(done, &committed);
-    Ok(())
+    Ok(written)
 }
 
 /// Period, stick fraction and Lyapunov exponent per lane from a regime CSV
