@@ -407,7 +407,8 @@ pub struct BifurcationArgs {
     pub summary: Option<PathBuf>,
     /// Accumulate the samples into a WxH (parameter bin x x bin) count grid
     /// instead of keeping them: no per-sample output needed (a --png
-    /// without --out samples.csv draws such a grid, at the PNG's size).
+    /// without --out samples.csv draws such a grid, at the PNG's size, at
+    /// most a column per value).
     #[arg(long)]
     pub density: Option<PngSize>,
     /// Where the density grid goes (.npy, shape (H, W), x bins from low x).

@@ -247,13 +247,19 @@ fn bifurcation_plan(a: &BifurcationArgs) -> Result<BifPlan, CliError> {
 }
 
 /// The density grid: --density WxH, or, for a --png with no samples CSV to
-/// draw from, one at the PNG's size; checked against the host's memory.
+/// draw from, one at the PNG's size (at most a column per value); checked
+/// against the host's memory.
 fn density_grid(a: &BifurcationArgs, values: &[f64]) -> Result<Option<DensityGrid>, CliError> {
     let png = a.run.sweep.png.png.as_ref();
     let scatter = a.out.as_ref().is_some_and(|p| !is_npy(p));
     let (size, flag) = match (a.density, png) {
         (Some(size), _) => (size, "--density"),
-        (None, Some(_)) if !scatter => (a.run.sweep.png.style.png_size, "--png-size"),
+        (None, Some(_)) if !scatter => {
+            // A column per value at most: no empty columns between lanes.
+            let PngSize { width, height } = a.run.sweep.png.style.png_size;
+            let width = width.min(u32::try_from(values.len()).unwrap_or(u32::MAX));
+            (PngSize { width, height }, "--png-size")
+        }
         (None, _) => return Ok(None),
     };
     if a.density_out.is_none() && png.is_none() {
