@@ -3,7 +3,7 @@
 
 use super::report::{Format, render};
 use super::{BenchArgs, CliError};
-use sdsweep::bench::{BenchConfig, BenchError, measure};
+use sdsweep::bench::{BenchConfig, measure};
 
 /// Runs the benchmark and prints it.
 pub fn bench(a: &BenchArgs) -> Result<(), CliError> {
@@ -11,14 +11,10 @@ pub fn bench(a: &BenchArgs) -> Result<(), CliError> {
         gpu_lanes: a.gpu_lanes,
         cpu_lanes: a.cpu_lanes,
         steps_per_period: a.steps_per_period,
-        transient: a.transient,
-        samples: a.samples,
+        transient: a.periods.transient,
+        samples: a.periods.samples,
     };
-    let to_cli = |e| match e {
-        BenchError::Input(m) => CliError::Input(m),
-        BenchError::Engine(e) => CliError::runtime(e),
-    };
-    cfg.check().map_err(to_cli)?;
+    cfg.check()?;
     let gpu = if a.cpu_only {
         None
     } else {
@@ -30,17 +26,21 @@ pub fn bench(a: &BenchArgs) -> Result<(), CliError> {
             }
         }
     };
-    let report = measure(&cfg, gpu.as_ref()).map_err(to_cli)?;
-    let text = if a.json {
-        render(&report, Format::Json).map_err(CliError::runtime)?
+    let report = measure(&cfg, gpu.as_ref())?;
+    let format = if a.json {
+        Format::Json
     } else {
-        let mut s = format!(
-            "machine: {}\nworkload: {}\n",
-            report.machine, report.workload
-        );
-        s.push_str(&render(&report.rows, Format::Table).map_err(CliError::runtime)?);
-        s
+        a.format.format
     };
-    print!("{text}");
-    Ok(())
+    let text = match format {
+        Format::Json => render(&report, Format::Json),
+        Format::Csv => render(&report.rows, Format::Csv),
+        Format::Table => render(&report.rows, Format::Table).map(|rows| {
+            format!(
+                "machine: {}\nworkload: {}\n{rows}",
+                report.machine, report.workload
+            )
+        }),
+    };
+    super::commands::print(&text.map_err(CliError::runtime)?)
 }

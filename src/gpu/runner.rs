@@ -200,14 +200,14 @@ impl GpuEngine {
         }
         let sched = &spec.schedule;
         if precision == Precision::F32 && sched.samples > MAX_F32_SAMPLES {
-            return Err(EngineError::Gpu(format!(
+            return Err(EngineError::gpu(format!(
                 "{} samples per lane; allowed in f32 on a GPU: at most {MAX_F32_SAMPLES}",
                 sched.samples
             )));
         }
         let periods = sched.total_periods();
         if periods >= u64::from(u32::MAX) || sched.steps_per_period == 0 {
-            return Err(EngineError::Gpu(format!(
+            return Err(EngineError::gpu(format!(
                 "schedule of {periods} periods x {} steps does not fit the kernel's u32 counters",
                 sched.steps_per_period
             )));
@@ -280,7 +280,7 @@ impl GpuEngine {
             ));
             let errors = self.ctx.take_errors();
             if !errors.is_empty() {
-                return Err(EngineError::Gpu(errors.join("; ")));
+                return Err(EngineError::gpu(errors.join("; ")));
             }
             start += count;
             slot ^= 1;

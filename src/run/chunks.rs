@@ -1,8 +1,9 @@
 //! The chunk loop: a sweep's lanes run chunk by chunk into a
-//! [`SweepWriter`], straight into the files or through a run directory
-//! whose finished chunks survive a kill and are skipped on resume.
+//! [`LaneSink`] (a [`super::SweepWriter`], a basin's labeller), straight
+//! into the files or through a run directory whose finished chunks survive
+//! a kill and are skipped on resume.
 
-use super::rows::SweepWriter;
+use super::sink::LaneSink;
 use super::{ChunkPlan, RunDir, RunError, RunState};
 use crate::engine::Selected;
 use crate::sweep::SweepSpec;
@@ -118,7 +119,7 @@ pub fn run_chunks(
     lanes: std::ops::Range<usize>,
     chunk: usize,
     scale: &ChunkOptions,
-    w: &mut SweepWriter,
+    w: &mut dyn LaneSink,
     outputs: &[&Path],
     events: &mut dyn FnMut(ChunkEvent),
 ) -> Result<Option<ChunksDone>, RunError> {
@@ -132,7 +133,7 @@ pub fn run_chunks(
     // A run directory keeps each chunk's density grid as one more file kind
     // (its text names the grid's shape and ranges), summed at the end.
     let mut kinds = w.kinds();
-    if w.density.is_some() {
+    if w.density().is_some() {
         kinds.push(DENSITY_KIND.to_string());
     }
     let mut rundir = match &scale.run_dir {
@@ -206,7 +207,7 @@ pub fn run_chunks(
     };
     // A resumed run's chunk grids must be of this run's grid: checked on the
     // first finished chunk before any lane runs.
-    if let (Some(rd), Some(grid)) = (&rundir, &w.density)
+    if let (Some(rd), Some(grid)) = (&rundir, w.density())
         && let Some(c) = (0..plan.count()).find(|&c| rd.has(c))
     {
         grid.empty_like()
@@ -231,32 +232,35 @@ pub fn run_chunks(
         chunks_computed += 1;
         // Samples are read back only where something writes them or
         // classifies them (the summary's period).
-        let keep_samples = w.has_samples() || w.has_summary();
+        let keep_samples = w.keeps_samples();
         let mut chunk_grid = w
-            .density
-            .as_ref()
+            .density()
             .filter(|_| rundir.is_some())
             .map(DensityGrid::empty_like);
         let results = fail_hook(c)
             .map_or_else(
-                || match chunk_grid.as_mut().or(w.density.as_mut()) {
-                    Some(grid) => {
-                        sel.engine
-                            .run_density(spec, range.clone(), sel.precision, grid, keep_samples)
-                    }
+                || match chunk_grid.as_mut().or(w.density_mut()) {
+                    Some(grid) => sel.engine.run_density(
+                        spec,
+                        range.clone(),
+                        sel.precision,
+                        grid,
+                        keep_samples,
+                    ),
                     None => sel.engine.run(spec, range.clone(), sel.precision),
                 },
                 Err,
             )
-            .map_err(|e| match &rundir {
-                Some(rd) => RunError::Runtime(format!(
-                    "{e} (chunk {c}); the finished chunks are kept: rerun with --resume to continue {}",
-                    rd.dir().display()
-                )),
-                None => RunError::from(e),
+            .map_err(|source| match &rundir {
+                Some(rd) => RunError::Chunk {
+                    chunk: c,
+                    dir: rd.dir().to_path_buf(),
+                    source,
+                },
+                None => RunError::from(source),
             })?;
         for (lane, r) in range.clone().zip(&results) {
-            w.lane(&spec.lane_coords(lane), lane, r, None);
+            w.lane(&spec.lane_coords(lane), lane, r);
         }
         match rundir.as_mut() {
             Some(rd) => {
@@ -283,7 +287,7 @@ pub fn run_chunks(
                 .iter()
                 .map(|k| rd.read_chunk(c, k))
                 .collect::<Result<Vec<_>, _>>()?;
-            if let Some(grid) = w.density.as_mut() {
+            if let Some(grid) = w.density_mut() {
                 let text = texts.pop().unwrap_or_default();
                 grid.add_text(&text)
                     .map_err(|e| density_mismatch(rd, c, e))?;
@@ -302,7 +306,6 @@ pub fn run_chunks(
 /// as a lost device would.
 fn fail_hook(chunk: usize) -> Option<crate::sweep::EngineError> {
     let k = std::env::var("SDSWEEP_FAIL_ENGINE_AT_CHUNK").ok()?;
-    (k.trim().parse::<usize>().ok()? == chunk).then(|| {
-        crate::sweep::EngineError::Gpu("device lost (SDSWEEP_FAIL_ENGINE_AT_CHUNK)".into())
-    })
+    (k.trim().parse::<usize>().ok()? == chunk)
+        .then(|| crate::sweep::EngineError::gpu("device lost (SDSWEEP_FAIL_ENGINE_AT_CHUNK)"))
 }

@@ -3,48 +3,183 @@
 //! `run.json` state, and `merge`, which joins shard outputs and refuses
 //! gaps and doubles. `--shard i/N` computes lanes [i L / N, (i + 1) L / N).
 
+mod basin;
 mod chunks;
+mod continuation;
 mod dir;
 mod merge;
 mod rows;
+mod sink;
 
 pub use crate::sweep::Shard;
+pub use basin::{run_basin, write_basin_csv};
 pub use chunks::{ChunkEvent, ChunkOptions, ChunksDone, run_chunks};
+pub use continuation::write_continuation;
 pub use dir::{ChunkPlan, ChunkRecord, RunDir, RunState, fnv1a};
 pub use merge::merge;
 pub use rows::{SweepWriter, is_npy};
+pub use sink::LaneSink;
+
+use crate::sweep::{BoxError, EngineError, SweepSpec, limits};
+use std::path::PathBuf;
 
 /// A run-directory or merge failure, sorted as the command line sorts its
 /// exit codes: bad input (a flag, a directory or a shard that does not
-/// fit) or a failure while running.
+/// fit) or a failure while running. Every variant's message is whole (it
+/// shows its cause); the cause is also kept as the error's `source()`.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
     /// Bad input: one line naming the flag or file and what is allowed.
     #[error("{0}")]
     Input(String),
-    /// Something failed while running (I/O, the engine).
-    #[error("{0}")]
-    Runtime(String),
+    /// Bad input a check below refused (an output path): its error.
+    #[error(transparent)]
+    Refused(BoxError),
+    /// A failure while running (I/O, JSON): its error.
+    #[error(transparent)]
+    Failed(BoxError),
+    /// An I/O failure, and what was being done (`--run-dir DIR`).
+    #[error("{context}: {source}")]
+    Io {
+        /// What failed, naming the flag or the file.
+        context: String,
+        /// The operating system's error.
+        source: std::io::Error,
+    },
+    /// The engine failed (a spec it refuses is bad input).
+    #[error(transparent)]
+    Engine(#[from] EngineError),
+    /// The engine failed in a chunk of a run directory, whose finished
+    /// chunks are kept for `--resume`.
+    #[error(
+        "{source} (chunk {chunk}); the finished chunks are kept: rerun with --resume to continue {}",
+        dir.display()
+    )]
+    Chunk {
+        /// The chunk that failed.
+        chunk: usize,
+        /// The run directory.
+        dir: PathBuf,
+        /// The engine's error.
+        source: EngineError,
+    },
 }
 
 impl RunError {
-    /// Wraps any displayable error as bad input.
-    pub fn input(e: impl std::fmt::Display) -> Self {
-        RunError::Input(e.to_string())
+    /// Wraps an error as bad input, keeping it as the source.
+    pub fn input(e: impl std::error::Error + Send + Sync + 'static) -> Self {
+        RunError::Refused(Box::new(e))
     }
 
-    /// Wraps any displayable error as a runtime failure.
-    pub fn runtime(e: impl std::fmt::Display) -> Self {
-        RunError::Runtime(e.to_string())
+    /// Wraps an error as a runtime failure, keeping it as the source.
+    pub fn runtime(e: impl std::error::Error + Send + Sync + 'static) -> Self {
+        RunError::Failed(Box::new(e))
+    }
+
+    /// An I/O failure while doing `context` (`--run-dir DIR`, a file).
+    pub fn io(context: impl std::fmt::Display, source: std::io::Error) -> Self {
+        RunError::Io {
+            context: context.to_string(),
+            source,
+        }
+    }
+
+    /// Whether this is bad input (exit code 2 on the command line).
+    pub fn is_input(&self) -> bool {
+        match self {
+            RunError::Input(_) | RunError::Refused(_) => true,
+            RunError::Engine(e) => e.is_input(),
+            RunError::Failed(_) | RunError::Io { .. } | RunError::Chunk { .. } => false,
+        }
     }
 }
 
-impl From<crate::sweep::EngineError> for RunError {
-    fn from(e: crate::sweep::EngineError) -> Self {
-        match e {
-            // A spec the engine refuses before running is bad input.
-            crate::sweep::EngineError::Spec(_) => RunError::Input(e.to_string()),
-            _ => RunError::Runtime(e.to_string()),
+/// Lanes per chunk as a run asks for them: `chunk_lanes` (`--chunk-lanes`)
+/// when given, else as many as fit `max_memory_mib` MiB (`--max-memory`,
+/// default [`limits::DEFAULT_CHUNK_MEMORY_MIB`]) by
+/// [`limits::chunk_lanes_in`]; then checked against the host's memory
+/// ([`limits::check_chunk`]).
+pub fn chunk_size(
+    chunk_lanes: Option<usize>,
+    max_memory_mib: Option<u64>,
+    spec: &SweepSpec,
+) -> Result<usize, RunError> {
+    let samples = spec.schedule.samples;
+    let n = match (chunk_lanes, max_memory_mib) {
+        (Some(0), _) => {
+            return Err(RunError::Input("--chunk-lanes = 0; allowed: N >= 1".into()));
+        }
+        (Some(n), _) => n,
+        (None, Some(0)) => {
+            return Err(RunError::Input(
+                "--max-memory 0: allowed: >= 1 (MiB)".into(),
+            ));
+        }
+        (None, mib) => {
+            limits::chunk_lanes_in(mib.unwrap_or(limits::DEFAULT_CHUNK_MEMORY_MIB), samples)
+        }
+    };
+    limits::check_chunk(n, spec.lanes(), samples).map_err(RunError::input)?;
+    Ok(n)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::error::Error;
+
+    #[test]
+    fn run_errors_keep_their_causes_and_their_kind() {
+        let io = std::io::Error::new(std::io::ErrorKind::PermissionDenied, "denied");
+        let e = RunError::io("--run-dir /x", io);
+        assert_eq!(e.to_string(), "--run-dir /x: denied");
+        assert!(
+            e.source()
+                .unwrap()
+                .downcast_ref::<std::io::Error>()
+                .is_some()
+        );
+        assert!(!e.is_input());
+        let e = RunError::Chunk {
+            chunk: 2,
+            dir: "/rd".into(),
+            source: EngineError::gpu("device lost"),
+        };
+        assert!(e.to_string().starts_with("GPU: device lost (chunk 2); "));
+        assert!(e.source().unwrap().downcast_ref::<EngineError>().is_some());
+        let spec = RunError::from(EngineError::Spec("no lanes".into()));
+        assert!(spec.is_input());
+        let out = crate::output::OutputError::BadExtension {
+            flag: "--out".into(),
+            path: "a.txt".into(),
+            allowed: "a .csv file",
+        };
+        let e = RunError::input(out);
+        assert!(e.is_input());
+        assert_eq!(
+            e.to_string(),
+            "--out a.txt: unsupported file type; allowed: a .csv file"
+        );
+    }
+
+    #[test]
+    fn one_memory_model_sizes_the_default_chunk_and_max_memory() {
+        let spec = SweepSpec::one_param(
+            crate::model::Params::default(),
+            (0.12, 0.01),
+            crate::model::Param::F,
+            vec![0.1; 10],
+            crate::integrate::Schedule::default(),
+        );
+        let default = limits::chunk_lanes_in(limits::DEFAULT_CHUNK_MEMORY_MIB, 100);
+        assert_eq!(chunk_size(None, None, &spec).unwrap(), default);
+        assert_eq!(
+            chunk_size(None, Some(64), &spec).unwrap(),
+            chunk_size(None, None, &spec).unwrap()
+        );
+        assert_eq!(chunk_size(Some(7), Some(1), &spec).unwrap(), 7);
+        for (lanes, mib) in [(Some(0), None), (None, Some(0))] {
+            assert!(chunk_size(lanes, mib, &spec).unwrap_err().is_input());
         }
     }
 }
