@@ -328,9 +328,10 @@ pub(super) fn select_engine(e: &EngineArgs) -> Result<Selected, CliError> {
     }
     let sel = chosen.selected;
     eprintln!(
-        "sdsweep: running on {} ({})",
+        "sdsweep: running on {} ({}; {})",
         sel.engine.describe(),
-        sel.precision.name()
+        sel.precision.name(),
+        sel.precision_reason
     );
     Ok(sel)
 }
@@ -411,6 +412,8 @@ pub(super) fn write_manifests(
             .map_or(Precision::F64, |s| s.precision)
             .name()
             .to_string(),
+        precision_reason: sel.map(|s| s.precision_reason.to_string()),
+        engine_stats: sel.map(|s| s.engine.stats()),
         steps_per_period,
         wall_time_s: wall,
         lane_steps_per_s: lane_steps as f64 / wall.max(1e-9),

@@ -24,6 +24,14 @@ pub struct Manifest {
     pub adapter: String,
     /// `f32` or `f64`.
     pub precision: String,
+    /// Why the lanes ran in `precision`: `asked`, or the `--precision
+    /// auto` rule that chose it (by adapter type).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub precision_reason: Option<String>,
+    /// What the engine did: chunks, dispatches, submits, blocking waits,
+    /// bytes uploaded and read back (zero counts on the CPU path).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub engine_stats: Option<crate::sweep::EngineStats>,
     /// RK4 steps per sampling period.
     pub steps_per_period: u32,
     /// Wall time of the run in seconds.
