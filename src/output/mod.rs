@@ -1,8 +1,10 @@
-//! Output: files that appear whole or not at all, CSV rows in round-trip
-//! precision, JSON.
+//! Output: files that appear whole or not at all, typed rows as CSV in
+//! round-trip precision or .npy float64 (and CSV read back by column
+//! name), JSON.
 
 pub mod manifest;
 pub mod npy;
+pub mod rows;
 pub mod temp;
 
 use std::fs::File;
@@ -81,6 +83,24 @@ pub enum OutputError {
         path: PathBuf,
         /// The I/O error.
         source: std::io::Error,
+    },
+    /// A table read back lacks a column its reader needs.
+    #[error("column '{column}' missing in {path}; columns are {columns}")]
+    MissingColumn {
+        /// The column asked for.
+        column: String,
+        /// The file read.
+        path: PathBuf,
+        /// The columns it has, comma-separated.
+        columns: String,
+    },
+    /// A CSV file could not be read back.
+    #[error("reading {path}: {source}")]
+    Read {
+        /// The file read.
+        path: PathBuf,
+        /// What went wrong (I/O, not UTF-8).
+        source: csv::Error,
     },
 }
 
