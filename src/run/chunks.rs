@@ -2,6 +2,7 @@
 //! [`SweepWriter`], straight into the files or through a run directory
 //! whose finished chunks survive a kill and are skipped on resume.
 
+use super::grid_text;
 use super::rows::SweepWriter;
 use super::{ChunkPlan, RunDir, RunError, RunState};
 use crate::engine::Selected;
@@ -209,8 +210,7 @@ pub fn run_chunks(
     if let (Some(rd), Some(grid)) = (&rundir, &w.density)
         && let Some(c) = (0..plan.count()).find(|&c| rd.has(c))
     {
-        grid.empty_like()
-            .add_text(&rd.read_chunk(c, DENSITY_KIND)?)
+        grid_text::add(&mut grid.empty_like(), &rd.read_chunk(c, DENSITY_KIND)?)
             .map_err(|e| density_mismatch(rd, c, e))?;
     }
     events(ChunkEvent::Start {
@@ -260,9 +260,9 @@ pub fn run_chunks(
         }
         match rundir.as_mut() {
             Some(rd) => {
-                let mut texts = w.take();
-                texts.extend(chunk_grid.as_ref().map(DensityGrid::to_text));
-                rd.write_chunk(c, &texts.iter().map(String::as_str).collect::<Vec<_>>())?;
+                let mut files = w.take();
+                files.extend(chunk_grid.as_ref().map(grid_text::write));
+                rd.write_chunk(c, &files.iter().map(Vec::as_slice).collect::<Vec<_>>())?;
             }
             None => w.flush()?,
         }
@@ -279,16 +279,15 @@ pub fn run_chunks(
     }
     if let Some(rd) = &rundir {
         for c in 0..plan.count() {
-            let mut texts = kinds
+            let mut files = kinds
                 .iter()
                 .map(|k| rd.read_chunk(c, k))
                 .collect::<Result<Vec<_>, _>>()?;
             if let Some(grid) = w.density.as_mut() {
-                let text = texts.pop().unwrap_or_default();
-                grid.add_text(&text)
-                    .map_err(|e| density_mismatch(rd, c, e))?;
+                let text = files.pop().unwrap_or_default();
+                grid_text::add(grid, &text).map_err(|e| density_mismatch(rd, c, e))?;
             }
-            w.append(&texts)?;
+            w.append(&files)?;
         }
     }
     Ok(Some(ChunksDone {

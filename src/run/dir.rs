@@ -59,7 +59,9 @@ pub struct RunState {
     pub plan: ChunkPlan,
     /// Engine identity: backend, adapter, precision; a resume must match it.
     pub engine: String,
-    /// File kinds each chunk has (`samples`, `summary`).
+    /// File kinds each chunk has (`samples`, `summary` as CSV text;
+    /// `samples.f8`, `summary.f8` as the raw float64 rows of a .npy output;
+    /// `density`).
     pub files: Vec<String>,
     /// Finished chunks.
     pub done: Vec<ChunkRecord>,
@@ -173,8 +175,11 @@ impl RunDir {
         &self.state.plan
     }
 
+    /// A kind with a dot names its file's extension (`summary.f8`); one
+    /// without is CSV text (`summary` -> `chunk-000000.summary.csv`).
     fn chunk_path(&self, chunk: usize, kind: &str) -> PathBuf {
-        self.dir.join(format!("chunk-{chunk:06}.{kind}.csv"))
+        let csv = if kind.contains('.') { "" } else { ".csv" };
+        self.dir.join(format!("chunk-{chunk:06}.{kind}{csv}"))
     }
 
     fn verify(&self, rec: &ChunkRecord) -> bool {
@@ -213,13 +218,14 @@ impl RunDir {
         self.state.done.iter().any(|r| r.chunk == c)
     }
 
-    /// Writes chunk `c`'s files (one text per file kind) and records it.
-    pub fn write_chunk(&mut self, c: usize, texts: &[&str]) -> Result<(), RunError> {
+    /// Writes chunk `c`'s files (one per file kind: the bytes that go into
+    /// the output) and records it.
+    pub fn write_chunk(&mut self, c: usize, files: &[&[u8]]) -> Result<(), RunError> {
         let mut checksums = Vec::new();
-        for (kind, text) in self.state.files.iter().zip(texts) {
-            AtomicFile::write_all_now(&self.chunk_path(c, kind), text.as_bytes())
+        for (kind, bytes) in self.state.files.iter().zip(files) {
+            AtomicFile::write_all_now(&self.chunk_path(c, kind), bytes)
                 .map_err(RunError::runtime)?;
-            checksums.push(format!("{:016x}", fnv1a(text.as_bytes())));
+            checksums.push(format!("{:016x}", fnv1a(bytes)));
         }
         self.state.done.retain(|r| r.chunk != c);
         self.state.done.push(ChunkRecord {
@@ -237,9 +243,9 @@ impl RunDir {
         Ok(())
     }
 
-    /// The text of chunk `c`'s file of `kind`.
-    pub fn read_chunk(&self, c: usize, kind: &str) -> Result<String, RunError> {
-        std::fs::read_to_string(self.chunk_path(c, kind)).map_err(RunError::runtime)
+    /// The bytes of chunk `c`'s file of `kind`.
+    pub fn read_chunk(&self, c: usize, kind: &str) -> Result<Vec<u8>, RunError> {
+        std::fs::read(self.chunk_path(c, kind)).map_err(RunError::runtime)
     }
 
     fn save(&self) -> Result<(), RunError> {

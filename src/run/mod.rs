@@ -5,6 +5,7 @@
 
 mod chunks;
 mod dir;
+mod grid_text;
 mod merge;
 mod rows;
 
@@ -12,7 +13,7 @@ pub use crate::sweep::Shard;
 pub use chunks::{ChunkEvent, ChunkOptions, ChunksDone, run_chunks};
 pub use dir::{ChunkPlan, ChunkRecord, RunDir, RunState, fnv1a};
 pub use merge::merge;
-pub use rows::{SweepWriter, is_npy};
+pub use rows::{SweepWriter, is_npy, sample_columns, summary_columns};
 
 /// A run-directory or merge failure, sorted as the command line sorts its
 /// exit codes: bad input (a flag, a directory or a shard that does not

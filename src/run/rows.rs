@@ -1,67 +1,98 @@
-//! Row sinks of a sweep: each lane's sample and summary rows rendered in
-//! round-trip precision into buffers, flushed per chunk into a CSV file or
-//! the same rows as .npy float64, committed when the whole sweep succeeded.
+//! Row files of a sweep: each lane's sample and summary rows, their columns
+//! declared once ([`sample_columns`], [`summary_columns`]), encoded once
+//! into the format of their file (CSV in round-trip precision, or .npy
+//! float64), flushed per chunk and committed when the whole sweep
+//! succeeded.
 
 use super::RunError;
 use crate::classify::{LaneSummary, PeriodTolerance};
 use crate::integrate::{LaneResult, Status};
 use crate::output::npy::NpyWriter;
-use crate::output::{AtomicFile, OutputError, push_f64};
+use crate::output::rows::{ColumnType, Columns, Format, RowEncoder};
+use crate::output::{AtomicFile, OutputError};
 use crate::sweep::density::DensityGrid;
 use crate::sweep::maps::Direction;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// Writes `buf` to `file` and empties it.
-fn write_str(file: &mut AtomicFile, buf: &mut String, path: &Path) -> Result<(), RunError> {
-    file.writer().write_all(buf.as_bytes()).map_err(|source| {
-        RunError::runtime(OutputError::Io {
-            path: path.to_path_buf(),
-            source,
-        })
-    })?;
-    buf.clear();
-    Ok(())
+/// The columns of a sweep's sample rows: one per coordinate, then `lane`,
+/// `k`, `x`, `y`, `mode`, and `direction` for continuation runs.
+pub fn sample_columns(coords: &[&str], continuation: bool) -> Columns {
+    let mut c = lane_columns(coords)
+        .with("k", ColumnType::Count)
+        .with("x", ColumnType::Float)
+        .with("y", ColumnType::Float)
+        .with("mode", ColumnType::Code);
+    if continuation {
+        c = c.with("direction", ColumnType::Code);
+    }
+    c
 }
 
-/// Where rows go: CSV text as rendered, or the same rows as .npy float64.
+/// The columns of a sweep's summary rows: one per coordinate, then `lane`,
+/// `period`, `stick_fraction`, `above_fraction`, `stick_episodes`,
+/// `status`, `direction` for continuation runs and `lyapunov` when asked.
+pub fn summary_columns(coords: &[&str], continuation: bool, lyapunov: bool) -> Columns {
+    let mut c = lane_columns(coords)
+        .with("period", ColumnType::Count)
+        .with("stick_fraction", ColumnType::Float)
+        .with("above_fraction", ColumnType::Float)
+        .with("stick_episodes", ColumnType::Float)
+        .with("status", ColumnType::Code);
+    if continuation {
+        c = c.with("direction", ColumnType::Code);
+    }
+    if lyapunov {
+        c = c.with("lyapunov", ColumnType::Float);
+    }
+    c
+}
+
+/// The columns that name a lane: its coordinates, then its index.
+fn lane_columns(coords: &[&str]) -> Columns {
+    coords
+        .iter()
+        .fold(Columns::new(), |c, name| c.with(*name, ColumnType::Float))
+        .with("lane", ColumnType::Count)
+}
+
+/// Where a file's rows go: after a CSV header, or into a .npy matrix.
 enum Sink {
     Csv(AtomicFile),
     Npy(NpyWriter),
 }
 
 impl Sink {
-    fn open(path: &Path, header: &str) -> Result<Sink, RunError> {
-        let cols = header.trim_end().split(',').count();
-        if is_npy(path) {
-            Ok(Sink::Npy(
-                NpyWriter::create(path, cols).map_err(RunError::runtime)?,
-            ))
-        } else {
-            let mut file = AtomicFile::create(path).map_err(RunError::runtime)?;
-            let mut h = header.to_string();
-            write_str(&mut file, &mut h, path)?;
-            Ok(Sink::Csv(file))
+    fn open(path: &Path, columns: &Columns) -> Result<Sink, RunError> {
+        match Format::of(path) {
+            Format::Npy => Ok(Sink::Npy(
+                NpyWriter::create(path, columns.len()).map_err(RunError::runtime)?,
+            )),
+            Format::Csv => {
+                let mut file = AtomicFile::create(path).map_err(RunError::runtime)?;
+                file.writer()
+                    .write_all(&columns.csv_header())
+                    .map_err(|source| {
+                        RunError::runtime(OutputError::Io {
+                            path: path.to_path_buf(),
+                            source,
+                        })
+                    })?;
+                Ok(Sink::Csv(file))
+            }
         }
     }
 
-    /// Writes CSV rows (no header); for .npy each field becomes a number:
-    /// mode, status and direction by their codes, an empty field NaN.
-    fn write(&mut self, text: &str, path: &Path) -> Result<(), RunError> {
+    /// Appends rows encoded in the sink's format.
+    fn write(&mut self, rows: &[u8], path: &Path) -> Result<(), RunError> {
         match self {
-            Sink::Csv(file) => {
-                let mut t = text.to_string();
-                write_str(file, &mut t, path)
-            }
-            Sink::Npy(w) => {
-                let mut row = Vec::new();
-                for line in text.lines() {
-                    row.clear();
-                    row.extend(line.split(',').map(npy_value));
-                    w.row(&row).map_err(RunError::runtime)?;
-                }
-                Ok(())
-            }
+            Sink::Csv(file) => file.writer().write_all(rows).map_err(|source| {
+                RunError::runtime(OutputError::Io {
+                    path: path.to_path_buf(),
+                    source,
+                })
+            }),
+            Sink::Npy(w) => w.rows(rows).map_err(RunError::runtime),
         }
     }
 
@@ -75,27 +106,51 @@ impl Sink {
 
 /// Whether `path` names a .npy file (rows go there as float64).
 pub fn is_npy(path: &Path) -> bool {
-    path.extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("npy"))
+    Format::of(path) == Format::Npy
 }
 
-/// A CSV field as the number .npy stores.
-fn npy_value(field: &str) -> f64 {
-    match field {
-        "slip+" | "ok" | "up" => 0.0,
-        "slip-" | "lost_contact" | "down" => 1.0,
-        "stick" | "diverged" => 2.0,
-        "" => f64::NAN,
-        v => v.parse().unwrap_or(f64::NAN),
+/// One file of rows: where they go, what kind of rows, and the rows of the
+/// chunk under way, already encoded in the file's format.
+struct RowFile {
+    sink: Sink,
+    path: PathBuf,
+    kind: &'static str,
+    rows: RowEncoder,
+}
+
+impl RowFile {
+    fn open(
+        path: Option<&PathBuf>,
+        kind: &'static str,
+        columns: Columns,
+    ) -> Result<Option<Self>, RunError> {
+        path.map(|p| {
+            Ok(RowFile {
+                sink: Sink::open(p, &columns)?,
+                path: p.clone(),
+                kind,
+                rows: RowEncoder::new(columns, Format::of(p)),
+            })
+        })
+        .transpose()
+    }
+
+    /// The file kind as a run directory's chunk files name it: CSV text
+    /// (`summary`), or .npy rows as raw float64 (`summary.f8`).
+    fn chunk_kind(&self) -> String {
+        match Format::of(&self.path) {
+            Format::Csv => self.kind.to_string(),
+            Format::Npy => format!("{}.f8", self.kind),
+        }
     }
 }
 
-/// Sample and summary rows of a sweep: rendered per lane into buffers,
-/// flushed per chunk into files that appear only when the whole sweep
-/// succeeded (or into a run directory's chunk files).
+/// Sample and summary rows of a sweep: encoded per lane, in the format of
+/// their file, into buffers flushed per chunk into files that appear only
+/// when the whole sweep succeeded (or into a run directory's chunk files).
 pub struct SweepWriter {
-    samples: Option<(Sink, PathBuf, String)>,
-    summary: Option<(Sink, PathBuf, String)>,
+    samples: Option<RowFile>,
+    summary: Option<RowFile>,
     tol: PeriodTolerance,
     sampled_periods: u32,
     continuation: bool,
@@ -108,9 +163,10 @@ pub struct SweepWriter {
 
 impl SweepWriter {
     /// Opens the sample and summary files asked for (CSV, or .npy by the
-    /// extension), their headers naming `coords` first; rows are classified
-    /// with `tol` over `sampled_periods`, with a direction column for
-    /// continuation runs and a Lyapunov column when asked.
+    /// extension), their columns ([`sample_columns`], [`summary_columns`])
+    /// naming `coords` first; rows are classified with `tol` over
+    /// `sampled_periods`, with a direction column for continuation runs and
+    /// a Lyapunov column when asked.
     pub fn new(
         samples: Option<&PathBuf>,
         summary: Option<&PathBuf>,
@@ -121,21 +177,13 @@ impl SweepWriter {
         lyapunov: bool,
     ) -> Result<Self, RunError> {
         // The header goes straight into the file; buffers hold rows only, so
-        // a chunk's text is the same whether it is computed or resumed.
-        let open = |path: Option<&PathBuf>, header: String| -> Result<_, RunError> {
-            path.map(|p| Ok((Sink::open(p, &header)?, p.clone(), String::new())))
-                .transpose()
-        };
-        let dir = if continuation { ",direction" } else { "" };
-        let c = coords.join(",");
-        let lyap = if lyapunov { ",lyapunov" } else { "" };
+        // a chunk's bytes are the same whether it is computed or resumed.
         Ok(SweepWriter {
-            samples: open(samples, format!("{c},lane,k,x,y,mode{dir}\n"))?,
-            summary: open(
+            samples: RowFile::open(samples, "samples", sample_columns(coords, continuation))?,
+            summary: RowFile::open(
                 summary,
-                format!(
-                    "{c},lane,period,stick_fraction,above_fraction,stick_episodes,status{dir}{lyap}\n"
-                ),
+                "summary",
+                summary_columns(coords, continuation, lyapunov),
             )?,
             tol,
             sampled_periods,
@@ -148,17 +196,23 @@ impl SweepWriter {
 
     /// The file kinds this writer has, as chunk files name them.
     pub fn kinds(&self) -> Vec<String> {
-        [
-            ("samples", self.samples.is_some()),
-            ("summary", self.summary.is_some()),
-        ]
-        .iter()
-        .filter(|(_, on)| *on)
-        .map(|(k, _)| k.to_string())
-        .collect()
+        self.files().map(RowFile::chunk_kind).collect()
     }
 
-    /// Appends one lane's rows.
+    fn files(&self) -> impl Iterator<Item = &RowFile> {
+        [self.samples.as_ref(), self.summary.as_ref()]
+            .into_iter()
+            .flatten()
+    }
+
+    fn files_mut(&mut self) -> impl Iterator<Item = &mut RowFile> {
+        [self.samples.as_mut(), self.summary.as_mut()]
+            .into_iter()
+            .flatten()
+    }
+
+    /// Appends one lane's rows: its samples if it ended inside the
+    /// model's domain, and its summary (only a status if it did not).
     pub fn lane(
         &mut self,
         coords: &[f64],
@@ -167,97 +221,89 @@ impl SweepWriter {
         direction: Option<Direction>,
     ) {
         let status = r.status();
-        let sum = LaneSummary::new(
-            &r.samples,
-            &r.stats,
-            status,
-            self.sampled_periods,
-            &self.tol,
-        );
-        let mut prefix = String::new();
-        for &c in coords {
-            push_f64(&mut prefix, c);
-            prefix.push(',');
-        }
-        prefix.push_str(&lane.to_string());
-        let dir = direction
-            .map(|d| format!(",{}", d.name()))
-            .unwrap_or_default();
         if status != Status::Ok {
             self.not_ok += 1;
         }
-        if let Some((_, _, buf)) = self.samples.as_mut()
+        let prefix = |rows: &mut RowEncoder| {
+            for &c in coords {
+                rows.float(c);
+            }
+            rows.count(lane as u64);
+        };
+        let write_direction = |rows: &mut RowEncoder| match direction {
+            Some(d) => rows.code(d),
+            None => rows.empty(),
+        };
+        if let Some(f) = self.samples.as_mut()
             && status == Status::Ok
         {
             for s in &r.samples {
-                buf.push_str(&prefix);
-                buf.push_str(&format!(",{},", s.k));
-                push_f64(buf, s.x);
-                buf.push(',');
-                push_f64(buf, s.y);
-                buf.push(',');
-                buf.push_str(s.mode.name());
-                buf.push_str(&dir);
-                buf.push('\n');
+                prefix(&mut f.rows);
+                f.rows.count(s.k);
+                f.rows.float(s.x);
+                f.rows.float(s.y);
+                f.rows.code(s.mode);
+                if self.continuation {
+                    write_direction(&mut f.rows);
+                }
+                f.rows.end_row();
             }
         }
-        if let Some((_, _, buf)) = self.summary.as_mut() {
-            buf.push_str(&prefix);
-            buf.push(',');
+        if let Some(f) = self.summary.as_mut() {
+            let rows = &mut f.rows;
+            prefix(rows);
             if status == Status::Ok {
-                buf.push_str(&format!("{},", sum.period));
-                push_f64(buf, sum.stick_fraction);
-                buf.push(',');
-                push_f64(buf, sum.above_fraction);
-                buf.push(',');
-                push_f64(buf, sum.stick_episodes);
-                buf.push(',');
+                let sum = LaneSummary::new(
+                    &r.samples,
+                    &r.stats,
+                    status,
+                    self.sampled_periods,
+                    &self.tol,
+                );
+                rows.count(u64::from(sum.period));
+                rows.float(sum.stick_fraction);
+                rows.float(sum.above_fraction);
+                rows.float(sum.stick_episodes);
             } else {
                 // A lane outside the model's domain has no numbers, only a status.
-                buf.push_str(",,,,");
-            }
-            buf.push_str(status.name());
-            if self.continuation {
-                buf.push_str(&dir);
-            }
-            if self.lyapunov {
-                buf.push(',');
-                if let Some(l) = r.lyapunov.filter(|_| status == Status::Ok) {
-                    push_f64(buf, l);
+                for _ in 0..4 {
+                    rows.empty();
                 }
             }
-            buf.push('\n');
+            rows.code(status);
+            if self.continuation {
+                write_direction(rows);
+            }
+            if self.lyapunov {
+                match r.lyapunov.filter(|_| status == Status::Ok) {
+                    Some(l) => rows.float(l),
+                    None => rows.empty(),
+                }
+            }
+            rows.end_row();
         }
     }
 
-    /// The buffered rows, one text per kind, emptied.
-    pub fn take(&mut self) -> Vec<String> {
-        [self.samples.as_mut(), self.summary.as_mut()]
-            .into_iter()
-            .flatten()
-            .map(|(_, _, buf)| std::mem::take(buf))
-            .collect()
+    /// The rows encoded since the last flush, one buffer per file kind (in
+    /// [`SweepWriter::kinds`] order), emptied.
+    pub fn take(&mut self) -> Vec<Vec<u8>> {
+        self.files_mut().map(|f| f.rows.take()).collect()
     }
 
-    /// Appends finished rows (one text per kind) to the files.
-    pub fn append(&mut self, texts: &[String]) -> Result<(), RunError> {
-        let files = [self.samples.as_mut(), self.summary.as_mut()]
-            .into_iter()
-            .flatten();
-        for ((sink, path, _), text) in files.zip(texts) {
-            sink.write(text, path)?;
+    /// Appends finished rows (one buffer per kind, as [`SweepWriter::take`]
+    /// gave them) to the files.
+    pub fn append(&mut self, rows: &[Vec<u8>]) -> Result<(), RunError> {
+        for (f, bytes) in self.files_mut().zip(rows) {
+            f.sink.write(bytes, &f.path)?;
         }
         Ok(())
     }
 
     /// Writes the buffered rows out.
     pub fn flush(&mut self) -> Result<(), RunError> {
-        for (sink, path, buf) in [self.samples.as_mut(), self.summary.as_mut()]
-            .into_iter()
-            .flatten()
-        {
-            sink.write(buf, path)?;
-            buf.clear();
+        for f in self.files_mut() {
+            let bytes = f.rows.take();
+            f.sink.write(&bytes, &f.path)?;
         }
         Ok(())
     }
@@ -266,8 +312,8 @@ impl SweepWriter {
     /// left the model's domain (their rows carry only a status).
     pub fn commit(mut self) -> Result<usize, RunError> {
         self.flush()?;
-        for (sink, _, _) in [self.samples, self.summary].into_iter().flatten() {
-            sink.commit()?;
+        for f in [self.samples, self.summary].into_iter().flatten() {
+            f.sink.commit()?;
         }
         Ok(self.not_ok)
     }
