@@ -152,46 +152,9 @@ pub fn run_chunks(
                 done: Vec::new(),
                 complete: None,
             };
-            let rd = RunDir::open(dir, state, scale.resume)?;
-            if rd.plan().lanes != plan.lanes {
-                return Err(RunError::Input(format!(
-                    "--resume {}: the run computed lanes {:?}, this one {:?}; allowed: the same --shard",
-                    dir.display(),
-                    rd.plan().lanes,
-                    plan.lanes
-                )));
-            }
-            // The plan of the run that made the directory is kept: another
-            // chunking would make its finished chunks useless.
-            if let Some(n) = scale.chunk_lanes
-                && n != rd.plan().chunk
-            {
-                return Err(RunError::Input(format!(
-                    "--resume {}: --chunk-lanes {n}, the run was cut into chunks of {} lanes; allowed: --chunk-lanes {} or none (the run's own is kept)",
-                    dir.display(),
-                    rd.plan().chunk,
-                    rd.plan().chunk
-                )));
-            }
+            let rd = open_run_dir(dir, state, scale)?;
             if let Some(done) = rd.complete() {
-                let names: Vec<String> = done.iter().map(|p| p.display().to_string()).collect();
-                // Its rows are gone: only the files it wrote can be asked for.
-                if let Some(new) = outputs
-                    .iter()
-                    .find(|o| !done.iter().any(|d| crate::output::same_file(d, o)))
-                {
-                    return Err(RunError::Input(format!(
-                        "--resume {}: the run is complete and wrote {}, not {}; allowed: a new --run-dir for other outputs",
-                        dir.display(),
-                        names.join(", "),
-                        new.display()
-                    )));
-                }
-                events(ChunkEvent::Notice(format!(
-                    "--resume {}: the run is complete (its outputs: {}); nothing to do",
-                    dir.display(),
-                    names.join(", ")
-                )));
+                refuse_or_report_complete(dir, done, outputs, events)?;
                 return Ok(None);
             }
             plan = rd.plan().clone();
@@ -199,102 +162,201 @@ pub fn run_chunks(
         }
         None => None,
     };
-    let density_mismatch = |rd: &RunDir, c: usize, e: String| {
-        RunError::Input(format!(
-            "--resume {}: chunk {c} holds a {e}; allowed: the run's own --density and --x-range",
-            rd.dir().display()
-        ))
-    };
-    // A resumed run's chunk grids must be of this run's grid: checked on the
-    // first finished chunk before any lane runs.
-    if let (Some(rd), Some(grid)) = (&rundir, &w.density)
-        && let Some(c) = (0..plan.count()).find(|&c| rd.has(c))
-    {
-        grid_text::add(&mut grid.empty_like(), &rd.read_chunk(c, DENSITY_KIND)?)
-            .map_err(|e| density_mismatch(rd, c, e))?;
+    if let (Some(rd), Some(grid)) = (&rundir, &w.density) {
+        check_resumed_grid(rd, &plan, grid)?;
     }
     events(ChunkEvent::Start {
         lanes: plan.lanes.len() as u64,
         steps_per_lane: spec.schedule.total_steps(),
     });
-    let (mut computed, mut reused) = (0, 0);
-    let (mut chunks_computed, mut chunks_reused) = (0, 0);
+    let mut tally = Tally::default();
     for c in 0..plan.count() {
         let range = plan.range(c);
         if rundir.as_ref().is_some_and(|rd| rd.has(c)) {
-            events(ChunkEvent::Advance(range.len() as u64));
-            reused += range.len();
-            chunks_reused += 1;
-            continue;
-        }
-        computed += range.len();
-        chunks_computed += 1;
-        // Samples are read back only where something writes them or
-        // classifies them (the summary's period).
-        let keep_samples = w.has_samples() || w.has_summary();
-        let mut chunk_grid = w
-            .density
-            .as_ref()
-            .filter(|_| rundir.is_some())
-            .map(DensityGrid::empty_like);
-        let results = fail_hook(c)
-            .map_or_else(
-                || match chunk_grid.as_mut().or(w.density.as_mut()) {
-                    Some(grid) => {
-                        sel.engine
-                            .run_density(spec, range.clone(), sel.precision, grid, keep_samples)
-                    }
-                    None => sel.engine.run(spec, range.clone(), sel.precision),
-                },
-                Err,
-            )
-            .map_err(|e| match &rundir {
-                Some(rd) => RunError::Runtime(format!(
-                    "{e} (chunk {c}); the finished chunks are kept: rerun with --resume to continue {}",
-                    rd.dir().display()
-                )),
-                None => RunError::from(e),
-            })?;
-        for (lane, r) in range.clone().zip(&results) {
-            w.lane(&spec.lane_coords(lane), lane, r, None);
-        }
-        match rundir.as_mut() {
-            Some(rd) => {
-                let mut files = w.take();
-                files.extend(chunk_grid.as_ref().map(grid_text::write));
-                rd.write_chunk(c, &files.iter().map(Vec::as_slice).collect::<Vec<_>>())?;
-            }
-            None => w.flush()?,
+            tally.reused += range.len();
+            tally.chunks_reused += 1;
+        } else {
+            tally.computed += range.len();
+            tally.chunks_computed += 1;
+            run_chunk(sel, spec, c, range.clone(), w, rundir.as_mut())?;
         }
         events(ChunkEvent::Advance(range.len() as u64));
     }
     events(ChunkEvent::Finish);
-    if let Some(rd) = &rundir
-        && scale.resume
-    {
-        events(ChunkEvent::Notice(format!(
-            "--resume {}: reused {chunks_reused} finished chunks ({reused} lanes), computed {chunks_computed} ({computed} lanes)",
-            rd.dir().display()
-        )));
-    }
     if let Some(rd) = &rundir {
-        for c in 0..plan.count() {
-            let mut files = kinds
-                .iter()
-                .map(|k| rd.read_chunk(c, k))
-                .collect::<Result<Vec<_>, _>>()?;
-            if let Some(grid) = w.density.as_mut() {
-                let text = files.pop().unwrap_or_default();
-                grid_text::add(grid, &text).map_err(|e| density_mismatch(rd, c, e))?;
-            }
-            w.append(&files)?;
+        if scale.resume {
+            events(ChunkEvent::Notice(format!(
+                "--resume {}: reused {} finished chunks ({} lanes), computed {} ({} lanes)",
+                rd.dir().display(),
+                tally.chunks_reused,
+                tally.reused,
+                tally.chunks_computed,
+                tally.computed
+            )));
         }
+        join_chunks(rd, &plan, &kinds, w)?;
     }
     Ok(Some(ChunksDone {
         rundir,
-        computed,
-        reused,
+        computed: tally.computed,
+        reused: tally.reused,
     }))
+}
+
+/// Lanes and chunks computed by this process and taken from a run
+/// directory.
+#[derive(Default)]
+struct Tally {
+    computed: usize,
+    reused: usize,
+    chunks_computed: usize,
+    chunks_reused: usize,
+}
+
+/// Opens (or, on `--resume`, reopens) the run directory `dir` for `state`;
+/// a resume must compute the same lanes, and keeps the chunking of the run
+/// that made the directory.
+fn open_run_dir(dir: &Path, state: RunState, scale: &ChunkOptions) -> Result<RunDir, RunError> {
+    let lanes = state.plan.lanes.clone();
+    let rd = RunDir::open(dir, state, scale.resume)?;
+    if rd.plan().lanes != lanes {
+        return Err(RunError::Input(format!(
+            "--resume {}: the run computed lanes {:?}, this one {:?}; allowed: the same --shard",
+            dir.display(),
+            rd.plan().lanes,
+            lanes
+        )));
+    }
+    // The plan of the run that made the directory is kept: another
+    // chunking would make its finished chunks useless.
+    if let Some(n) = scale.chunk_lanes
+        && n != rd.plan().chunk
+    {
+        return Err(RunError::Input(format!(
+            "--resume {}: --chunk-lanes {n}, the run was cut into chunks of {} lanes; allowed: --chunk-lanes {} or none (the run's own is kept)",
+            dir.display(),
+            rd.plan().chunk,
+            rd.plan().chunk
+        )));
+    }
+    Ok(rd)
+}
+
+/// A `--resume` of a run that finished: its rows are gone, so only the
+/// files it wrote can be asked for (refused otherwise); says it is done.
+fn refuse_or_report_complete(
+    dir: &Path,
+    done: &[PathBuf],
+    outputs: &[&Path],
+    events: &mut dyn FnMut(ChunkEvent),
+) -> Result<(), RunError> {
+    let names: Vec<String> = done.iter().map(|p| p.display().to_string()).collect();
+    if let Some(new) = outputs
+        .iter()
+        .find(|o| !done.iter().any(|d| crate::output::same_file(d, o)))
+    {
+        return Err(RunError::Input(format!(
+            "--resume {}: the run is complete and wrote {}, not {}; allowed: a new --run-dir for other outputs",
+            dir.display(),
+            names.join(", "),
+            new.display()
+        )));
+    }
+    events(ChunkEvent::Notice(format!(
+        "--resume {}: the run is complete (its outputs: {}); nothing to do",
+        dir.display(),
+        names.join(", ")
+    )));
+    Ok(())
+}
+
+/// A resumed run's chunk grids that are not of this run's grid.
+fn density_mismatch(rd: &RunDir, c: usize, e: String) -> RunError {
+    RunError::Input(format!(
+        "--resume {}: chunk {c} holds a {e}; allowed: the run's own --density and --x-range",
+        rd.dir().display()
+    ))
+}
+
+/// Checks, before any lane runs, that a resumed run's chunk grids are of
+/// this run's grid (on its first finished chunk).
+fn check_resumed_grid(rd: &RunDir, plan: &ChunkPlan, grid: &DensityGrid) -> Result<(), RunError> {
+    match (0..plan.count()).find(|&c| rd.has(c)) {
+        Some(c) => grid_text::add(&mut grid.empty_like(), &rd.read_chunk(c, DENSITY_KIND)?)
+            .map_err(|e| density_mismatch(rd, c, e)),
+        None => Ok(()),
+    }
+}
+
+/// Computes chunk `c` (lanes `range`) into `w`: its rows flushed into the
+/// files, or kept with its density grid as the run directory's chunk files.
+fn run_chunk(
+    sel: &Selected,
+    spec: &SweepSpec,
+    c: usize,
+    range: std::ops::Range<usize>,
+    w: &mut SweepWriter,
+    rundir: Option<&mut RunDir>,
+) -> Result<(), RunError> {
+    // Samples are read back only where something writes them or
+    // classifies them (the summary's period).
+    let keep_samples = w.has_samples() || w.has_summary();
+    let mut chunk_grid = w
+        .density
+        .as_ref()
+        .filter(|_| rundir.is_some())
+        .map(DensityGrid::empty_like);
+    let results = fail_hook(c)
+        .map_or_else(
+            || match chunk_grid.as_mut().or(w.density.as_mut()) {
+                Some(grid) => {
+                    sel.engine
+                        .run_density(spec, range.clone(), sel.precision, grid, keep_samples)
+                }
+                None => sel.engine.run(spec, range.clone(), sel.precision),
+            },
+            Err,
+        )
+        .map_err(|e| match &rundir {
+            Some(rd) => RunError::Runtime(format!(
+                "{e} (chunk {c}); the finished chunks are kept: rerun with --resume to continue {}",
+                rd.dir().display()
+            )),
+            None => RunError::from(e),
+        })?;
+    for (lane, r) in range.zip(&results) {
+        w.lane(&spec.lane_coords(lane), lane, r, None);
+    }
+    match rundir {
+        Some(rd) => {
+            let mut files = w.take();
+            files.extend(chunk_grid.as_ref().map(grid_text::write));
+            rd.write_chunk(c, &files.iter().map(Vec::as_slice).collect::<Vec<_>>())
+        }
+        None => w.flush(),
+    }
+}
+
+/// Joins a run directory's chunk files into the files (and its chunk
+/// grids into the density grid), in chunk order.
+fn join_chunks(
+    rd: &RunDir,
+    plan: &ChunkPlan,
+    kinds: &[String],
+    w: &mut SweepWriter,
+) -> Result<(), RunError> {
+    for c in 0..plan.count() {
+        let mut files = kinds
+            .iter()
+            .map(|k| rd.read_chunk(c, k))
+            .collect::<Result<Vec<_>, _>>()?;
+        if let Some(grid) = w.density.as_mut() {
+            let text = files.pop().unwrap_or_default();
+            grid_text::add(grid, &text).map_err(|e| density_mismatch(rd, c, e))?;
+        }
+        w.append(&files)?;
+    }
+    Ok(())
 }
 
 /// A test hook: the engine fails at chunk `SDSWEEP_FAIL_ENGINE_AT_CHUNK`,
