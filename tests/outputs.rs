@@ -395,6 +395,115 @@ fn merge_of_good_shards_equals_the_unsharded_run_and_has_its_own_manifest() {
     );
 }
 
+/// The .npy bytes `b` with their header written again as NumPy's format
+/// `version` (2 and 3: a 4-byte header length) and its dict edited by `edit`.
+fn npy_header_as(b: &[u8], version: u8, edit: impl Fn(&str) -> String) -> Vec<u8> {
+    let hlen = usize::from(u16::from_le_bytes([b[8], b[9]]));
+    let dict = edit(std::str::from_utf8(&b[10..10 + hlen]).unwrap().trim_end());
+    let len_bytes = if version == 1 { 2 } else { 4 };
+    let mut body = dict.into_bytes();
+    while !(8 + len_bytes + body.len() + 1).is_multiple_of(64) {
+        body.push(b' ');
+    }
+    body.push(b'\n');
+    let mut out = b"\x93NUMPY".to_vec();
+    out.extend_from_slice(&[version, 0]);
+    match version {
+        1 => out.extend_from_slice(&(body.len() as u16).to_le_bytes()),
+        _ => out.extend_from_slice(&(body.len() as u32).to_le_bytes()),
+    }
+    out.extend_from_slice(&body);
+    out.extend_from_slice(&b[10 + hlen..]);
+    out
+}
+
+#[test]
+fn merge_reads_npy_shards_of_any_header_version_and_refuses_fortran_order_and_other_dtypes() {
+    let d = scratch("merge-npy");
+    let o = sweep(&["--summary", p(&d.join("all.npy"))]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for i in 0..3 {
+        let shard = format!("{i}/3");
+        let o = sweep(&[
+            "--summary",
+            p(&d.join(format!("n{i}.npy"))),
+            "--shard",
+            &shard,
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    for version in [2, 3] {
+        let name = format!("v{version}.npy");
+        tampered(&d, "n1.npy", &name, |b| {
+            *b = npy_header_as(b, version, str::to_string)
+        });
+        let out = format!("m{version}.npy");
+        let o = merge(&d, &out, &["n0.npy", &name, "n2.npy"]);
+        assert!(o.status.success(), "version {version}: {}", stderr(&o));
+        assert_eq!(
+            std::fs::read(d.join(&out)).unwrap(),
+            std::fs::read(d.join("all.npy")).unwrap(),
+            "a version {version} header reads as the shard's own"
+        );
+    }
+    tampered(&d, "n1.npy", "fortran.npy", |b| {
+        *b = npy_header_as(b, 1, |h| {
+            h.replace("'fortran_order': False", "'fortran_order': True")
+        })
+    });
+    tampered(&d, "n1.npy", "big.npy", |b| {
+        *b = npy_header_as(b, 1, |h| h.replace("'<f8'", "'>f8'"))
+    });
+    tampered(&d, "n1.npy", "f4.npy", |b| {
+        *b = npy_header_as(b, 1, |h| h.replace("'<f8'", "'<f4'"))
+    });
+    for (name, needle) in [
+        ("fortran.npy", "fortran_order is True"),
+        ("big.npy", "dtype '>f8'; allowed: '<f8'"),
+        ("f4.npy", "dtype '<f4'; allowed: '<f8'"),
+    ] {
+        let o = merge(&d, "x.npy", &["n0.npy", name, "n2.npy"]);
+        assert_eq!(o.status.code(), Some(2), "{name}: {}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "{name}: {}", stderr(&o));
+        assert!(!d.join("x.npy").exists());
+    }
+}
+
+#[test]
+fn a_killed_npy_run_resumes_to_the_uninterrupted_runs_bytes() {
+    let d = scratch("npy-resume");
+    let o = sweep(&[
+        "--out",
+        p(&d.join("plain.npy")),
+        "--summary",
+        p(&d.join("plain-sum.npy")),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (run, out, sum) = (d.join("run"), d.join("r.npy"), d.join("r-sum.npy"));
+    let chunked = |more: &[&str], env: &[(&str, &str)]| {
+        let mut args: Vec<&str> = SWEEP.to_vec();
+        args.extend_from_slice(&["--lanes", "30", "--chunk-lanes", "7"]);
+        args.extend_from_slice(&["--out", p(&out), "--summary", p(&sum)]);
+        args.extend_from_slice(&["--run-dir", p(&run)]);
+        args.extend_from_slice(more);
+        common::run_binary(&args, env)
+    };
+    let lost = chunked(&[], &[("SDSWEEP_FAIL_ENGINE_AT_CHUNK", "2")]);
+    assert_eq!(lost.status.code(), Some(1), "{}", stderr(&lost));
+    // The finished chunks hold the rows as the .npy files will: float64.
+    let chunk = std::fs::read(run.join("chunk-000001.summary.f8")).unwrap();
+    assert_eq!(chunk.len(), 7 * 7 * 8, "7 lanes of 7 float64 columns");
+    let o = chunked(&["--resume"], &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for (a, b) in [("plain.npy", "r.npy"), ("plain-sum.npy", "r-sum.npy")] {
+        assert_eq!(
+            std::fs::read(d.join(a)).unwrap(),
+            std::fs::read(d.join(b)).unwrap(),
+            "{b}"
+        );
+    }
+}
+
 #[test]
 fn merge_refuses_bad_shards_with_exit_2_and_writes_nothing() {
     let d = scratch("merge-bad");

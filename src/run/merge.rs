@@ -1,8 +1,12 @@
 //! `sdsweep merge`: shard outputs joined into one file, every shard checked
 //! against its manifest before a byte is written.
 
+use super::rows::{sample_columns, summary_columns};
 use super::{RunError, Shard};
-use crate::output::manifest::Manifest;
+use crate::output::manifest::{DensityOutput, Manifest};
+use crate::output::npy::{NpyMatrix, NpyWriter, read_matrix};
+use crate::output::rows::{CsvRows, Format};
+use crate::sweep::SweepSpec;
 use std::path::{Path, PathBuf};
 
 /// `sdsweep merge --out FILE SHARD...`: the shards' rows, header once, in
@@ -14,6 +18,46 @@ use std::path::{Path, PathBuf};
 /// are exactly the shard's range (each once in a summary, `samples` rows
 /// each in a samples file); and the output is none of the inputs.
 pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(), RunError> {
+    check_paths(out, shards)?;
+    let mut parts = read_manifests(shards)?;
+    let (sweep, order) = check_one_sweep(&parts)?;
+    read_bodies(&mut parts, &order)?;
+    let first = &parts[0].manifest;
+    let ordered: Vec<&ShardFile> = order.iter().map(|&i| &parts[i]).collect();
+    let set = crate::output::OutputSet::begin();
+    let density = merge_files(out, &parts, &ordered, &sweep)?;
+    let bytes = std::fs::metadata(crate::output::OutputSet::readable(out)).map_or(0, |m| m.len());
+    let manifest = Manifest {
+        args: std::env::args().skip(1).collect(),
+        tool: crate::output::manifest::tool_version(),
+        command: first.command.clone(),
+        wall_time_s: parts.iter().map(|p| p.manifest.wall_time_s).sum(),
+        lane_steps_per_s: 0.0,
+        outputs: vec![out.to_path_buf()],
+        shard: None,
+        density,
+        output_bytes: vec![bytes],
+        merged_from: ordered.iter().map(|p| p.path.to_path_buf()).collect(),
+        lanes: None,
+        ..first.clone()
+    };
+    manifest.write_beside(out).map_err(RunError::runtime)?;
+    set.commit().map_err(RunError::runtime)?;
+    Ok(())
+}
+
+/// One shard file: its place in the sweep, its manifest, its bytes.
+struct ShardFile<'a> {
+    shard: Shard,
+    path: &'a Path,
+    manifest: Manifest,
+    body: Vec<u8>,
+}
+
+/// Checks, before anything is read, that the output can be written and is
+/// none of the shards or their manifests; removes dead runs' temporaries
+/// of it.
+fn check_paths(out: &Path, shards: &[PathBuf]) -> Result<(), RunError> {
     crate::output::check_output_path("--out", out, &[], "a file path").map_err(RunError::input)?;
     if shards.is_empty() {
         return Err(RunError::Input(
@@ -36,47 +80,66 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(), RunError> {
     crate::output::check_distinct(&crate::output::with_manifests(&[("--out", out)]))
         .map_err(RunError::input)?;
     crate::output::remove_stale_temporaries(&[out, &out_manifest]);
-    let mut parts: Vec<(Shard, &PathBuf, Manifest)> = Vec::new();
-    for path in shards {
-        let m = Manifest::read(&Manifest::path_for(path)).map_err(|e| {
-            RunError::Input(format!(
-                "merge: {}: no shard manifest beside it ({e})",
-                path.display()
-            ))
-        })?;
-        let shard = m.shard.ok_or_else(|| {
-            RunError::Input(format!(
-                "merge: {} is not a shard (its manifest has no --shard)",
-                path.display()
-            ))
-        })?;
-        parts.push((shard, path, m));
-    }
-    let first = &parts[0].2;
-    let count = parts[0].0.count;
-    for (shard, path, m) in &parts {
-        if m.sweep != first.sweep || m.command != first.command || shard.count != count {
+    Ok(())
+}
+
+/// Each shard with the manifest beside it (which must name a shard), in
+/// the order given; their bytes are read later.
+fn read_manifests(shards: &[PathBuf]) -> Result<Vec<ShardFile<'_>>, RunError> {
+    shards
+        .iter()
+        .map(|path| {
+            let m = Manifest::read(&Manifest::path_for(path)).map_err(|e| {
+                RunError::Input(format!(
+                    "merge: {}: no shard manifest beside it ({e})",
+                    path.display()
+                ))
+            })?;
+            let shard = m.shard.ok_or_else(|| {
+                RunError::Input(format!(
+                    "merge: {} is not a shard (its manifest has no --shard)",
+                    path.display()
+                ))
+            })?;
+            Ok(ShardFile {
+                shard,
+                path,
+                manifest: m,
+                body: Vec::new(),
+            })
+        })
+        .collect()
+}
+
+/// The sweep the shards are of (all of one, as their manifests say) and
+/// their order: each shard of `0..count` once.
+fn check_one_sweep(parts: &[ShardFile]) -> Result<(SweepSpec, Vec<usize>), RunError> {
+    let first = &parts[0].manifest;
+    let count = parts[0].shard.count;
+    for p in parts {
+        let m = &p.manifest;
+        if m.sweep != first.sweep || m.command != first.command || p.shard.count != count {
             return Err(RunError::Input(format!(
                 "merge: {} belongs to another sweep than {}; allowed: shards of one sweep",
-                path.display(),
-                parts[0].1.display()
+                p.path.display(),
+                parts[0].path.display()
             )));
         }
     }
     let Some(sweep) = first.sweep.clone() else {
         return Err(RunError::Input(format!(
             "merge: {}: its manifest names no sweep; allowed: shards of a bifurcation or regime run",
-            parts[0].1.display()
+            parts[0].path.display()
         )));
     };
     let mut seen: Vec<Option<usize>> = vec![None; count as usize];
-    for (i, (shard, path, _)) in parts.iter().enumerate() {
-        if let Some(prev) = seen[shard.index as usize].replace(i) {
+    for (i, p) in parts.iter().enumerate() {
+        if let Some(prev) = seen[p.shard.index as usize].replace(i) {
             return Err(RunError::Input(format!(
                 "merge: shard {}/{count} given twice ({} and {})",
-                shard.index,
-                parts[prev].1.display(),
-                path.display()
+                p.shard.index,
+                parts[prev].path.display(),
+                p.path.display()
             )));
         }
     }
@@ -85,38 +148,50 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(), RunError> {
             "merge: shard {missing}/{count} is missing; allowed: all of 0..{count} exactly once"
         )));
     }
-    let order: Vec<usize> = seen.iter().flatten().copied().collect();
-    // Every shard's bytes, checked against the size its manifest recorded.
-    let mut bodies: Vec<Vec<u8>> = Vec::with_capacity(order.len());
-    for &i in &order {
-        let (_, path, m) = &parts[i];
-        let body = std::fs::read(path)
-            .map_err(|e| RunError::Runtime(format!("{}: {e}", path.display())))?;
-        if let Some(want) = m.bytes_of(path)
+    Ok((sweep, seen.into_iter().flatten().collect()))
+}
+
+/// Reads every shard's bytes (in shard order), checked against the size
+/// its manifest recorded.
+fn read_bodies(parts: &mut [ShardFile], order: &[usize]) -> Result<(), RunError> {
+    for &i in order {
+        let p = &mut parts[i];
+        let body = std::fs::read(p.path)
+            .map_err(|e| RunError::Runtime(format!("{}: {e}", p.path.display())))?;
+        if let Some(want) = p.manifest.bytes_of(p.path)
             && want != body.len() as u64
         {
             return Err(RunError::Input(format!(
                 "merge: {} has {} bytes, its manifest recorded {want}: truncated or changed since it was written; allowed: shards as their run wrote them",
-                path.display(),
+                p.path.display(),
                 body.len()
             )));
         }
-        bodies.push(body);
+        p.body = body;
     }
-    let files: Vec<&PathBuf> = order.iter().map(|&i| parts[i].1).collect();
+    Ok(())
+}
+
+/// Writes the merged file: density grids summed (the density output the
+/// manifest records comes back), or tables joined, CSV or .npy as `out`
+/// asks. `parts` are in the order given, `ordered` in shard order.
+fn merge_files(
+    out: &Path,
+    parts: &[ShardFile],
+    ordered: &[&ShardFile],
+    sweep: &SweepSpec,
+) -> Result<Option<DensityOutput>, RunError> {
     // A density grid (named so by its manifest) is a sum over the shards,
     // not a table whose rows join.
-    let density = |(_, path, m): &(Shard, &PathBuf, Manifest)| {
-        m.density
+    let density = |p: &ShardFile| {
+        p.manifest
+            .density
             .as_ref()
-            .filter(|d| d.file.file_name() == path.file_name())
+            .filter(|d| d.file.file_name() == p.path.file_name())
             .cloned()
     };
     let grids: Vec<_> = parts.iter().map(density).collect();
-    let shape =
-        |g: &crate::output::manifest::DensityOutput| (g.width, g.height, g.param_range, g.x_range);
-    let set = crate::output::OutputSet::begin();
-    let mut density_output = None;
+    let shape = |g: &DensityOutput| (g.width, g.height, g.param_range, g.x_range);
     if let Some(first_grid) = &grids[0] {
         if let Some(i) = grids
             .iter()
@@ -124,66 +199,46 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(), RunError> {
         {
             return Err(RunError::Input(format!(
                 "merge: {} is not a density grid of {}'s shape and ranges; allowed: the density grids of one sweep's shards",
-                parts[i].1.display(),
-                parts[0].1.display()
+                parts[i].path.display(),
+                parts[0].path.display()
             )));
         }
-        merge_density(out, &files, &bodies, first_grid)?;
-        density_output = Some(crate::output::manifest::DensityOutput {
+        merge_density(out, ordered, first_grid)?;
+        return Ok(Some(DensityOutput {
             file: out.to_path_buf(),
             ..first_grid.clone()
-        });
-    } else if let Some(i) = grids.iter().position(Option::is_some) {
+        }));
+    }
+    if let Some(i) = grids.iter().position(Option::is_some) {
         return Err(RunError::Input(format!(
             "merge: {} is a density grid and {} is not; allowed: files of one kind",
-            parts[i].1.display(),
-            parts[0].1.display()
+            parts[i].path.display(),
+            parts[0].path.display()
         )));
-    } else {
-        let npy = |p: &Path| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("npy"));
-        if let Some(p) = files.iter().find(|p| npy(p) != npy(out)) {
-            return Err(RunError::Input(format!(
-                "merge: {} and --out {} are not of one format; allowed: .csv shards into a .csv, .npy shards into a .npy",
-                p.display(),
-                out.display()
-            )));
-        }
-        let rows = RowCheck {
-            lanes_total: sweep.lanes(),
-            lane_column: sweep.axes.len(),
-            samples: sweep.schedule.samples as usize,
-        };
-        if npy(out) {
-            merge_npy(out, &parts, &order, &bodies, &rows)?;
-        } else {
-            merge_csv(out, &parts, &order, &bodies, &rows)?;
-        }
     }
-    let bytes = std::fs::metadata(crate::output::OutputSet::readable(out)).map_or(0, |m| m.len());
-    let manifest = Manifest {
-        args: std::env::args().skip(1).collect(),
-        tool: crate::output::manifest::tool_version(),
-        command: first.command.clone(),
-        wall_time_s: parts.iter().map(|(_, _, m)| m.wall_time_s).sum(),
-        lane_steps_per_s: 0.0,
-        outputs: vec![out.to_path_buf()],
-        shard: None,
-        density: density_output,
-        output_bytes: vec![bytes],
-        merged_from: files.iter().map(|p| p.to_path_buf()).collect(),
-        lanes: None,
-        ..first.clone()
+    let format = Format::of(out);
+    if let Some(p) = ordered.iter().find(|p| Format::of(p.path) != format) {
+        return Err(RunError::Input(format!(
+            "merge: {} and --out {} are not of one format; allowed: .csv shards into a .csv, .npy shards into a .npy",
+            p.path.display(),
+            out.display()
+        )));
+    }
+    let rows = RowCheck {
+        lanes_total: sweep.lanes(),
+        samples: sweep.schedule.samples as usize,
     };
-    manifest.write_beside(out).map_err(RunError::runtime)?;
-    set.commit().map_err(RunError::runtime)?;
-    Ok(())
+    match format {
+        Format::Npy => merge_npy(out, ordered, sweep, &rows)?,
+        Format::Csv => merge_csv(out, ordered, &rows)?,
+    }
+    Ok(None)
 }
 
-/// What the rows of a shard must be: the sweep's lane count, the column of
-/// the lane index (after one column per axis), samples per lane.
+/// What the rows of a shard must be: the sweep's lane count and samples
+/// per lane.
 struct RowCheck {
     lanes_total: usize,
-    lane_column: usize,
     samples: usize,
 }
 
@@ -259,25 +314,20 @@ impl RowCheck {
     }
 }
 
-/// Joins CSV shards: one header, whole rows of its width, lanes checked.
-fn merge_csv(
-    out: &Path,
-    parts: &[(Shard, &PathBuf, Manifest)],
-    order: &[usize],
-    bodies: &[Vec<u8>],
-    rows: &RowCheck,
-) -> Result<(), RunError> {
+/// Joins CSV shards: one header, whole rows of its width, lanes checked;
+/// the rows go out as their shards hold them, byte for byte.
+fn merge_csv(out: &Path, files: &[&ShardFile], rows: &RowCheck) -> Result<(), RunError> {
     let mut header: Option<(&str, &Path)> = None;
-    let mut texts = Vec::with_capacity(bodies.len());
-    for (&i, body) in order.iter().zip(bodies) {
-        let (shard, path, _) = &parts[i];
+    let mut texts = Vec::with_capacity(files.len());
+    for f in files {
+        let path = f.path;
         let not_csv = || {
             RunError::Input(format!(
                 "merge: {} is not a sdsweep CSV (not UTF-8 or no header)",
                 path.display()
             ))
         };
-        let text = std::str::from_utf8(body).map_err(|_| not_csv())?;
+        let text = std::str::from_utf8(&f.body).map_err(|_| not_csv())?;
         let (head, rest) = text.split_once('\n').ok_or_else(not_csv)?;
         match header {
             None => header = Some((head, path)),
@@ -296,27 +346,7 @@ fn merge_csv(
                 path.display()
             )));
         }
-        let width = head.split(',').count();
-        if let Some((n, line)) = rest
-            .lines()
-            .enumerate()
-            .find(|(_, l)| l.split(',').count() != width)
-        {
-            return Err(RunError::Input(format!(
-                "merge: {}: row {} has {} fields, the header {width} ('{line}'); allowed: whole rows",
-                path.display(),
-                n + 1,
-                line.split(',').count()
-            )));
-        }
-        let samples_kind = head.split(',').any(|c| c == "k");
-        rows.lanes(
-            path,
-            shard,
-            samples_kind,
-            rest.lines()
-                .map(|l| l.split(',').nth(rows.lane_column)?.parse().ok()),
-        )?;
+        check_csv_rows(f, text, rows)?;
         texts.push(rest);
     }
     let mut file = crate::output::AtomicFile::create(out).map_err(RunError::runtime)?;
@@ -337,110 +367,121 @@ fn merge_csv(
     file.commit().map_err(RunError::runtime)
 }
 
-/// The float64 rows of a .npy file written by sdsweep, and its column count.
-fn read_npy<'a>(path: &Path, b: &'a [u8]) -> Result<(usize, &'a [u8]), RunError> {
-    let bad = || {
-        RunError::Input(format!(
-            "merge: {} is not a float64 .npy matrix",
-            path.display()
-        ))
-    };
-    if b.len() < 10 || &b[..6] != b"\x93NUMPY" {
-        return Err(bad());
-    }
-    let hlen = usize::from(u16::from_le_bytes([b[8], b[9]]));
-    let header = b
-        .get(10..10 + hlen)
-        .and_then(|h| std::str::from_utf8(h).ok())
-        .ok_or_else(bad)?;
-    if !header.contains("'descr': '<f8'") {
-        return Err(bad());
-    }
-    let cols = header
-        .split("'shape': (")
-        .nth(1)
-        .and_then(|s| s.split(')').next())
-        .and_then(|s| s.split(',').nth(1))
-        .and_then(|c| c.trim().parse().ok())
-        .ok_or_else(bad)?;
-    let data = &b[10 + hlen..];
-    if cols == 0 || !data.len().is_multiple_of(8 * cols) {
+/// Checks a CSV shard's rows, read through its header: each of the
+/// header's width (no blank lines), and its `lane` column the shard's
+/// lanes (a samples file is the one with a `k` column).
+fn check_csv_rows(f: &ShardFile, text: &str, rows: &RowCheck) -> Result<(), RunError> {
+    let path = f.path;
+    if let Some(n) = text.lines().skip(1).position(str::is_empty) {
         return Err(RunError::Input(format!(
-            "merge: {}: {} data bytes are not whole rows of {cols} float64; allowed: whole shards",
+            "merge: {}: row {} is empty; allowed: whole rows",
             path.display(),
-            data.len()
+            n + 1
         )));
     }
-    Ok((cols, data))
+    let table = CsvRows::from_reader(text.as_bytes(), path).map_err(RunError::input)?;
+    let lane = table.column("lane").map_err(|e| {
+        RunError::Input(format!(
+            "merge: {e}; allowed: sdsweep's sample or summary files"
+        ))
+    })?;
+    let samples_kind = table.find("k").is_some();
+    let width = table.names().len();
+    let mut lanes = Vec::new();
+    for (n, row) in table.rows().enumerate() {
+        let row = row.map_err(RunError::input)?;
+        if row.len() != width {
+            return Err(RunError::Input(format!(
+                "merge: {}: row {} has {} fields, the header {width} ('{}'); allowed: whole rows",
+                path.display(),
+                n + 1,
+                row.len(),
+                row.line()
+            )));
+        }
+        lanes.push(row.number(lane));
+    }
+    rows.lanes(path, &f.shard, samples_kind, lanes.into_iter())
+}
+
+/// A shard's .npy float64 matrix, or why it is none.
+fn npy_of<'a>(f: &'a ShardFile) -> Result<NpyMatrix<'a>, RunError> {
+    read_matrix(&f.body).map_err(|e| {
+        RunError::Input(format!(
+            "merge: {}: {e}; allowed: the .npy files sdsweep writes",
+            f.path.display()
+        ))
+    })
 }
 
 /// Adds the density grids of shards (each H x W counts as float64).
-fn merge_density(
-    out: &Path,
-    shards: &[&PathBuf],
-    bodies: &[Vec<u8>],
-    grid: &crate::output::manifest::DensityOutput,
-) -> Result<(), RunError> {
+fn merge_density(out: &Path, files: &[&ShardFile], grid: &DensityOutput) -> Result<(), RunError> {
     let mut sum = vec![0.0f64; grid.width * grid.height];
-    for (path, body) in shards.iter().zip(bodies) {
-        let (cols, data) = read_npy(path, body)?;
-        if cols != grid.width || data.len() != 8 * sum.len() {
+    for f in files {
+        let m = npy_of(f)?;
+        if (m.rows, m.cols) != (grid.height, grid.width) {
             return Err(RunError::Input(format!(
                 "merge: {} is not a {}x{} density grid; allowed: the density grids of one sweep's shards",
-                path.display(),
+                f.path.display(),
                 grid.width,
                 grid.height
             )));
         }
-        for (s, c) in sum.iter_mut().zip(data.chunks_exact(8)) {
-            *s += f64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]);
+        for (s, v) in sum.iter_mut().zip(m.values()) {
+            *s += v;
         }
     }
     crate::output::npy::write_matrix(out, grid.height, grid.width, &sum).map_err(RunError::runtime)
 }
 
 /// Joins .npy shards: the same columns, rows in shard order, lanes checked.
+/// A .npy file has no header: its width says whether it holds the sweep's
+/// samples or its summary ([`sample_columns`], [`summary_columns`]), and
+/// those columns where its lanes are. The rows go out byte for byte.
 fn merge_npy(
     out: &Path,
-    parts: &[(Shard, &PathBuf, Manifest)],
-    order: &[usize],
-    bodies: &[Vec<u8>],
+    files: &[&ShardFile],
+    sweep: &SweepSpec,
     rows: &RowCheck,
 ) -> Result<(), RunError> {
-    let f64_at = |c: &[u8]| f64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]);
-    let mut tables = Vec::with_capacity(bodies.len());
-    for (&i, body) in order.iter().zip(bodies) {
-        let (shard, path, _) = &parts[i];
-        let (cols, data) = read_npy(path, body)?;
-        if let Some((want, _)) = tables.first()
-            && cols != *want
+    let axes: Vec<&str> = sweep.axes.iter().map(|a| a.axis.name()).collect();
+    // Shards are refused for continuation runs: no direction column.
+    let samples = sample_columns(&axes, false);
+    let summary = summary_columns(&axes, false, sweep.lyapunov);
+    let mut tables: Vec<NpyMatrix> = Vec::with_capacity(files.len());
+    for f in files {
+        let m = npy_of(f)?;
+        if let Some(first) = tables.first()
+            && m.cols != first.cols
         {
             return Err(RunError::Input(format!(
-                "merge: {} has {cols} columns, the first shard {want}; allowed: files of one kind",
-                path.display()
+                "merge: {} has {} columns, the first shard {}; allowed: files of one kind",
+                f.path.display(),
+                m.cols,
+                first.cols
             )));
         }
-        // After the axes, a samples table has lane, k, x, y, mode (5
-        // columns); a summary has 6 or more.
-        let samples_kind = cols == rows.lane_column + 5;
-        rows.lanes(
-            path,
-            shard,
-            samples_kind,
-            data.chunks_exact(8 * cols)
-                .map(|r| Some(f64_at(&r[8 * rows.lane_column..]))),
-        )?;
-        tables.push((cols, data));
+        let columns = [&samples, &summary].into_iter().find(|c| c.len() == m.cols);
+        let Some(lane) = columns.and_then(|c| c.index("lane")) else {
+            return Err(RunError::Input(format!(
+                "merge: {} has {} columns, this sweep's samples {} and its summary {}; allowed: the sweep's sample or summary files",
+                f.path.display(),
+                m.cols,
+                samples.len(),
+                summary.len()
+            )));
+        };
+        let lanes = m.row_bytes().map(|r| {
+            let v = &r[8 * lane..8 * lane + 8];
+            Some(f64::from_le_bytes(v.try_into().expect("8 bytes")))
+        });
+        rows.lanes(f.path, &f.shard, m.cols == samples.len(), lanes)?;
+        tables.push(m);
     }
-    let cols = tables.first().map_or(0, |t| t.0);
-    let mut w = crate::output::npy::NpyWriter::create(out, cols).map_err(RunError::runtime)?;
-    let mut row = Vec::with_capacity(cols);
-    for (_, data) in tables {
-        for r in data.chunks_exact(8 * cols) {
-            row.clear();
-            row.extend(r.chunks_exact(8).map(f64_at));
-            w.row(&row).map_err(RunError::runtime)?;
-        }
+    let cols = tables.first().map_or(0, |t| t.cols);
+    let mut w = NpyWriter::create(out, cols).map_err(RunError::runtime)?;
+    for m in tables {
+        w.rows(m.data).map_err(RunError::runtime)?;
     }
     w.commit().map_err(RunError::runtime)
 }
