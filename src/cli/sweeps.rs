@@ -10,6 +10,7 @@ use super::commands::{
 };
 use super::*;
 use sdsweep::output::npy::write_matrix;
+use sdsweep::output::rows::CsvRows;
 use sdsweep::output::{OutputSet, check_output_path};
 use sdsweep::plot;
 use sdsweep::run::{ChunkEvent, ChunkOptions, ChunksDone, SweepWriter, is_npy};
@@ -350,7 +351,7 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
                 "--png of a bifurcation needs --out samples.csv or --density WxH".into(),
             )
         })?;
-        let points = bifurcation_points(&OutputSet::readable(samples))?;
+        let points = bifurcation_points(&OutputSet::readable(samples), param.name())?;
         let (lo, hi) = (values[0], values[values.len() - 1]);
         let range = (lo < hi).then_some((lo.min(hi), lo.max(hi)));
         plot::bifurcation(png, &plot_opts, &title, param.name(), &points, range)
@@ -394,38 +395,27 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
 /// Most samples drawn in a bifurcation PNG; past it every k-th row is drawn.
 const MAX_PLOT_POINTS: usize = 20_000_000;
 
-/// The lines of a finished file, read as a stream (a sweep's CSV may be
-/// far larger than memory).
-fn stream_lines(path: &Path) -> Result<impl Iterator<Item = Result<String, CliError>>, CliError> {
-    use std::io::BufRead;
-    let file = std::fs::File::open(path).map_err(CliError::runtime)?;
-    Ok(std::io::BufReader::with_capacity(1 << 20, file)
-        .lines()
-        .map(|l| l.map_err(CliError::runtime)))
-}
-
 /// (parameter, x, stuck) of every row of a samples CSV (every k-th past
-/// [`MAX_PLOT_POINTS`]), for the PNG; the file is read twice as a stream.
-fn bifurcation_points(samples: &Path) -> Result<Vec<plot::BifPoint>, CliError> {
+/// [`MAX_PLOT_POINTS`]), its columns found by name (`param`, `x`, `mode`),
+/// for the PNG; the file is read twice as a stream.
+fn bifurcation_points(samples: &Path, param: &str) -> Result<Vec<plot::BifPoint>, CliError> {
     let mut rows = 0usize;
-    for line in stream_lines(samples)? {
-        line?;
+    for row in CsvRows::open(samples).map_err(CliError::runtime)?.rows() {
+        row.map_err(CliError::runtime)?;
         rows += 1;
     }
-    let rows = rows.saturating_sub(1);
     let every = rows.div_ceil(MAX_PLOT_POINTS).max(1);
+    let table = CsvRows::open(samples).map_err(CliError::runtime)?;
+    let column = |name| table.column(name).map_err(CliError::runtime);
+    let (p, x, mode) = (column(param)?, column("x")?, column("mode")?);
     let mut points = Vec::with_capacity(rows / every + 1);
-    for line in stream_lines(samples)?.skip(1).step_by(every) {
-        let line = line?;
-        let cells: Vec<&str> = line.split(',').collect();
-        let (Some(p), Some(x), Some(mode)) = (cells.first(), cells.get(3), cells.get(5)) else {
-            continue;
-        };
-        if let (Ok(param), Ok(x)) = (p.parse(), x.parse()) {
+    for row in table.rows().step_by(every) {
+        let row = row.map_err(CliError::runtime)?;
+        if let (Some(param), Some(x)) = (row.number(p), row.number(x)) {
             points.push(plot::BifPoint {
                 param,
                 x,
-                stuck: *mode == "stick",
+                stuck: row.get(mode) == Some("stick"),
             });
         }
     }
@@ -575,28 +565,32 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// Period, stick fraction and Lyapunov exponent per lane from a regime CSV
-/// (NaN where a lane has none: not computed, or left the domain).
+/// Period, stick fraction and Lyapunov exponent per lane from a regime CSV,
+/// its columns found by name (NaN where a lane has none: not computed, or
+/// left the domain).
 fn regime_layers(summary: &Path, lanes: usize) -> Result<[Vec<f64>; 3], CliError> {
     let mut layers: [Vec<f64>; 3] = std::array::from_fn(|_| vec![f64::NAN; lanes]);
-    for line in stream_lines(summary)?.skip(1) {
-        let line = line?;
-        let c: Vec<&str> = line.split(',').collect();
-        let Some(lane) = c
-            .get(2)
+    let table = CsvRows::open(summary).map_err(CliError::runtime)?;
+    let column = |name| table.column(name).map_err(CliError::runtime);
+    let (lane, period, stick) = (
+        column("lane")?,
+        column("period")?,
+        column("stick_fraction")?,
+    );
+    let lyapunov = table.find("lyapunov");
+    for row in table.rows() {
+        let row = row.map_err(CliError::runtime)?;
+        let Some(lane) = row
+            .get(lane)
             .and_then(|l| l.parse::<usize>().ok())
             .filter(|&l| l < lanes)
         else {
             continue;
         };
-        let num = |i: usize| {
-            c.get(i)
-                .and_then(|v| v.parse::<f64>().ok())
-                .unwrap_or(f64::NAN)
-        };
-        layers[0][lane] = num(3);
-        layers[1][lane] = num(4);
-        layers[2][lane] = num(8);
+        let num = |col: Option<usize>| col.and_then(|c| row.number(c)).unwrap_or(f64::NAN);
+        layers[0][lane] = num(Some(period));
+        layers[1][lane] = num(Some(stick));
+        layers[2][lane] = num(lyapunov);
     }
     Ok(layers)
 }
