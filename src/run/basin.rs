@@ -119,12 +119,16 @@ impl LaneSink for BasinSink {
         Observed::render(r, &mut self.text);
     }
 
-    fn take(&mut self) -> Vec<String> {
-        vec![std::mem::take(&mut self.text)]
+    fn take(&mut self) -> Vec<Vec<u8>> {
+        vec![std::mem::take(&mut self.text).into_bytes()]
     }
 
-    fn append(&mut self, texts: &[String]) -> Result<(), RunError> {
-        texts.iter().try_for_each(|t| self.push(t))
+    fn append(&mut self, rows: &[Vec<u8>]) -> Result<(), RunError> {
+        rows.iter().try_for_each(|t| {
+            let text = std::str::from_utf8(t)
+                .map_err(|e| RunError::Refused(format!("a basin chunk is not text: {e}").into()))?;
+            self.push(text)
+        })
     }
 
     fn flush(&mut self) -> Result<(), RunError> {

@@ -24,10 +24,10 @@ pub trait LaneSink {
     fn lane(&mut self, coords: &[f64], lane: usize, r: &LaneResult);
 
     /// The text rendered since the last take or flush, one per kind.
-    fn take(&mut self) -> Vec<String>;
+    fn take(&mut self) -> Vec<Vec<u8>>;
 
     /// Goes on with finished text, one per kind, as `take` gave it.
-    fn append(&mut self, texts: &[String]) -> Result<(), RunError>;
+    fn append(&mut self, rows: &[Vec<u8>]) -> Result<(), RunError>;
 
     /// Goes on with the text rendered since the last take or flush.
     fn flush(&mut self) -> Result<(), RunError>;
@@ -57,12 +57,12 @@ impl LaneSink for SweepWriter {
         SweepWriter::lane(self, coords, lane, r, None);
     }
 
-    fn take(&mut self) -> Vec<String> {
+    fn take(&mut self) -> Vec<Vec<u8>> {
         SweepWriter::take(self)
     }
 
-    fn append(&mut self, texts: &[String]) -> Result<(), RunError> {
-        SweepWriter::append(self, texts)
+    fn append(&mut self, rows: &[Vec<u8>]) -> Result<(), RunError> {
+        SweepWriter::append(self, rows)
     }
 
     fn flush(&mut self) -> Result<(), RunError> {
