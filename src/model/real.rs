@@ -79,39 +79,31 @@ macro_rules! impl_real {
             fn to_f64(self) -> f64 {
                 f64::from(self)
             }
-            #[inline(always)]
-            fn sqrt(self) -> Self {
-                $t::sqrt(self)
-            }
-            #[inline(always)]
-            fn cos(self) -> Self {
-                $t::cos(self)
-            }
-            #[inline(always)]
-            fn sin(self) -> Self {
-                $t::sin(self)
-            }
-            #[inline(always)]
-            fn abs(self) -> Self {
-                $t::abs(self)
-            }
-            #[inline(always)]
-            fn hypot(self, other: Self) -> Self {
-                $t::hypot(self, other)
-            }
-            #[inline(always)]
-            fn min(self, other: Self) -> Self {
-                $t::min(self, other)
-            }
-            #[inline(always)]
-            fn max(self, other: Self) -> Self {
-                $t::max(self, other)
-            }
+            forward!($t: sqrt, cos, sin, abs; hypot, min, max);
             #[inline(always)]
             fn is_finite(self) -> bool {
                 $t::is_finite(self)
             }
         }
+    };
+}
+
+/// The methods that are the float type's own of the same name: unary, then
+/// binary.
+macro_rules! forward {
+    ($t:ident: $($unary:ident),*; $($binary:ident),*) => {
+        $(
+            #[inline(always)]
+            fn $unary(self) -> Self {
+                $t::$unary(self)
+            }
+        )*
+        $(
+            #[inline(always)]
+            fn $binary(self, other: Self) -> Self {
+                $t::$binary(self, other)
+            }
+        )*
     };
 }
 

@@ -93,6 +93,11 @@ impl Columns {
         self
     }
 
+    /// These columns, then `more` (name, type) in order.
+    pub fn with_all(self, more: &[(&str, ColumnType)]) -> Self {
+        more.iter().fold(self, |c, &(name, ty)| c.with(name, ty))
+    }
+
     /// How many columns.
     pub fn len(&self) -> usize {
         self.0.len()

@@ -18,11 +18,9 @@ use std::path::{Path, PathBuf};
 /// The columns of a sweep's sample rows: one per coordinate, then `lane`,
 /// `k`, `x`, `y`, `mode`, and `direction` for continuation runs.
 pub fn sample_columns(coords: &[&str], continuation: bool) -> Columns {
-    let mut c = lane_columns(coords)
-        .with("k", ColumnType::Count)
-        .with("x", ColumnType::Float)
-        .with("y", ColumnType::Float)
-        .with("mode", ColumnType::Code);
+    use ColumnType::*;
+    let mut c =
+        lane_columns(coords).with_all(&[("k", Count), ("x", Float), ("y", Float), ("mode", Code)]);
     if continuation {
         c = c.with("direction", ColumnType::Code);
     }
@@ -33,12 +31,14 @@ pub fn sample_columns(coords: &[&str], continuation: bool) -> Columns {
 /// `period`, `stick_fraction`, `above_fraction`, `stick_episodes`,
 /// `status`, `direction` for continuation runs and `lyapunov` when asked.
 pub fn summary_columns(coords: &[&str], continuation: bool, lyapunov: bool) -> Columns {
-    let mut c = lane_columns(coords)
-        .with("period", ColumnType::Count)
-        .with("stick_fraction", ColumnType::Float)
-        .with("above_fraction", ColumnType::Float)
-        .with("stick_episodes", ColumnType::Float)
-        .with("status", ColumnType::Code);
+    use ColumnType::*;
+    let mut c = lane_columns(coords).with_all(&[
+        ("period", Count),
+        ("stick_fraction", Float),
+        ("above_fraction", Float),
+        ("stick_episodes", Float),
+        ("status", Code),
+    ]);
     if continuation {
         c = c.with("direction", ColumnType::Code);
     }
