@@ -39,8 +39,8 @@ TESTS = [
 MUTANTS = {
     "stick-time": (
         "drop the stick time before a break-away",
-        "                add_time(&times, mode, ev.theta, false);",
-        "                if !stuck { add_time(&times, mode, ev.theta, false); }",
+        "    add_time(cur, mode, ev.theta, false);",
+        "    if !stuck { add_time(cur, mode, ev.theta, false); }",
     ),
     "window": (
         "shift the sampling window one period",
@@ -71,8 +71,8 @@ MUTANTS = {
     ),
     "group-count": (
         "count a fast batch as one loop pass, not its subgroup's passes",
-        "            it += FAST_BATCH + 2u;",
-        "            it += 1u;",
+        "        (*n).it += FAST_BATCH + 2u;",
+        "        (*n).it += 1u;",
     ),
     "bin-cut": (
         "count a cut chunk's samples into the density grid",

@@ -184,6 +184,10 @@ struct Lane {
     // tangent vector (dx, dy), LYAPUNOV only
     dx: Real,
     dy: Real,
+    // spring_stretch(p, x), carried from one evaluation to the next: every
+    // RK4 stage set starts where the last one's state was checked (the
+    // switch rules, the domain check and the next stage set share it)
+    stretch: Real,
 }
 
 // mirror of integrate::StepTimes: whole-step flags plus partial times, so
@@ -194,6 +198,23 @@ struct StepTimes {
     stick: Real,
     above: Real,
     stick_entries: u32,
+}
+
+// The step in progress (mirror of the locals of
+// integrate::Stepper::step_with_tangent): its times, the time already
+// taken inside it (`offset`), the events located in it, the forcing at
+// `offset` (the last event's, for a partial sub-step) and `offset` before
+// the last event (the start of the tangent's sub-step).
+struct Step {
+    times: StepTimes,
+    offset: Real,
+    events: u32,
+    q_start: Real,
+    e_offset: Real,
+}
+
+fn no_times() -> StepTimes {
+    return StepTimes(false, false, 0.0, 0.0, 0u);
 }
 
 fn param_of(p: ptr<function, Params>, code: u32, v: Real) {
@@ -578,9 +599,9 @@ fn search_offset(m: Search, h: Real) -> Real {
 // the rotation at it, as stick_substep's final forcing.at); a stuck lane
 // first takes the margin at the start, a slipping one starts on or off the
 // surface (g(0) = sign (y0 - v0)).
-fn search_begin(p: Params, stuck: bool, sign: Real, s: Lane, s_cur: Real, h: Real, q: vec3<Real>,
-    e: Eval, fb: Real) -> Search {
-    var m = Search(PHASE_ROOT, s.x, s.y, s_cur, h, q, 0.0, h, 0.0, e.value, e.value,
+fn search_begin(p: Params, stuck: bool, sign: Real, s: Lane, h: Real, q: vec3<Real>, e: Eval,
+    fb: Real) -> Search {
+    var m = Search(PHASE_ROOT, s.x, s.y, s.stretch, h, q, 0.0, h, 0.0, e.value, e.value,
         2.0 * REAL_EPS * max(abs(h), REAL_MIN_POSITIVE), 0, 0u, e.x, select(q.z, fb, stuck), 0.0, 0u);
     if stuck {
         m.phase = PHASE_LOW;
@@ -652,7 +673,7 @@ fn mode_after_event(p: Params, stuck: bool, x: Real, s_cur: Real, q: Real) -> u3
 // The switch into `new_mode` with its stick-segment bookkeeping (mirror of
 // integrate's Transition::BrokeAway and Transition::Stuck handling in
 // LaneRun::advance), and a stick entry counted.
-fn switch_mode(s: ptr<function, Lane>, t: ptr<function, StepTimes>, stuck: bool, new_mode: u32) {
+fn switch_mode(s: ptr<function, Lane>, cur: ptr<function, Step>, stuck: bool, new_mode: u32) {
     if stuck {
         // Transition::BrokeAway
         if (*s).stuck {
@@ -668,7 +689,7 @@ fn switch_mode(s: ptr<function, Lane>, t: ptr<function, StepTimes>, stuck: bool,
     }
     (*s).mode = new_mode;
     if new_mode == MODE_STICK {
-        (*t).stick_entries += 1u;
+        (*cur).times.stick_entries += 1u;
     }
 }
 
@@ -705,7 +726,7 @@ fn ends_without_event(stuck: bool, value: Real) -> bool {
 
 // The sub-step `e` evaluated, taken: the tangent carried over it (slip), the
 // lane moved to its end, its time counted in the lane's mode.
-fn take_substep(s: ptr<function, Lane>, t: ptr<function, StepTimes>, p: Params, e: Eval, stuck: bool,
+fn take_substep(s: ptr<function, Lane>, cur: ptr<function, Step>, p: Params, e: Eval, stuck: bool,
     sign: Real, h: Real, q: vec3<Real>, whole: bool) {
     if LYAPUNOV && !stuck {
         let d = rk4_tangent(p, sign, (*s).x, (*s).y, vec2<Real>((*s).dx, (*s).dy), h, q);
@@ -714,14 +735,17 @@ fn take_substep(s: ptr<function, Lane>, t: ptr<function, StepTimes>, p: Params, 
     }
     (*s).x = e.x;
     (*s).y = e.y;
-    add_time(t, (*s).mode, h, whole);
+    add_time(cur, (*s).mode, h, whole);
 }
 
-fn add_time(t: ptr<function, StepTimes>, mode: u32, h: Real, whole: bool) {
+// Time h in `mode` counted into the step (mirror of the `match s.mode` of
+// Stepper::step_with_tangent): a whole step as a flag, a part of one as
+// time.
+fn add_time(cur: ptr<function, Step>, mode: u32, h: Real, whole: bool) {
     if mode == MODE_STICK {
-        if whole { (*t).stick_whole = true; } else { (*t).stick += h; }
+        if whole { (*cur).times.stick_whole = true; } else { (*cur).times.stick += h; }
     } else if mode == MODE_SLIP_PLUS {
-        if whole { (*t).above_whole = true; } else { (*t).above += h; }
+        if whole { (*cur).times.above_whole = true; } else { (*cur).times.above += h; }
     }
 }
 
@@ -771,12 +795,12 @@ struct Acc {
     sample_index: u32,
 }
 
-// mirror of integrate::Stepper::domain_check, on a new state whose spring
-// stretch is `s_cur`.
-fn domain_status(p: Params, s: Lane, s_cur: Real) -> u32 {
+// mirror of integrate::Stepper::domain_check, on a new state (its
+// `stretch` taken there).
+fn domain_status(p: Params, s: Lane) -> u32 {
     if !(abs(s.x) <= DIVERGENCE_BOUND && abs(s.y) <= DIVERGENCE_BOUND) {
         return STATUS_DIVERGED;
-    } else if normal_force_s(p, s_cur) <= 0.0 {
+    } else if normal_force_s(p, s.stretch) <= 0.0 {
         return STATUS_LOST_CONTACT;
     }
     return STATUS_OK;
@@ -903,13 +927,14 @@ fn init_lanes(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
 }
 
-// A lane's state from its state reals (from r) and words (from w).
+// A lane's state from its state reals (from r) and words (from w); its
+// `stretch` is left to the caller, who knows the parameters.
 fn load_lane(r: u32, w: u32) -> Lane {
     return Lane(state_real[r + SR_X], state_real[r + SR_Y], state_word[w + SU_MODE],
         state_word[w + SU_STATUS], state_word[w + SU_PERIOD], state_word[w + SU_STEP],
         state_real[r + SR_STUCK_AT], state_word[w + SU_STUCK] != 0u,
         state_real[r + SR_LAST_STUCK], state_real[r + SR_LAST_BROKE], state_word[w + SU_HAS_LAST] != 0u,
-        state_real[r + SR_DX], state_real[r + SR_DY]);
+        state_real[r + SR_DX], state_real[r + SR_DY], 0.0);
 }
 
 // A lane's statistics so far, with nothing yet taken in this dispatch.
@@ -955,6 +980,346 @@ fn store_lane(r: u32, w: u32, s: Lane, acc: Acc) {
     state_word[w + SU_SAMPLES] = acc.n_samples;
 }
 
+// mirror of integrate::Stepper: what every step of a lane holds fixed, its
+// parameters, its step dt (and dt / 6, a division saved per whole step)
+// and the forcing grid of its period.
+struct Stepper {
+    p: Params,
+    dt: Real,
+    dt6: Real,
+    grid: Grid,
+}
+
+// The loop passes of this invocation's subgroup so far (`it`, over every
+// loop of `advance` and of the loops it calls) and how its pass ends:
+// `done`, the lane stopped on a step boundary (or left the domain), its
+// clean exit; `cut`, the TEST_CUT_AT hook ended the pass as a driver's
+// loop limit would.
+// lavapipe keeps one loop limiter per shader function and SIMD group,
+// decremented per back-edge of every loop, and ends all loops of an
+// invocation after 65535 back-edges in all, silently. It inlines every
+// helper into its entry point first, so fast_loop's and event_loop's loops
+// count with advance's own (on lavapipe, a helper's loop of 40002 passes
+// after one of 40002 in its caller stops short; two of 20002 both run to
+// the end); a driver that kept a limiter per helper would count fewer
+// back-edges than `it` does, never more. So the outer and
+// event loops count a pass at their top, the fast loop a whole batch's
+// worth at its top, the same for every lane; lanes enter each loop
+// together and leave it together (the votes) or for good (`done`), so
+// every lane still in a loop holds the number of back-edges its SIMD group
+// took, which a driver may bound.
+struct Passes {
+    it: u32,
+    done: bool,
+    cut: bool,
+}
+
+// The smooth benchmark kernel's step (EVENTS false; no CPU twin): slip
+// with the friction sign of the current side (rk4_slip), no event
+// location, no stick.
+fn smooth_step(s: ptr<function, Lane>, cur: ptr<function, Step>, st: Stepper, qa: vec3<Real>) {
+    let above = (*s).y >= st.p.v0;
+    let sign = select(Real(-1.0), Real(1.0), above);
+    (*cur).times.above_whole = above;
+    if LYAPUNOV {
+        let d = rk4_tangent(st.p, sign, (*s).x, (*s).y, vec2<Real>((*s).dx, (*s).dy), st.dt, qa);
+        (*s).dx = d.x;
+        (*s).dy = d.y;
+    }
+    let xy = rk4_stages(st.p, sign, (*s).x, (*s).y, (*s).stretch, st.dt, st.dt6, qa, false, 0.0);
+    (*s).x = xy.x;
+    (*s).y = xy.y;
+    (*s).mode = select(MODE_SLIP_MINUS, MODE_SLIP_PLUS, xy.y >= st.p.v0);
+}
+
+// A whole step from a step boundary, taken when it has no event inside
+// (mirror of integrate::Stepper::step whose first sub-step ends in its
+// mode: the `None` arm, offset 0): the event loop's evaluation of the
+// step, by the same functions. Returns true, the lane untouched, when the
+// step has an event. The smooth kernel's step is smooth_step.
+fn whole_step(s: ptr<function, Lane>, cur: ptr<function, Step>, st: Stepper, qa: vec3<Real>) -> bool {
+    var event = false;
+    if !EVENTS {
+        smooth_step(s, cur, st, qa);
+    } else {
+        let stuck = (*s).mode == MODE_STICK;
+        let sign = slip_sign((*s).mode);
+        let e = eval_substep(st.p, stuck, sign, (*s).x, (*s).y, (*s).stretch, st.dt, st.dt6, qa);
+        event = !ends_without_event(stuck, e.value);
+        if !event {
+            take_substep(s, cur, st.p, e, stuck, sign, st.dt, qa, true);
+        }
+    }
+    return event;
+}
+
+// A period end taken (mirror of LaneRun::advance at step 0): the period's
+// times folded (period_end) and its sample written, when one is due.
+fn close_period(s: ptr<function, Lane>, acc: ptr<function, Acc>, local: u32, run: Run) {
+    period_end(s, acc, run);
+    if (*acc).due {
+        write_sample(acc, *s, local, run);
+    }
+}
+
+// The fast loop: whole steps from a step boundary, no event inside, in
+// batches of FAST_BATCH (mirror of Stepper::run's steps, each followed by
+// LaneRun::advance's bookkeeping). A lane whose step has an event leaves
+// it untaken, and one whose period ended has a sample due: either blocks
+// the lane, and after the batch every lane of the subgroup leaves together
+// (a subgroup vote per batch, not per step) for the sample store and the
+// event loop. Returns whether the lane's period ended.
+fn fast_loop(s: ptr<function, Lane>, acc: ptr<function, Acc>, n: ptr<function, Passes>, st: Stepper,
+    run: Run) -> bool {
+    var blocked = false;
+    var period_ended = false;
+    // Step j's forcing vector, and the next step's, computed while this
+    // step's RK4 runs (it depends on j only): off the critical path.
+    var tj = step_forcing(st.grid, (*s).step);
+    loop {
+        if TEST_CUT_AT != 0u && (*n).it >= TEST_CUT_AT {
+            (*n).cut = true;
+            break;
+        }
+        // A batch costs its subgroup at most FAST_BATCH + 2 passes (its
+        // steps, the pass that ends the batch, this loop's pass), counted
+        // for every lane alike, so that the counts stay the subgroup's;
+        // a lane starts one only while the passes left cover it and the
+        // worst step after it.
+        if (*s).period >= run.end_period
+            || (*n).it + FAST_BATCH + 2u + WORST_STEP_ITERATIONS > run.iterations {
+            (*n).done = true;
+            break;
+        }
+        (*n).it += FAST_BATCH + 2u;
+        for (var k = 0u; k < FAST_BATCH; k++) {
+            if blocked || (*n).done {
+                break;
+            }
+            if (*acc).steps >= run.steps_per_dispatch {
+                (*n).done = true;
+                break;
+            }
+            let next = (*s).step + 1u;
+            let tj_next = step_forcing(st.grid, select(next, 0u, next == run.steps_per_period));
+            var cur = Step(no_times(), 0.0, 0u, 0.0, 0.0);
+            if whole_step(s, &cur, st, forcing_aligned3(st.p, tj)) {
+                blocked = true;
+            } else {
+                (*s).stretch = spring_stretch(st.p, (*s).x);
+                tj = tj_next;
+                if !end_step(s, acc, cur.times, domain_status(st.p, *s), run) {
+                    (*n).done = true;
+                    break;
+                }
+                period_ended = (*s).step == 0u;
+                blocked = period_ended;
+            }
+        }
+        if (*n).done || (*n).cut || any_lane(blocked) {
+            break;
+        }
+    }
+    return period_ended;
+}
+
+// One evaluation of the event loop: the stretch of the step it covers, its
+// forcing, and what the lane's mode gives there (`e`).
+struct Trial {
+    h: Real,            // the rest of the step, dt - offset
+    whole: bool,        // the rest is the whole step (offset 0)
+    theta: Real,        // the length evaluated, from the sub-step's start
+    q: vec3<Real>,      // the forcing at its start, middle and end
+    fb: Real,           // the Taylor forcing at its end
+    e: Eval,
+}
+
+// The lane's next evaluation (mirror of the evaluations of
+// integrate::Stepper::slip_substep, rk4_slip over the rest of the step
+// and its `substep(theta)` at find_root's points, and of stick_substep's
+// x_end and `margin(theta)`): the rest of the step from `offset`
+// (PHASE_SUBSTEP), or a point of the search inside the sub-step under
+// search, at the offset search_offset gives. The forcing at its middle and
+// end: step j's forcing vector (tj) on aligned points, the Taylor rotation
+// elsewhere.
+fn substep_trial(s: Lane, cur: Step, m: Search, st: Stepper, tj: vec4<Real>, stuck: bool,
+    sign: Real) -> Trial {
+    let qa = forcing_aligned3(st.p, tj);
+    let h = st.dt - cur.offset;
+    let whole = cur.offset == 0.0;
+    let theta = search_offset(m, h);
+    let fa = forcing_at_cs(st.p, tj, cur.offset + 0.5 * theta);
+    let fb = forcing_at_cs(st.p, tj, cur.offset + theta);
+    var q = vec3<Real>(m.q.x, fa, fb);
+    var x0 = m.x0;
+    var y0 = m.y0;
+    var s0 = m.s0;
+    if m.phase == PHASE_SUBSTEP {
+        q = vec3<Real>(select(cur.q_start, qa.x, whole), select(fa, qa.y, whole), qa.z);
+        x0 = s.x;
+        y0 = s.y;
+        s0 = s.stretch;
+    }
+    let e = eval_substep(st.p, stuck, sign, x0, y0, s0, theta, theta / 6.0, q);
+    return Trial(h, whole, theta, q, fb, e);
+}
+
+// Whether the search's bracket is closed (mirror of the loop bounds of
+// integrate::events::find_root: MAX_ITERATIONS evaluations, or the bracket
+// within its tolerance); the event is then at its upper end.
+fn search_converged(m: Search) -> bool {
+    return m.phase == PHASE_ROOT && (m.evals >= MAX_ITERATIONS || m.hi - m.lo <= m.tol);
+}
+
+// The event at ev.theta into the sub-step under search, taken (mirror of
+// the `Some((theta, transition))` arm of Stepper::step_with_tangent, with
+// the placing of slip_substep, on the surface with y = v0 exactly, and of
+// stick_substep, where it breaks away): its time counted in the lane's
+// mode, the step's offset moved on, the search closed. The mode it
+// switches to is set by switch_at_event, with the new position's stretch.
+// Returns whether the event ends the step.
+fn take_event(s: ptr<function, Lane>, cur: ptr<function, Step>, m: ptr<function, Search>, st: Stepper,
+    ev: Event, stuck: bool) -> bool {
+    let mode = (*s).mode;
+    if stuck {
+        (*s).x = (*m).x0 + st.p.v0 * ev.theta;
+    } else {
+        (*s).x = ev.x;
+        (*s).y = st.p.v0;
+    }
+    add_time(cur, mode, ev.theta, false);
+    (*cur).q_start = ev.q;
+    (*cur).e_offset = (*cur).offset;
+    (*cur).offset += ev.theta;
+    (*cur).events += 1u;
+    (*m).phase = PHASE_SUBSTEP;
+    return !(st.dt - (*cur).offset > 0.0);
+}
+
+// The switch at a taken event (mirror of the mode rule, of the tangent's
+// part of Stepper::step_with_tangent, rk4_tangent over the sub-step up to
+// the event and then Stepper::saltation, and of the Transition
+// bookkeeping); `m` is the closed search, whose sub-step ends at the event.
+fn switch_at_event(s: ptr<function, Lane>, cur: ptr<function, Step>, m: Search, st: Stepper, ev: Event,
+    stuck: bool, sign: Real, tj: vec4<Real>) {
+    let new_mode = mode_after_event(st.p, stuck, (*s).x, (*s).stretch, ev.q);
+    if LYAPUNOV {
+        var d = vec2<Real>((*s).dx, (*s).dy);
+        if !stuck && ev.theta > 0.0 {
+            var qs = m.q;
+            if ev.theta != m.h {
+                qs = vec3<Real>(m.q.x, forcing_at_cs(st.p, tj, (*cur).e_offset + 0.5 * ev.theta), ev.q);
+            }
+            d = rk4_tangent(st.p, sign, m.x0, m.y0, d, ev.theta, qs);
+        }
+        d = saltation(st.p, d, (*s).x, tj, (*cur).offset, (*s).mode, new_mode);
+        (*s).dx = d.x;
+        (*s).dy = d.y;
+    }
+    switch_mode(s, cur, stuck, new_mode);
+}
+
+// The end of a pass that took an event or completed the step (mirror of
+// the domain checks of Stepper::step_with_tangent and of LaneRun::advance
+// after a step): an event that left the domain leaves the step unfinished;
+// a completed step is counted (end_step, and at a period end its sample),
+// and the next one begins. Returns false when the lane stops here (it left
+// the domain).
+fn end_pass(s: ptr<function, Lane>, acc: ptr<function, Acc>, cur: ptr<function, Step>, p: Params,
+    event: bool, step_done: bool, run: Run, local: u32) -> bool {
+    var ok = true;
+    if event || step_done {
+        let status = domain_status(p, *s);
+        if event && status != STATUS_OK {
+            // An event left the domain: the step stays unfinished.
+            (*s).status = status;
+            ok = false;
+        } else if step_done {
+            ok = end_step(s, acc, (*cur).times, status, run);
+            if ok && (*s).step == 0u {
+                close_period(s, acc, local, run);
+            }
+            (*cur).times = no_times();
+            (*cur).offset = 0.0;
+            (*cur).events = 0u;
+        }
+    }
+    return ok;
+}
+
+// One pass of the event loop for one lane (mirror of one pass of the loop
+// of Stepper::step_with_tangent): an evaluation (substep_trial) taken into
+// the lane's machine. A sub-step with no event completes the step; one
+// with an event begins a search (slip_substep / stick_substep up to
+// find_root, search_begin); a search point moves the search on (find_root,
+// search_update); an event found switches the mode. Returns false when
+// the lane stops here (it left the domain).
+fn step_pass(s: ptr<function, Lane>, acc: ptr<function, Acc>, cur: ptr<function, Step>,
+    m: ptr<function, Search>, st: Stepper, run: Run, local: u32) -> bool {
+    let tj = step_forcing(st.grid, (*s).step);
+    let stuck = (*s).mode == MODE_STICK;
+    let sign = slip_sign((*s).mode);
+    let tr = substep_trial(*s, *cur, *m, st, tj, stuck, sign);
+    var step_done = false;
+    var ev = Event(false, 0.0, 0.0, 0.0);
+    if (*m).phase != PHASE_SUBSTEP {
+        ev = search_update(m, tr.e, tr.theta, tr.fb);
+    } else if (*cur).events < MAX_EVENTS_PER_STEP && !ends_without_event(stuck, tr.e.value) {
+        *m = search_begin(st.p, stuck, sign, *s, tr.h, tr.q, tr.e, tr.fb);
+    } else {
+        // No event: the sub-step completes the step.
+        take_substep(s, cur, st.p, tr.e, stuck, sign, tr.h, tr.q, tr.whole);
+        step_done = true;
+    }
+    if !ev.found && search_converged(*m) {
+        ev = Event(true, (*m).hi, (*m).x_hi, (*m).q_hi);
+    }
+    if ev.found {
+        step_done = take_event(s, cur, m, st, ev, stuck);
+    }
+    // The stretch at the new position: the switch rules, the domain check
+    // and the next evaluation's first stage share it.
+    (*s).stretch = spring_stretch(st.p, (*s).x);
+    if ev.found {
+        switch_at_event(s, cur, *m, st, ev, stuck, sign, tj);
+    }
+    return end_pass(s, acc, cur, st.p, ev.found, step_done, run, local);
+}
+
+// Whether the lane is on a step boundary, between searches.
+fn on_boundary(cur: Step, m: Search) -> bool {
+    return m.phase == PHASE_SUBSTEP && cur.events == 0u;
+}
+
+// The event loop: one evaluation of the lane's machine per iteration
+// (step_pass), while any lane of the subgroup is inside a step (mirror of
+// the loop of Stepper::step_with_tangent, a sub-step or a root evaluation
+// per pass); the others take whole steps here too, so no lane waits.
+fn event_loop(s: ptr<function, Lane>, acc: ptr<function, Acc>, cur: ptr<function, Step>,
+    m: ptr<function, Search>, n: ptr<function, Passes>, st: Stepper, run: Run, local: u32) {
+    loop {
+        (*n).it += 1u;
+        if TEST_CUT_AT != 0u && (*n).it >= TEST_CUT_AT {
+            (*n).cut = true;
+            break;
+        }
+        if on_boundary(*cur, *m) {
+            // On a step boundary: stop here when done or out of budget.
+            if out_of_budget(*s, (*acc).steps, (*n).it, run) {
+                (*n).done = true;
+                break;
+            }
+        }
+        if !step_pass(s, acc, cur, m, st, run, local) {
+            (*n).done = true;
+            break;
+        }
+        if !any_lane(!on_boundary(*cur, *m)) {
+            break;
+        }
+    }
+}
+
 // Runs the lanes on with the sampling rules of integrate::Stepper::run:
 // at most `steps_per_dispatch` aligned steps per lane, and at most
 // `iterations_per_dispatch` evaluations per lane over both loops (lavapipe
@@ -983,266 +1348,33 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     var start: vec2<Real>;
     lane_setup(u.lane_offset + local, &p, &start);
     let dt = lane_dt(p);
-    let dt6 = dt / 6.0;
+    let st = Stepper(p, dt, dt / 6.0, grid);
     var acc = load_acc(r, w, dt);
-
-    // The current step (integrate::Stepper::step's locals).
-    var times = StepTimes(false, false, 0.0, 0.0, 0u);
-    var offset: Real = 0.0;
-    var events = 0u;
-    // The lane's event search (its phase: PHASE_SUBSTEP between searches).
+    s.stretch = spring_stretch(p, s.x);
+    // The current step (kept across the event loop's passes) and the
+    // lane's event search (its phase: PHASE_SUBSTEP between searches).
+    var cur = Step(no_times(), 0.0, 0u, 0.0, 0.0);
     var m = Search(PHASE_SUBSTEP, 0.0, 0.0, 0.0, 0.0, vec3<Real>(0.0), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
         0, 0u, 0.0, 0.0, 0.0, 0u);
-    // The forcing at `offset` (the last event's), for a partial sub-step.
-    var q_start: Real = 0.0;
-    // `offset` before the last event (the tangent's sub-step start).
-    var e_offset: Real = 0.0;
-    // spring_stretch(s.x), carried from one evaluation to the next: every
-    // RK4 stage set starts where the last one's state was checked.
-    var s_cur = spring_stretch(p, s.x);
-    // Loop passes of this invocation's subgroup so far, over every loop:
-    // the outer and event loops count a pass at their top, the fast loop a
-    // whole batch's worth at its top, the same for every lane. Lanes enter
-    // each loop together and leave it together (the votes) or for good
-    // (`done`), so every lane still in a loop holds the number of
-    // back-edges its SIMD group took, which a driver may bound (lavapipe
-    // ends all loops of an invocation after 65535 back-edges in all,
-    // silently). `done`: the lane
-    // stopped on a step boundary (or left the domain), its clean exit;
-    // `cut`: the TEST_CUT_AT hook ended the pass as such a limit would.
-    var it = 0u;
-    var done = false;
-    var cut = false;
-
+    var n = Passes(0u, false, false);
     loop {
-        it += 1u;
-        // Fast loop: whole steps from a step boundary, no event inside, in
-        // batches of FAST_BATCH. A lane whose step has an event leaves it
-        // untaken, and one whose period ended has a sample due: either
-        // blocks the lane, and after the batch every lane of the subgroup
-        // leaves together (a subgroup vote per batch, not per step) for
-        // the sample store and the event loop below.
-        var blocked = false;
-        var period_ended = false;
-        // Step j's forcing vector, and the next step's, computed while this
-        // step's RK4 runs (it depends on j only): off the critical path.
-        var tj = step_forcing(grid, s.step);
-        loop {
-            if TEST_CUT_AT != 0u && it >= TEST_CUT_AT {
-                cut = true;
-                break;
-            }
-            // A batch costs its subgroup at most FAST_BATCH + 2 passes (its
-            // steps, the pass that ends the batch, this loop's pass), counted
-            // for every lane alike, so that the counts stay the subgroup's;
-            // a lane starts one only while the passes left cover it and the
-            // worst step after it.
-            if s.period >= run.end_period
-                || it + FAST_BATCH + 2u + WORST_STEP_ITERATIONS > run.iterations {
-                done = true;
-                break;
-            }
-            it += FAST_BATCH + 2u;
-            for (var k = 0u; k < FAST_BATCH; k++) {
-                if blocked || done {
-                    break;
-                }
-                if acc.steps >= run.steps_per_dispatch {
-                    done = true;
-                    break;
-                }
-                let next = s.step + 1u;
-                let tj_next = step_forcing(grid, select(next, 0u, next == run.steps_per_period));
-                let qa = forcing_aligned3(p, tj);
-                var step_times = StepTimes(false, false, 0.0, 0.0, 0u);
-                var event = false;
-                if !EVENTS {
-                    // The smooth benchmark step: slip with the friction sign
-                    // of the current side, no event location, no stick.
-                    let above = s.y >= p.v0;
-                    let sign = select(Real(-1.0), Real(1.0), above);
-                    step_times.above_whole = above;
-                    if LYAPUNOV {
-                        let d = rk4_tangent(p, sign, s.x, s.y, vec2<Real>(s.dx, s.dy), dt, qa);
-                        s.dx = d.x;
-                        s.dy = d.y;
-                    }
-                    let xy = rk4_stages(p, sign, s.x, s.y, s_cur, dt, dt6, qa, false, 0.0);
-                    s.x = xy.x;
-                    s.y = xy.y;
-                    s.mode = select(MODE_SLIP_MINUS, MODE_SLIP_PLUS, xy.y >= p.v0);
-                } else {
-                    // The event loop's evaluation of a whole step (the
-                    // `substep` phase with offset 0), by the same functions.
-                    let stuck = s.mode == MODE_STICK;
-                    let sign = slip_sign(s.mode);
-                    let e = eval_substep(p, stuck, sign, s.x, s.y, s_cur, dt, dt6, qa);
-                    event = !ends_without_event(stuck, e.value);
-                    if !event {
-                        take_substep(&s, &step_times, p, e, stuck, sign, dt, qa, true);
-                    }
-                }
-                if event {
-                    blocked = true;
-                } else {
-                    s_cur = spring_stretch(p, s.x);
-                    tj = tj_next;
-                    if !end_step(&s, &acc, step_times, domain_status(p, s, s_cur), run) {
-                        done = true;
-                        break;
-                    }
-                    period_ended = s.step == 0u;
-                    blocked = period_ended;
-                }
-            }
-            if done || cut || any_lane(blocked) {
-                break;
-            }
+        n.it += 1u;
+        if fast_loop(&s, &acc, &n, st, run) {
+            close_period(&s, &acc, local, run);
         }
-        if period_ended {
-            period_end(&s, &acc, run);
-            if acc.due {
-                write_sample(&acc, s, local, run);
-            }
-        }
-        if done || cut {
+        if n.done || n.cut {
             break;
         }
         if !EVENTS {
             // The smooth kernel has no event, so no lane is ever inside a step.
             continue;
         }
-        // Event loop: one evaluation of the lane's machine per iteration,
-        // while any lane of the subgroup is inside a step; the others take
-        // whole steps here too, so no lane waits.
-        loop {
-            it += 1u;
-            if TEST_CUT_AT != 0u && it >= TEST_CUT_AT {
-                cut = true;
-                break;
-            }
-            if m.phase == PHASE_SUBSTEP && events == 0u {
-                // On a step boundary: stop here when done or out of budget.
-                if out_of_budget(s, acc.steps, it, run) {
-                    done = true;
-                    break;
-                }
-            }
-            let tj = step_forcing(grid, s.step);
-            let qa = forcing_aligned3(p, tj);
-            let stuck = s.mode == MODE_STICK;
-            let sign = slip_sign(s.mode);
-            // One evaluation: the rest of the step from `offset` (PHASE_SUBSTEP),
-            // or a point of the search inside the sub-step under search.
-            let substep = m.phase == PHASE_SUBSTEP;
-            let h = dt - offset;
-            let whole = offset == 0.0;
-            let theta = search_offset(m, h);
-            // Forcing at the middle and end of the evaluated stretch: step
-            // j's forcing vector on aligned points, the Taylor rotation
-            // elsewhere.
-            let fa = forcing_at_cs(p, tj, offset + 0.5 * theta);
-            let fb = forcing_at_cs(p, tj, offset + theta);
-            var q = vec3<Real>(m.q.x, fa, fb);
-            var x0 = m.x0;
-            var y0 = m.y0;
-            var s0 = m.s0;
-            if substep {
-                q = vec3<Real>(select(q_start, qa.x, whole), select(fa, qa.y, whole), qa.z);
-                x0 = s.x;
-                y0 = s.y;
-                s0 = s_cur;
-            }
-            let e = eval_substep(p, stuck, sign, x0, y0, s0, theta, theta / 6.0, q);
-
-            // Advance the lane's machine with the evaluation.
-            var step_done = false;
-            var ev = Event(false, 0.0, 0.0, 0.0);
-            if !substep {
-                ev = search_update(&m, e, theta, fb);
-            } else if events < MAX_EVENTS_PER_STEP && !ends_without_event(stuck, e.value) {
-                m = search_begin(p, stuck, sign, s, s_cur, h, q, e, fb);
-            } else {
-                // No event: the sub-step completes the step.
-                take_substep(&s, &times, p, e, stuck, sign, h, q, whole);
-                step_done = true;
-            }
-            if !ev.found && m.phase == PHASE_ROOT && (m.evals >= MAX_ITERATIONS || m.hi - m.lo <= m.tol) {
-                ev = Event(true, m.hi, m.x_hi, m.q_hi);
-            }
-            if ev.found {
-                // The event at ev.theta into the sub-step: put the lane on
-                // the surface (slip) or where it breaks away (stick); the mode
-                // it switches to is set below, with the new position's stretch.
-                let mode = s.mode;
-                if stuck {
-                    s.x = m.x0 + p.v0 * ev.theta;
-                } else {
-                    s.x = ev.x;
-                    s.y = p.v0;
-                }
-                add_time(&times, mode, ev.theta, false);
-                q_start = ev.q;
-                e_offset = offset;
-                offset += ev.theta;
-                events += 1u;
-                m.phase = PHASE_SUBSTEP;
-                step_done = !(dt - offset > 0.0);
-            }
-            // The stretch at the new position: the switch rules, the domain
-            // check and the next evaluation's first stage share it.
-            s_cur = spring_stretch(p, s.x);
-            if ev.found {
-                let new_mode = mode_after_event(p, stuck, s.x, s_cur, ev.q);
-                if LYAPUNOV {
-                    var d = vec2<Real>(s.dx, s.dy);
-                    if !stuck && ev.theta > 0.0 {
-                        var qs = m.q;
-                        if ev.theta != m.h {
-                            qs = vec3<Real>(m.q.x, forcing_at_cs(p, tj, e_offset + 0.5 * ev.theta), ev.q);
-                        }
-                        d = rk4_tangent(p, sign, m.x0, m.y0, d, ev.theta, qs);
-                    }
-                    d = saltation(p, d, s.x, tj, offset, s.mode, new_mode);
-                    s.dx = d.x;
-                    s.dy = d.y;
-                }
-                switch_mode(&s, &times, stuck, new_mode);
-            }
-            if ev.found || step_done {
-                let status = domain_status(p, s, s_cur);
-                if ev.found && status != STATUS_OK {
-                    // An event left the domain: the step stays unfinished.
-                    s.status = status;
-                    done = true;
-                    break;
-                }
-                if step_done {
-                    let ok = end_step(&s, &acc, times, status, run);
-                    if ok && s.step == 0u {
-                        period_end(&s, &acc, run);
-                        if acc.due {
-                            write_sample(&acc, s, local, run);
-                        }
-                    }
-                    times = StepTimes(false, false, 0.0, 0.0, 0u);
-                    offset = 0.0;
-                    events = 0u;
-                    if !ok {
-                        done = true;
-                        break;
-                    }
-                }
-            }
-            if !any_lane(!(m.phase == PHASE_SUBSTEP && events == 0u)) {
-                break;
-            }
-        }
-        if done || cut {
+        event_loop(&s, &acc, &cur, &m, &n, st, run, local);
+        if n.done || n.cut {
             break;
         }
     }
-    if !done {
+    if !n.done {
         // No clean exit: the host recomputes the chunk.
         state_word[w + SU_CUT] = 1u;
         atomicOr(&progress[1], 1u);
