@@ -27,14 +27,14 @@
 // rotation gives it at sub-step offsets.
 
 // Mode flags (mirror of model::Mode).
-const MODE_SLIP_PLUS: u32 = 0u;
-const MODE_SLIP_MINUS: u32 = 1u;
-const MODE_STICK: u32 = 2u;
+const MODE_SLIP_PLUS: u32 = 0u;     // x' > v0
+const MODE_SLIP_MINUS: u32 = 1u;    // x' < v0
+const MODE_STICK: u32 = 2u;         // x' = v0, held by static friction
 
 // Status flags (mirror of integrate::Status).
 const STATUS_OK: u32 = 0u;
-const STATUS_LOST_CONTACT: u32 = 1u;
-const STATUS_DIVERGED: u32 = 2u;
+const STATUS_LOST_CONTACT: u32 = 1u;    // fn(x) <= 0: the mass left the belt
+const STATUS_DIVERGED: u32 = 2u;        // a NaN, or beyond DIVERGENCE_BOUND
 
 // mirror of integrate::DIVERGENCE_BOUND
 const DIVERGENCE_BOUND: Real = 1.0e6;
@@ -42,6 +42,9 @@ const DIVERGENCE_BOUND: Real = 1.0e6;
 const MAX_EVENTS_PER_STEP: u32 = 8u;
 // mirror of integrate::events::MAX_ITERATIONS
 const MAX_ITERATIONS: u32 = 80u;
+// Halvings of the lower end of a slip event's bracket (mirror of the
+// `for _ in 0..60` of integrate::Stepper::slip_substep).
+const MAX_HALVINGS: u32 = 60u;
 const TAU: Real = 6.283185307179586476925286766559;
 const PI: Real = 3.1415926535897932384626433832795;
 const SQRT_HALF: Real = 0.70710678118654752440084436210485;
@@ -54,9 +57,9 @@ const SQRT_HALF: Real = 0.70710678118654752440084436210485;
 const WORST_STEP_ITERATIONS: u32 = 1137u + 8u;
 
 // Layout of the descriptor buffer `desc` (mirror of gpu::runner::DESC_*).
-const DESC_START_X: u32 = 8u;
-const DESC_START_Y: u32 = 9u;
-const DESC_USER_PERIOD: u32 = 10u;
+const DESC_START_X: u32 = 8u;        // x0 (the base parameters at [0, 8))
+const DESC_START_Y: u32 = 9u;        // x'0
+const DESC_USER_PERIOD: u32 = 10u;   // the sampling period where w = 0
 // Axis code meaning "no axis".
 const AXIS_NONE: u32 = 0xffffffffu;
 // Samples one bin_samples invocation counts (mirror of gpu::runner::BIN_BLOCK).
@@ -531,13 +534,6 @@ const PHASE_SUBSTEP: u32 = 0u;
 const PHASE_LOW: u32 = 1u;
 const PHASE_HALVE: u32 = 2u;
 const PHASE_ROOT: u32 = 3u;
-// Whole steps per lane between two subgroup votes of the fast loop: on
-// lavapipe a vote and a pass of a loop cost about as much as a step, so
-// they are shared by 16 steps; a blocked lane waits 7.5 of them on average,
-// three times a period (2 events and a sample), 4.5% of 500 steps.
-const FAST_BATCH: u32 = 16u;
-// Halvings of the lower end (mirror of the CPU's `for _ in 0..60`).
-const MAX_HALVINGS: u32 = 60u;
 
 // The sub-step under an event search (mirror of the search in
 // integrate::Stepper::slip_substep and stick_substep, and of the bracket of
@@ -949,19 +945,10 @@ fn load_acc(r: u32, w: u32, dt: Real) -> Acc {
         state_word[w + SU_SAMPLES], 0u, false, 1.0, 0u);
 }
 
-// Stores a lane's state and statistics (the inverse of load_lane and
-// load_acc).
-fn store_lane(r: u32, w: u32, s: Lane, acc: Acc) {
+// Stores a lane's state (the inverse of load_lane).
+fn store_lane(r: u32, w: u32, s: Lane) {
     state_real[r + SR_X] = s.x;
     state_real[r + SR_Y] = s.y;
-    state_real[r + SR_STICK_FRAC] = acc.stick_frac;
-    state_real[r + SR_ABOVE_FRAC] = acc.above_frac;
-    state_word[w + SU_STICK_Q] = acc.stick_q.x;
-    state_word[w + SU_STICK_Q + 1u] = acc.stick_q.y;
-    state_word[w + SU_ABOVE_Q] = acc.above_q.x;
-    state_word[w + SU_ABOVE_Q + 1u] = acc.above_q.y;
-    state_real[r + SR_STICK_PERIOD] = acc.stick_period;
-    state_real[r + SR_ABOVE_PERIOD] = acc.above_period;
     state_real[r + SR_STUCK_AT] = s.stuck_at;
     state_real[r + SR_LAST_STUCK] = s.last_stuck;
     state_real[r + SR_LAST_BROKE] = s.last_broke;
@@ -973,6 +960,20 @@ fn store_lane(r: u32, w: u32, s: Lane, acc: Acc) {
     state_word[w + SU_STATUS] = s.status;
     state_word[w + SU_PERIOD] = s.period;
     state_word[w + SU_STEP] = s.step;
+}
+
+// Stores a lane's statistics (the inverse of load_acc): the partial times,
+// folded and of the current period, the f32 lanes' fixed-point folded
+// times, the counts.
+fn store_acc(r: u32, w: u32, acc: Acc) {
+    state_real[r + SR_STICK_FRAC] = acc.stick_frac;
+    state_real[r + SR_ABOVE_FRAC] = acc.above_frac;
+    state_real[r + SR_STICK_PERIOD] = acc.stick_period;
+    state_real[r + SR_ABOVE_PERIOD] = acc.above_period;
+    state_word[w + SU_STICK_Q] = acc.stick_q.x;
+    state_word[w + SU_STICK_Q + 1u] = acc.stick_q.y;
+    state_word[w + SU_ABOVE_Q] = acc.above_q.x;
+    state_word[w + SU_ABOVE_Q + 1u] = acc.above_q.y;
     state_word[w + SU_STICK_STEPS] = acc.stick_steps;
     state_word[w + SU_ABOVE_STEPS] = acc.above_steps;
     state_word[w + SU_SAMPLED_STEPS] = acc.sampled_steps;
@@ -1061,6 +1062,12 @@ fn close_period(s: ptr<function, Lane>, acc: ptr<function, Acc>, local: u32, run
         write_sample(acc, *s, local, run);
     }
 }
+
+// Whole steps per lane between two subgroup votes of the fast loop: on
+// lavapipe a vote and a pass of a loop cost about as much as a step, so
+// they are shared by 16 steps; a blocked lane waits 7.5 of them on average,
+// three times a period (2 events and a sample), 4.5% of 500 steps.
+const FAST_BATCH: u32 = 16u;
 
 // The fast loop: whole steps from a step boundary, no event inside, in
 // batches of FAST_BATCH (mirror of Stepper::run's steps, each followed by
@@ -1379,7 +1386,8 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
         state_word[w + SU_CUT] = 1u;
         atomicOr(&progress[1], 1u);
     }
-    store_lane(r, w, s, acc);
+    store_lane(r, w, s);
+    store_acc(r, w, acc);
     if s.status == STATUS_OK && s.period < end_period {
         // Steps still to take, saturated at u32::MAX.
         let periods_left = end_period - s.period;
