@@ -1003,12 +1003,12 @@ struct Stepper {
 // count with advance's own (on lavapipe, a helper's loop of 40002 passes
 // after one of 40002 in its caller stops short; two of 20002 both run to
 // the end); a driver that kept a limiter per helper would count fewer
-// back-edges than `it` does, never more. So the outer and
-// event loops count a pass at their top, the fast loop a whole batch's
-// worth at its top, the same for every lane; lanes enter each loop
-// together and leave it together (the votes) or for good (`done`), so
-// every lane still in a loop holds the number of back-edges its SIMD group
-// took, which a driver may bound.
+// back-edges than `it` does, never more. So the outer and event loops
+// count a pass at their top, the fast loop a whole batch's worth at its
+// top, the same for every lane; lanes enter each loop together and leave
+// it together (the votes) or for good (`done`), so every lane still in a
+// loop holds the number of back-edges its SIMD group took, which a driver
+// may bound.
 struct Passes {
     it: u32,
     done: bool,
