@@ -232,11 +232,20 @@ fn bifurcation_on_the_cpu_in_f32_writes_its_csvs_and_says_f32() {
     );
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
-    assert!(err.contains("(f32)"), "stderr names the precision: {err}");
+    assert!(
+        err.contains("(f32; asked)"),
+        "stderr names the precision and why: {err}"
+    );
     for path in [&samples, &summary] {
         let m = Manifest::read(&Manifest::path_for(path)).unwrap();
         assert_eq!(m.backend, "cpu");
         assert_eq!(m.precision, "f32");
+        assert_eq!(m.precision_reason.as_deref(), Some("asked"));
+        assert_eq!(
+            m.engine_stats,
+            Some(Default::default()),
+            "the CPU path counts nothing"
+        );
     }
     let text = std::fs::read_to_string(&samples).unwrap();
     let mut lines = text.lines();

@@ -127,3 +127,67 @@ fn the_cpu_path_counts_nothing_and_readings_subtract() {
     assert_eq!(a.plus(&b).since(&b), a);
     assert_eq!(sdsweep::sweep::CpuEngine.stats(), EngineStats::default());
 }
+
+#[test]
+fn the_manifest_states_the_precision_rule_and_the_engine_statistics() {
+    if common::context("the_manifest_states_the_precision_rule_and_the_engine_statistics").is_none()
+    {
+        return;
+    }
+    let dir = common::scratch("engine_stats", "manifest");
+    let summary = dir.join("summary.csv");
+    let out = common::run_binary(
+        &[
+            "bifurcation",
+            "--vary",
+            "f",
+            "0.3:0.5:300",
+            "--transient",
+            "4",
+            "--samples",
+            "8",
+            "--steps-per-period",
+            "64",
+            "--backend",
+            "gpu",
+            "--precision",
+            "auto",
+            "--quiet",
+            "--chunk-lanes",
+            "100",
+            "--summary",
+            summary.to_str().unwrap(),
+        ],
+        &[],
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    let m = sdsweep::output::manifest::Manifest::read(
+        &sdsweep::output::manifest::Manifest::path_for(&summary),
+    )
+    .unwrap();
+    // lavapipe is a CPU adapter with SHADER_F64: auto means f64 there.
+    assert_eq!(m.precision, "f64");
+    assert_eq!(
+        m.precision_reason.as_deref(),
+        Some("auto: f64 on a CPU adapter")
+    );
+    assert!(err.contains("(f64; auto: f64 on a CPU adapter)"), "{err}");
+    let s = m.engine_stats.expect("engine statistics");
+    // Three chunks of 100 lanes, each its own engine call; one descriptor.
+    assert_eq!((s.calls, s.chunks), (3, 3), "{s:?}");
+    // Uploaded: the descriptor once, each chunk's uniforms and density
+    // placeholder, each lane's start words.
+    let descriptor = (11 + 300) * 8;
+    let per_chunk = sdsweep::gpu::UNIFORMS_SIZE as u64 + 16;
+    let lanes = 300 * STATE_WORDS as u64 * 4;
+    assert_eq!(
+        s.bytes_uploaded,
+        descriptor + 3 * per_chunk + lanes,
+        "{s:?}"
+    );
+    assert!(
+        s.bytes_read_back > 0 && s.submits >= 6 && s.blocking_waits >= 6,
+        "{s:?}"
+    );
+}
