@@ -83,8 +83,22 @@ impl LaneSummary {
         tol: &PeriodTolerance,
     ) -> Self {
         let ok = status == Status::Ok;
+        let p = if ok { period(samples, tol) } else { 0 };
+        Self::with_period(p, stats, status, sampled_periods)
+    }
+
+    /// Summarises a lane whose period is already known (`period`, found as
+    /// [`period`] finds it; 0 for a lane that did not end ok), from its
+    /// stats: what [`LaneSummary::new`] gives, for a classifier that ran
+    /// elsewhere (the GPU's classify pass).
+    pub fn with_period(
+        period: u32,
+        stats: &LaneStats,
+        status: Status,
+        sampled_periods: u32,
+    ) -> Self {
         LaneSummary {
-            period: if ok { period(samples, tol) } else { 0 },
+            period,
             stick_fraction: stats.stick_fraction(),
             above_fraction: stats.above_fraction(),
             stick_episodes: if sampled_periods > 0 {

@@ -136,8 +136,49 @@ pub(super) fn finish_readback(
         .collect()
 }
 
-fn mode_of(v: u32) -> Result<Mode, GpuError> {
+pub(super) fn mode_of(v: u32) -> Result<Mode, GpuError> {
     Mode::from_u32(v).ok_or_else(|| GpuError::Runtime(format!("kernel wrote mode flag {v}")))
+}
+
+/// Lane `lane`'s status from its state words `w`, checked against its
+/// schedule: every lane that stayed in the domain took exactly the steps
+/// of its schedule and wrote every sample.
+pub(super) fn checked_status(spec: &SweepSpec, lane: usize, w: &[u32]) -> Result<Status, GpuError> {
+    let sched = &spec.schedule;
+    let status = Status::from_u32(w[SU_STATUS])
+        .ok_or_else(|| GpuError::Runtime(format!("kernel wrote status flag {}", w[SU_STATUS])))?;
+    let s = sched.samples as usize;
+    let end_period = sched.total_periods();
+    let sampled_steps = u64::from(sched.samples) * u64::from(sched.steps_per_period);
+    if status == Status::Ok
+        && (u64::from(w[SU_PERIOD]) != end_period
+            || w[SU_STEP] != 0
+            || w[SU_SAMPLES] as usize != s
+            || u64::from(w[SU_SAMPLED_STEPS]) != sampled_steps)
+    {
+        return Err(GpuError::Runtime(format!(
+            "lane {lane} ended at period {} step {} with {} samples and {} sampled steps; its schedule is {end_period} periods, {s} samples, {sampled_steps} sampled steps",
+            w[SU_PERIOD], w[SU_STEP], w[SU_SAMPLES], w[SU_SAMPLED_STEPS]
+        )));
+    }
+    Ok(status)
+}
+
+/// A lane's time shares from its state words `w` and reals `r`, with
+/// steps of `dt`. Folded partial times: reals in f64 lanes, fixed-point
+/// counts of 2^-20 steps in f32 lanes (one of the two is 0).
+pub(super) fn lane_stats(w: &[u32], r: &[f64], dt: f64) -> LaneStats {
+    let fixed = |at: usize| {
+        ((u64::from(w[at + 1]) << 32) | u64::from(w[at])) as f64 / FIXED_UNITS_PER_STEP * dt
+    };
+    LaneStats {
+        stick_time: f64::from(w[SU_STICK_STEPS]) * dt
+            + (r[SR_STICK_FRAC] + fixed(SU_STICK_Q) + r[SR_STICK_PERIOD]),
+        above_time: f64::from(w[SU_ABOVE_STEPS]) * dt
+            + (r[SR_ABOVE_FRAC] + fixed(SU_ABOVE_Q) + r[SR_ABOVE_PERIOD]),
+        sampled_time: f64::from(w[SU_SAMPLED_STEPS]) * dt,
+        stick_episodes: u64::from(w[SU_EPISODES]),
+    }
 }
 
 /// Lane `lane` of the sweep, the chunk's `i`-th: checked against its
@@ -154,56 +195,26 @@ fn decode_lane(
     let dt = sched.dt(&p);
     let r = &data.reals[i * STATE_REALS..(i + 1) * STATE_REALS];
     let w = &data.words[i * STATE_WORDS..(i + 1) * STATE_WORDS];
-    let status = Status::from_u32(w[SU_STATUS])
-        .ok_or_else(|| GpuError::Runtime(format!("kernel wrote status flag {}", w[SU_STATUS])))?;
-    // Every lane that stayed in the domain took exactly the steps of its
-    // schedule and wrote every sample.
+    let status = checked_status(spec, lane, w)?;
     let s = sched.samples as usize;
-    let end_period = sched.total_periods();
-    let sampled_steps = u64::from(sched.samples) * u64::from(sched.steps_per_period);
-    if status == Status::Ok
-        && (u64::from(w[SU_PERIOD]) != end_period
-            || w[SU_STEP] != 0
-            || w[SU_SAMPLES] as usize != s
-            || u64::from(w[SU_SAMPLED_STEPS]) != sampled_steps)
-    {
-        return Err(GpuError::Runtime(format!(
-            "lane {lane} ended at period {} step {} with {} samples and {} sampled steps; its schedule is {end_period} periods, {s} samples, {sampled_steps} sampled steps",
-            w[SU_PERIOD], w[SU_STEP], w[SU_SAMPLES], w[SU_SAMPLED_STEPS]
-        )));
-    }
     let n = if with_samples {
         (w[SU_SAMPLES] as usize).min(s)
     } else {
         0
     };
-    let samples = decode_samples(spec, data, i, lane, n)?;
+    let sr = sample_reals(spec.lyapunov) as usize;
+    let lane_samples = &data.samples[(sr * i * s).min(data.samples.len())..];
+    let samples = decode_samples(spec, lane_samples, lane, n)?;
     // Mirror of integrate::LaneRun::finish: the kernel stored the tangent's
     // growth over each sampled period (1 where the CPU skips it); the
     // logarithms are taken here, in f64.
-    let sr = sample_reals(spec.lyapunov) as usize;
     let lyapunov = (spec.lyapunov && n > 0 && status == Status::Ok).then(|| {
-        let log_growth: f64 = (0..n)
-            .map(|j| data.samples[sr * (i * s + j) + 3].ln())
-            .sum();
+        let log_growth: f64 = (0..n).map(|j| lane_samples[sr * j + 3].ln()).sum();
         log_growth / (n as f64 * sched.period(&p))
     });
-    // Folded partial times: reals in f64 lanes, fixed-point counts of 2^-20
-    // steps in f32 lanes (one of the two is 0).
-    let fixed = |at: usize| {
-        ((u64::from(w[at + 1]) << 32) | u64::from(w[at])) as f64 / FIXED_UNITS_PER_STEP * dt
-    };
-    let stats = LaneStats {
-        stick_time: f64::from(w[SU_STICK_STEPS]) * dt
-            + (r[SR_STICK_FRAC] + fixed(SU_STICK_Q) + r[SR_STICK_PERIOD]),
-        above_time: f64::from(w[SU_ABOVE_STEPS]) * dt
-            + (r[SR_ABOVE_FRAC] + fixed(SU_ABOVE_Q) + r[SR_ABOVE_PERIOD]),
-        sampled_time: f64::from(w[SU_SAMPLED_STEPS]) * dt,
-        stick_episodes: u64::from(w[SU_EPISODES]),
-    };
     Ok(LaneResult {
         samples,
-        stats,
+        stats: lane_stats(w, r, dt),
         final_state: LaneState {
             x: r[SR_X],
             y: r[SR_Y],
@@ -218,22 +229,21 @@ fn decode_lane(
     })
 }
 
-/// The first `n` samples of the chunk's `i`-th lane, each checked to stand
-/// in its own place (the tag's index j).
-fn decode_samples(
+/// The first `n` samples of lane `lane`, from its sample records
+/// `records` (the lane's first record first), each checked to stand in its
+/// own place (the tag's index j).
+pub(super) fn decode_samples(
     spec: &SweepSpec,
-    data: &ChunkData,
-    i: usize,
+    records: &[f64],
     lane: usize,
     n: usize,
 ) -> Result<Vec<Sample>, GpuError> {
-    let s = spec.schedule.samples as usize;
     let sr = sample_reals(spec.lyapunov) as usize;
     let transient = u64::from(spec.schedule.transient);
     (0..n)
         .map(|j| {
-            let at = sr * (i * s + j);
-            let tag = data.samples[at + 2];
+            let at = sr * j;
+            let tag = records[at + 2];
             let (mode, index) = sample_tag(tag).ok_or_else(|| {
                 GpuError::Runtime(format!(
                     "lane {lane} sample {j}: the kernel wrote the tag {tag}"
@@ -246,8 +256,8 @@ fn decode_samples(
             }
             Ok(Sample {
                 k: transient + 1 + j as u64,
-                x: data.samples[at],
-                y: data.samples[at + 1],
+                x: records[at],
+                y: records[at + 1],
                 mode: mode_of(mode)?,
             })
         })
