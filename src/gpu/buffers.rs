@@ -238,7 +238,8 @@ pub(super) struct Readback {
 }
 
 /// Per-chunk buffers: lane state, samples, and a readback buffer that holds
-/// a copy of all three (mapped once per chunk).
+/// a copy of all three (mapped once per chunk; a 16-byte placeholder in a
+/// run whose chunks read back other buffers, device summaries).
 pub(super) struct ChunkBuffers {
     pub(super) lanes: usize,
     pub(super) precision: Precision,
@@ -263,6 +264,7 @@ impl ChunkBuffers {
         samples: u32,
         sample_reals: u32,
         precision: Precision,
+        full_readback: bool,
     ) -> Result<Self, GpuError> {
         let rs = real_size(precision) as u64;
         let n = lanes as u64;
@@ -301,7 +303,11 @@ impl ChunkBuffers {
             sample_real: storage("sdsweep samples (x, y, mode, growth)", sizes[2]),
             readback: ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("sdsweep readback"),
-                size: sizes.iter().sum(),
+                size: if full_readback {
+                    sizes.iter().sum()
+                } else {
+                    16
+                },
                 usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             }),

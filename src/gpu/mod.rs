@@ -6,10 +6,13 @@
 //!   once ([`GpuContext::shared`] or [`GpuContext::new`]) and reused.
 //! - [`GpuEngine`]: a [`crate::sweep::LaneEngine`] that uploads the sweep
 //!   descriptor, runs lanes in chunks that fit the adapter's buffer limits,
-//!   and returns the same [`crate::integrate::LaneResult`]s as the CPU.
+//!   and returns the same [`crate::integrate::LaneResult`]s as the CPU;
+//!   [`GpuEngine::run_summaries`] classifies the lanes on the device
+//!   (`shaders/classify.wgsl`) and reads back a 64-byte record per lane.
 //! - [`list_adapters`] for `sdsweep devices`; [`require_gpu`] for tests.
 
 mod buffers;
+mod classify;
 mod context;
 mod decode;
 mod dispatch;
@@ -19,6 +22,12 @@ pub mod naga_check;
 mod pipeline;
 mod runner;
 
+pub use classify::{
+    CLASSIFY_WGSL, ENTRY_CLASSIFY, ENTRY_CLASSIFY_UNFINISHED, FLAG_BAD_TAG, FLAG_BORDERLINE,
+    FLAG_CUT, FLAG_STATE_NONZERO, FLAG_UNFINISHED, MARGIN_F32, MARGIN_F64, PERIOD_MAX,
+    RECORD_BYTES, SummaryLane, classify_header, classify_source, classify_uniforms_size,
+    record_words, worst_passes,
+};
 pub use context::{AdapterRow, GpuContext, list_adapters, require_gpu};
 pub use error::GpuError;
 pub use pipeline::{

@@ -1,9 +1,11 @@
 //! The WGSL source (one file over `alias Real`), its generated header, the
 //! uniform block shared with the kernel, and the compiled pipelines.
 
+use super::classify::ClassifyPipeline;
 use super::error::GpuError;
 use crate::sweep::Precision;
 use bytemuck::{Pod, Zeroable};
+use std::sync::{Arc, OnceLock};
 
 /// The kernel, written once over `Real` (shaders/lane.wgsl).
 pub const LANE_WGSL: &str = include_str!("../../shaders/lane.wgsl");
@@ -133,15 +135,19 @@ pub fn shader_source(key: PipelineKey) -> String {
     format!("{}{}", shader_header(key), LANE_WGSL)
 }
 
-/// The kernel's pipelines and their shared bind group layout.
+/// The kernel's pipelines and their shared bind group layout, and the
+/// classify pipeline of the same variant, compiled on first use (a run
+/// without device summaries never builds it).
 pub(crate) struct Pipelines {
     pub(crate) layout: wgpu::BindGroupLayout,
     pub(crate) init: wgpu::ComputePipeline,
     pub(crate) advance: wgpu::ComputePipeline,
     pub(crate) bin: wgpu::ComputePipeline,
+    pub(crate) key: PipelineKey,
+    pub(crate) classify: OnceLock<Result<Arc<ClassifyPipeline>, GpuError>>,
 }
 
-fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
+pub(super) fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::COMPUTE,
@@ -221,6 +227,8 @@ impl Pipelines {
             init,
             advance,
             bin,
+            key,
+            classify: OnceLock::new(),
         })
     }
 }

@@ -4,12 +4,14 @@
 //! state and samples per chunk.
 
 use super::buffers::*;
+use super::classify::{SummaryLane, SummaryReader};
 use super::context::GpuContext;
 use super::decode::{begin_readback, finish_readback};
 use super::dispatch::{DispatchLimits, DispatchPlan};
 use super::error::GpuError;
 use super::layout::{STATE_REALS, STATE_WORDS};
 use super::pipeline::{PipelineKey, Pipelines, WORKGROUP_SIZE};
+use crate::classify::PeriodTolerance;
 use crate::integrate::LaneResult;
 use crate::sweep::density::DensityGrid;
 use crate::sweep::{EngineError, EngineResult, EngineStats, LaneEngine, Precision, SweepSpec};
@@ -45,6 +47,7 @@ pub struct GpuEngine {
     max_chunk_lanes: Option<usize>,
     steps_per_dispatch: Option<u64>,
     iterations_per_dispatch: Option<u64>,
+    classify_passes: Option<u64>,
     test_cut_at: Option<u32>,
     retried: Arc<AtomicU64>,
     descriptor: Arc<DescriptorCache>,
@@ -58,6 +61,7 @@ impl GpuEngine {
             max_chunk_lanes: None,
             steps_per_dispatch: None,
             iterations_per_dispatch: None,
+            classify_passes: None,
             test_cut_at: None,
             retried: Arc::default(),
             descriptor: Arc::default(),
@@ -66,9 +70,19 @@ impl GpuEngine {
 
     /// Caps the kernel's loop passes per subgroup per dispatch below the
     /// default (tests make the cap bind with it; at or below the worst
-    /// step, 1145 passes, no lane can progress and the run fails).
+    /// step, 1145 passes, no lane can progress and the run fails). The
+    /// classify pass of [`GpuEngine::run_summaries`] takes the same cap.
     pub fn with_iterations_per_dispatch(mut self, n: u64) -> Self {
         self.iterations_per_dispatch = Some(n.max(1));
+        self
+    }
+
+    /// Caps the classify pass's loop passes per lane per dispatch (one
+    /// sample or one pair of samples each) below the default, so that
+    /// lanes resume across dispatches, or run out of them and are left to
+    /// the host (tests).
+    pub fn with_classify_passes_per_dispatch(mut self, n: u64) -> Self {
+        self.classify_passes = Some(n.max(1));
         self
     }
 
@@ -134,20 +148,60 @@ impl GpuEngine {
         precision: Precision,
         opts: RunOptions,
     ) -> EngineResult {
-        self.run_inner(spec, range, precision, opts, None)
+        let mut reader = LaneReader { keep_samples: true };
+        self.run_inner(spec, range, precision, opts, None, &mut reader)
     }
 
-    /// [`GpuEngine::run_with`], and with a density grid: after each chunk a
-    /// bin pass counts its finished lanes' samples on the device; the
-    /// samples are read back only with `keep_samples`.
-    fn run_inner(
+    /// Runs lanes `range` of `spec` and classifies each on the device
+    /// (`shaders/classify.wgsl`): per lane the [`LaneSummary`] that
+    /// [`LaneResult::summary`] gives on the host with `tol` and the
+    /// schedule's samples (period, stick and above-belt fractions, stick
+    /// episodes per sampled period, final status), equal field for field.
+    /// Only a 64-byte record per lane comes back, and the samples of the
+    /// lanes the device could not decide exactly (see
+    /// [`SummaryLane::host_classified`]), which the host classifies itself.
+    ///
+    /// Lanes with Lyapunov exponents are refused ([`EngineError::Spec`]):
+    /// the exponent is a sum of f64 logarithms of every sample's growth,
+    /// taken on the host; run them with [`LaneEngine::run`].
+    ///
+    /// [`LaneSummary`]: crate::classify::LaneSummary
+    pub fn run_summaries(
+        &self,
+        spec: &SweepSpec,
+        range: Range<usize>,
+        precision: Precision,
+        tol: &PeriodTolerance,
+    ) -> Result<Vec<SummaryLane>, EngineError> {
+        if spec.lyapunov {
+            return Err(EngineError::Spec(
+                "device summaries carry no Lyapunov exponent (it needs every sample's growth on the host); run the lanes with samples".into(),
+            ));
+        }
+        let passes = self.classify_passes.or(self.iterations_per_dispatch);
+        let mut reader = SummaryReader::new(&self.ctx, *tol, passes);
+        self.run_inner(
+            spec,
+            range,
+            precision,
+            RunOptions::default(),
+            None,
+            &mut reader,
+        )
+    }
+
+    /// [`GpuEngine::run_with`] with what `reader` takes from each chunk, and
+    /// with a density grid: after each chunk a bin pass counts its finished
+    /// lanes' samples on the device.
+    fn run_inner<R: ChunkReader>(
         &self,
         spec: &SweepSpec,
         range: Range<usize>,
         precision: Precision,
         opts: RunOptions,
-        mut density: Option<(&mut DensityGrid, bool)>,
-    ) -> EngineResult {
+        mut density: Option<&mut DensityGrid>,
+        reader: &mut R,
+    ) -> Result<Vec<R::Lane>, EngineError> {
         self.check_run(spec, &range, precision)?;
         self.ctx.count(|s| s.calls += 1);
         if range.is_empty() {
@@ -166,7 +220,7 @@ impl GpuEngine {
             spec,
             precision,
             &range,
-            density.as_ref().map(|(g, _)| &**g),
+            density.as_deref(),
             &self.descriptor,
         )?;
         let run = ChunkRun {
@@ -174,10 +228,9 @@ impl GpuEngine {
             shared: &shared,
             pipelines: &pipelines,
             precision,
-            keep_samples: density.as_ref().is_none_or(|(_, keep)| *keep),
         };
-        let out = self.run_chunks(&run, range)?;
-        if let Some((grid, _)) = density.as_mut() {
+        let out = self.run_chunks(&run, range, reader)?;
+        if let Some(grid) = density.as_mut() {
             self.read_density(&shared, grid)?;
         }
         Ok(out)
@@ -219,12 +272,17 @@ impl GpuEngine {
     /// turn: a chunk's results are copied out and decoded on the host while
     /// the next chunk runs. A chunk whose kernel passes were cut runs again
     /// (see [`CutRetry`]); `out` holds the lanes before it.
-    fn run_chunks(&self, run: &ChunkRun, range: Range<usize>) -> EngineResult {
+    fn run_chunks<R: ChunkReader>(
+        &self,
+        run: &ChunkRun,
+        range: Range<usize>,
+        reader: &mut R,
+    ) -> Result<Vec<R::Lane>, EngineError> {
         let spec = run.spec;
         let sched = &spec.schedule;
         let chunk = self.chunk_lanes_with(sched.samples, run.precision, spec.lyapunov);
         let mut slots: [Option<ChunkBuffers>; 2] = [None, None];
-        let mut pending: Option<Readback> = None;
+        let mut pending: Option<R::Pending> = None;
         let mut out = Vec::with_capacity(range.len());
         let mut start = range.start;
         let mut slot = 0;
@@ -232,7 +290,7 @@ impl GpuEngine {
         loop {
             if start >= range.end {
                 let Some(rb) = pending.take() else { break };
-                match self.finish(run, &slots, rb) {
+                match finish(&self.ctx, run, reader, &slots, rb) {
                     Ok(lanes) => {
                         out.extend(lanes);
                         break;
@@ -251,13 +309,14 @@ impl GpuEngine {
                     sched.samples,
                     sample_reals(spec.lyapunov),
                     run.precision,
+                    reader.full_readback(),
                 )?);
             }
             let b = slot_buffers(&slots, slot)?;
             let previous = pending.take();
             let ran = self.run_chunk(run, b, start - range.start, count, retry.cap_shift, || {
                 if let Some(rb) = previous {
-                    out.extend(self.finish(run, &slots, rb)?);
+                    out.extend(finish(&self.ctx, run, reader, &slots, rb)?);
                     retry.tries = 0;
                 }
                 Ok(())
@@ -269,15 +328,7 @@ impl GpuEngine {
                 start = retry.after(e, &self.retried)?;
                 continue;
             }
-            pending = Some(begin_readback(
-                &self.ctx,
-                spec,
-                b,
-                slot,
-                start,
-                count,
-                run.keep_samples,
-            ));
+            pending = Some(reader.begin(&self.ctx, run, b, slot, start, count)?);
             let errors = self.ctx.take_errors();
             if !errors.is_empty() {
                 return Err(EngineError::Gpu(errors.join("; ")));
@@ -313,17 +364,6 @@ impl GpuEngine {
             plan.bin(&self.ctx, &bind, run.pipelines, sched.samples);
         }
         Ok(())
-    }
-
-    /// Waits for a chunk's readback and decodes its lanes.
-    fn finish(
-        &self,
-        run: &ChunkRun,
-        slots: &[Option<ChunkBuffers>; 2],
-        rb: Readback,
-    ) -> Result<Vec<LaneResult>, GpuError> {
-        let b = slot_buffers(slots, rb.slot)?;
-        finish_readback(&self.ctx, run.spec, b, rb, run.precision)
     }
 
     /// Adds the run's device density grid into `grid`.
@@ -362,13 +402,108 @@ fn chunk_lanes_within(limits: &wgpu::Limits, per_lane: [u64; 3]) -> usize {
 }
 
 /// What every chunk of one run shares.
-struct ChunkRun<'a> {
-    spec: &'a SweepSpec,
-    shared: &'a SharedBuffers,
-    pipelines: &'a Pipelines,
-    precision: Precision,
-    /// Whether samples are read back (not in a density-only run).
+pub(super) struct ChunkRun<'a> {
+    pub(super) spec: &'a SweepSpec,
+    pub(super) shared: &'a SharedBuffers,
+    pub(super) pipelines: &'a Pipelines,
+    pub(super) precision: Precision,
+}
+
+/// What a run takes from each finished chunk: [`LaneResult`]s from its
+/// state and samples ([`LaneReader`]), or device summaries
+/// ([`SummaryReader`]).
+pub(super) trait ChunkReader {
+    /// One lane's result.
+    type Lane;
+    /// A chunk's results on their way to the host.
+    type Pending;
+    /// Whether the chunk buffers need a readback buffer for their state and
+    /// samples.
+    fn full_readback(&self) -> bool;
+    /// Queues what the finished chunk `start..start + count` (lanes of the
+    /// sweep) in slot `slot` needs (passes, copies) and the map; does not
+    /// wait.
+    fn begin(
+        &mut self,
+        ctx: &GpuContext,
+        run: &ChunkRun,
+        b: &ChunkBuffers,
+        slot: usize,
+        start: usize,
+        count: usize,
+    ) -> Result<Self::Pending, GpuError>;
+    /// The slot a pending chunk was read from.
+    fn slot(p: &Self::Pending) -> usize;
+    /// Waits for a pending chunk and decodes its lanes; a cut chunk is
+    /// refused whole ([`GpuError::Cut`]).
+    fn finish(
+        &self,
+        ctx: &GpuContext,
+        run: &ChunkRun,
+        b: &ChunkBuffers,
+        p: Self::Pending,
+    ) -> Result<Vec<Self::Lane>, GpuError>;
+}
+
+/// Every lane's [`LaneResult`], its samples only with `keep_samples` (not in
+/// a density-only run).
+struct LaneReader {
     keep_samples: bool,
+}
+
+impl ChunkReader for LaneReader {
+    type Lane = LaneResult;
+    type Pending = Readback;
+
+    fn full_readback(&self) -> bool {
+        true
+    }
+
+    fn begin(
+        &mut self,
+        ctx: &GpuContext,
+        run: &ChunkRun,
+        b: &ChunkBuffers,
+        slot: usize,
+        start: usize,
+        count: usize,
+    ) -> Result<Readback, GpuError> {
+        Ok(begin_readback(
+            ctx,
+            run.spec,
+            b,
+            slot,
+            start,
+            count,
+            self.keep_samples,
+        ))
+    }
+
+    fn slot(p: &Readback) -> usize {
+        p.slot
+    }
+
+    fn finish(
+        &self,
+        ctx: &GpuContext,
+        run: &ChunkRun,
+        b: &ChunkBuffers,
+        rb: Readback,
+    ) -> Result<Vec<LaneResult>, GpuError> {
+        finish_readback(ctx, run.spec, b, rb, run.precision)
+    }
+}
+
+/// Waits for a chunk's readback and decodes its lanes.
+fn finish<R: ChunkReader>(
+    ctx: &GpuContext,
+    run: &ChunkRun,
+    reader: &R,
+    slots: &[Option<ChunkBuffers>; 2],
+    p: R::Pending,
+) -> Result<Vec<R::Lane>, GpuError> {
+    let b = slot_buffers(slots, R::slot(&p))?;
+    reader.finish(ctx, run, b, p)
 }
 
 fn slot_buffers(slots: &[Option<ChunkBuffers>; 2], slot: usize) -> Result<&ChunkBuffers, GpuError> {
@@ -420,12 +555,14 @@ impl LaneEngine for GpuEngine {
         grid: &mut DensityGrid,
         keep_samples: bool,
     ) -> EngineResult {
+        let mut reader = LaneReader { keep_samples };
         self.run_inner(
             spec,
             range,
             precision,
             RunOptions::default(),
-            Some((grid, keep_samples)),
+            Some(grid),
+            &mut reader,
         )
     }
 
