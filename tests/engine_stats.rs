@@ -1,11 +1,15 @@
 //! The GPU engine's statistics count what happens: one chunk per chunk of
 //! lanes, the sweep descriptor uploaded once per sweep whatever the
 //! chunking and the engine calls, and exactly the bytes of state, samples, progress words and
-//! density grid read back (none of the samples in a density-only run).
+//! density grid read back (none of the samples in a density-only run; in a
+//! summary-only run a 64-byte record per lane and the samples of the lanes
+//! the device left to the host).
 
 mod common;
 
-use sdsweep::gpu::{GpuContext, GpuEngine, STATE_REALS, STATE_WORDS};
+use sdsweep::classify::PeriodTolerance;
+use sdsweep::gpu::{GpuContext, GpuEngine, RECORD_BYTES, STATE_REALS, STATE_WORDS};
+use sdsweep::integrate::Status;
 use sdsweep::sweep::density::DensityGrid;
 use sdsweep::sweep::{EngineStats, LaneEngine, Precision, SweepSpec};
 use std::sync::Arc;
@@ -106,6 +110,59 @@ fn a_density_only_run_reads_back_no_samples() {
         "{s:?}"
     );
     assert!(grid.counts.iter().any(|&c| c > 0));
+}
+
+#[test]
+fn a_summary_only_run_reads_back_a_record_per_lane() {
+    let Some(e) = engine("a_summary_only_run_reads_back_a_record_per_lane") else {
+        return;
+    };
+    let spec = spec();
+    let lanes = run_lanes(&e, &spec);
+    let (_, lane_samples) = lane_bytes();
+    let sample_bytes = |i: usize| lanes[i].samples.len() as u64 * lane_samples / u64::from(SAMPLES);
+    let records = LANES as u64 * RECORD_BYTES as u64;
+    for (relative, chunk) in [(2e-4, LANES), (2e-4, 300), (0.0, 300)] {
+        let e = e.clone().with_max_chunk_lanes(chunk);
+        let tol = PeriodTolerance {
+            relative,
+            p_max: SAMPLES / 2,
+        };
+        let before = e.stats();
+        let got = e
+            .run_summaries(&spec, 0..LANES, Precision::F32, &tol)
+            .unwrap();
+        let s = e.stats().since(&before);
+        assert_eq!(got.len(), LANES);
+        let host: Vec<usize> = (0..LANES).filter(|&i| got[i].host_classified).collect();
+        let borderline: u64 = host.iter().map(|&i| sample_bytes(i)).sum();
+        // Blocking waits: a record readback per chunk, a sample readback
+        // per chunk with lanes left to the host, the rest progress words.
+        let chunks_with_host = (0..LANES.div_ceil(chunk))
+            .filter(|c| host.iter().any(|&i| i / chunk == *c))
+            .count() as u64;
+        let progress = 4 * (s.blocking_waits - s.chunks - chunks_with_host);
+        eprintln!(
+            "  relative {relative}, chunks of {chunk}: {} host-classified lanes, {} bytes read back",
+            host.len(),
+            s.bytes_read_back
+        );
+        assert_eq!(s.bytes_read_back, records + progress + borderline, "{s:?}");
+        assert!(s.bytes_read_back <= 64 * LANES as u64 + progress + borderline);
+        if relative == 0.0 {
+            // eps = 0 is beyond any precision: every lane that can show a
+            // period goes to the host.
+            let ok = lanes.iter().filter(|l| l.status() == Status::Ok).count();
+            assert_eq!(host.len(), ok);
+        } else {
+            assert!(host.len() < LANES / 100, "{} borderline lanes", host.len());
+        }
+    }
+}
+
+/// The lanes of `spec` from a normal run.
+fn run_lanes(e: &GpuEngine, spec: &SweepSpec) -> Vec<sdsweep::integrate::LaneResult> {
+    e.run(spec, 0..LANES, Precision::F32).unwrap()
 }
 
 #[test]
