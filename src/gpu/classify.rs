@@ -24,6 +24,7 @@
 use super::buffers::{ChunkBuffers, bytes_to_reals, entry, map_and_read, real_size};
 use super::context::GpuContext;
 use super::decode::{checked_status, decode_samples, lane_stats, mode_of};
+use super::dispatch::workgroups;
 use super::error::GpuError;
 use super::layout::*;
 use super::pipeline::{PipelineKey, Pipelines, WORKGROUP_SIZE, shader_header, storage_entry};
@@ -456,21 +457,6 @@ impl SummaryReader {
         bytes.resize(CLASSIFY_UNIFORMS_BYTES as usize, 0);
         bytes
     }
-}
-
-/// Workgroups along x and y for `count` lanes (a 2-D grid past the
-/// per-dimension limit), as the lane kernel's dispatch lays them out.
-fn workgroups(ctx: &GpuContext, count: usize) -> Result<(u32, u32), GpuError> {
-    let groups = (count as u64).div_ceil(u64::from(WORKGROUP_SIZE));
-    let max_dim = u64::from(ctx.limits().max_compute_workgroups_per_dimension).max(1);
-    let gx = groups.min(max_dim);
-    let gy = groups.div_ceil(gx.max(1));
-    if gy > max_dim {
-        return Err(GpuError::Runtime(format!(
-            "{count} lanes exceed the dispatch limits"
-        )));
-    }
-    Ok((gx as u32, gy as u32))
 }
 
 impl ChunkReader for SummaryReader {

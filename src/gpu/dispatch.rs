@@ -29,6 +29,21 @@ const LANE_STEPS_PER_SUBMIT: u64 = 1 << 28;
 /// readback), after the first batch has measured the rate.
 const BATCH_SECONDS: f64 = 0.5;
 
+/// Workgroups along x and y for `count` lanes (a 2-D grid past the
+/// per-dimension limit): the layout every pass over a chunk's lanes uses.
+pub(super) fn workgroups(ctx: &GpuContext, count: usize) -> Result<(u32, u32), GpuError> {
+    let groups = (count as u64).div_ceil(u64::from(WORKGROUP_SIZE));
+    let max_dim = u64::from(ctx.limits().max_compute_workgroups_per_dimension).max(1);
+    let gx = groups.min(max_dim);
+    let gy = groups.div_ceil(gx.max(1));
+    if gy > max_dim {
+        return Err(GpuError::Runtime(format!(
+            "{count} lanes exceed the dispatch limits"
+        )));
+    }
+    Ok((gx as u32, gy as u32))
+}
+
 /// Overrides of the dispatch bounds (tests and benches set them).
 #[derive(Clone, Copy, Debug, Default)]
 pub(super) struct DispatchLimits {
@@ -92,18 +107,10 @@ impl DispatchPlan {
                 .max(2 * WORST_STEP)
                 .min(iterations);
         }
-        let groups = (count as u64).div_ceil(u64::from(WORKGROUP_SIZE));
-        let max_dim = u64::from(ctx.limits().max_compute_workgroups_per_dimension).max(1);
-        let gx = groups.min(max_dim);
-        let gy = groups.div_ceil(gx);
-        if gy > max_dim {
-            return Err(GpuError::Runtime(format!(
-                "{count} lanes exceed the dispatch limits"
-            )));
-        }
+        let (gx, gy) = workgroups(ctx, count)?;
         Ok(DispatchPlan {
-            gx,
-            gy,
+            gx: u64::from(gx),
+            gy: u64::from(gy),
             steps_per_dispatch,
             iterations,
             count,
