@@ -66,6 +66,14 @@ const AXIS_NONE: u32 = 0xffffffffu;
 const BIN_BLOCK: u32 = 16384u;
 // A lane outside the density grid's columns (mirror of gpu::runner::NO_BIN).
 const NO_BIN: u32 = 0xffffffffu;
+// How a density run counts samples (mirror of gpu::layout::DENSITY_*):
+// stored, then binned by bin_samples for the lanes that ended ok; binned
+// as they are taken (write_sample), none stored; or stored, then binned by
+// bin_samples for the lanes that did not end ok (the host subtracts them
+// from a streamed grid).
+const DENSITY_STORE: u32 = 0u;
+const DENSITY_STREAM: u32 = 1u;
+const DENSITY_FAILED: u32 = 2u;
 
 // Per-lane state words (mirror of gpu::runner::STATE_*).
 const SR_X: u32 = 0u;
@@ -109,7 +117,7 @@ const STATE_WORDS: u32 = 16u;
 // 2^20: fixed-point units per step of the f32 folded times.
 const FIXED_UNITS_PER_STEP: Real = 1048576.0;
 
-// mirror of gpu::runner::Uniforms (all u32; 64 bytes)
+// mirror of gpu::pipeline::Uniforms (all u32; 96 bytes)
 struct Uniforms {
     lane_offset: u32,
     lane_count: u32,
@@ -133,6 +141,11 @@ struct Uniforms {
     density_ny: u32,
     density_desc: u32,
     density_lane0: u32,
+    // DENSITY_STORE, DENSITY_STREAM or DENSITY_FAILED
+    density_mode: u32,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
 }
 
 @group(0) @binding(0) var<uniform> u: Uniforms;
@@ -878,11 +891,37 @@ fn out_of_budget(s: Lane, steps: u32, it: u32, run: Run) -> bool {
 // place.
 // (A store is a loop over the SIMD lanes on CPU adapters, paid by every
 // iteration of the loop it sits in, so the fast loop leaves it to here.)
+// A streamed density run stores no sample: it counts it into the grid now.
 fn write_sample(a: ptr<function, Acc>, s: Lane, local: u32, run: Run) {
-    let tag = Real(s.mode) + 4.0 * Real((*a).sample_index);
-    sample_real[local * run.samples + (*a).n_samples] = vec4<Real>(s.x, s.y, tag, (*a).growth);
+    if u.density_mode == DENSITY_STREAM {
+        bin_sample(param_bin[u.density_lane0 + local], s.x, s.mode);
+    } else {
+        let tag = Real(s.mode) + 4.0 * Real((*a).sample_index);
+        sample_real[local * run.samples + (*a).n_samples] = vec4<Real>(s.x, s.y, tag, (*a).growth);
+    }
     (*a).n_samples += 1u;
     (*a).due = false;
+}
+
+// Counts one sample (x, and whether it was taken stuck) into the density
+// grid's bin of column `column` (mirror of sweep::density::DensityGrid::add).
+fn bin_sample(column: u32, x: Real, mode: u32) {
+    if column == NO_BIN {
+        return;
+    }
+    let nx = u.density_nx;
+    let ny = u.density_ny;
+    let lo = desc[u.density_desc];
+    let hi = desc[u.density_desc + 1u];
+    let span = select(Real(1.0), hi - lo, hi > lo);
+    let f = (x - lo) / span;
+    if f >= 0.0 && f <= 1.0 {
+        let cell = min(u32(f * Real(ny)), ny - 1u) * nx + column;
+        atomicAdd(&density[cell], 1u);
+        if mode == MODE_STICK {
+            atomicAdd(&density[nx * ny + cell], 1u);
+        }
+    }
 }
 
 fn lane_index(gid: vec3<u32>) -> u32 {
@@ -1401,7 +1440,8 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
 
 // Counts the samples of every lane that ended `ok` into the density grid
 // (mirror of sweep::density::DensityGrid::add_lane, with its bin rule), so
-// that a density-only sweep reads back no sample.
+// that a density-only sweep reads back no sample; in DENSITY_FAILED runs,
+// those of every lane that did not.
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn bin_samples(@builtin(global_invocation_id) gid: vec3<u32>) {
     let local = lane_index(gid);
@@ -1414,26 +1454,15 @@ fn bin_samples(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let column = param_bin[u.density_lane0 + local];
     let w = local * STATE_WORDS;
-    if column == NO_BIN || state_word[w + SU_STATUS] != STATUS_OK {
+    let ok = state_word[w + SU_STATUS] == STATUS_OK;
+    if column == NO_BIN || ok == (u.density_mode == DENSITY_FAILED) {
         return;
     }
-    let nx = u.density_nx;
-    let ny = u.density_ny;
-    let lo = desc[u.density_desc];
-    let hi = desc[u.density_desc + 1u];
-    let span = select(Real(1.0), hi - lo, hi > lo);
     // This invocation's block of samples (gid.z): a loop of at most
     // BIN_BLOCK passes, far below a driver's loop limit.
     let n = min(min(state_word[w + SU_SAMPLES], u.samples), (gid.z + 1u) * BIN_BLOCK);
     for (var k = gid.z * BIN_BLOCK; k < n; k++) {
         let sample = sample_real[local * u.samples + k];
-        let f = (sample.x - lo) / span;
-        if f >= 0.0 && f <= 1.0 {
-            let cell = min(u32(f * Real(ny)), ny - 1u) * nx + column;
-            atomicAdd(&density[cell], 1u);
-            if (u32(sample.z) & 3u) == MODE_STICK {
-                atomicAdd(&density[nx * ny + cell], 1u);
-            }
-        }
+        bin_sample(column, sample.x, u32(sample.z) & 3u);
     }
 }

@@ -210,3 +210,87 @@ fn gpu_density_grid_is_the_cpu_reference_grid_on_periodic_lanes() {
         }
     }
 }
+
+/// An f sweep on the lost-contact base (alpha 0.5, g1 0.3), sampled from
+/// the first period: lanes that stay in contact, lanes that lose it at
+/// once, and lanes (f about 0.6 to 1.2) that lose it after 1 to 18 sampled
+/// periods, whose samples a streamed grid counted as they were taken.
+fn late_loss_spec(lanes: usize) -> SweepSpec {
+    let mut spec = lost_contact_spec();
+    spec.axes = vec![sdsweep::sweep::AxisValues {
+        axis: sdsweep::sweep::Axis::Param(Param::F),
+        values: grid(0.0, 1.5, lanes, true),
+    }];
+    spec.schedule = Schedule::new(200, 0, 20);
+    spec
+}
+
+#[test]
+fn a_streamed_grid_takes_away_the_lanes_that_leave_the_domain_after_sampling() {
+    let spec = late_loss_spec(90);
+    let n = spec.lanes();
+    let (nx, ny) = (30, 40);
+    let empty = || DensityGrid::new(nx, ny, (0.0, 1.5), (-4.0, 4.0));
+    let mut cpu_grid = empty();
+    let cpu = CpuEngine
+        .run_density(&spec, 0..n, Precision::F64, &mut cpu_grid, true)
+        .expect("cpu run");
+    let late = cpu
+        .iter()
+        .filter(|r| r.status() != Status::Ok && r.final_state.period > 0)
+        .count();
+    let ok = cpu.iter().filter(|r| r.status() == Status::Ok).count();
+    assert!(late >= 10 && ok >= 10, "{late} late losses, {ok} ok lanes");
+    assert!(cpu_grid.total() > 0);
+    let Some(ctx) = context("a_streamed_grid_takes_away_late_losses") else {
+        return;
+    };
+    for precision in precisions(&ctx, "a_streamed_grid_takes_away_late_losses") {
+        // The stored samples' grid: the bin pass counts the ok lanes only.
+        let mut stored = empty();
+        let lanes = GpuEngine::new(ctx.clone())
+            .run_density(&spec, 0..n, precision, &mut stored, true)
+            .expect("stored-samples density run");
+        if precision == Precision::F64 {
+            assert_eq!(stored, cpu_grid, "f64 device grid is the reference grid");
+        }
+        let late_gpu: Vec<usize> = (0..n)
+            .filter(|&i| lanes[i].status() != Status::Ok && lanes[i].final_state.period > 0)
+            .collect();
+        // Streamed, whole and in chunks of 7 lanes (the late losses span
+        // chunks), and a sub-range: the late losses are taken away again.
+        // (A context of its own, so that other tests' calls do not count.)
+        let own = std::sync::Arc::new(sdsweep::gpu::GpuContext::new(None).expect("context"));
+        for chunk in [n, 7] {
+            let engine = GpuEngine::new(own.clone()).with_max_chunk_lanes(chunk);
+            let mut streamed = empty();
+            let before = engine.stats();
+            let bare = engine
+                .run_density(&spec, 0..n, precision, &mut streamed, false)
+                .expect("streamed density run");
+            let s = engine.stats().since(&before);
+            assert!(bare.iter().all(|r| r.samples.is_empty()));
+            assert_eq!(
+                streamed,
+                stored,
+                "{} chunks of {chunk}: streamed grid ({} samples) is not the stored one ({})",
+                precision.name(),
+                streamed.total(),
+                stored.total()
+            );
+            // One streamed call, one more for the late losses (close enough
+            // to be one range).
+            assert_eq!(s.calls, 2, "{s:?}");
+        }
+        let mut part = empty();
+        GpuEngine::new(ctx.clone())
+            .run_density(&spec, 10..70, precision, &mut part, false)
+            .expect("partial streamed run");
+        let mut host_part = empty();
+        for lane in 10..70 {
+            host_part.add_lane(spec.lane_coords(lane)[0], &lanes[lane]);
+        }
+        assert_eq!(part.total(), host_part.total(), "{}", precision.name());
+        assert!(late_gpu.iter().any(|i| (10..70).contains(i)));
+    }
+}

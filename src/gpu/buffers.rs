@@ -49,7 +49,8 @@ pub(super) struct SharedBuffers {
     /// Counts, then stuck counts, per bin (a 16-byte placeholder without
     /// a grid).
     pub(super) density: wgpu::Buffer,
-    /// Whether the run has a density grid.
+    /// Whether each chunk ends with a bin pass (a density run whose samples
+    /// are stored; a streamed one counts them as they are taken).
     pub(super) binning: bool,
 }
 
@@ -59,7 +60,7 @@ impl SharedBuffers {
         spec: &SweepSpec,
         precision: Precision,
         range: &Range<usize>,
-        grid: Option<&DensityGrid>,
+        grid: Option<(&DensityGrid, u32)>,
         cache: &DescriptorCache,
     ) -> Result<Self, GpuError> {
         let sched = &spec.schedule;
@@ -109,7 +110,8 @@ impl SharedBuffers {
             .min(ctx.limits().max_buffer_size);
         let rs = real_size(precision) as u64;
         let mut param_bin = vec![NO_BIN; 4];
-        if let Some(g) = grid {
+        if let Some((g, mode)) = grid {
+            u.density_mode = mode;
             u.density_nx = g.nx as u32;
             u.density_ny = g.ny as u32;
             u.density_desc = desc.len() as u32;
@@ -130,7 +132,7 @@ impl SharedBuffers {
                 "sweep descriptor of {len} values exceeds the adapter's {cap}-byte buffer limit"
             )));
         }
-        let density_bytes = grid.map_or(0, |g| 2 * g.nx as u64 * g.ny as u64 * 4);
+        let density_bytes = grid.map_or(0, |(g, _)| 2 * g.nx as u64 * g.ny as u64 * 4);
         if density_bytes > cap || param_bin.len() as u64 * 4 > cap {
             return Err(GpuError::Runtime(format!(
                 "density grid of {density_bytes} bytes or {} lane columns exceed the adapter's {cap}-byte buffer limit",
@@ -156,7 +158,7 @@ impl SharedBuffers {
                     usage: wgpu::BufferUsages::STORAGE,
                 }),
             density,
-            binning: grid.is_some(),
+            binning: grid.is_some_and(|(_, mode)| mode != DENSITY_STREAM),
             desc: cache.buffer(ctx, precision, desc),
         })
     }
@@ -269,8 +271,10 @@ impl ChunkBuffers {
         let rs = real_size(precision) as u64;
         let n = lanes as u64;
         let s = u64::from(samples);
-        // Bindings may not be empty; sizes are kept multiples of 16.
-        let size = |bytes: u64| bytes.max(16).div_ceil(16) * 16;
+        // Bindings may not be empty (nor smaller than one f64 sample record,
+        // 32 bytes, in a streamed run that stores none); sizes are kept
+        // multiples of 16.
+        let size = |bytes: u64| bytes.max(32).div_ceil(16) * 16;
         let sizes = [
             size(n * STATE_REALS as u64 * rs),
             size(n * STATE_WORDS as u64 * 4),

@@ -76,6 +76,14 @@ pub const AXIS_NONE: u32 = u32::MAX;
 pub const NO_BIN: u32 = u32::MAX;
 /// Samples one `bin_samples` invocation counts.
 pub const BIN_BLOCK: u32 = 16384;
+/// Density mode: samples are stored, and `bin_samples` counts those of the
+/// lanes that ended ok.
+pub const DENSITY_STORE: u32 = 0;
+/// Density mode: each sample is counted as it is taken, none is stored.
+pub const DENSITY_STREAM: u32 = 1;
+/// Density mode: samples are stored, and `bin_samples` counts those of the
+/// lanes that did not end ok (what a streamed grid counted too many).
+pub const DENSITY_FAILED: u32 = 2;
 /// Loop passes one aligned step may take: a sub-step per event plus one,
 /// per event a margin, 60 halvings and 80 root evaluations, and 8 passes
 /// of the enclosing loops.
@@ -118,6 +126,9 @@ pub const SHADER_CONSTANTS: &[(&str, u64)] = &[
     ("AXIS_NONE", AXIS_NONE as u64),
     ("NO_BIN", NO_BIN as u64),
     ("BIN_BLOCK", BIN_BLOCK as u64),
+    ("DENSITY_STORE", DENSITY_STORE as u64),
+    ("DENSITY_STREAM", DENSITY_STREAM as u64),
+    ("DENSITY_FAILED", DENSITY_FAILED as u64),
     ("WORST_STEP_ITERATIONS", WORST_STEP_ITERATIONS as u64),
     ("MODE_SLIP_PLUS", crate::model::Mode::SlipPlus as u64),
     ("MODE_SLIP_MINUS", crate::model::Mode::SlipMinus as u64),

@@ -24,7 +24,7 @@ pub const ENTRY_BIN: &str = "bin_samples";
 pub use super::layout::{STATE_REALS, STATE_WORDS};
 
 /// The uniform block (mirror of `struct Uniforms` in the kernel): scalar
-/// u32 fields only, 80 bytes.
+/// u32 fields only, 96 bytes.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
 pub struct Uniforms {
@@ -71,10 +71,16 @@ pub struct Uniforms {
     pub density_desc: u32,
     /// Index of this chunk's first lane in the per-lane column buffer.
     pub density_lane0: u32,
+    /// How samples are counted: [`DENSITY_STORE`](super::layout::DENSITY_STORE),
+    /// [`DENSITY_STREAM`](super::layout::DENSITY_STREAM) or
+    /// [`DENSITY_FAILED`](super::layout::DENSITY_FAILED).
+    pub density_mode: u32,
+    /// Padding to a multiple of 16 bytes.
+    pub pad: [u32; 3],
 }
 
 /// Size of [`Uniforms`] as WGSL lays it out (checked by a naga test).
-pub const UNIFORMS_SIZE: usize = 80;
+pub const UNIFORMS_SIZE: usize = 96;
 const _: () = assert!(std::mem::size_of::<Uniforms>() == UNIFORMS_SIZE);
 
 /// One compiled variant.

@@ -9,10 +9,10 @@ use super::context::GpuContext;
 use super::decode::{begin_readback, finish_readback};
 use super::dispatch::{DispatchLimits, DispatchPlan};
 use super::error::GpuError;
-use super::layout::{STATE_REALS, STATE_WORDS};
+use super::layout::{DENSITY_FAILED, DENSITY_STORE, DENSITY_STREAM, STATE_REALS, STATE_WORDS};
 use super::pipeline::{PipelineKey, Pipelines, WORKGROUP_SIZE};
 use crate::classify::PeriodTolerance;
-use crate::integrate::LaneResult;
+use crate::integrate::{LaneResult, Status};
 use crate::sweep::density::DensityGrid;
 use crate::sweep::{EngineError, EngineResult, EngineStats, LaneEngine, Precision, SweepSpec};
 use std::ops::Range;
@@ -199,7 +199,7 @@ impl GpuEngine {
         range: Range<usize>,
         precision: Precision,
         opts: RunOptions,
-        mut density: Option<&mut DensityGrid>,
+        mut density: Option<(&mut DensityGrid, u32)>,
         reader: &mut R,
     ) -> Result<Vec<R::Lane>, EngineError> {
         self.check_run(spec, &range, precision)?;
@@ -220,7 +220,7 @@ impl GpuEngine {
             spec,
             precision,
             &range,
-            density.as_deref(),
+            density.as_ref().map(|(g, mode)| (&**g, *mode)),
             &self.descriptor,
         )?;
         let run = ChunkRun {
@@ -228,12 +228,73 @@ impl GpuEngine {
             shared: &shared,
             pipelines: &pipelines,
             precision,
+            streamed: density.as_ref().is_some_and(|(_, m)| *m == DENSITY_STREAM),
         };
         let out = self.run_chunks(&run, range, reader)?;
-        if let Some(grid) = density.as_mut() {
+        if let Some((grid, _)) = density.as_mut() {
             self.read_density(&shared, grid)?;
         }
         Ok(out)
+    }
+
+    /// A density-only run ([`LaneEngine::run_density`] without samples):
+    /// each sample is counted into the grid as it is taken, so the chunks
+    /// hold no sample buffer and are as large as the lane state allows.
+    /// The lanes that took samples and then left the model's domain were
+    /// counted but must not be (the grid counts the lanes that end ok):
+    /// they run again with their samples stored and a bin pass that counts
+    /// only them, and those counts are taken away. A chunk cut by the
+    /// driver cannot be recounted in a streamed grid: the run then starts
+    /// over with stored samples.
+    fn run_density_streamed(
+        &self,
+        spec: &SweepSpec,
+        range: Range<usize>,
+        precision: Precision,
+        grid: &mut DensityGrid,
+    ) -> EngineResult {
+        let mut reader = LaneReader {
+            keep_samples: false,
+        };
+        let opts = RunOptions::default();
+        let mut streamed = grid.empty_like();
+        let results = match self.run_inner(
+            spec,
+            range.clone(),
+            precision,
+            opts,
+            Some((&mut streamed, DENSITY_STREAM)),
+            &mut reader,
+        ) {
+            Err(e) if is_cut(&e) => {
+                return self.run_inner(
+                    spec,
+                    range,
+                    precision,
+                    opts,
+                    Some((grid, DENSITY_STORE)),
+                    &mut reader,
+                );
+            }
+            r => r?,
+        };
+        let transient = u64::from(spec.schedule.transient);
+        let counted_then_failed =
+            |r: &LaneResult| r.status() != Status::Ok && r.final_state.period > transient;
+        for failed in lane_runs(&results, counted_then_failed, FAILED_RUN_GAP) {
+            let mut extra = grid.empty_like();
+            self.run_inner(
+                spec,
+                range.start + failed.start..range.start + failed.end,
+                precision,
+                opts,
+                Some((&mut extra, DENSITY_FAILED)),
+                &mut reader,
+            )?;
+            streamed.subtract(&extra).map_err(EngineError::gpu)?;
+        }
+        grid.add_counts(&streamed.counts, &streamed.stuck);
+        Ok(results)
     }
 
     /// The CPU engine's checks (shape, schedule, lane range), then what
@@ -279,14 +340,17 @@ impl GpuEngine {
         reader: &mut R,
     ) -> Result<Vec<R::Lane>, EngineError> {
         let spec = run.spec;
-        let sched = &spec.schedule;
-        let chunk = self.chunk_lanes_with(sched.samples, run.precision, spec.lyapunov);
+        let chunk = self.chunk_lanes_with(run.stored_samples(), run.precision, spec.lyapunov);
+        let mut retry = CutRetry {
+            // A streamed grid has counted a cut chunk's samples already.
+            counted: run.streamed,
+            ..CutRetry::default()
+        };
         let mut slots: [Option<ChunkBuffers>; 2] = [None, None];
         let mut pending: Option<R::Pending> = None;
         let mut out = Vec::with_capacity(range.len());
         let mut start = range.start;
         let mut slot = 0;
-        let mut retry = CutRetry::default();
         loop {
             if start >= range.end {
                 let Some(rb) = pending.take() else { break };
@@ -306,7 +370,7 @@ impl GpuEngine {
                 slots[slot] = Some(ChunkBuffers::new(
                     &self.ctx,
                     count,
-                    sched.samples,
+                    run.stored_samples(),
                     sample_reals(spec.lyapunov),
                     run.precision,
                     reader.full_readback(),
@@ -407,6 +471,45 @@ pub(super) struct ChunkRun<'a> {
     pub(super) shared: &'a SharedBuffers,
     pub(super) pipelines: &'a Pipelines,
     pub(super) precision: Precision,
+    /// A streamed density run: samples are counted as they are taken, and
+    /// the chunk buffers hold none.
+    pub(super) streamed: bool,
+}
+
+impl ChunkRun<'_> {
+    /// Samples per lane the chunk buffers hold.
+    pub(super) fn stored_samples(&self) -> u32 {
+        if self.streamed {
+            0
+        } else {
+            self.spec.schedule.samples
+        }
+    }
+}
+
+/// Lanes between two runs of lanes to recompute that one run covers
+/// instead (a recomputed lane costs less than another engine call).
+const FAILED_RUN_GAP: usize = 4096;
+
+/// The ranges (indices into `lanes`) that cover every lane `pick` holds
+/// for, runs closer than `gap` lanes joined.
+fn lane_runs<T>(lanes: &[T], pick: impl Fn(&T) -> bool, gap: usize) -> Vec<Range<usize>> {
+    let mut runs: Vec<Range<usize>> = Vec::new();
+    for i in (0..lanes.len()).filter(|&i| pick(&lanes[i])) {
+        match runs.last_mut() {
+            Some(r) if i - r.end < gap => r.end = i + 1,
+            _ => runs.push(i..i + 1),
+        }
+    }
+    runs
+}
+
+/// Whether `e` is a chunk cut by the driver ([`GpuError::Cut`]).
+fn is_cut(e: &EngineError) -> bool {
+    match e {
+        EngineError::Gpu(b) => matches!(b.downcast_ref::<GpuError>(), Some(GpuError::Cut { .. })),
+        _ => false,
+    }
 }
 
 /// What a run takes from each finished chunk: [`LaneResult`]s from its
@@ -520,6 +623,8 @@ fn slot_buffers(slots: &[Option<ChunkBuffers>; 2], slot: usize) -> Result<&Chunk
 struct CutRetry {
     cap_shift: u32,
     tries: u32,
+    /// A cut is final: the chunk's work counted already (a streamed grid).
+    counted: bool,
 }
 
 impl CutRetry {
@@ -527,7 +632,7 @@ impl CutRetry {
     /// or the retries are spent.
     fn after(&mut self, e: GpuError, retried: &AtomicU64) -> Result<usize, EngineError> {
         match e {
-            GpuError::Cut { first, .. } if self.tries < MAX_CUT_RETRIES => {
+            GpuError::Cut { first, .. } if self.tries < MAX_CUT_RETRIES && !self.counted => {
                 self.tries += 1;
                 self.cap_shift = (self.cap_shift + 1).min(16);
                 retried.fetch_add(1, Ordering::Relaxed);
@@ -555,13 +660,16 @@ impl LaneEngine for GpuEngine {
         grid: &mut DensityGrid,
         keep_samples: bool,
     ) -> EngineResult {
+        if !keep_samples {
+            return self.run_density_streamed(spec, range, precision, grid);
+        }
         let mut reader = LaneReader { keep_samples };
         self.run_inner(
             spec,
             range,
             precision,
             RunOptions::default(),
-            Some(grid),
+            Some((grid, DENSITY_STORE)),
             &mut reader,
         )
     }
@@ -585,6 +693,17 @@ fn test_cut_at() -> u32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn runs_of_lanes_to_recompute_cover_every_pick_and_join_close_ones() {
+        let picked =
+            |v: &[usize], n: usize| -> Vec<bool> { (0..n).map(|i| v.contains(&i)).collect() };
+        let lanes = picked(&[2, 3, 9, 10, 40], 50);
+        assert_eq!(lane_runs(&lanes, |&b| b, 1), vec![2..4, 9..11, 40..41]);
+        assert_eq!(lane_runs(&lanes, |&b| b, 7), vec![2..11, 40..41]);
+        assert_eq!(lane_runs(&lanes, |&b| b, 100), vec![2..41]);
+        assert!(lane_runs(&picked(&[], 5), |&b| b, 4).is_empty());
+    }
 
     #[test]
     fn the_readback_buffer_fits_the_buffer_size_limit() {

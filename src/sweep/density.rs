@@ -86,6 +86,24 @@ impl DensityGrid {
         }
     }
 
+    /// Takes away counts of the same shape (samples counted that should not
+    /// have been: a streamed grid's lanes that left the domain later);
+    /// refuses, changing nothing, counts that were never added.
+    pub fn subtract(&mut self, other: &DensityGrid) -> Result<(), String> {
+        let short =
+            |a: &[u32], b: &[u32]| a.len() != b.len() || a.iter().zip(b).any(|(x, y)| y > x);
+        if short(&self.counts, &other.counts) || short(&self.stuck, &other.stuck) {
+            return Err("a density correction takes away samples the grid never counted".into());
+        }
+        for (a, b) in self.counts.iter_mut().zip(&other.counts) {
+            *a -= b;
+        }
+        for (a, b) in self.stuck.iter_mut().zip(&other.stuck) {
+            *a -= b;
+        }
+        Ok(())
+    }
+
     /// Samples counted in all.
     pub fn total(&self) -> u64 {
         self.counts.iter().map(|&c| u64::from(c)).sum()
