@@ -233,10 +233,11 @@ fn the_manifest_states_the_precision_rule_and_the_engine_statistics() {
     let s = m.engine_stats.expect("engine statistics");
     // Three chunks of 100 lanes, each its own engine call; one descriptor.
     assert_eq!((s.calls, s.chunks), (3, 3), "{s:?}");
-    // Uploaded: the descriptor once, each chunk's uniforms and density
-    // placeholder, each lane's start words.
+    // Uploaded: the descriptor once, each chunk's uniforms (of the lanes
+    // and of the classify pass: the summary-only sweep classifies on the
+    // device) and density placeholder, each lane's start words.
     let descriptor = (11 + 300) * 8;
-    let per_chunk = sdsweep::gpu::UNIFORMS_SIZE as u64 + 16;
+    let per_chunk = sdsweep::gpu::UNIFORMS_SIZE as u64 + 48 + 16;
     let lanes = 300 * STATE_WORDS as u64 * 4;
     assert_eq!(
         s.bytes_uploaded,
@@ -246,5 +247,149 @@ fn the_manifest_states_the_precision_rule_and_the_engine_statistics() {
     assert!(
         s.bytes_read_back > 0 && s.submits >= 6 && s.blocking_waits >= 6,
         "{s:?}"
+    );
+}
+
+/// Runs `bifurcation` over `lanes` f values in [0.3, 0.5] on the GPU (f32,
+/// 1 transient + `samples` sampled periods of 16 steps), with `outputs`
+/// (flag, file name in a scratch directory); the manifest's statistics.
+fn cli_sweep(
+    tag: &str,
+    lanes: usize,
+    samples: u32,
+    outputs: &[(&str, &str)],
+) -> (EngineStats, std::path::PathBuf) {
+    let dir = common::scratch("engine_stats", tag);
+    let range = format!("0.3:0.5:{lanes}");
+    let samples = samples.to_string();
+    let mut args = vec![
+        "bifurcation",
+        "--vary",
+        "f",
+        &range,
+        "--transient",
+        "1",
+        "--samples",
+        &samples,
+        "--steps-per-period",
+        "16",
+        "--backend",
+        "gpu",
+        "--precision",
+        "f32",
+        "--quiet",
+    ];
+    let paths: Vec<String> = outputs
+        .iter()
+        .map(|(_, name)| dir.join(name).to_str().unwrap().to_string())
+        .collect();
+    for ((flag, name), path) in outputs.iter().zip(&paths) {
+        args.push(flag);
+        args.push(if name.contains('.') { path } else { name });
+    }
+    let out = common::run_binary(&args, &[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let first = outputs
+        .iter()
+        .zip(&paths)
+        .find(|((_, n), _)| n.contains('.'))
+        .unwrap()
+        .1;
+    let m = sdsweep::output::manifest::Manifest::read(
+        &sdsweep::output::manifest::Manifest::path_for(std::path::Path::new(first)),
+    )
+    .unwrap();
+    (m.engine_stats.expect("engine statistics"), dir)
+}
+
+/// Lanes of the million-lane sweeps.
+const MILLION: usize = 1 << 20;
+
+#[test]
+fn a_million_lane_density_only_sweep_runs_in_at_most_4_chunks_with_one_descriptor() {
+    if common::context("a_million_lane_density_only_sweep").is_none() {
+        return;
+    }
+    let (s, _) = cli_sweep(
+        "density-1m",
+        MILLION,
+        4,
+        &[("--density", "200x100"), ("--density-out", "d.npy")],
+    );
+    eprintln!("  1M-lane density-only sweep: {s:?}");
+    assert!(s.chunks <= 4, "{s:?}");
+    // Uploaded: the descriptor (11 values, the f axis, the grid's x range)
+    // once; per lane its start words and density column; per chunk its
+    // uniforms.
+    let descriptor = (11 + MILLION as u64 + 2) * 4;
+    let per_lane = STATE_WORDS as u64 * 4 + 4;
+    let uniforms = sdsweep::gpu::UNIFORMS_SIZE as u64;
+    assert_eq!(
+        s.bytes_uploaded,
+        descriptor + MILLION as u64 * per_lane + s.chunks * uniforms,
+        "{s:?}"
+    );
+    // Read back: each lane's state, no sample, the grid once per call.
+    let state = (STATE_REALS * 4 + STATE_WORDS * 4) as u64;
+    let grid = 2 * 200 * 100 * 4;
+    let progress = 4 * (s.blocking_waits - s.chunks - s.calls);
+    assert_eq!(
+        s.bytes_read_back,
+        MILLION as u64 * state + s.calls * grid + progress,
+        "{s:?}"
+    );
+}
+
+#[test]
+fn a_million_lane_summary_only_sweep_reads_back_at_most_64_bytes_per_lane() {
+    if common::context("a_million_lane_summary_only_sweep").is_none() {
+        return;
+    }
+    let (s, dir) = cli_sweep("summary-1m", MILLION, 8, &[("--summary", "s.csv")]);
+    eprintln!("  1M-lane summary-only sweep: {s:?}");
+    let rows = std::fs::read_to_string(dir.join("s.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    assert_eq!(rows, MILLION + 1);
+    // A 64-byte record per lane, the samples of none (every lane is clear
+    // of the tolerance here), and a progress word per other blocking wait.
+    let progress = 4 * (s.blocking_waits - s.chunks);
+    assert!(s.bytes_read_back - progress <= 64 * MILLION as u64, "{s:?}");
+    assert!(
+        s.bytes_read_back <= 64 * MILLION as u64 + MILLION as u64 / 1000,
+        "{s:?}"
+    );
+    assert!(s.chunks <= 8, "{s:?}");
+}
+
+#[test]
+fn summary_only_rows_are_the_rows_classified_from_the_samples() {
+    if common::context("summary_only_rows_are_the_rows_classified_from_the_samples").is_none() {
+        return;
+    }
+    // The 4000-lane f sweep: device summaries alone, and the host's from
+    // the samples it reads back to write them, give the same bytes.
+    let (alone, a) = cli_sweep("summary-alone", 4000, 64, &[("--summary", "s.csv")]);
+    let (with, b) = cli_sweep(
+        "summary-with",
+        4000,
+        64,
+        &[("--summary", "s.csv"), ("--out", "samples.csv")],
+    );
+    let read = |d: &std::path::Path| std::fs::read(d.join("s.csv")).unwrap();
+    assert_eq!(
+        read(&a),
+        read(&b),
+        "summary-only rows differ from the host's"
+    );
+    // The summary-only run read back records, not samples.
+    assert!(
+        alone.bytes_read_back * 4 < with.bytes_read_back,
+        "{alone:?} vs {with:?}"
     );
 }

@@ -20,7 +20,8 @@ pub fn basin(a: &BasinArgs) -> Result<(), CliError> {
                 .into(),
         ));
     }
-    let chunk = a.sweep.scale.chunk(&sweep)?;
+    // The labeller reads every lane's samples.
+    let chunk = a.sweep.scale.chunk(&sweep, true)?;
     for (flag, path) in [("--out", &a.out), ("--labels", &a.labels)] {
         if let Some(p) = path {
             check_csv(p, flag)?;

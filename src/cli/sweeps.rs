@@ -29,8 +29,9 @@ impl ScaleArgs {
     }
 
     /// Lanes per chunk: --chunk-lanes, else sized from --max-memory
-    /// ([`sdsweep::run::chunk_size`]); and --resume only with --run-dir.
-    pub(super) fn chunk(&self, spec: &SweepSpec) -> Result<usize, CliError> {
+    /// ([`sdsweep::run::chunk_size`], the lanes' samples counted where the
+    /// host holds them); and --resume only with --run-dir.
+    pub(super) fn chunk(&self, spec: &SweepSpec, host_samples: bool) -> Result<usize, CliError> {
         if self.resume && self.run_dir.is_none() {
             return Err(CliError::Input(
                 "--resume needs --run-dir DIR (the directory of the run to continue)".into(),
@@ -40,6 +41,7 @@ impl ScaleArgs {
             self.chunk_lanes,
             self.max_memory,
             spec,
+            host_samples,
         )?)
     }
 
@@ -235,7 +237,10 @@ fn bifurcation_plan(a: &BifurcationArgs) -> Result<BifPlan, CliError> {
         let samples = a.run.sweep.periods.samples;
         limits::check_chunk(runs, runs, samples).map_err(CliError::input)?;
     }
-    let chunk = a.run.sweep.scale.chunk(&spec)?;
+    // The host holds samples to write them, or to summarise lanes whose
+    // rows need their results (Lyapunov exponents).
+    let host_samples = a.out.is_some() || (a.summary.is_some() && a.run.lyapunov);
+    let chunk = a.run.sweep.scale.chunk(&spec, host_samples)?;
     let plot = a.run.sweep.png.options()?;
     Ok(BifPlan {
         param,
@@ -485,7 +490,8 @@ fn default_runs(values: usize) -> usize {
 /// `regime`.
 pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
     let (spec, p_max) = regime_spec(a)?;
-    let chunk = a.run.sweep.scale.chunk(&spec)?;
+    // Summaries only, unless Lyapunov exponents need the lanes' results.
+    let chunk = a.run.sweep.scale.chunk(&spec, a.run.lyapunov)?;
     let plot_opts = a.run.sweep.png.options()?;
     let mut named = vec![("--out".to_string(), a.out.clone())];
     if let Some(png) = &a.run.sweep.png.png {

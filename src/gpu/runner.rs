@@ -11,7 +11,7 @@ use super::dispatch::{DispatchLimits, DispatchPlan};
 use super::error::GpuError;
 use super::layout::{DENSITY_FAILED, DENSITY_STORE, DENSITY_STREAM, STATE_REALS, STATE_WORDS};
 use super::pipeline::{PipelineKey, Pipelines, WORKGROUP_SIZE};
-use crate::classify::PeriodTolerance;
+use crate::classify::{LaneSummary, PeriodTolerance};
 use crate::integrate::{LaneResult, Status};
 use crate::sweep::density::DensityGrid;
 use crate::sweep::{EngineError, EngineResult, EngineStats, LaneEngine, Precision, SweepSpec};
@@ -173,6 +173,19 @@ impl GpuEngine {
         precision: Precision,
         tol: &PeriodTolerance,
     ) -> Result<Vec<SummaryLane>, EngineError> {
+        self.summaries_into(spec, range, precision, tol, None)
+    }
+
+    /// [`GpuEngine::run_summaries`], also counting the lanes' samples into
+    /// `grid` (the bin pass reads the stored samples the classify pass reads).
+    fn summaries_into(
+        &self,
+        spec: &SweepSpec,
+        range: Range<usize>,
+        precision: Precision,
+        tol: &PeriodTolerance,
+        grid: Option<&mut DensityGrid>,
+    ) -> Result<Vec<SummaryLane>, EngineError> {
         if spec.lyapunov {
             return Err(EngineError::Spec(
                 "device summaries carry no Lyapunov exponent (it needs every sample's growth on the host); run the lanes with samples".into(),
@@ -185,7 +198,7 @@ impl GpuEngine {
             range,
             precision,
             RunOptions::default(),
-            None,
+            grid.map(|g| (g, DENSITY_STORE)),
             &mut reader,
         )
     }
@@ -672,6 +685,27 @@ impl LaneEngine for GpuEngine {
             Some((grid, DENSITY_STORE)),
             &mut reader,
         )
+    }
+
+    /// Classified on the device ([`GpuEngine::run_summaries`]), the density
+    /// grid binned from the stored samples before they are classified;
+    /// lanes with Lyapunov exponents are summarised on the host.
+    fn summarise(
+        &self,
+        spec: &SweepSpec,
+        range: Range<usize>,
+        precision: Precision,
+        tol: &PeriodTolerance,
+        grid: Option<&mut DensityGrid>,
+    ) -> Result<Vec<LaneSummary>, EngineError> {
+        if spec.lyapunov {
+            return crate::sweep::summarise_on_host(self, spec, range, precision, tol, grid);
+        }
+        Ok(self
+            .summaries_into(spec, range, precision, tol, grid)?
+            .into_iter()
+            .map(|l| l.summary)
+            .collect())
     }
 
     /// What every engine on this engine's context did so far.

@@ -299,35 +299,22 @@ fn run_chunk(
     w: &mut dyn LaneSink,
     rundir: Option<&mut RunDir>,
 ) -> Result<(), RunError> {
-    // Samples are read back only where something writes them or
-    // classifies them (the summary's period).
-    let keep_samples = w.keeps_samples();
     let mut chunk_grid = w
         .density()
         .filter(|_| rundir.is_some())
         .map(DensityGrid::empty_like);
-    let results = fail_hook(c)
-        .map_or_else(
-            || match chunk_grid.as_mut().or(w.density_mut()) {
-                Some(grid) => {
-                    sel.engine
-                        .run_density(spec, range.clone(), sel.precision, grid, keep_samples)
-                }
-                None => sel.engine.run(spec, range.clone(), sel.precision),
-            },
-            Err,
-        )
-        .map_err(|source| match &rundir {
-            Some(rd) => RunError::Chunk {
-                chunk: c,
-                dir: rd.dir().to_path_buf(),
-                source,
-            },
-            None => RunError::from(source),
-        })?;
-    for (lane, r) in range.zip(&results) {
-        w.lane(&spec.lane_coords(lane), lane, r);
-    }
+    let computed = match fail_hook(c) {
+        Some(e) => Err(e),
+        None => compute_chunk(sel, spec, range, w, chunk_grid.as_mut()),
+    };
+    computed.map_err(|source| match &rundir {
+        Some(rd) => RunError::Chunk {
+            chunk: c,
+            dir: rd.dir().to_path_buf(),
+            source,
+        },
+        None => RunError::from(source),
+    })?;
     match rundir {
         Some(rd) => {
             let mut files = w.take();
@@ -336,6 +323,41 @@ fn run_chunk(
         }
         None => w.flush(),
     }
+}
+
+/// Runs lanes `range` on the engine into `w`: summaries alone where they
+/// are all the sink renders, else the lanes' results (their samples read
+/// back only where something writes them or classifies them), the
+/// samples counted into `chunk_grid` (a run directory's chunk) or the
+/// sink's grid.
+fn compute_chunk(
+    sel: &Selected,
+    spec: &SweepSpec,
+    range: std::ops::Range<usize>,
+    w: &mut dyn LaneSink,
+    chunk_grid: Option<&mut DensityGrid>,
+) -> Result<(), crate::sweep::EngineError> {
+    let engine = &sel.engine;
+    if let Some(tol) = w.summary_only() {
+        let grid = match chunk_grid {
+            Some(g) => Some(g),
+            None => w.density_mut(),
+        };
+        let sums = engine.summarise(spec, range.clone(), sel.precision, &tol, grid)?;
+        for (lane, s) in range.zip(&sums) {
+            w.summary(&spec.lane_coords(lane), lane, s);
+        }
+        return Ok(());
+    }
+    let keep_samples = w.keeps_samples();
+    let results = match chunk_grid.or(w.density_mut()) {
+        Some(grid) => engine.run_density(spec, range.clone(), sel.precision, grid, keep_samples)?,
+        None => engine.run(spec, range.clone(), sel.precision)?,
+    };
+    for (lane, r) in range.zip(&results) {
+        w.lane(&spec.lane_coords(lane), lane, r);
+    }
+    Ok(())
 }
 
 /// Joins a run directory's chunk files into the files (and its chunk

@@ -98,14 +98,20 @@ impl RunError {
 /// Lanes per chunk as a run asks for them: `chunk_lanes` (`--chunk-lanes`)
 /// when given, else as many as fit `max_memory_mib` MiB (`--max-memory`,
 /// default [`limits::DEFAULT_CHUNK_MEMORY_MIB`]) by
-/// [`limits::chunk_lanes_in`]; then checked against the host's memory
-/// ([`limits::check_chunk`]).
+/// [`limits::chunk_lanes_in`], counting the lanes' samples only where the
+/// host holds them (`host_samples`: sample rows are written, or summaries
+/// need the results); then checked against the host's memory
+/// ([`limits::check_chunk`]). A density-only or summary-only sweep's
+/// chunks are then hundreds of thousands of lanes: an engine call that a
+/// GPU can fill.
 pub fn chunk_size(
     chunk_lanes: Option<usize>,
     max_memory_mib: Option<u64>,
     spec: &SweepSpec,
+    host_samples: bool,
 ) -> Result<usize, RunError> {
     let samples = spec.schedule.samples;
+    let held = if host_samples { samples } else { 0 };
     let n = match (chunk_lanes, max_memory_mib) {
         (Some(0), _) => {
             return Err(RunError::Input("--chunk-lanes = 0; allowed: N >= 1".into()));
@@ -117,10 +123,13 @@ pub fn chunk_size(
             ));
         }
         (None, mib) => {
-            limits::chunk_lanes_in(mib.unwrap_or(limits::DEFAULT_CHUNK_MEMORY_MIB), samples)
+            limits::chunk_lanes_in(mib.unwrap_or(limits::DEFAULT_CHUNK_MEMORY_MIB), held)
         }
     };
-    limits::check_chunk(n, spec.lanes(), samples).map_err(RunError::input)?;
+    // One lane's samples must fit (an engine holds them while it runs the
+    // lane), then the chunk's results as the host holds them.
+    limits::check_chunk(1, 1, samples).map_err(RunError::input)?;
+    limits::check_chunk(n, spec.lanes(), held).map_err(RunError::input)?;
     Ok(n)
 }
 
@@ -173,14 +182,25 @@ mod tests {
             crate::integrate::Schedule::default(),
         );
         let default = limits::chunk_lanes_in(limits::DEFAULT_CHUNK_MEMORY_MIB, 100);
-        assert_eq!(chunk_size(None, None, &spec).unwrap(), default);
+        assert_eq!(chunk_size(None, None, &spec, true).unwrap(), default);
         assert_eq!(
-            chunk_size(None, Some(64), &spec).unwrap(),
-            chunk_size(None, None, &spec).unwrap()
+            chunk_size(None, Some(64), &spec, true).unwrap(),
+            chunk_size(None, None, &spec, true).unwrap()
         );
-        assert_eq!(chunk_size(Some(7), Some(1), &spec).unwrap(), 7);
+        assert_eq!(chunk_size(Some(7), Some(1), &spec, true).unwrap(), 7);
         for (lanes, mib) in [(Some(0), None), (None, Some(0))] {
-            assert!(chunk_size(lanes, mib, &spec).unwrap_err().is_input());
+            assert!(chunk_size(lanes, mib, &spec, true).unwrap_err().is_input());
         }
+        // Samples the host does not hold do not count: a density-only or
+        // summary-only sweep of 1M lanes runs in at most 4 chunks.
+        let bare = chunk_size(None, None, &spec, false).unwrap();
+        assert_eq!(
+            bare,
+            limits::chunk_lanes_in(limits::DEFAULT_CHUNK_MEMORY_MIB, 0)
+        );
+        assert!(
+            bare > 40 * default && bare >= (1 << 20) / 4,
+            "{bare} vs {default}"
+        );
     }
 }

@@ -249,39 +249,87 @@ impl SweepWriter {
                 f.rows.end_row();
             }
         }
-        if let Some(f) = self.summary.as_mut() {
-            let rows = &mut f.rows;
-            prefix(rows);
-            if status == Status::Ok {
-                let sum = LaneSummary::new(
+        if self.summary.is_some() {
+            let sum = if status == Status::Ok {
+                LaneSummary::new(
                     &r.samples,
                     &r.stats,
                     status,
                     self.sampled_periods,
                     &self.tol,
-                );
-                rows.count(u64::from(sum.period));
-                rows.float(sum.stick_fraction);
-                rows.float(sum.above_fraction);
-                rows.float(sum.stick_episodes);
+                )
             } else {
-                // A lane outside the model's domain has no numbers, only a status.
-                for _ in 0..4 {
-                    rows.empty();
-                }
-            }
-            rows.code(status);
-            if self.continuation {
-                write_direction(rows);
-            }
-            if self.lyapunov {
-                match r.lyapunov.filter(|_| status == Status::Ok) {
-                    Some(l) => rows.float(l),
-                    None => rows.empty(),
-                }
-            }
-            rows.end_row();
+                LaneSummary::with_period(0, &r.stats, status, self.sampled_periods)
+            };
+            let lyapunov = r.lyapunov.filter(|_| status == Status::Ok);
+            self.summary_row(coords, lane, &sum, direction, lyapunov);
         }
+    }
+
+    /// Whether summary rows are all this writer writes per lane, and what
+    /// they are classified with: the chunk loop may then ask the engine for
+    /// summaries alone ([`crate::sweep::LaneEngine::summarise`]). Not with
+    /// sample rows, Lyapunov exponents or continuation directions, which
+    /// need the lanes' results.
+    pub fn summary_only(&self) -> Option<PeriodTolerance> {
+        (self.summary.is_some() && self.samples.is_none() && !self.lyapunov && !self.continuation)
+            .then_some(self.tol)
+    }
+
+    /// Appends the summary row of a lane summarised by the engine (a
+    /// [`SweepWriter::summary_only`] writer).
+    pub fn summary_lane(&mut self, coords: &[f64], lane: usize, sum: &LaneSummary) {
+        if sum.status != Status::Ok {
+            self.not_ok += 1;
+        }
+        self.summary_row(coords, lane, sum, None, None);
+    }
+
+    /// One summary row: the lane's coordinates and index, its summary (only
+    /// a status if it did not end ok), direction and exponent as the
+    /// columns ask.
+    fn summary_row(
+        &mut self,
+        coords: &[f64],
+        lane: usize,
+        sum: &LaneSummary,
+        direction: Option<Direction>,
+        lyapunov: Option<f64>,
+    ) {
+        let (continuation, with_lyapunov) = (self.continuation, self.lyapunov);
+        let Some(f) = self.summary.as_mut() else {
+            return;
+        };
+        let rows = &mut f.rows;
+        for &c in coords {
+            rows.float(c);
+        }
+        rows.count(lane as u64);
+        if sum.status == Status::Ok {
+            rows.count(u64::from(sum.period));
+            rows.float(sum.stick_fraction);
+            rows.float(sum.above_fraction);
+            rows.float(sum.stick_episodes);
+        } else {
+            // A lane outside the model's domain has no numbers, only a status.
+            for _ in 0..4 {
+                rows.empty();
+            }
+        }
+        rows.code(sum.status);
+        if continuation {
+            match direction {
+                Some(d) => rows.code(d),
+                None => rows.empty(),
+            }
+        }
+        if with_lyapunov {
+            match lyapunov {
+                Some(l) => rows.float(l),
+                None => rows.empty(),
+            }
+        }
+        rows.end_row();
     }
 
     /// The rows encoded since the last flush, one buffer per file kind (in

@@ -4,6 +4,7 @@
 
 use super::RunError;
 use super::rows::SweepWriter;
+use crate::classify::{LaneSummary, PeriodTolerance};
 use crate::integrate::LaneResult;
 use crate::sweep::density::DensityGrid;
 
@@ -22,6 +23,19 @@ pub trait LaneSink {
 
     /// Renders one finished lane (`coords`: its axis values).
     fn lane(&mut self, coords: &[f64], lane: usize, r: &LaneResult);
+
+    /// The tolerance to classify with when a lane's summary is all the
+    /// sink renders of it: the engine then returns summaries alone
+    /// ([`crate::sweep::LaneEngine::summarise`]), handed to
+    /// [`LaneSink::summary`].
+    fn summary_only(&self) -> Option<PeriodTolerance> {
+        None
+    }
+
+    /// Renders one lane from its summary (a [`LaneSink::summary_only`] sink).
+    fn summary(&mut self, coords: &[f64], lane: usize, s: &LaneSummary) {
+        let _ = (coords, lane, s);
+    }
 
     /// The text rendered since the last take or flush, one per kind.
     fn take(&mut self) -> Vec<Vec<u8>>;
@@ -55,6 +69,14 @@ impl LaneSink for SweepWriter {
 
     fn lane(&mut self, coords: &[f64], lane: usize, r: &LaneResult) {
         SweepWriter::lane(self, coords, lane, r, None);
+    }
+
+    fn summary_only(&self) -> Option<PeriodTolerance> {
+        SweepWriter::summary_only(self)
+    }
+
+    fn summary(&mut self, coords: &[f64], lane: usize, s: &LaneSummary) {
+        self.summary_lane(coords, lane, s);
     }
 
     fn take(&mut self) -> Vec<Vec<u8>> {

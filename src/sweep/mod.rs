@@ -412,8 +412,10 @@ pub trait LaneEngine {
     /// [`LaneEngine::run`], also counting every sample of the lanes that end
     /// `ok` into `grid` (column: the lane's axis-0 value; row: x). Without
     /// `keep_samples` the results come back without samples (a density-only
-    /// sweep). This default bins on the host; the GPU bins on the device
-    /// and then reads back no samples it is not asked for.
+    /// sweep). This default bins on the host, running the lanes in parts
+    /// whose samples fit the default chunk memory when they are not kept;
+    /// the GPU bins on the device and then reads back no samples it is not
+    /// asked for.
     fn run_density(
         &self,
         spec: &SweepSpec,
@@ -422,15 +424,43 @@ pub trait LaneEngine {
         grid: &mut density::DensityGrid,
         keep_samples: bool,
     ) -> EngineResult {
-        let mut results = self.run(spec, range.clone(), precision)?;
-        for (lane, r) in range.zip(results.iter_mut()) {
-            let param = spec.lane_coords(lane).first().copied();
-            grid.add_lane(param.unwrap_or(f64::NAN), r);
-            if !keep_samples {
-                r.samples = Vec::new();
+        let part = if keep_samples {
+            range.len()
+        } else {
+            limits::chunk_lanes_in(limits::DEFAULT_CHUNK_MEMORY_MIB, spec.schedule.samples)
+        };
+        in_parts(range, part, |range| {
+            let mut results = self.run(spec, range.clone(), precision)?;
+            for (lane, r) in range.zip(results.iter_mut()) {
+                let param = spec.lane_coords(lane).first().copied();
+                grid.add_lane(param.unwrap_or(f64::NAN), r);
+                if !keep_samples {
+                    r.samples = Vec::new();
+                }
             }
-        }
-        Ok(results)
+            Ok(results)
+        })
+    }
+
+    /// Runs lanes `range` of `spec` and returns only each lane's summary
+    /// (its period found with `tol` over the schedule's samples, time
+    /// shares, episodes, status: [`LaneSummary::new`]), counting the
+    /// samples into `grid` as [`LaneEngine::run_density`] does. For
+    /// sweeps whose lanes are written as summaries alone. This default
+    /// summarises on the host, in parts whose samples fit the default chunk
+    /// memory; the GPU classifies on the device and reads back a record per
+    /// lane.
+    ///
+    /// [`LaneSummary::new`]: crate::classify::LaneSummary::new
+    fn summarise(
+        &self,
+        spec: &SweepSpec,
+        range: Range<usize>,
+        precision: Precision,
+        tol: &crate::classify::PeriodTolerance,
+        grid: Option<&mut density::DensityGrid>,
+    ) -> Result<Vec<crate::classify::LaneSummary>, EngineError> {
+        summarise_on_host(self, spec, range, precision, tol, grid)
     }
 
     /// What the engine did so far (over its lifetime; zero where it does
@@ -438,6 +468,59 @@ pub trait LaneEngine {
     fn stats(&self) -> EngineStats {
         EngineStats::default()
     }
+}
+
+/// `f` over `range` in consecutive parts of at most `part` lanes (one
+/// call for an empty range), the results joined in order.
+pub fn in_parts<T>(
+    range: Range<usize>,
+    part: usize,
+    mut f: impl FnMut(Range<usize>) -> Result<Vec<T>, EngineError>,
+) -> Result<Vec<T>, EngineError> {
+    if range.is_empty() {
+        return f(range);
+    }
+    let mut out = Vec::with_capacity(range.len());
+    let mut start = range.start;
+    while start < range.end {
+        let end = start.saturating_add(part.max(1)).min(range.end);
+        out.extend(f(start..end)?);
+        start = end;
+    }
+    Ok(out)
+}
+
+/// [`LaneEngine::summarise`] on the host: `engine` runs the lanes with
+/// their samples, in parts whose samples fit the default chunk memory, and
+/// each lane is summarised by [`host_summary`].
+pub fn summarise_on_host<E: LaneEngine + ?Sized>(
+    engine: &E,
+    spec: &SweepSpec,
+    range: Range<usize>,
+    precision: Precision,
+    tol: &crate::classify::PeriodTolerance,
+    mut grid: Option<&mut density::DensityGrid>,
+) -> Result<Vec<crate::classify::LaneSummary>, EngineError> {
+    let part = limits::chunk_lanes_in(limits::DEFAULT_CHUNK_MEMORY_MIB, spec.schedule.samples);
+    in_parts(range, part, |range| {
+        let results = match grid.as_deref_mut() {
+            Some(g) => engine.run_density(spec, range, precision, g, true)?,
+            None => engine.run(spec, range, precision)?,
+        };
+        Ok(results
+            .iter()
+            .map(|r| host_summary(r, spec.schedule.samples, tol))
+            .collect())
+    })
+}
+
+/// A lane's summary on the host, as a sweep's summary rows give it.
+pub fn host_summary(
+    r: &LaneResult,
+    sampled_periods: u32,
+    tol: &crate::classify::PeriodTolerance,
+) -> crate::classify::LaneSummary {
+    crate::classify::LaneSummary::new(&r.samples, &r.stats, r.status(), sampled_periods, tol)
 }
 
 /// What an engine did to run its lanes, summed over its calls: how the

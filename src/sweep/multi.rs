@@ -2,7 +2,9 @@
 //! per engine, run concurrently, and the results joined in lane order
 //! (`--adapter all`: every GPU adapter of the machine).
 
+use super::density::DensityGrid;
 use super::{EngineError, EngineResult, EngineStats, LaneEngine, Precision, SweepSpec};
+use crate::classify::{LaneSummary, PeriodTolerance};
 use std::ops::Range;
 
 /// Engines sharing every run, each taking a share of the lanes in
@@ -39,28 +41,23 @@ impl MultiEngine {
     }
 }
 
-impl LaneEngine for MultiEngine {
-    fn describe(&self) -> String {
-        let names: Vec<String> = self.engines.iter().map(|(e, _)| e.describe()).collect();
-        format!("{} engines: {}", names.len(), names.join(" + "))
-    }
-
-    fn run(&self, spec: &SweepSpec, range: Range<usize>, precision: Precision) -> EngineResult {
+impl MultiEngine {
+    /// `f` on every engine with its part of `range` (not on an empty part),
+    /// concurrently; the parts' results in lane order, or the first error.
+    fn scatter<T: Send>(
+        &self,
+        range: Range<usize>,
+        f: impl Fn(&(dyn LaneEngine + Send + Sync), Range<usize>) -> Result<T, EngineError> + Sync,
+    ) -> Result<Vec<T>, EngineError> {
         let parts = self.split(range);
-        let results: Vec<EngineResult> = std::thread::scope(|s| {
+        let f = &f;
+        std::thread::scope(|s| {
             let handles: Vec<_> = self
                 .engines
                 .iter()
                 .zip(parts)
-                .map(|((engine, _), part)| {
-                    s.spawn(move || {
-                        if part.is_empty() {
-                            Ok(Vec::new())
-                        } else {
-                            engine.run(spec, part, precision)
-                        }
-                    })
-                })
+                .filter(|(_, part)| !part.is_empty())
+                .map(|((engine, _), part)| s.spawn(move || f(engine.as_ref(), part)))
                 .collect();
             handles
                 .into_iter()
@@ -69,10 +66,64 @@ impl LaneEngine for MultiEngine {
                         .unwrap_or_else(|_| Err(EngineError::gpu("an engine thread panicked")))
                 })
                 .collect()
-        });
+        })
+    }
+}
+
+impl LaneEngine for MultiEngine {
+    fn describe(&self) -> String {
+        let names: Vec<String> = self.engines.iter().map(|(e, _)| e.describe()).collect();
+        format!("{} engines: {}", names.len(), names.join(" + "))
+    }
+
+    fn run(&self, spec: &SweepSpec, range: Range<usize>, precision: Precision) -> EngineResult {
+        let parts = self.scatter(range, |e, part| e.run(spec, part, precision))?;
+        Ok(parts.into_iter().flatten().collect())
+    }
+
+    /// Each engine bins its own lanes into a grid of its own; the grids add up.
+    fn run_density(
+        &self,
+        spec: &SweepSpec,
+        range: Range<usize>,
+        precision: Precision,
+        grid: &mut DensityGrid,
+        keep_samples: bool,
+    ) -> EngineResult {
+        let empty = grid.empty_like();
+        let parts = self.scatter(range, |e, part| {
+            let mut g = empty.clone();
+            let lanes = e.run_density(spec, part, precision, &mut g, keep_samples)?;
+            Ok((lanes, g))
+        })?;
         let mut out = Vec::new();
-        for r in results {
-            out.extend(r?);
+        for (lanes, g) in parts {
+            grid.add_counts(&g.counts, &g.stuck);
+            out.extend(lanes);
+        }
+        Ok(out)
+    }
+
+    fn summarise(
+        &self,
+        spec: &SweepSpec,
+        range: Range<usize>,
+        precision: Precision,
+        tol: &PeriodTolerance,
+        mut grid: Option<&mut DensityGrid>,
+    ) -> Result<Vec<LaneSummary>, EngineError> {
+        let empty = grid.as_deref().map(DensityGrid::empty_like);
+        let parts = self.scatter(range, |e, part| {
+            let mut g = empty.clone();
+            let lanes = e.summarise(spec, part, precision, tol, g.as_mut())?;
+            Ok((lanes, g))
+        })?;
+        let mut out = Vec::new();
+        for (lanes, g) in parts {
+            if let (Some(grid), Some(g)) = (grid.as_deref_mut(), g) {
+                grid.add_counts(&g.counts, &g.stuck);
+            }
+            out.extend(lanes);
         }
         Ok(out)
     }
