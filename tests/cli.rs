@@ -732,6 +732,128 @@ fn every_table_on_stdout_takes_format_and_bench_keeps_json_as_an_alias() {
     }
 }
 
+/// stdout of `sdsweep bench` on a small workload with `extra` flags.
+fn small_bench(extra: &[&str]) -> String {
+    let mut args = vec![
+        "bench",
+        "--cpu-lanes",
+        "4",
+        "--transient",
+        "2",
+        "--samples",
+        "4",
+        "--steps-per-period",
+        "32",
+    ];
+    args.extend(extra);
+    let o = sdsweep(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8(o.stdout).unwrap()
+}
+
+/// [`small_bench`] with `--format json`, parsed.
+fn bench_json(extra: &[&str]) -> serde_json::Value {
+    let text = small_bench(&[&["--format", "json"], extra].concat());
+    serde_json::from_str(&text).expect("JSON on stdout")
+}
+
+#[test]
+fn bench_json_names_the_machine_the_adapter_and_why_it_ran_so_many_gpu_lanes() {
+    use sdsweep::bench::{GPU_AUTO_LANES, SOFTWARE_AUTO_LANES, auto_gpu_lanes};
+    let bench_help = help("bench");
+    let h = flag_help(&bench_help, "--gpu-lanes");
+    for lanes in [GPU_AUTO_LANES, SOFTWARE_AUTO_LANES] {
+        assert!(h.contains(&lanes.to_string()), "{h}");
+    }
+    let cpu_only = bench_json(&["--cpu-only"]);
+    assert!(cpu_only["adapter"].is_null() && cpu_only["gpu_lanes"].is_null());
+    let auto = bench_json(&[]);
+    let host = &auto["host"];
+    let (cpu, cores) = (
+        host["cpu"].as_str().unwrap(),
+        host["cores"].as_u64().unwrap(),
+    );
+    assert!(
+        !cpu.is_empty() && cores >= 1 && host["os"].is_string(),
+        "{host}"
+    );
+    assert_eq!(auto["machine"], format!("{cpu}, {cores} cores"));
+    let adapter = &auto["adapter"];
+    if adapter.is_null() {
+        assert!(
+            std::env::var("SDSWEEP_REQUIRE_GPU").as_deref() != Ok("1"),
+            "SDSWEEP_REQUIRE_GPU=1 but bench ran no GPU rows"
+        );
+        eprintln!("SKIPPED bench_json adapter part: no GPU adapter");
+        return;
+    }
+    for field in ["name", "driver", "driver_info", "backend"] {
+        assert!(adapter[field].is_string(), "{field} in {adapter}");
+    }
+    // The adapter's type in `sdsweep devices`' words, and the rule for it.
+    let devices = json(&["devices", "--format", "json"]);
+    let listed = devices
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|d| d["name"] == adapter["name"])
+        .expect("the bench adapter among `sdsweep devices`");
+    assert_eq!(adapter["device_type"], listed["device_type"]);
+    use wgpu::DeviceType as T;
+    let device = match adapter["device_type"].as_str().unwrap() {
+        "discrete_gpu" => T::DiscreteGpu,
+        "integrated_gpu" => T::IntegratedGpu,
+        "virtual_gpu" => T::VirtualGpu,
+        "cpu" => T::Cpu,
+        "other" => T::Other,
+        other => panic!("device_type {other}"),
+    };
+    let want = auto_gpu_lanes(device);
+    if device == T::Cpu {
+        assert_eq!(want.rule, "auto: 8192 on a Cpu adapter");
+    }
+    let gpu_rows = |v: &serde_json::Value, lanes: usize, rule: &str| {
+        assert_eq!(
+            (v["gpu_lanes"].as_u64(), v["gpu_lanes_rule"].as_str()),
+            (Some(lanes as u64), Some(rule))
+        );
+        let rows = v["rows"].as_array().unwrap();
+        let (gpu, cpu): (Vec<_>, Vec<_>) = rows
+            .iter()
+            .partition(|r| r["backend"].as_str().unwrap().starts_with("gpu"));
+        assert!(!gpu.is_empty() && cpu.len() == 4, "{v}");
+        for r in gpu {
+            assert_eq!(
+                (r["lanes"].as_u64(), r["lanes_rule"].as_str()),
+                (Some(lanes as u64), Some(rule))
+            );
+        }
+        for r in cpu {
+            assert_eq!(
+                (r["lanes"].as_u64(), r["lanes_rule"].as_str()),
+                (Some(4), Some("--cpu-lanes"))
+            );
+        }
+    };
+    gpu_rows(&auto, want.lanes, &want.rule);
+    gpu_rows(&bench_json(&["--gpu-lanes", "16"]), 16, "--gpu-lanes");
+    let text = |format| small_bench(&["--gpu-lanes", "16", "--format", format]);
+    let csv = text("csv");
+    let header = csv.lines().next().unwrap();
+    assert_eq!(
+        header,
+        "backend,precision,events,lanes,lanes_rule,seconds,cpu_seconds,\
+         lane_steps_per_s,speedup_vs_cpu_1_thread,machine,adapter"
+    );
+    assert!(csv.contains(adapter["name"].as_str().unwrap()), "{csv}");
+    let table = text("table");
+    assert!(
+        table.starts_with(&format!("machine: {cpu}, {cores} cores")),
+        "{table}"
+    );
+    assert!(table.contains("\ngpu lanes: 16 (--gpu-lanes)\n"), "{table}");
+}
+
 #[test]
 fn subcommands_refuse_the_model_flags_they_do_not_use() {
     for args in [

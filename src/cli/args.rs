@@ -46,7 +46,8 @@ pub enum Command {
     /// Every figure of the paper, with CSVs and an index, in one go.
     Figures(FiguresArgs),
     /// Lane-steps per second per backend and precision on the Fig. 12 sweep
-    /// (--format table: machine, workload, rows; csv: the rows; json: all).
+    /// (--format table: machine, adapter, GPU lanes, workload, rows; csv:
+    /// the rows, each with machine and adapter; json: all).
     Bench(BenchArgs),
     /// Join the outputs of --shard runs; refuses a missing or doubled shard.
     Merge(MergeArgs),
@@ -539,9 +540,11 @@ pub struct MergeArgs {
 /// Flags of `bench`.
 #[derive(Debug, Clone, Args)]
 pub struct BenchArgs {
-    /// Lanes on the GPU (f evenly in [0.3, 0.5]).
-    #[arg(long = "gpu-lanes", default_value_t = 8192)]
-    pub gpu_lanes: usize,
+    /// Lanes on the GPU (f evenly in [0.3, 0.5]) [default: 1048576 on a
+    /// discrete, integrated or virtual GPU, 8192 on a CPU adapter
+    /// (lavapipe) or one of unknown type]
+    #[arg(long = "gpu-lanes")]
+    pub gpu_lanes: Option<usize>,
     /// Lanes on the CPU reference.
     #[arg(long = "cpu-lanes", default_value_t = 512)]
     pub cpu_lanes: usize,
