@@ -27,7 +27,9 @@ use super::decode::{checked_status, decode_samples, lane_stats, mode_of};
 use super::dispatch::workgroups;
 use super::error::GpuError;
 use super::layout::*;
-use super::pipeline::{PipelineKey, Pipelines, WORKGROUP_SIZE, shader_header, storage_entry};
+use super::pipeline::{
+    KernelDesc, PipelineKey, Pipelines, WORKGROUP_SIZE, compute_pipelines, shader_header,
+};
 use super::runner::{ChunkReader, ChunkRun};
 use crate::classify::{LaneSummary, PeriodTolerance};
 use crate::integrate::{LaneStats, Status};
@@ -257,54 +259,24 @@ pub(crate) struct ClassifyPipeline {
 
 impl ClassifyPipeline {
     fn new(device: &wgpu::Device, key: PipelineKey) -> Result<Self, GpuError> {
-        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("sdsweep classify kernel"),
-            source: wgpu::ShaderSource::Wgsl(classify_kernel_source(key).into()),
-        });
-        let mut entries = vec![wgpu::BindGroupLayoutEntry {
-            binding: 0,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        }];
-        entries.extend((1..=3).map(|b| storage_entry(b, true)));
-        entries.extend((4..=7).map(|b| storage_entry(b, false)));
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("sdsweep classify"),
-            entries: &entries,
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("sdsweep classify"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let make = |entry: &str| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(entry),
-                layout: Some(&pipeline_layout),
-                module: &module,
-                entry_point: Some(entry),
-                compilation_options: wgpu::PipelineCompilationOptions::default(),
-                cache: None,
-            })
+        let desc = KernelDesc {
+            module_label: "sdsweep classify kernel",
+            layout_label: "sdsweep classify",
+            source: classify_kernel_source(key),
+            uniform_size: None,
+            // state words and reals, samples (read); records (words and
+            // reals), work between dispatches (words and reals) (written).
+            read_only: 3,
+            read_write: 4,
+            entry_points: [ENTRY_CLASSIFY, ENTRY_CLASSIFY_UNFINISHED],
         };
-        let classify = make(ENTRY_CLASSIFY);
-        let unfinished = make(ENTRY_CLASSIFY_UNFINISHED);
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(GpuError::Pipeline {
-                variant: format!(
-                    "classify, {}{}",
-                    key.precision.name(),
-                    if key.subgroups { ", subgroups" } else { "" }
-                ),
-                reason: e.to_string(),
-            });
-        }
+        let (layout, [classify, unfinished]) = compute_pipelines(device, desc, || {
+            format!(
+                "classify, {}{}",
+                key.precision.name(),
+                if key.subgroups { ", subgroups" } else { "" }
+            )
+        })?;
         Ok(ClassifyPipeline {
             layout,
             classify,

@@ -147,7 +147,29 @@ pub(crate) struct Pipelines {
     pub(crate) classify: OnceLock<Result<Arc<ClassifyPipeline>, GpuError>>,
 }
 
-pub(super) fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
+/// What [`compute_pipelines`] compiles: one WGSL module, its bind group
+/// layout and the entry points that share it. Both kernels lay out their
+/// bindings the same way: the uniform block at binding 0, then the
+/// read-only storage buffers, then the read-write ones.
+pub(super) struct KernelDesc<'a, const N: usize> {
+    /// Label of the shader module ("sdsweep lane kernel").
+    pub(super) module_label: &'static str,
+    /// Label of the bind group layout and of the pipeline layout.
+    pub(super) layout_label: &'static str,
+    /// The WGSL, header included.
+    pub(super) source: String,
+    /// Smallest uniform buffer binding 0 takes (`None`: not checked).
+    pub(super) uniform_size: Option<wgpu::BufferSize>,
+    /// Read-only storage buffers, at bindings 1 to `read_only`.
+    pub(super) read_only: u32,
+    /// Read-write storage buffers, at the bindings after the read-only ones.
+    pub(super) read_write: u32,
+    /// The entry points, one pipeline each, in this order.
+    pub(super) entry_points: [&'a str; N],
+}
+
+/// A storage buffer binding visible to compute shaders.
+fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::COMPUTE,
@@ -160,68 +182,90 @@ pub(super) fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLay
     }
 }
 
+/// Compiles `desc`'s module and one compute pipeline per entry point over
+/// one bind group layout, inside a validation error scope: a shader or
+/// pipeline the device rejects is [`GpuError::Pipeline`] naming `variant`
+/// (no override constants: the variant's constants are in the header).
+pub(super) fn compute_pipelines<const N: usize>(
+    device: &wgpu::Device,
+    desc: KernelDesc<'_, N>,
+    variant: impl FnOnce() -> String,
+) -> Result<(wgpu::BindGroupLayout, [wgpu::ComputePipeline; N]), GpuError> {
+    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(desc.module_label),
+        source: wgpu::ShaderSource::Wgsl(desc.source.into()),
+    });
+    let uniforms = wgpu::BindGroupLayoutEntry {
+        binding: 0,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: desc.uniform_size,
+        },
+        count: None,
+    };
+    let first_write = 1 + desc.read_only;
+    let entries: Vec<_> = std::iter::once(uniforms)
+        .chain((1..first_write).map(|b| storage_entry(b, true)))
+        .chain((first_write..first_write + desc.read_write).map(|b| storage_entry(b, false)))
+        .collect();
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(desc.layout_label),
+        entries: &entries,
+    });
+    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(desc.layout_label),
+        bind_group_layouts: &[Some(&layout)],
+        immediate_size: 0,
+    });
+    let pipelines = desc.entry_points.map(|entry| {
+        device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(entry),
+            layout: Some(&pipeline_layout),
+            module: &module,
+            entry_point: Some(entry),
+            compilation_options: wgpu::PipelineCompilationOptions::default(),
+            cache: None,
+        })
+    });
+    if let Some(e) = pollster::block_on(scope.pop()) {
+        return Err(GpuError::Pipeline {
+            variant: variant(),
+            reason: e.to_string(),
+        });
+    }
+    Ok((layout, pipelines))
+}
+
 impl Pipelines {
     pub(crate) fn new(device: &wgpu::Device, key: PipelineKey) -> Result<Self, GpuError> {
-        let variant = format!(
-            "{}, events {}{}{}",
-            key.precision.name(),
-            if key.events { "on" } else { "off" },
-            if key.lyapunov { ", lyapunov" } else { "" },
-            if key.subgroups { ", subgroups" } else { "" }
-        );
-        let variant = if key.test_cut_at > 0 {
-            format!("{variant}, cut at {}", key.test_cut_at)
-        } else {
-            variant
+        let desc = KernelDesc {
+            module_label: "sdsweep lane kernel",
+            layout_label: "sdsweep lanes",
+            source: kernel_source(key),
+            uniform_size: wgpu::BufferSize::new(UNIFORMS_SIZE as u64),
+            // descriptor, parameter bins (read); state reals and words,
+            // samples, density grid, progress (written).
+            read_only: 2,
+            read_write: 5,
+            entry_points: [ENTRY_INIT, ENTRY_ADVANCE, ENTRY_BIN],
         };
-        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("sdsweep lane kernel"),
-            source: wgpu::ShaderSource::Wgsl(kernel_source(key).into()),
-        });
-        let mut entries = vec![wgpu::BindGroupLayoutEntry {
-            binding: 0,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: wgpu::BufferSize::new(UNIFORMS_SIZE as u64),
-            },
-            count: None,
-        }];
-        entries.push(storage_entry(1, true));
-        entries.push(storage_entry(2, true));
-        for b in [3, 4, 5, 6, 7] {
-            entries.push(storage_entry(b, false));
-        }
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("sdsweep lanes"),
-            entries: &entries,
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("sdsweep lanes"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let make = |entry: &str| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(entry),
-                layout: Some(&pipeline_layout),
-                module: &module,
-                entry_point: Some(entry),
-                compilation_options: wgpu::PipelineCompilationOptions::default(),
-                cache: None,
-            })
-        };
-        let init = make(ENTRY_INIT);
-        let advance = make(ENTRY_ADVANCE);
-        let bin = make(ENTRY_BIN);
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(GpuError::Pipeline {
-                variant,
-                reason: e.to_string(),
-            });
-        }
+        let (layout, [init, advance, bin]) = compute_pipelines(device, desc, || {
+            let variant = format!(
+                "{}, events {}{}{}",
+                key.precision.name(),
+                if key.events { "on" } else { "off" },
+                if key.lyapunov { ", lyapunov" } else { "" },
+                if key.subgroups { ", subgroups" } else { "" }
+            );
+            if key.test_cut_at > 0 {
+                format!("{variant}, cut at {}", key.test_cut_at)
+            } else {
+                variant
+            }
+        })?;
         Ok(Pipelines {
             layout,
             init,
