@@ -2,11 +2,12 @@
 """Classify-kernel mutation check: the device-summary tests must fail for
 every mutant of shaders/classify.wgsl.
 
-As scripts/mutants.py does for the lane kernel: each mutant is one exact
-edit (matching exactly once), compiled at run time through
-SDSWEEP_CLASSIFY_FILE (no rebuild); the tests below run against it,
-fastest first, and the first failing test kills the mutant. The unmutated
-kernel, through the same path, must pass them all.
+As scripts/mutants.py does for the lane kernel, through the same runner
+(scripts/mutant_runner.py): each mutant is one exact edit (matching
+exactly once), compiled at run time through SDSWEEP_CLASSIFY_FILE (no
+rebuild); the tests below run against it, fastest first, and the first
+failing test kills the mutant. The unmutated kernel, through the same
+path, must pass them all.
 
 Mutants that only send more lanes to the host (a looser "different", a
 flag raised too often) change no summary by design: the tests kill them
@@ -21,13 +22,19 @@ Needs a GPU adapter (lavapipe in CI).
 """
 
 import os
-import subprocess
 import sys
-import tempfile
-import time
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.dont_write_bytecode = True  # leaves no scripts/__pycache__ in the checkout
+import mutant_runner  # noqa: E402
+
+ROOT = mutant_runner.ROOT
 KERNEL = os.path.join(ROOT, "shaders", "classify.wgsl")
+
+# The test binaries, built once outside the timed rows.
+BUILD = [
+    "cargo", "test", "--release", "--no-run", "-q",
+    "--test", "gpu_classify", "--test", "engine_stats",
+]
 
 # (test binary, filter): fastest first.
 TESTS = [
@@ -102,66 +109,11 @@ MUTANTS = {
 }
 
 
-def run_tests(kernel_path):
-    """Runs TESTS against the classify kernel at kernel_path; returns the
-    first test that failed (or None), and the seconds taken."""
-    env = dict(os.environ, SDSWEEP_CLASSIFY_FILE=kernel_path, SDSWEEP_REQUIRE_GPU="1")
-    t0 = time.time()
-    for binary, name in TESTS:
-        r = subprocess.run(
-            ["cargo", "test", "--release", "-q", "--test", binary, "--", name],
-            cwd=ROOT,
-            env=env,
-            capture_output=True,
-            text=True,
-        )
-        if r.returncode != 0:
-            if "shader/pipeline" in r.stdout + r.stderr:
-                return "INVALID: the mutated kernel does not compile", time.time() - t0
-            return f"{binary}::{name}", time.time() - t0
-    return None, time.time() - t0
-
-
 def main():
-    names = sys.argv[1:] or list(MUTANTS)
-    unknown = [n for n in names if n not in MUTANTS]
-    if unknown:
-        print(f"unknown mutants {unknown}; allowed: {', '.join(MUTANTS)}", file=sys.stderr)
-        return 2
-    source = open(KERNEL).read()
-    subprocess.run(
-        ["cargo", "test", "--release", "--no-run", "-q", "--test", "gpu_classify",
-         "--test", "engine_stats"],
-        cwd=ROOT,
-        check=True,
+    return mutant_runner.check(
+        KERNEL, "SDSWEEP_CLASSIFY_FILE", TESTS, MUTANTS, BUILD, "classify mutation check",
+        sys.argv[1:],
     )
-    with tempfile.TemporaryDirectory() as tmp:
-        base = os.path.join(tmp, "baseline.wgsl")
-        open(base, "w").write(source)
-        failed, secs = run_tests(base)
-        print(f"baseline (unmutated kernel): {'FAILS ' + failed if failed else 'passes'} ({secs:.0f} s)")
-        ok = failed is None
-        rows = []
-        for name in names:
-            what, old, new = MUTANTS[name]
-            count = source.count(old)
-            if count != 1:
-                rows.append((name, what, f"edit matches {count} times (kernel changed?)", 0.0))
-                ok = False
-                continue
-            path = os.path.join(tmp, f"{name}.wgsl")
-            open(path, "w").write(source.replace(old, new))
-            killer, secs = run_tests(path)
-            valid = killer is not None and not killer.startswith("INVALID")
-            result = f"killed by {killer}" if valid else (killer or "SURVIVED")
-            rows.append((name, what, result, secs))
-            ok &= valid
-        width = max(len(r[1]) for r in rows)
-        print(f"{'mutant':<14} {'what it breaks':<{width}}  result")
-        for name, what, result, secs in rows:
-            print(f"{name:<14} {what:<{width}}  {result} ({secs:.0f} s)")
-    print("classify mutation check:", "every mutant killed" if ok else "FAILED")
-    return 0 if ok else 1
 
 
 if __name__ == "__main__":

@@ -6,7 +6,8 @@ exactly once, so a mutant cannot silently become a no-op when the kernel
 changes). The mutated kernel is compiled at run time through
 SDSWEEP_KERNEL_FILE (no rebuild); the tests below run against it, fastest
 first, and the first failing test kills the mutant. The unmutated kernel,
-through the same path, must pass them all.
+through the same path, must pass them all. The runner is
+scripts/mutant_runner.py, shared with scripts/classify_mutants.py.
 
     scripts/mutants.py            # every mutant, prints the table
     scripts/mutants.py NAME...    # only these
@@ -17,13 +18,16 @@ adapter (lavapipe in CI).
 """
 
 import os
-import subprocess
 import sys
-import tempfile
-import time
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.dont_write_bytecode = True  # leaves no scripts/__pycache__ in the checkout
+import mutant_runner  # noqa: E402
+
+ROOT = mutant_runner.ROOT
 KERNEL = os.path.join(ROOT, "shaders", "lane.wgsl")
+
+# The test binaries, built once outside the timed rows.
+BUILD = ["cargo", "test", "--release", "--no-run", "-q"]
 
 # (test binary, filter): fastest first.
 TESTS = [
@@ -87,63 +91,10 @@ MUTANTS = {
 }
 
 
-def run_tests(kernel_path):
-    """Runs TESTS against the kernel at kernel_path; returns the first test
-    that failed (or None), and the seconds taken. A kernel that does not
-    compile is reported as such: it kills nothing."""
-    env = dict(os.environ, SDSWEEP_KERNEL_FILE=kernel_path, SDSWEEP_REQUIRE_GPU="1")
-    t0 = time.time()
-    for binary, name in TESTS:
-        r = subprocess.run(
-            ["cargo", "test", "--release", "-q", "--test", binary, "--", name],
-            cwd=ROOT,
-            env=env,
-            capture_output=True,
-            text=True,
-        )
-        if r.returncode != 0:
-            if "shader/pipeline" in r.stdout + r.stderr:
-                return "INVALID: the mutated kernel does not compile", time.time() - t0
-            return f"{binary}::{name}", time.time() - t0
-    return None, time.time() - t0
-
-
 def main():
-    names = sys.argv[1:] or list(MUTANTS)
-    unknown = [n for n in names if n not in MUTANTS]
-    if unknown:
-        print(f"unknown mutants {unknown}; allowed: {', '.join(MUTANTS)}", file=sys.stderr)
-        return 2
-    source = open(KERNEL).read()
-    # The test binaries are built once, outside the timed rows.
-    subprocess.run(["cargo", "test", "--release", "--no-run", "-q"], cwd=ROOT, check=True)
-    with tempfile.TemporaryDirectory() as tmp:
-        base = os.path.join(tmp, "baseline.wgsl")
-        open(base, "w").write(source)
-        failed, secs = run_tests(base)
-        print(f"baseline (unmutated kernel): {'FAILS ' + failed if failed else 'passes'} ({secs:.0f} s)")
-        ok = failed is None
-        rows = []
-        for name in names:
-            what, old, new = MUTANTS[name]
-            count = source.count(old)
-            if count != 1:
-                rows.append((name, what, f"edit matches {count} times (kernel changed?)", 0.0))
-                ok = False
-                continue
-            path = os.path.join(tmp, f"{name}.wgsl")
-            open(path, "w").write(source.replace(old, new))
-            killer, secs = run_tests(path)
-            valid = killer is not None and not killer.startswith("INVALID")
-            result = f"killed by {killer}" if valid else (killer or "SURVIVED")
-            rows.append((name, what, result, secs))
-            ok &= valid
-        width = max(len(r[1]) for r in rows)
-        print(f"{'mutant':<14} {'what it breaks':<{width}}  result")
-        for name, what, result, secs in rows:
-            print(f"{name:<14} {what:<{width}}  {result} ({secs:.0f} s)")
-    print("mutation check:", "every mutant killed" if ok else "FAILED")
-    return 0 if ok else 1
+    return mutant_runner.check(
+        KERNEL, "SDSWEEP_KERNEL_FILE", TESTS, MUTANTS, BUILD, "mutation check", sys.argv[1:]
+    )
 
 
 if __name__ == "__main__":

@@ -1,0 +1,88 @@
+"""The mutation check both kernel scripts run (scripts/mutants.py for
+shaders/lane.wgsl, scripts/classify_mutants.py for shaders/classify.wgsl).
+
+A mutant is one exact edit of the kernel (the edit must match exactly
+once, so a mutant cannot silently become a no-op when the kernel changes).
+The mutated kernel is written to a temporary file and compiled at run time
+through the environment variable the binary reads for that kernel (no
+rebuild); the named tests run against it, fastest first, and the first
+failing test kills the mutant. The unmutated kernel, through the same path,
+must pass them all. A mutant whose kernel does not compile kills nothing.
+
+Not a script of its own: the two scripts import it (their folder is on
+sys.path when Python runs them).
+"""
+
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def run_tests(tests, env_var, kernel_path):
+    """Runs tests, (test binary, filter) pairs, with env_var pointing at the
+    kernel at kernel_path; returns the first test that failed (or None), and
+    the seconds taken. A kernel that does not compile is reported as such."""
+    env = dict(os.environ, SDSWEEP_REQUIRE_GPU="1")
+    env[env_var] = kernel_path
+    t0 = time.time()
+    for binary, name in tests:
+        r = subprocess.run(
+            ["cargo", "test", "--release", "-q", "--test", binary, "--", name],
+            cwd=ROOT,
+            env=env,
+            capture_output=True,
+            text=True,
+        )
+        if r.returncode != 0:
+            if "shader/pipeline" in r.stdout + r.stderr:
+                return "INVALID: the mutated kernel does not compile", time.time() - t0
+            return f"{binary}::{name}", time.time() - t0
+    return None, time.time() - t0
+
+
+def check(kernel, env_var, tests, mutants, build, title, argv):
+    """The whole check, as a script's main: argv names the mutants to run
+    (all of mutants, name: (what it breaks, exact text, replacement), when
+    empty); build is the cargo command that builds the test binaries once,
+    outside the timed rows. Prints the baseline, the table and a last line
+    "{title}: every mutant killed" or "{title}: FAILED"; returns the exit
+    code: 0 when the baseline passes and every mutant is killed, 1 when not,
+    2 for an unknown mutant name."""
+    names = argv or list(mutants)
+    unknown = [n for n in names if n not in mutants]
+    if unknown:
+        print(f"unknown mutants {unknown}; allowed: {', '.join(mutants)}", file=sys.stderr)
+        return 2
+    source = open(kernel).read()
+    subprocess.run(build, cwd=ROOT, check=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        base = os.path.join(tmp, "baseline.wgsl")
+        open(base, "w").write(source)
+        failed, secs = run_tests(tests, env_var, base)
+        print(f"baseline (unmutated kernel): {'FAILS ' + failed if failed else 'passes'} ({secs:.0f} s)")
+        ok = failed is None
+        rows = []
+        for name in names:
+            what, old, new = mutants[name]
+            count = source.count(old)
+            if count != 1:
+                rows.append((name, what, f"edit matches {count} times (kernel changed?)", 0.0))
+                ok = False
+                continue
+            path = os.path.join(tmp, f"{name}.wgsl")
+            open(path, "w").write(source.replace(old, new))
+            killer, secs = run_tests(tests, env_var, path)
+            valid = killer is not None and not killer.startswith("INVALID")
+            result = f"killed by {killer}" if valid else (killer or "SURVIVED")
+            rows.append((name, what, result, secs))
+            ok &= valid
+        width = max(len(r[1]) for r in rows)
+        print(f"{'mutant':<14} {'what it breaks':<{width}}  result")
+        for name, what, result, secs in rows:
+            print(f"{name:<14} {what:<{width}}  {result} ({secs:.0f} s)")
+    print(f"{title}:", "every mutant killed" if ok else "FAILED")
+    return 0 if ok else 1
