@@ -1,6 +1,7 @@
 //! The binary: every analytic number it prints is the library's number, bad
 //! input gets one line and exit code 2 with no file left behind.
 
+use common::binary::{Cli, assert_bad_input, assert_exit, run_ok, stderr};
 use sdsweep::analysis;
 use sdsweep::model::Params;
 use std::path::{Path, PathBuf};
@@ -12,31 +13,13 @@ fn sdsweep(args: &[&str]) -> Output {
     common::run_binary(args, &[])
 }
 
+/// What a successful run of `args` prints on stdout, as JSON.
 fn json(args: &[&str]) -> serde_json::Value {
-    let out = sdsweep(args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
+    serde_json::from_slice(&run_ok(args, &[]).stdout).expect("JSON on stdout")
 }
 
 fn scratch(name: &str) -> PathBuf {
     common::scratch("cli", name)
-}
-
-/// Asserts a bad-input exit: code 2, one stderr line naming `flag`, and no
-/// file in `dir`.
-fn assert_bad_input(args: &[&str], flag: &str, dir: &Path) {
-    let out = sdsweep(args);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-    assert!(err.contains(flag), "{args:?}: {err}");
-    let lines: Vec<&str> = err.lines().filter(|l| !l.is_empty()).collect();
-    assert!(lines.len() <= 3, "one clear line, got: {err}");
-    let left: Vec<_> = std::fs::read_dir(dir).unwrap().collect();
-    assert!(left.is_empty(), "{args:?} left {left:?}");
 }
 
 #[test]
@@ -87,8 +70,7 @@ fn energies_prints_the_librarys_numbers() {
 
 #[test]
 fn equilibria_csv_lists_the_three_equilibria_of_the_library() {
-    let out = sdsweep(&["equilibria", "--format", "csv"]);
-    assert!(out.status.success());
+    let out = run_ok(&["equilibria", "--format", "csv"], &[]);
     let text = String::from_utf8(out.stdout).unwrap();
     let mut lines = text.lines();
     assert!(lines.next().unwrap().starts_with("x,x_closed_form,kind"));
@@ -107,20 +89,11 @@ fn equilibria_csv_lists_the_three_equilibria_of_the_library() {
 fn orbit_writes_t_x_y_mode_with_exact_stick() {
     let d = scratch("orbit");
     let path = d.join("orbit.csv");
-    let out = sdsweep(&[
-        "orbit",
-        "--f",
-        "0.06",
-        "--periods",
-        "10",
-        "--out",
-        path.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    Cli::new("orbit")
+        .flag("--f", 0.06)
+        .flag("--periods", 10)
+        .path("--out", &path)
+        .run_ok();
     let text = std::fs::read_to_string(&path).unwrap();
     let mut lines = text.lines();
     assert_eq!(lines.next(), Some("t,x,y,mode"));
@@ -136,28 +109,14 @@ fn bifurcation_writes_both_csvs_on_the_cpu_path() {
     // The command, with the GPU ruled out as on a machine without one.
     let d = scratch("bif");
     let (s, u) = (d.join("samples.csv"), d.join("summary.csv"));
-    let out = sdsweep(&[
-        "bifurcation",
-        "--vary",
-        "f",
-        "--from",
-        "0",
-        "--to",
-        "1.4",
-        "--lanes",
-        "1400",
-        "--backend",
-        "cpu",
-        "--out",
-        s.to_str().unwrap(),
-        "--summary",
-        u.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    Cli::new("bifurcation")
+        .args(&[
+            "--vary", "f", "--from", "0", "--to", "1.4", "--lanes", "1400",
+        ])
+        .flag("--backend", "cpu")
+        .path("--out", &s)
+        .path("--summary", &u)
+        .run_ok();
     let samples = std::fs::read_to_string(&s).unwrap();
     assert!(samples.starts_with("f,lane,k,x,y,mode\n"));
     assert_eq!(samples.lines().count(), 1 + 1400 * 100);
@@ -178,23 +137,6 @@ fn bad_input_gets_one_line_exit_2_and_no_file() {
     let out = d.join("o.csv");
     let o = out.to_str().unwrap();
     let dir = d.to_str().unwrap();
-    let bif = |extra: &[&'static str]| {
-        let mut v = vec![
-            "bifurcation",
-            "--vary",
-            "f",
-            "--from",
-            "0",
-            "--to",
-            "1",
-            "--lanes",
-            "4",
-            "--out",
-        ];
-        v.push(Box::leak(o.to_string().into_boxed_str()));
-        v.extend_from_slice(extra);
-        v
-    };
     assert_bad_input(
         &["fold", "--vary", "alpha", "--alpha", "nan"],
         "--alpha",
@@ -234,7 +176,11 @@ fn bad_input_gets_one_line_exit_2_and_no_file() {
         "--v0",
         &d,
     );
-    assert_bad_input(&bif(&["--p-max", "0"]), "--p-max", &d);
+    let bif = Cli::new("bifurcation")
+        .args(&["--vary", "f", "--from", "0", "--to", "1", "--lanes", "4"])
+        .path("--out", &out)
+        .flag("--p-max", 0);
+    assert_bad_input(bif.to_args(), "--p-max", &d);
 }
 
 #[test]
@@ -242,26 +188,13 @@ fn manifests_parse_and_round_trip_into_the_same_run() {
     use sdsweep::output::manifest::Manifest;
     let d = scratch("manifest");
     let (a, b) = (d.join("a.csv"), d.join("b.csv"));
-    let out = sdsweep(&[
-        "bifurcation",
-        "--vary",
-        "f",
-        "--values",
-        "0.06,0.35,1.3",
-        "--transient",
-        "30",
-        "--samples",
-        "8",
-        "--backend",
-        "cpu",
-        "--out",
-        a.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    Cli::new("bifurcation")
+        .args(&["--vary", "f", "--values", "0.06,0.35,1.3"])
+        .flag("--transient", 30)
+        .flag("--samples", 8)
+        .flag("--backend", "cpu")
+        .path("--out", &a)
+        .run_ok();
     let m = Manifest::read(&Manifest::path_for(&a)).unwrap();
     assert_eq!(m.command, "bifurcation");
     assert_eq!(m.backend, "cpu");
@@ -282,8 +215,7 @@ fn manifests_parse_and_round_trip_into_the_same_run() {
     let mut rerun: Vec<String> = m.args.clone();
     let i = rerun.iter().position(|s| s == "--out").unwrap();
     rerun[i + 1] = b.to_str().unwrap().to_string();
-    let rerun: Vec<&str> = rerun.iter().map(String::as_str).collect();
-    assert!(sdsweep(&rerun).status.success());
+    run_ok(&rerun, &[]);
     let again = Manifest::read(&Manifest::path_for(&b)).unwrap();
     assert_eq!(again.sweep, m.sweep);
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
@@ -293,25 +225,13 @@ fn manifests_parse_and_round_trip_into_the_same_run() {
 fn auto_backend_says_on_stderr_where_lanes_run() {
     let d = scratch("auto");
     let path = d.join("s.csv");
-    let out = sdsweep(&[
-        "bifurcation",
-        "--vary",
-        "f",
-        "--values",
-        "0.06",
-        "--transient",
-        "5",
-        "--samples",
-        "4",
-        "--out",
-        path.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let err = String::from_utf8_lossy(&out.stderr);
+    let out = Cli::new("bifurcation")
+        .args(&["--vary", "f", "--values", "0.06"])
+        .flag("--transient", 5)
+        .flag("--samples", 4)
+        .path("--out", &path)
+        .run_ok();
+    let err = stderr(&out);
     assert!(err.contains("running on"), "{err}");
 }
 
@@ -319,35 +239,14 @@ fn auto_backend_says_on_stderr_where_lanes_run() {
 fn regime_map_writes_period_stick_and_lyapunov_layers() {
     let d = scratch("regime");
     let (csv, png) = (d.join("r.csv"), d.join("r.png"));
-    let out = sdsweep(&[
-        "regime",
-        "--vary",
-        "f",
-        "0.06:1.3:3",
-        "--vary",
-        "c",
-        "0.04:0.048:2",
-        "--transient",
-        "200",
-        "--samples",
-        "32",
-        "--steps-per-period",
-        "250",
-        "--lyapunov",
-        "--backend",
-        "cpu",
-        "--out",
-        csv.to_str().unwrap(),
-        "--png",
-        png.to_str().unwrap(),
-        "--png-size",
-        "400x300",
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    Cli::new("regime")
+        .args(&["--vary", "f", "0.06:1.3:3", "--vary", "c", "0.04:0.048:2"])
+        .schedule(200, 32, 250)
+        .args(&["--lyapunov", "--backend", "cpu"])
+        .path("--out", &csv)
+        .path("--png", &png)
+        .flag("--png-size", "400x300")
+        .run_ok();
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
     assert_eq!(
@@ -374,33 +273,23 @@ fn adapter_all_splits_lanes_across_every_adapter() {
     let d = scratch("all");
     let (all, one) = (d.join("all.csv"), d.join("one.csv"));
     let run = |adapter: &str, path: &Path| {
-        let mut args = vec![
-            "bifurcation",
-            "--vary",
-            "f",
-            "--values",
-            "0.06,0.35,0.372,1.3",
-            "--transient",
-            "200",
-            "--samples",
-            "16",
-            "--precision",
-            "f32",
-            "--summary",
-            path.to_str().unwrap(),
-            "--out",
-        ];
-        let samples = d.join(format!("s-{adapter}.csv"));
-        let s = samples.to_str().unwrap().to_string();
-        args.push(&s);
-        if adapter == "all" {
-            args.extend(["--adapter", "all"]);
-        }
-        sdsweep(&args)
+        let cli = Cli::new("bifurcation")
+            .args(&["--vary", "f", "--values", "0.06,0.35,0.372,1.3"])
+            .flag("--transient", 200)
+            .flag("--samples", 16)
+            .flag("--precision", "f32")
+            .path("--summary", path)
+            .path("--out", &d.join(format!("s-{adapter}.csv")));
+        let cli = if adapter == "all" {
+            cli.flag("--adapter", "all")
+        } else {
+            cli
+        };
+        cli.run(&[])
     };
     let o = run("all", &all);
     if !o.status.success() {
-        let err = String::from_utf8_lossy(&o.stderr);
+        let err = stderr(&o);
         assert!(
             err.contains("no GPU adapter")
                 && std::env::var("SDSWEEP_REQUIRE_GPU").as_deref() != Ok("1"),
@@ -409,7 +298,7 @@ fn adapter_all_splits_lanes_across_every_adapter() {
         eprintln!("SKIPPED adapter_all: {err}");
         return;
     }
-    assert!(String::from_utf8_lossy(&o.stderr).contains("engines:"));
+    assert!(stderr(&o).contains("engines:"));
     assert!(run("one", &one).status.success());
     let periods = |p: &Path| -> Vec<String> {
         std::fs::read_to_string(p)
@@ -425,33 +314,20 @@ fn adapter_all_splits_lanes_across_every_adapter() {
 
 #[test]
 fn the_vary_grammar_and_the_old_spellings_give_the_same_outputs() {
-    let d = common::scratch("cli", "grammar");
+    let d = scratch("grammar");
+    // The same sweep with its axis spelled two ways: the outputs' bytes.
     let run = |name: &str, axis: &[&str]| {
-        let out = d.join(format!("{name}.csv"));
-        let sum = d.join(format!("{name}-sum.csv"));
-        let mut args = vec!["bifurcation"];
-        args.extend(axis);
-        args.extend([
-            "--transient",
-            "20",
-            "--samples",
-            "10",
-            "--steps-per-period",
-            "100",
-            "--backend",
-            "cpu",
-            "--quiet",
-            "--out",
-            out.to_str().unwrap(),
-            "--summary",
-            sum.to_str().unwrap(),
-        ]);
-        let o = common::run_binary(&args, &[]);
-        assert!(
-            o.status.success(),
-            "{name}: {}",
-            String::from_utf8_lossy(&o.stderr)
+        let (out, sum) = (
+            d.join(format!("{name}.csv")),
+            d.join(format!("{name}-sum.csv")),
         );
+        Cli::new("bifurcation")
+            .args(axis)
+            .schedule(20, 10, 100)
+            .args(&["--backend", "cpu", "--quiet"])
+            .path("--out", &out)
+            .path("--summary", &sum)
+            .run_ok();
         (std::fs::read(out).unwrap(), std::fs::read(sum).unwrap())
     };
     let range_old = run(
@@ -475,29 +351,7 @@ fn the_vary_grammar_and_the_old_spellings_give_the_same_outputs() {
     // basin: --vary x0/y0 and the --x/--y shorthands.
     let basin = |name: &str, grid: &[&str]| {
         let out = d.join(format!("{name}.csv"));
-        let mut args = vec!["basin"];
-        args.extend(grid);
-        args.extend([
-            "--transient",
-            "20",
-            "--samples",
-            "16",
-            "--p-max",
-            "8",
-            "--steps-per-period",
-            "100",
-            "--backend",
-            "cpu",
-            "--quiet",
-            "--out",
-            out.to_str().unwrap(),
-        ]);
-        let o = common::run_binary(&args, &[]);
-        assert!(
-            o.status.success(),
-            "{name}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
+        let o = basin_cli(grid).path("--out", &out).run_ok();
         (std::fs::read(out).unwrap(), o.stdout)
     };
     let old = basin("basin-old", &["--x", "0:1:8", "--y", "0:0.5:6"]);
@@ -506,76 +360,62 @@ fn the_vary_grammar_and_the_old_spellings_give_the_same_outputs() {
         &["--vary", "x0", "0:1:8", "--vary", "y0", "0:0.5:6"],
     );
     assert!(old == new, "basin --vary x0/y0 differs from --x/--y");
-    let o = common::run_binary(
-        &[
-            "basin",
-            "--vary",
-            "x0",
-            "0:1:8",
-            "--x",
-            "0:1:8",
-            "--y",
-            "0:1:4",
-            "--backend",
-            "cpu",
-        ],
-        &[],
-    );
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("given twice"));
+    let twice = ["--vary", "x0", "0:1:8", "--x", "0:1:8", "--y", "0:1:4"];
+    let o = Cli::new("basin")
+        .args(&twice)
+        .flag("--backend", "cpu")
+        .run(&[]);
+    assert_exit(&o, 2, "given twice", twice);
     // Values given twice, or not at all: one line, exit 2.
     for axis in [
-        vec!["--vary", "f", "0:1:5", "--values", "0.1"],
-        vec!["--vary", "f"],
-        vec!["--vary", "f", "0:1"],
+        &["--vary", "f", "0:1:5", "--values", "0.1"][..],
+        &["--vary", "f"],
+        &["--vary", "f", "0:1"],
     ] {
-        let mut args = vec!["bifurcation"];
-        args.extend(&axis);
-        args.extend(["--backend", "cpu", "--summary", "/tmp/never-written.csv"]);
-        let o = common::run_binary(&args, &[]);
-        assert_eq!(o.status.code(), Some(2), "{axis:?}");
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert!(err.contains("--vary f"), "{axis:?}: {err}");
+        let o = Cli::new("bifurcation")
+            .args(axis)
+            .flag("--backend", "cpu")
+            .flag("--summary", "/tmp/never-written.csv")
+            .run(&[]);
+        assert_exit(&o, 2, "--vary f", axis);
     }
+}
+
+/// The small CPU basin map over `grid` that the basin tests run: p_max 8,
+/// 20 transient and 16 sampled periods of 100 steps, quiet.
+fn basin_cli(grid: &[&str]) -> Cli {
+    Cli::new("basin").args(grid).schedule(20, 16, 100).args(&[
+        "--p-max",
+        "8",
+        "--backend",
+        "cpu",
+        "--quiet",
+    ])
 }
 
 #[test]
 fn errors_print_their_chain_on_one_line_with_the_exit_code_of_their_kind() {
     let d = scratch("chain");
     let (rd, s) = (d.join("rd"), d.join("s.csv"));
-    let run = |extra: &[&str], env: &[(&str, &str)]| {
-        let mut args = vec![
-            "bifurcation",
-            "--vary",
-            "f",
-            "0:1:8",
-            "--transient",
-            "2",
-            "--samples",
-            "4",
+    let sweep = Cli::new("bifurcation")
+        .args(&["--vary", "f", "0:1:8"])
+        .schedule(2, 4, 32)
+        .args(&[
             "--p-max",
             "2",
-            "--steps-per-period",
-            "32",
             "--chunk-lanes",
             "2",
             "--backend",
             "cpu",
             "--quiet",
-            "--summary",
-            s.to_str().unwrap(),
-        ];
-        args.extend(extra);
-        let o = common::run_binary(&args, env);
-        let err = String::from_utf8_lossy(&o.stderr).into_owned();
-        (o.status.code(), err)
-    };
+        ])
+        .path("--summary", &s);
     // A failure while running: exit 1, the engine's error and what is kept.
-    let (code, err) = run(
-        &["--run-dir", rd.to_str().unwrap()],
-        &[("SDSWEEP_FAIL_ENGINE_AT_CHUNK", "1")],
-    );
-    assert_eq!(code, Some(1), "{err}");
+    let o = sweep
+        .clone()
+        .path("--run-dir", &rd)
+        .run(&[("SDSWEEP_FAIL_ENGINE_AT_CHUNK", "1")]);
+    let err = assert_exit(&o, 1, "the finished chunks are kept", "a lost device");
     let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("sdsweep: ")).collect();
     assert_eq!(lines.len(), 2, "{err}"); // "running on", then the error
     assert!(
@@ -586,14 +426,8 @@ fn errors_print_their_chain_on_one_line_with_the_exit_code_of_their_kind() {
     );
     // Bad input found below the command line (a run directory that is a
     // file): exit 2, one line naming the flag.
-    let (code, err) = run(
-        &[
-            "--run-dir",
-            s.to_str().unwrap().replace("s.csv", "rd/run.json").as_str(),
-        ],
-        &[],
-    );
-    assert_eq!(code, Some(2), "{err}");
+    let o = sweep.path("--run-dir", &rd.join("run.json")).run(&[]);
+    let err = assert_exit(&o, 2, "--run-dir", "a run directory that is a file");
     assert!(
         err.lines().any(|l| l.starts_with("sdsweep: --run-dir ")),
         "{err}"
@@ -602,9 +436,7 @@ fn errors_print_their_chain_on_one_line_with_the_exit_code_of_their_kind() {
 
 /// The `--help` text of a subcommand.
 fn help(command: &str) -> String {
-    let o = sdsweep(&[command, "--help"]);
-    assert!(o.status.success(), "{command} --help");
-    String::from_utf8(o.stdout).unwrap()
+    String::from_utf8(run_ok(&[command, "--help"], &[]).stdout).unwrap()
 }
 
 /// The help paragraph of `flag` (from its line to the next flag's).
@@ -686,43 +518,26 @@ fn every_table_on_stdout_takes_format_and_bench_keeps_json_as_an_alias() {
         !help("bench").contains("--json"),
         "the old spelling is hidden"
     );
-    let bench = |extra: &[&str]| {
-        let mut args = vec![
-            "bench",
-            "--cpu-only",
-            "--cpu-lanes",
-            "4",
-            "--transient",
-            "2",
-            "--samples",
-            "4",
-            "--steps-per-period",
-            "32",
-        ];
-        args.extend(extra);
-        sdsweep(&args)
-    };
-    let keys = |o: &Output| -> Vec<String> {
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let bench = Cli::new("bench")
+        .args(&["--cpu-only", "--cpu-lanes", "4"])
+        .schedule(2, 4, 32);
+    let keys = |format: &[&str]| -> Vec<String> {
+        let o = bench.clone().args(format).run_ok();
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
         v.as_object().unwrap().keys().cloned().collect()
     };
-    assert_eq!(
-        keys(&bench(&["--json"])),
-        keys(&bench(&["--format", "json"]))
-    );
-    let csv = bench(&["--format", "csv"]);
-    assert!(csv.status.success());
+    assert_eq!(keys(&["--json"]), keys(&["--format", "json"]));
+    let csv = bench.clone().args(&["--format", "csv"]).run_ok();
     let text = String::from_utf8(csv.stdout).unwrap();
     assert!(
         text.lines().next().unwrap().contains("lane_steps_per_s"),
         "{text}"
     );
-    let table = String::from_utf8(bench(&[]).stdout).unwrap();
+    let table = String::from_utf8(bench.run_ok().stdout).unwrap();
     assert!(table.starts_with("machine: "), "{table}");
-    assert_eq!(bench(&["--json", "--format", "csv"]).status.code(), Some(2));
-    let devices = sdsweep(&["devices", "--format", "json"]);
-    assert!(devices.status.success());
+    let both = bench.args(&["--json", "--format", "csv"]).run(&[]);
+    assert_exit(&both, 2, "--format", "--json with --format csv");
+    let devices = run_ok(&["devices", "--format", "json"], &[]);
     if !devices.stdout.is_empty() {
         let v: serde_json::Value = serde_json::from_slice(&devices.stdout).expect("JSON");
         assert!(
@@ -745,12 +560,7 @@ fn subcommands_refuse_the_model_flags_they_do_not_use() {
         &["devices", "--alpha", "0.3"],
         &["basin", "--x0", "0.1", "--x", "0:1:2", "--y", "0:1:2"],
     ] {
-        let o = sdsweep(args);
-        assert_eq!(o.status.code(), Some(2), "{args:?}");
-        assert!(
-            String::from_utf8_lossy(&o.stderr).contains("unexpected argument"),
-            "{args:?}"
-        );
+        assert_exit(&sdsweep(args), 2, "unexpected argument", args);
     }
     // What they use they take (mu_s decides whether mu_k is allowed).
     for args in [
@@ -758,7 +568,7 @@ fn subcommands_refuse_the_model_flags_they_do_not_use() {
         &["energies", "--v0", "0.1"],
         &["fold", "--vary", "mu-k", "--alpha", "0.3"],
     ] {
-        assert!(sdsweep(args).status.success(), "{args:?}");
+        run_ok(args, &[]);
     }
 }
 
@@ -766,45 +576,24 @@ fn subcommands_refuse_the_model_flags_they_do_not_use() {
 fn a_png_alone_asks_for_a_picture() {
     let d = scratch("png-alone");
     let png = d.join("b.png");
-    let o = sdsweep(&[
-        "bifurcation",
-        "--vary",
-        "f",
-        "0:1.4:40",
-        "--transient",
-        "20",
-        "--samples",
-        "8",
-        "--p-max",
-        "4",
-        "--steps-per-period",
-        "64",
-        "--backend",
-        "cpu",
-        "--quiet",
-        "--png",
-        png.to_str().unwrap(),
-        "--png-size",
-        "300x200",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    Cli::new("bifurcation")
+        .args(&["--vary", "f", "0:1.4:40"])
+        .schedule(20, 8, 64)
+        .args(&["--p-max", "4", "--backend", "cpu", "--quiet"])
+        .path("--png", &png)
+        .flag("--png-size", "300x200")
+        .run_ok();
     assert!(png.exists());
     let png = d.join("o.png");
-    let o = sdsweep(&[
-        "orbit",
-        "--periods",
-        "4",
-        "--png",
-        png.to_str().unwrap(),
-        "--png-size",
-        "300x200",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    Cli::new("orbit")
+        .flag("--periods", 4)
+        .path("--png", &png)
+        .flag("--png-size", "300x200")
+        .run_ok();
     assert!(png.exists());
     // Nothing asked for at all is still refused.
-    let o = sdsweep(&["orbit", "--periods", "4"]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("nothing to write"));
+    let nothing = ["orbit", "--periods", "4"];
+    assert_exit(&sdsweep(&nothing), 2, "nothing to write", nothing);
 }
 
 #[test]
@@ -815,58 +604,36 @@ fn basin_runs_through_chunks_run_dirs_and_resume_to_the_same_bytes() {
             d.join(format!("{name}.csv")),
             d.join(format!("{name}-labels.csv")),
         );
-        let mut args = vec![
-            "basin",
-            "--x=-0.4:0.4:6",
-            "--y=-0.3:0.3:5",
-            "--transient",
-            "20",
-            "--samples",
-            "16",
-            "--p-max",
-            "8",
-            "--steps-per-period",
-            "100",
-            "--backend",
-            "cpu",
-            "--quiet",
-            "--out",
-            out.to_str().unwrap(),
-            "--labels",
-            labels.to_str().unwrap(),
-        ];
-        args.extend(extra);
-        let o = common::run_binary(&args, env);
+        let o = basin_cli(&["--x=-0.4:0.4:6", "--y=-0.3:0.3:5"])
+            .path("--out", &out)
+            .path("--labels", &labels)
+            .args(extra)
+            .run(env);
         let files = (std::fs::read(&out).ok(), std::fs::read(&labels).ok());
         (o, files)
     };
     let (whole, want) = run("whole", &[], &[]);
-    assert!(
-        whole.status.success(),
-        "{}",
-        String::from_utf8_lossy(&whole.stderr)
-    );
+    assert!(whole.status.success(), "{}", stderr(&whole));
     let rd = d.join("rd");
     let rd = rd.to_str().unwrap();
     let chunked = ["--run-dir", rd, "--chunk-lanes", "7"];
     let (killed, files) = run("resumed", &chunked, &[("SDSWEEP_ABORT_AFTER_CHUNK", "1")]);
-    assert_eq!(killed.status.code(), Some(1));
+    assert_eq!(killed.status.code(), Some(1), "{}", stderr(&killed));
     assert_eq!(files, (None, None), "a killed basin writes nothing");
     let mut resume = chunked.to_vec();
     resume.push("--resume");
     let (resumed, files) = run("resumed", &resume, &[]);
-    let err = String::from_utf8_lossy(&resumed.stderr);
+    let err = stderr(&resumed);
     assert!(resumed.status.success(), "{err}");
     assert!(err.contains("reused 2 finished chunks (14 lanes)"), "{err}");
     assert!(files == want, "a resumed basin differs from a whole one");
     assert_eq!(resumed.stdout, whole.stdout, "the same basin fractions");
     let (small, files) = run("small", &["--max-memory", "1"], &[]);
-    assert!(small.status.success());
+    assert!(small.status.success(), "{}", stderr(&small));
     assert!(
         files == want,
         "--max-memory changes the chunks, not the map"
     );
     let (sharded, _) = run("shard", &["--shard", "0/2"], &[]);
-    assert_eq!(sharded.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&sharded.stderr).contains("--shard: a basin's labels"));
+    assert_exit(&sharded, 2, "--shard: a basin's labels", "basin --shard");
 }

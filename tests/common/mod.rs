@@ -1,7 +1,11 @@
-//! The GPU context every GPU test file shares: one per process, a loud skip
-//! without an adapter, a failure instead under SDSWEEP_REQUIRE_GPU=1.
+//! What the test files share: the GPU context (one per process, a loud
+//! skip without an adapter, a failure instead under SDSWEEP_REQUIRE_GPU=1),
+//! the paper's sweeps, lane comparisons, and running the binary
+//! ([`binary`]).
 
 #![allow(dead_code)]
+
+pub mod binary;
 
 use sdsweep::gpu::{self, GpuContext};
 use sdsweep::integrate::{LaneResult, Schedule};
@@ -116,7 +120,10 @@ pub fn unforced_basin_agreement(
 
 /// Runs the `sdsweep` binary with `args` and extra environment `env`, lavapipe
 /// quieted through a private XDG_RUNTIME_DIR.
-pub fn run_binary(args: &[&str], env: &[(&str, &str)]) -> std::process::Output {
+pub fn run_binary<S: AsRef<std::ffi::OsStr>>(
+    args: &[S],
+    env: &[(&str, &str)],
+) -> std::process::Output {
     quiet_lavapipe();
     let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_sdsweep"));
     c.args(args);
