@@ -16,6 +16,11 @@
 //   fn any_lane(b: bool) -> bool whether b holds on any active lane of the
 //                                subgroup (subgroupAny), or on this lane
 //                                where the device has no subgroups
+//   fn lanes_max(v: u32) -> u32  the largest v over the subgroup's active
+//                                lanes (subgroupMax), or v
+//   fn lanes_first(id: u32) -> bool whether this is the subgroup's first
+//                                active lane, `id` its lane index (true
+//                                without subgroups)
 //   const TEST_CUT_AT: u32;      0; a test hook otherwise: every pass of
 //                                `advance` ends, without its clean exit,
 //                                once its subgroup made that many loop
@@ -1427,14 +1432,20 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     store_lane(r, w, s);
     store_acc(r, w, acc);
+    var left = 0u;
     if s.status == STATUS_OK && s.period < end_period {
         // Steps still to take, saturated at u32::MAX.
         let periods_left = end_period - s.period;
-        var left = 0xffffffffu;
+        left = 0xffffffffu;
         if periods_left <= 0xffffffffu / u.steps_per_period {
             left = periods_left * u.steps_per_period - s.step;
         }
-        atomicMax(&progress[0], left);
+    }
+    // The most steps a lane has left, reduced over the subgroup first: one
+    // atomic per subgroup, not per lane, meets the shared word.
+    let most = lanes_max(left);
+    if most != 0u && lanes_first(local) {
+        atomicMax(&progress[0], most);
     }
 }
 

@@ -287,8 +287,8 @@ fn a_streamed_grid_takes_away_the_lanes_that_leave_the_domain_after_sampling() {
             .run_density(&spec, 10..70, precision, &mut part, false)
             .expect("partial streamed run");
         let mut host_part = empty();
-        for lane in 10..70 {
-            host_part.add_lane(spec.lane_coords(lane)[0], &lanes[lane]);
+        for (lane, r) in lanes.iter().enumerate().take(70).skip(10) {
+            host_part.add_lane(spec.lane_coords(lane)[0], r);
         }
         assert_eq!(part.total(), host_part.total(), "{}", precision.name());
         assert!(late_gpu.iter().any(|i| (10..70).contains(i)));

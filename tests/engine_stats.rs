@@ -393,3 +393,36 @@ fn summary_only_rows_are_the_rows_classified_from_the_samples() {
         "{alone:?} vs {with:?}"
     );
 }
+
+#[test]
+fn timed_dispatches_take_more_steps_and_change_no_lane() {
+    let Some(e) = engine("timed_dispatches_take_more_steps_and_change_no_lane") else {
+        return;
+    };
+    // 2^16 lanes: the first dispatch of a chunk takes 2^25 / 2^16 = 512 of
+    // the 2560 steps. Timed to last 20 ms (the default), later ones keep
+    // 512 here (a software adapter's dispatch is longer already); timed to
+    // last 1000 s, they take all that is left, within the loop-pass cap.
+    let lanes = 1 << 16;
+    let spec = sdsweep::bench::workload(lanes, 64, 8, 32);
+    let run = |e: &GpuEngine| {
+        let before = e.stats();
+        let r = e.run(&spec, 0..lanes, Precision::F32).unwrap();
+        (r, e.stats().since(&before))
+    };
+    // (The descriptor goes up here, so that neither run below counts it.)
+    e.run(&spec, 0..1, Precision::F32).unwrap();
+    let (base, s0) = run(&e);
+    let (grown, s1) = run(&e.clone().with_dispatch_seconds(1000.0));
+    eprintln!("  default: {s0:?}\n  timed to 1000 s: {s1:?}");
+    assert!(s0.dispatches >= 5, "{s0:?}");
+    assert!(s1.dispatches < s0.dispatches, "{s1:?} vs {s0:?}");
+    // The uniforms go up once more per chunk whose dispatches grew.
+    let uniforms = sdsweep::gpu::UNIFORMS_SIZE as u64;
+    assert_eq!(
+        s1.bytes_uploaded,
+        s0.bytes_uploaded + s1.chunks * uniforms,
+        "{s1:?}"
+    );
+    assert!(base == grown, "longer dispatches changed a lane");
+}

@@ -122,6 +122,14 @@ pub fn shader_header(key: PipelineKey) -> String {
     // rejects as not yet implemented.)
     let is_f64 = key.precision == Precision::F64;
     let any_lane = if subgroups { "subgroupAny(b)" } else { "b" };
+    // lanes_max / lanes_first: the largest value over the subgroup's active
+    // lanes and whether this is its first active lane (so that one lane per
+    // subgroup meets a shared atomic); without subgroups, this lane alone.
+    let (lanes_max, lanes_first) = if subgroups {
+        ("subgroupMax(v)", "subgroupBroadcastFirst(id) == id")
+    } else {
+        ("v", "true")
+    };
     format!(
         "alias Real = {real};\n\
          const REAL_EPS: Real = {eps};\n\
@@ -132,7 +140,9 @@ pub fn shader_header(key: PipelineKey) -> String {
          const LYAPUNOV: bool = {lyapunov};\n\
          const REAL_IS_F64: bool = {is_f64};\n\
          const TEST_CUT_AT: u32 = {test_cut_at}u;\n\
-         fn any_lane(b: bool) -> bool {{ return {any_lane}; }}\n"
+         fn any_lane(b: bool) -> bool {{ return {any_lane}; }}\n\
+         fn lanes_max(v: u32) -> u32 {{ return {lanes_max}; }}\n\
+         fn lanes_first(id: u32) -> bool {{ return {lanes_first}; }}\n"
     )
 }
 

@@ -48,6 +48,7 @@ pub struct GpuEngine {
     steps_per_dispatch: Option<u64>,
     iterations_per_dispatch: Option<u64>,
     classify_passes: Option<u64>,
+    dispatch_seconds: Option<f64>,
     test_cut_at: Option<u32>,
     retried: Arc<AtomicU64>,
     descriptor: Arc<DescriptorCache>,
@@ -62,6 +63,7 @@ impl GpuEngine {
             steps_per_dispatch: None,
             iterations_per_dispatch: None,
             classify_passes: None,
+            dispatch_seconds: None,
             test_cut_at: None,
             retried: Arc::default(),
             descriptor: Arc::default(),
@@ -83,6 +85,15 @@ impl GpuEngine {
     /// the host (tests).
     pub fn with_classify_passes_per_dispatch(mut self, n: u64) -> Self {
         self.classify_passes = Some(n.max(1));
+        self
+    }
+
+    /// Sets the seconds a dispatch should take once the first of a chunk
+    /// has been timed (default 20 ms; its steps then grow to take that
+    /// long, within the loop-pass cap). Tests make dispatches grow on a
+    /// software adapter with it.
+    pub fn with_dispatch_seconds(mut self, secs: f64) -> Self {
+        self.dispatch_seconds = Some(secs);
         self
     }
 
@@ -432,11 +443,19 @@ impl GpuEngine {
         let limits = DispatchLimits {
             steps: self.steps_per_dispatch,
             iterations: self.iterations_per_dispatch,
+            seconds: self.dispatch_seconds,
         };
         let sched = &run.spec.schedule;
         let plan = DispatchPlan::new(&self.ctx, count, sched.total_steps(), limits, cap_shift)?;
-        let bind = plan.upload(&self.ctx, run.spec, run.shared, b, run.pipelines, offset)?;
-        plan.run(&self.ctx, b, &bind, run.pipelines, after_first_submit)?;
+        let (bind, uniforms) =
+            plan.upload(&self.ctx, run.spec, run.shared, b, run.pipelines, offset)?;
+        plan.run(
+            &self.ctx,
+            b,
+            (&bind, uniforms),
+            run.pipelines,
+            after_first_submit,
+        )?;
         if run.shared.binning {
             plan.bin(&self.ctx, &bind, run.pipelines, sched.samples);
         }
