@@ -69,8 +69,11 @@ const DESC_USER_PERIOD: u32 = 10u;   // the sampling period where w = 0
 const AXIS_NONE: u32 = 0xffffffffu;
 // Samples one bin_samples invocation counts (mirror of gpu::runner::BIN_BLOCK).
 const BIN_BLOCK: u32 = 16384u;
-// A lane outside the density grid's columns (mirror of gpu::runner::NO_BIN).
-const NO_BIN: u32 = 0xffffffffu;
+// A lane word (lane_word): the lane's density column in its low bits
+// (NO_BIN: outside the grid, or no grid), its start mode above
+// LANE_MODE_SHIFT (mirror of gpu::layout).
+const NO_BIN: u32 = 0x3fffffffu;
+const LANE_MODE_SHIFT: u32 = 30u;
 // How a density run counts samples (mirror of gpu::layout::DENSITY_*):
 // stored, then binned by bin_samples for the lanes that ended ok; binned
 // as they are taken (write_sample), none stored; or stored, then binned by
@@ -141,11 +144,11 @@ struct Uniforms {
     sample_reals: u32,              // 4: (x, y, mode, growth) records
     iterations_per_dispatch: u32,
     // bin_samples: the density grid's columns and rows, where its x range
-    // (lo, hi) sits in `desc`, and this chunk's first lane in `param_bin`
+    // (lo, hi) sits in `desc`; this chunk's first lane in `lane_word`
     density_nx: u32,
     density_ny: u32,
     density_desc: u32,
-    density_lane0: u32,
+    lane_word0: u32,
     // DENSITY_STORE, DENSITY_STREAM or DENSITY_FAILED
     density_mode: u32,
     pad0: u32,
@@ -156,8 +159,8 @@ struct Uniforms {
 @group(0) @binding(0) var<uniform> u: Uniforms;
 // base params [0, 8), start x0 y0 [8, 10), user period [10], axis values
 @group(0) @binding(1) var<storage, read> desc: array<Real>;
-// bin_samples: each lane's density column (NO_BIN: outside the grid)
-@group(0) @binding(2) var<storage, read> param_bin: array<u32>;
+// per lane of the run: its start mode and density column (NO_BIN & ...)
+@group(0) @binding(2) var<storage, read> lane_word: array<u32>;
 @group(0) @binding(3) var<storage, read_write> state_real: array<Real>;
 @group(0) @binding(4) var<storage, read_write> state_word: array<u32>;
 // one record per sample, lane-major: (x, y, mode, tangent growth), the
@@ -899,7 +902,7 @@ fn out_of_budget(s: Lane, steps: u32, it: u32, run: Run) -> bool {
 // A streamed density run stores no sample: it counts it into the grid now.
 fn write_sample(a: ptr<function, Acc>, s: Lane, local: u32, run: Run) {
     if u.density_mode == DENSITY_STREAM {
-        bin_sample(param_bin[u.density_lane0 + local], s.x, s.mode);
+        bin_sample(lane_column(local), s.x, s.mode);
     } else {
         let tag = Real(s.mode) + 4.0 * Real((*a).sample_index);
         sample_real[local * run.samples + (*a).n_samples] = vec4<Real>(s.x, s.y, tag, (*a).growth);
@@ -929,6 +932,11 @@ fn bin_sample(column: u32, x: Real, mode: u32) {
     }
 }
 
+// The density column of chunk lane `local` (NO_BIN: none).
+fn lane_column(local: u32) -> u32 {
+    return lane_word[u.lane_word0 + local] & NO_BIN;
+}
+
 fn lane_index(gid: vec3<u32>) -> u32 {
     return gid.x + gid.y * u.row_lanes;
 }
@@ -947,7 +955,7 @@ fn init_lanes(@builtin(global_invocation_id) gid: vec3<u32>) {
     // reference decides it (integrate::LaneState::start): an f32 comparison
     // of y0 with v0 could see equal values that differ.
     let w = local * STATE_WORDS;
-    let mode = state_word[w + SU_MODE];
+    let mode = lane_word[u.lane_word0 + local] >> LANE_MODE_SHIFT;
     let r = local * STATE_REALS;
     state_real[r + SR_X] = start.x;
     state_real[r + SR_Y] = start.y;
@@ -1463,7 +1471,7 @@ fn bin_samples(@builtin(global_invocation_id) gid: vec3<u32>) {
         // A lane of this chunk was cut: the chunk runs again and is counted then.
         return;
     }
-    let column = param_bin[u.density_lane0 + local];
+    let column = lane_column(local);
     let w = local * STATE_WORDS;
     let ok = state_word[w + SU_STATUS] == STATUS_OK;
     if column == NO_BIN || ok == (u.density_mode == DENSITY_FAILED) {

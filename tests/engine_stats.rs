@@ -55,19 +55,15 @@ fn chunks_uploads_and_readbacks_are_counted_exactly() {
     assert_eq!((whole.calls, whole.chunks), (1, 1), "{whole:?}");
     assert_eq!((cut.calls, cut.chunks), (1, 4), "{cut:?}");
     // The descriptor goes up once per sweep, not per call or chunk: the
-    // second call uploads only its chunks' uniforms and start modes.
+    // second call uploads only its lane words (4 bytes a lane: start mode
+    // and density column) and its chunks' uniforms.
     let uniforms = sdsweep::gpu::UNIFORMS_SIZE as u64;
-    let modes = (LANES * STATE_WORDS * 4) as u64;
-    let no_grid = 16; // the density-column binding's placeholder, per call
-    assert_eq!(
-        cut.bytes_uploaded,
-        4 * uniforms + modes + no_grid,
-        "{cut:?}"
-    );
+    let lane_words = (LANES * 4) as u64;
+    assert_eq!(cut.bytes_uploaded, 4 * uniforms + lane_words, "{cut:?}");
     let descriptor = (11 + LANES) as u64 * 4;
     assert_eq!(
         whole.bytes_uploaded,
-        uniforms + modes + no_grid + descriptor,
+        uniforms + lane_words + descriptor,
         "{whole:?}"
     );
     // Another sweep's descriptor goes up again.
@@ -235,10 +231,10 @@ fn the_manifest_states_the_precision_rule_and_the_engine_statistics() {
     assert_eq!((s.calls, s.chunks), (3, 3), "{s:?}");
     // Uploaded: the descriptor once, each chunk's uniforms (of the lanes
     // and of the classify pass: the summary-only sweep classifies on the
-    // device) and density placeholder, each lane's start words.
+    // device), each lane's word.
     let descriptor = (11 + 300) * 8;
-    let per_chunk = sdsweep::gpu::UNIFORMS_SIZE as u64 + 48 + 16;
-    let lanes = 300 * STATE_WORDS as u64 * 4;
+    let per_chunk = sdsweep::gpu::UNIFORMS_SIZE as u64 + 48;
+    let lanes = 300 * 4;
     assert_eq!(
         s.bytes_uploaded,
         descriptor + 3 * per_chunk + lanes,
@@ -323,10 +319,10 @@ fn a_million_lane_density_only_sweep_runs_in_at_most_4_chunks_with_one_descripto
     eprintln!("  1M-lane density-only sweep: {s:?}");
     assert!(s.chunks <= 4, "{s:?}");
     // Uploaded: the descriptor (11 values, the f axis, the grid's x range)
-    // once; per lane its start words and density column; per chunk its
+    // once; per lane its word (start mode, density column); per chunk its
     // uniforms.
     let descriptor = (11 + MILLION as u64 + 2) * 4;
-    let per_lane = STATE_WORDS as u64 * 4 + 4;
+    let per_lane = 4;
     let uniforms = sdsweep::gpu::UNIFORMS_SIZE as u64;
     assert_eq!(
         s.bytes_uploaded,

@@ -43,9 +43,10 @@ pub(super) struct SharedBuffers {
     pub(super) desc: Arc<wgpu::Buffer>,
     /// The run's first lane.
     pub(super) range_start: usize,
-    /// Per lane of the run, its density column or [`NO_BIN`] (a 16-byte
-    /// placeholder without a grid).
-    pub(super) param_bin: wgpu::Buffer,
+    /// Per lane of the run, its lane word: its start mode (above
+    /// [`LANE_MODE_SHIFT`]) and density column ([`NO_BIN`] outside the grid
+    /// or without one). The lanes' only per-lane upload: 4 bytes each.
+    pub(super) lane_word: wgpu::Buffer,
     /// Counts, then stuck counts, per bin (a 16-byte placeholder without
     /// a grid).
     pub(super) density: wgpu::Buffer,
@@ -109,23 +110,14 @@ impl SharedBuffers {
             .max_storage_buffer_binding_size
             .min(ctx.limits().max_buffer_size);
         let rs = real_size(precision) as u64;
-        let mut param_bin = vec![NO_BIN; 4];
         if let Some((g, mode)) = grid {
             u.density_mode = mode;
             u.density_nx = g.nx as u32;
             u.density_ny = g.ny as u32;
             u.density_desc = desc.len() as u32;
             desc.extend([g.x_range.0, g.x_range.1]);
-            param_bin = range
-                .clone()
-                .map(|lane| {
-                    let param = spec.lane_coords(lane).first().copied();
-                    g.param_bin(param.unwrap_or(f64::NAN))
-                        .map_or(NO_BIN, |b| b as u32)
-                })
-                .collect();
-            param_bin.resize(param_bin.len().max(4), NO_BIN);
         }
+        let lane_words = lane_words(spec, range, grid.map(|(g, _)| g));
         let len = desc.len();
         if len as u64 * rs > cap {
             return Err(GpuError::Runtime(format!(
@@ -133,10 +125,10 @@ impl SharedBuffers {
             )));
         }
         let density_bytes = grid.map_or(0, |(g, _)| 2 * g.nx as u64 * g.ny as u64 * 4);
-        if density_bytes > cap || param_bin.len() as u64 * 4 > cap {
+        if density_bytes > cap || lane_words.len() as u64 * 4 > cap {
             return Err(GpuError::Runtime(format!(
                 "density grid of {density_bytes} bytes or {} lane columns exceed the adapter's {cap}-byte buffer limit",
-                param_bin.len()
+                lane_words.len()
             )));
         }
         let density = ctx.device.create_buffer(&wgpu::BufferDescriptor {
@@ -146,15 +138,15 @@ impl SharedBuffers {
             // wgpu zero-initializes buffers: the grid starts empty
             mapped_at_creation: false,
         });
-        ctx.count(|s| s.bytes_uploaded += param_bin.len() as u64 * 4);
+        ctx.count(|s| s.bytes_uploaded += lane_words.len() as u64 * 4);
         Ok(SharedBuffers {
             uniforms: u,
             range_start: range.start,
-            param_bin: ctx
+            lane_word: ctx
                 .device
                 .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("sdsweep density columns"),
-                    contents: bytemuck::cast_slice(&param_bin),
+                    label: Some("sdsweep lane words"),
+                    contents: bytemuck::cast_slice(&lane_words),
                     usage: wgpu::BufferUsages::STORAGE,
                 }),
             density,
@@ -162,6 +154,30 @@ impl SharedBuffers {
             desc: cache.buffer(ctx, precision, desc),
         })
     }
+}
+
+/// The lane words of lanes `range` of `spec` (at least 4 words: a binding
+/// is not empty): each lane's start mode, decided in f64 as the reference
+/// decides it ([`LaneState::start`]; `init_lanes` takes it from here), and
+/// its column of `grid`.
+///
+/// [`LaneState::start`]: crate::integrate::LaneState::start
+fn lane_words(spec: &SweepSpec, range: &Range<usize>, grid: Option<&DensityGrid>) -> Vec<u32> {
+    let mut words: Vec<u32> = range
+        .clone()
+        .map(|lane| {
+            let (p, x0, y0) = spec.lane(lane);
+            let mode = crate::integrate::LaneState::start(&p, x0, y0).mode.as_u32();
+            let column = grid
+                .and_then(|g| {
+                    g.param_bin(spec.lane_coords(lane).first().copied().unwrap_or(f64::NAN))
+                })
+                .map_or(NO_BIN, |b| b as u32);
+            (mode << LANE_MODE_SHIFT) | column
+        })
+        .collect();
+    words.resize(words.len().max(4), NO_BIN);
+    words
 }
 
 /// The last sweep descriptor uploaded, kept across engine calls, so that

@@ -8,8 +8,6 @@ use super::context::GpuContext;
 use super::error::GpuError;
 use super::layout::*;
 use super::pipeline::{Pipelines, Uniforms, WORKGROUP_SIZE};
-use crate::integrate::LaneState;
-use crate::sweep::SweepSpec;
 
 /// Lane-steps one dispatch may take (lanes x steps): bounds the time of a
 /// dispatch on slow adapters and under display watchdogs.
@@ -168,13 +166,12 @@ impl DispatchPlan {
         u.iterations_per_dispatch = self.iterations as u32;
     }
 
-    /// Writes the chunk's uniforms and its lanes' start modes (lanes
-    /// `offset..` of the run, `start..` of the sweep) and binds its buffers;
-    /// the uniforms written.
+    /// Writes the chunk's uniforms (lanes `offset..` of the run, `start..`
+    /// of the sweep; their start modes are in the run's lane words) and
+    /// binds its buffers; the uniforms written.
     pub(super) fn upload(
         &self,
         ctx: &GpuContext,
-        spec: &SweepSpec,
         shared: &SharedBuffers,
         b: &ChunkBuffers,
         pipelines: &Pipelines,
@@ -187,21 +184,12 @@ impl DispatchPlan {
         u.lane_count = self.count as u32;
         u.row_lanes = (self.gx * u64::from(WORKGROUP_SIZE)) as u32;
         self.set_dispatch_bounds(&mut u);
-        u.density_lane0 = offset as u32;
+        u.lane_word0 = offset as u32;
         ctx.queue
             .write_buffer(&b.uniforms, 0, bytemuck::bytes_of(&u));
-        // Each lane's starting mode, decided in f64 as the reference decides
-        // it (LaneState::start); init_lanes takes it from the state words.
-        let mut words = vec![0u32; self.count * STATE_WORDS];
-        for (i, w) in words.chunks_exact_mut(STATE_WORDS).enumerate() {
-            let (p, x0, y0) = spec.lane(start + i);
-            w[SU_MODE] = LaneState::start(&p, x0, y0).mode.as_u32();
-        }
-        ctx.queue
-            .write_buffer(&b.state_word, 0, bytemuck::cast_slice(&words));
         ctx.count(|s| {
             s.chunks += 1;
-            s.bytes_uploaded += (std::mem::size_of_val(&u) + words.len() * 4) as u64;
+            s.bytes_uploaded += std::mem::size_of_val(&u) as u64;
         });
         let bind = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("sdsweep lanes"),
@@ -209,7 +197,7 @@ impl DispatchPlan {
             entries: &[
                 entry(0, &b.uniforms),
                 entry(1, &shared.desc),
-                entry(2, &shared.param_bin),
+                entry(2, &shared.lane_word),
                 entry(3, &b.state_real),
                 entry(4, &b.state_word),
                 entry(5, &b.sample_real),

@@ -72,8 +72,12 @@ pub const DESC_USER_PERIOD: usize = 10;
 pub const DESC_AXIS_VALUES: usize = 11;
 /// Axis code for "no axis".
 pub const AXIS_NONE: u32 = u32::MAX;
-/// A lane outside the density grid's columns.
-pub const NO_BIN: u32 = u32::MAX;
+/// A lane word's density column for a lane outside the density grid's
+/// columns (or a run without a grid); also the mask of a lane word's
+/// column bits.
+pub const NO_BIN: u32 = (1 << LANE_MODE_SHIFT) - 1;
+/// Where a lane word keeps the lane's start mode (above its column).
+pub const LANE_MODE_SHIFT: u32 = 30;
 /// Samples one `bin_samples` invocation counts.
 pub const BIN_BLOCK: u32 = 16384;
 /// Density mode: samples are stored, and `bin_samples` counts those of the
@@ -125,6 +129,7 @@ pub const SHADER_CONSTANTS: &[(&str, u64)] = &[
     ("DESC_USER_PERIOD", DESC_USER_PERIOD as u64),
     ("AXIS_NONE", AXIS_NONE as u64),
     ("NO_BIN", NO_BIN as u64),
+    ("LANE_MODE_SHIFT", LANE_MODE_SHIFT as u64),
     ("BIN_BLOCK", BIN_BLOCK as u64),
     ("DENSITY_STORE", DENSITY_STORE as u64),
     ("DENSITY_STREAM", DENSITY_STREAM as u64),

@@ -69,8 +69,8 @@ pub struct Uniforms {
     pub density_ny: u32,
     /// Index of the grid's x range (lo, hi) in the descriptor.
     pub density_desc: u32,
-    /// Index of this chunk's first lane in the per-lane column buffer.
-    pub density_lane0: u32,
+    /// Index of this chunk's first lane in the run's lane words.
+    pub lane_word0: u32,
     /// How samples are counted: [`DENSITY_STORE`](super::layout::DENSITY_STORE),
     /// [`DENSITY_STREAM`](super::layout::DENSITY_STREAM) or
     /// [`DENSITY_FAILED`](super::layout::DENSITY_FAILED).

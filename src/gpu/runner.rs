@@ -447,8 +447,7 @@ impl GpuEngine {
         };
         let sched = &run.spec.schedule;
         let plan = DispatchPlan::new(&self.ctx, count, sched.total_steps(), limits, cap_shift)?;
-        let (bind, uniforms) =
-            plan.upload(&self.ctx, run.spec, run.shared, b, run.pipelines, offset)?;
+        let (bind, uniforms) = plan.upload(&self.ctx, run.shared, b, run.pipelines, offset)?;
         plan.run(
             &self.ctx,
             b,
