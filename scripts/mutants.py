@@ -35,6 +35,8 @@ TESTS = [
     ("gpu", "f32_time_shares_keep_their_increments"),
     ("gpu_maps", "gpu_lyapunov_exponents_match_the_cpu_on_the_fig12_cases"),
     ("density", "gpu_density_grid_is_the_cpu_reference_grid"),
+    ("density", "a_streamed_grid_takes_away_the_lanes_that_leave_the_domain"),
+    ("density", "gpu_density_grid_is_the_host_binning_of_the_same_lanes"),
     ("invariance", "a_cut_kernel_pass_is_recomputed_or_an_error"),
     ("invariance", "gpu_hard_sweep_is_independent"),
 ]
@@ -72,6 +74,26 @@ MUTANTS = {
         "off-by-one in the step budget (one period more)",
         "    let end_period = u.transient + u.samples;",
         "    let end_period = u.transient + u.samples + 1u;",
+    ),
+    "stream-stuck": (
+        "count a streamed sample as stuck by the lane's start mode",
+        "        bin_sample(lane_column(local), s.x, s.mode);",
+        "        bin_sample(lane_column(local), s.x, lane_word[u.lane_word0 + local] >> LANE_MODE_SHIFT);",
+    ),
+    "failed-bin": (
+        "bin the ok lanes in a DENSITY_FAILED pass (the late losses are not taken away)",
+        "    if column == NO_BIN || ok == (u.density_mode == DENSITY_FAILED) {",
+        "    if column == NO_BIN || !ok {",
+    ),
+    "lane-mode": (
+        "start every lane in slip+ (the lane word's mode ignored)",
+        "    let mode = lane_word[u.lane_word0 + local] >> LANE_MODE_SHIFT;",
+        "    let mode = MODE_SLIP_PLUS;",
+    ),
+    "progress-reduce": (
+        "report the first lane's steps left, not the subgroup's most",
+        "    let most = lanes_max(left);",
+        "    let most = left;",
     ),
     "group-count": (
         "count a fast batch as one loop pass, not its subgroup's passes",
