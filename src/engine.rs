@@ -37,7 +37,7 @@ pub enum PrecisionChoice {
 /// The engine a sweep runs on, as chosen.
 pub struct Selected {
     /// The engine.
-    pub engine: Box<dyn LaneEngine>,
+    pub engine: Box<dyn LaneEngine + Send + Sync>,
     /// Lane precision.
     pub precision: Precision,
     /// `gpu` or `cpu`.

@@ -170,19 +170,7 @@ pub fn run_chunks(
         lanes: plan.lanes.len() as u64,
         steps_per_lane: spec.schedule.total_steps(),
     });
-    let mut tally = Tally::default();
-    for c in 0..plan.count() {
-        let range = plan.range(c);
-        if rundir.as_ref().is_some_and(|rd| rd.has(c)) {
-            tally.reused += range.len();
-            tally.chunks_reused += 1;
-        } else {
-            tally.computed += range.len();
-            tally.chunks_computed += 1;
-            run_chunk(sel, spec, c, range.clone(), w, rundir.as_mut())?;
-        }
-        events(ChunkEvent::Advance(range.len() as u64));
-    }
+    let tally = run_plan(sel, spec, &plan, w, rundir.as_mut(), events)?;
     events(ChunkEvent::Finish);
     if let Some(rd) = &rundir {
         if scale.resume {
@@ -289,75 +277,153 @@ fn check_resumed_grid(rd: &RunDir, plan: &ChunkPlan, grid: &DensityGrid) -> Resu
     }
 }
 
-/// Computes chunk `c` (lanes `range`) into `w`: its rows flushed into the
-/// files, or kept with its density grid as the run directory's chunk files.
-fn run_chunk(
+/// Runs the chunks of `plan` that `rundir` does not hold, in order, into
+/// `w`: while a chunk's lanes are rendered and written on this thread, the
+/// engine already runs the next one on another, so the device (or the CPU
+/// engine's threads) does not wait for the host's rows. Two chunks' results
+/// are held at once, the one written and the one computed.
+fn run_plan(
+    sel: &Selected,
+    spec: &SweepSpec,
+    plan: &ChunkPlan,
+    w: &mut dyn LaneSink,
+    mut rundir: Option<&mut RunDir>,
+    events: &mut dyn FnMut(ChunkEvent),
+) -> Result<Tally, RunError> {
+    let mut tally = Tally::default();
+    let todo: Vec<usize> = (0..plan.count())
+        .filter(|&c| !rundir.as_ref().is_some_and(|rd| rd.has(c)))
+        .collect();
+    let ask = ChunkAsk {
+        summary_only: w.summary_only(),
+        keep_samples: w.keeps_samples(),
+        grid: w.density().map(DensityGrid::empty_like),
+    };
+    std::thread::scope(|scope| {
+        let start = |c: usize| {
+            let ask = &ask;
+            scope.spawn(move || compute_chunk(sel, spec, c, plan.range(c), ask))
+        };
+        let mut next = todo.first().map(|&c| (c, start(c)));
+        for c in 0..plan.count() {
+            let range = plan.range(c);
+            let Some((_, running)) = next.take_if(|(n, _)| *n == c) else {
+                tally.reused += range.len();
+                tally.chunks_reused += 1;
+                events(ChunkEvent::Advance(range.len() as u64));
+                continue;
+            };
+            let done = running.join().unwrap_or_else(|_| {
+                Err(crate::sweep::EngineError::gpu("the engine thread panicked"))
+            });
+            let done = done.map_err(|source| match &rundir {
+                Some(rd) => RunError::Chunk {
+                    chunk: c,
+                    dir: rd.dir().to_path_buf(),
+                    source,
+                },
+                None => RunError::from(source),
+            })?;
+            // The next chunk runs while this one is written.
+            next = todo.iter().find(|&&n| n > c).map(|&n| (n, start(n)));
+            tally.computed += range.len();
+            tally.chunks_computed += 1;
+            write_chunk(spec, c, range.clone(), done, w, rundir.as_deref_mut())?;
+            events(ChunkEvent::Advance(range.len() as u64));
+        }
+        Ok(tally)
+    })
+}
+
+/// What the chunk loop asks the engine for each chunk: summaries alone
+/// (with the tolerance), or the lanes' results with or without samples;
+/// and the shape of the density grid to count into, if any.
+struct ChunkAsk {
+    summary_only: Option<crate::classify::PeriodTolerance>,
+    keep_samples: bool,
+    grid: Option<DensityGrid>,
+}
+
+/// One chunk's lanes as the engine gave them, and its density grid.
+struct ComputedChunk {
+    lanes: ChunkLanes,
+    grid: Option<DensityGrid>,
+}
+
+/// A chunk's lanes: their summaries, or their results.
+enum ChunkLanes {
+    Summaries(Vec<crate::classify::LaneSummary>),
+    Results(Vec<crate::integrate::LaneResult>),
+}
+
+/// Runs chunk `c` (lanes `range`) on the engine: summaries alone where
+/// they are all the sink renders, else the lanes' results (their samples
+/// read back only where something writes them or classifies them), the
+/// samples counted into a grid of the chunk's own.
+fn compute_chunk(
     sel: &Selected,
     spec: &SweepSpec,
     c: usize,
     range: std::ops::Range<usize>,
+    ask: &ChunkAsk,
+) -> Result<ComputedChunk, crate::sweep::EngineError> {
+    if let Some(e) = fail_hook(c) {
+        return Err(e);
+    }
+    let engine = &sel.engine;
+    let mut grid = ask.grid.clone();
+    let lanes = match (&ask.summary_only, grid.as_mut()) {
+        (Some(tol), g) => {
+            ChunkLanes::Summaries(engine.summarise(spec, range, sel.precision, tol, g)?)
+        }
+        (None, Some(g)) => ChunkLanes::Results(engine.run_density(
+            spec,
+            range,
+            sel.precision,
+            g,
+            ask.keep_samples,
+        )?),
+        (None, None) => ChunkLanes::Results(engine.run(spec, range, sel.precision)?),
+    };
+    Ok(ComputedChunk { lanes, grid })
+}
+
+/// Renders computed chunk `c` (lanes `range`) into `w`: its rows flushed
+/// into the files and its grid added into the sink's, or both kept as the
+/// run directory's chunk files.
+fn write_chunk(
+    spec: &SweepSpec,
+    c: usize,
+    range: std::ops::Range<usize>,
+    done: ComputedChunk,
     w: &mut dyn LaneSink,
     rundir: Option<&mut RunDir>,
 ) -> Result<(), RunError> {
-    let mut chunk_grid = w
-        .density()
-        .filter(|_| rundir.is_some())
-        .map(DensityGrid::empty_like);
-    let computed = match fail_hook(c) {
-        Some(e) => Err(e),
-        None => compute_chunk(sel, spec, range, w, chunk_grid.as_mut()),
-    };
-    computed.map_err(|source| match &rundir {
-        Some(rd) => RunError::Chunk {
-            chunk: c,
-            dir: rd.dir().to_path_buf(),
-            source,
-        },
-        None => RunError::from(source),
-    })?;
+    match &done.lanes {
+        ChunkLanes::Summaries(sums) => {
+            for (lane, s) in range.zip(sums) {
+                w.summary(&spec.lane_coords(lane), lane, s);
+            }
+        }
+        ChunkLanes::Results(results) => {
+            for (lane, r) in range.zip(results) {
+                w.lane(&spec.lane_coords(lane), lane, r);
+            }
+        }
+    }
     match rundir {
         Some(rd) => {
             let mut files = w.take();
-            files.extend(chunk_grid.as_ref().map(grid_text::write));
+            files.extend(done.grid.as_ref().map(grid_text::write));
             rd.write_chunk(c, &files.iter().map(Vec::as_slice).collect::<Vec<_>>())
         }
-        None => w.flush(),
-    }
-}
-
-/// Runs lanes `range` on the engine into `w`: summaries alone where they
-/// are all the sink renders, else the lanes' results (their samples read
-/// back only where something writes them or classifies them), the
-/// samples counted into `chunk_grid` (a run directory's chunk) or the
-/// sink's grid.
-fn compute_chunk(
-    sel: &Selected,
-    spec: &SweepSpec,
-    range: std::ops::Range<usize>,
-    w: &mut dyn LaneSink,
-    chunk_grid: Option<&mut DensityGrid>,
-) -> Result<(), crate::sweep::EngineError> {
-    let engine = &sel.engine;
-    if let Some(tol) = w.summary_only() {
-        let grid = match chunk_grid {
-            Some(g) => Some(g),
-            None => w.density_mut(),
-        };
-        let sums = engine.summarise(spec, range.clone(), sel.precision, &tol, grid)?;
-        for (lane, s) in range.zip(&sums) {
-            w.summary(&spec.lane_coords(lane), lane, s);
+        None => {
+            if let (Some(sink), Some(g)) = (w.density_mut(), &done.grid) {
+                sink.add_counts(&g.counts, &g.stuck);
+            }
+            w.flush()
         }
-        return Ok(());
     }
-    let keep_samples = w.keeps_samples();
-    let results = match chunk_grid.or(w.density_mut()) {
-        Some(grid) => engine.run_density(spec, range.clone(), sel.precision, grid, keep_samples)?,
-        None => engine.run(spec, range.clone(), sel.precision)?,
-    };
-    for (lane, r) in range.zip(&results) {
-        w.lane(&spec.lane_coords(lane), lane, r);
-    }
-    Ok(())
 }
 
 /// Joins a run directory's chunk files into the files (and its chunk
@@ -388,4 +454,101 @@ fn fail_hook(chunk: usize) -> Option<crate::sweep::EngineError> {
     let k = std::env::var("SDSWEEP_FAIL_ENGINE_AT_CHUNK").ok()?;
     (k.trim().parse::<usize>().ok()? == chunk)
         .then(|| crate::sweep::EngineError::gpu("device lost (SDSWEEP_FAIL_ENGINE_AT_CHUNK)"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::integrate::LaneResult;
+    use crate::sweep::{CpuEngine, EngineResult, LaneEngine, Precision};
+    use std::sync::{Arc, Mutex};
+    use std::time::Duration;
+
+    type Log = Arc<Mutex<Vec<String>>>;
+
+    /// The CPU engine, logging each call's start.
+    struct Logged(Log);
+
+    impl LaneEngine for Logged {
+        fn describe(&self) -> String {
+            "logged cpu".into()
+        }
+
+        fn run(
+            &self,
+            spec: &SweepSpec,
+            range: std::ops::Range<usize>,
+            p: Precision,
+        ) -> EngineResult {
+            self.0.lock().unwrap().push(format!("run {}", range.start));
+            CpuEngine.run(spec, range, p)
+        }
+    }
+
+    /// A sink that takes 300 ms to write each chunk, logging it.
+    struct Slow(Log, usize);
+
+    impl LaneSink for Slow {
+        fn kinds(&self) -> Vec<String> {
+            Vec::new()
+        }
+        fn keeps_samples(&self) -> bool {
+            false
+        }
+        fn lane(&mut self, _: &[f64], _: usize, _: &LaneResult) {
+            self.1 += 1;
+        }
+        fn take(&mut self) -> Vec<Vec<u8>> {
+            Vec::new()
+        }
+        fn append(&mut self, _: &[Vec<u8>]) -> Result<(), RunError> {
+            Ok(())
+        }
+        fn flush(&mut self) -> Result<(), RunError> {
+            std::thread::sleep(Duration::from_millis(300));
+            self.0.lock().unwrap().push(format!("written {}", self.1));
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn the_next_chunk_runs_while_a_chunk_is_written() {
+        let log: Log = Arc::default();
+        let sel = Selected {
+            engine: Box::new(Logged(log.clone())),
+            precision: Precision::F64,
+            backend: "cpu",
+            precision_reason: "asked",
+        };
+        let spec = crate::bench::workload(12, 16, 1, 2);
+        let mut sink = Slow(log.clone(), 0);
+        let done = run_chunks(
+            "test",
+            &sel,
+            &spec,
+            0..12,
+            4,
+            &ChunkOptions::default(),
+            &mut sink,
+            &[],
+            &mut |_| {},
+        )
+        .unwrap()
+        .unwrap();
+        assert_eq!((done.computed, sink.1), (12, 12));
+        // Chunk k + 1 starts before chunk k is written, every time.
+        let log = log.lock().unwrap().clone();
+        assert_eq!(
+            log,
+            [
+                "run 0",
+                "run 4",
+                "written 4",
+                "run 8",
+                "written 8",
+                "written 12"
+            ],
+            "{log:?}"
+        );
+    }
 }
