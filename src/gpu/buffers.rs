@@ -35,6 +35,24 @@ pub(super) fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry
     }
 }
 
+/// A bind group of `layout` with `buffers` bound whole at bindings 0, 1, ...
+/// in order (the order of the kernel's `@binding`s and of the pipeline's
+/// layout entries).
+pub(super) fn bind_group(
+    ctx: &GpuContext,
+    label: &str,
+    layout: &wgpu::BindGroupLayout,
+    buffers: &[&wgpu::Buffer],
+) -> wgpu::BindGroup {
+    let entries: Vec<wgpu::BindGroupEntry> =
+        (0u32..).zip(buffers).map(|(i, b)| entry(i, b)).collect();
+    ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout,
+        entries: &entries,
+    })
+}
+
 /// Buffers every chunk of a run reads: the uniform template and the sweep
 /// descriptor (the kernel computes the forcing of each aligned step
 /// itself), and for a density run each lane's grid column and the grid.
@@ -252,7 +270,7 @@ pub(super) struct Readback {
     /// Bytes of state reals, state words and samples.
     pub(super) lens: [u64; 3],
     pub(super) index: wgpu::SubmissionIndex,
-    pub(super) mapped: std::sync::mpsc::Receiver<Result<(), wgpu::BufferAsyncError>>,
+    pub(super) mapped: MapAnswer,
 }
 
 /// Per-chunk buffers: lane state, samples, and a readback buffer that holds
@@ -379,22 +397,46 @@ pub(super) fn read_buffer(
     map_and_read(ctx, &staging, len)
 }
 
+/// The answer of a map request ([`map_for_reading`]).
+pub(super) type MapAnswer = std::sync::mpsc::Receiver<Result<(), wgpu::BufferAsyncError>>;
+
+/// Asks for `buffer` to be mapped for reading once the queued work is done;
+/// does not wait ([`wait_mapped`] does).
+pub(super) fn map_for_reading(buffer: &wgpu::Buffer) -> MapAnswer {
+    let (tx, rx) = std::sync::mpsc::channel();
+    buffer.map_async(wgpu::MapMode::Read, .., move |r| {
+        let _ = tx.send(r);
+    });
+    rx
+}
+
+/// Waits for the device to finish submission `index` (all queued work
+/// when `None`) and for the map request `mapped` to succeed.
+pub(super) fn wait_mapped(
+    ctx: &GpuContext,
+    index: Option<wgpu::SubmissionIndex>,
+    mapped: &MapAnswer,
+) -> Result<(), GpuError> {
+    ctx.device
+        .poll(wgpu::PollType::Wait {
+            submission_index: index,
+            timeout: None,
+        })
+        .map_err(|e| GpuError::Runtime(format!("device poll: {e}")))?;
+    mapped
+        .recv()
+        .map_err(|_| GpuError::Runtime("buffer map callback dropped".into()))?
+        .map_err(|e| GpuError::Runtime(format!("buffer map: {e}")))
+}
+
 /// Maps `buffer` after the queued work and copies out its first `len` bytes.
 pub(super) fn map_and_read(
     ctx: &GpuContext,
     buffer: &wgpu::Buffer,
     len: u64,
 ) -> Result<Vec<u8>, GpuError> {
-    let (tx, rx) = std::sync::mpsc::channel();
-    buffer.map_async(wgpu::MapMode::Read, .., move |r| {
-        let _ = tx.send(r);
-    });
-    ctx.device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| GpuError::Runtime(format!("device poll: {e}")))?;
-    rx.recv()
-        .map_err(|_| GpuError::Runtime("buffer map callback dropped".into()))?
-        .map_err(|e| GpuError::Runtime(format!("buffer map: {e}")))?;
+    let rx = map_for_reading(buffer);
+    wait_mapped(ctx, None, &rx)?;
     let data = buffer
         .get_mapped_range(..len)
         .map_err(|e| GpuError::Runtime(format!("mapped range: {e}")))?

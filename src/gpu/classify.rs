@@ -21,7 +21,10 @@
 //! state fields and the host sums them with the same f64 code as
 //! [`super::decode`].
 
-use super::buffers::{ChunkBuffers, bytes_to_reals, entry, map_and_read, real_size};
+use super::buffers::{
+    ChunkBuffers, MapAnswer, bind_group, bytes_to_reals, map_and_read, map_for_reading, real_size,
+    wait_mapped,
+};
 use super::context::GpuContext;
 use super::decode::{checked_status, decode_samples, lane_stats, mode_of};
 use super::dispatch::workgroups;
@@ -375,7 +378,7 @@ pub(super) struct SummaryPending {
     /// Bytes of record words and record reals.
     lens: [u64; 2],
     index: wgpu::SubmissionIndex,
-    mapped: std::sync::mpsc::Receiver<Result<(), wgpu::BufferAsyncError>>,
+    mapped: MapAnswer,
 }
 
 /// The [`ChunkReader`] of device summaries: after each chunk the classify
@@ -458,20 +461,21 @@ impl ChunkReader for SummaryReader {
         let (gx, gy) = workgroups(ctx, count)?;
         let uniforms = self.uniforms(run, count, gx * WORKGROUP_SIZE);
         ctx.queue.write_buffer(&sb.uniforms, 0, &uniforms);
-        let bind = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("sdsweep classify"),
-            layout: &pipe.layout,
-            entries: &[
-                entry(0, &sb.uniforms),
-                entry(1, &b.state_word),
-                entry(2, &b.state_real),
-                entry(3, &b.sample_real),
-                entry(4, &sb.record_word),
-                entry(5, &sb.record_real),
-                entry(6, &sb.work_word),
-                entry(7, &sb.work_real),
+        let bind = bind_group(
+            ctx,
+            "sdsweep classify",
+            &pipe.layout,
+            &[
+                &sb.uniforms,
+                &b.state_word,
+                &b.state_real,
+                &b.sample_real,
+                &sb.record_word,
+                &sb.record_real,
+                &sb.work_word,
+                &sb.work_real,
             ],
-        });
+        );
         let sched = &run.spec.schedule;
         let dispatches = worst_passes(sched.samples, self.tol.p_max)
             .div_ceil(self.passes)
@@ -510,10 +514,7 @@ impl ChunkReader for SummaryReader {
             s.dispatches += dispatches + 1;
             s.bytes_uploaded += uniforms.len() as u64;
         });
-        let (tx, rx) = std::sync::mpsc::channel();
-        sb.readback.map_async(wgpu::MapMode::Read, .., move |r| {
-            let _ = tx.send(r);
-        });
+        let rx = map_for_reading(&sb.readback);
         Ok(SummaryPending {
             slot,
             start,
@@ -582,16 +583,7 @@ fn map_records(
     p: &SummaryPending,
     precision: Precision,
 ) -> Result<(Vec<u32>, Vec<f64>), GpuError> {
-    ctx.device
-        .poll(wgpu::PollType::Wait {
-            submission_index: Some(p.index.clone()),
-            timeout: None,
-        })
-        .map_err(|e| GpuError::Runtime(format!("device poll: {e}")))?;
-    p.mapped
-        .recv()
-        .map_err(|_| GpuError::Runtime("buffer map callback dropped".into()))?
-        .map_err(|e| GpuError::Runtime(format!("buffer map: {e}")))?;
+    wait_mapped(ctx, Some(p.index.clone()), &p.mapped)?;
     let region = |off: u64, len: u64| {
         sb.readback
             .get_mapped_range(off..off + len)

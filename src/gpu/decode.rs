@@ -47,10 +47,7 @@ pub(super) fn begin_readback(
     }
     let index = ctx.queue.submit(Some(enc.finish()));
     ctx.count(|s| s.submits += 1);
-    let (tx, rx) = std::sync::mpsc::channel();
-    b.readback.map_async(wgpu::MapMode::Read, .., move |r| {
-        let _ = tx.send(r);
-    });
+    let rx = map_for_reading(&b.readback);
     Readback {
         slot,
         start,
@@ -77,16 +74,7 @@ fn map_readback(
     rb: &Readback,
     precision: Precision,
 ) -> Result<ChunkData, GpuError> {
-    ctx.device
-        .poll(wgpu::PollType::Wait {
-            submission_index: Some(rb.index.clone()),
-            timeout: None,
-        })
-        .map_err(|e| GpuError::Runtime(format!("device poll: {e}")))?;
-    rb.mapped
-        .recv()
-        .map_err(|_| GpuError::Runtime("buffer map callback dropped".into()))?
-        .map_err(|e| GpuError::Runtime(format!("buffer map: {e}")))?;
+    wait_mapped(ctx, Some(rb.index.clone()), &rb.mapped)?;
     let region = |i: usize| {
         let (off, len) = (b.readback_offsets[i], rb.lens[i]);
         if len == 0 {

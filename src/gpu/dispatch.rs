@@ -191,20 +191,21 @@ impl DispatchPlan {
             s.chunks += 1;
             s.bytes_uploaded += std::mem::size_of_val(&u) as u64;
         });
-        let bind = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("sdsweep lanes"),
-            layout: &pipelines.layout,
-            entries: &[
-                entry(0, &b.uniforms),
-                entry(1, &shared.desc),
-                entry(2, &shared.lane_word),
-                entry(3, &b.state_real),
-                entry(4, &b.state_word),
-                entry(5, &b.sample_real),
-                entry(6, &shared.density),
-                entry(7, &b.progress),
+        let bind = bind_group(
+            ctx,
+            "sdsweep lanes",
+            &pipelines.layout,
+            &[
+                &b.uniforms,
+                &shared.desc,
+                &shared.lane_word,
+                &b.state_real,
+                &b.state_word,
+                &b.sample_real,
+                &shared.density,
+                &b.progress,
             ],
-        });
+        );
         Ok((bind, u))
     }
 
