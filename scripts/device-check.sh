@@ -141,6 +141,16 @@ print("| date | device | machine | f32 lane-steps/s | f64 lane-steps/s | sweep |
 print("|---|---|---|---|---|---|---|---|")
 print(f"| {date} | {gpu} | {bench.get('machine', '?')} | {rate('f32')} | {rate('f64')} | "
       f"{lanes} lanes x {periods} periods x 256 steps{' (local)' if local == '1' else ''} | {wall} | {agreement} |")
+# How the sweep met the device (its manifest's engine statistics).
+try:
+    s = json.load(open(f"{d}/sweep-summary.csv.manifest.json"))["engine_stats"]
+    n = int(lanes)
+    print()
+    print(f"sweep engine statistics: {s['calls']} engine calls, {s['chunks']} chunks, "
+          f"{s['dispatches']} dispatches, {s['submits']} submits, {s['blocking_waits']} blocking waits, "
+          f"{s['bytes_uploaded'] / n:.1f} B/lane uploaded, {s['bytes_read_back'] / n:.1f} B/lane read back")
+except (OSError, KeyError, TypeError, ValueError) as e:
+    print(f"\nsweep engine statistics: not in the manifest ({e})")
 EOF
 cat "$DIR/report.md"
 [ $fail = 0 ] && say "all checks passed" || say "FAIL: see $DIR"
