@@ -299,7 +299,15 @@ fn cli_sweep(
         &sdsweep::output::manifest::Manifest::path_for(std::path::Path::new(first)),
     )
     .unwrap();
-    (m.engine_stats.expect("engine statistics"), dir)
+    let s = m.engine_stats.expect("engine statistics");
+    // SPEC 7: at most 2 blocking host-device round trips per chunk per
+    // second of work.
+    let per = s.blocking_waits as f64 / (s.chunks.max(1) as f64 * m.wall_time_s.max(1.0));
+    assert!(
+        per <= 2.0,
+        "{per:.2} blocking waits per chunk per second: {s:?}"
+    );
+    (s, dir)
 }
 
 /// Lanes of the million-lane sweeps.
