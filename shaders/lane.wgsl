@@ -20,11 +20,15 @@
 //                                `advance` ends, without its clean exit,
 //                                once its subgroup made that many loop
 //                                passes, as a driver's loop limit would
+//   const FORCING_TABLE: bool;   step_forcing reads the host's (cos, sin)
+//                                table at `desc[u.forcing_table]` (GPUs);
+//                                false: it computes them (CPU adapters)
 //
 // No transcendental function is called anywhere (lavapipe's f64
-// cos/sin/exp are wrong): the forcing at step j is cos(2 pi j / N) by an
-// exact octant reduction and a Taylor series (step_forcing), and a Taylor
-// rotation gives it at sub-step offsets.
+// cos/sin/exp are wrong): the forcing at step j is cos(2 pi j / N), read
+// from a table the host computed in f64, or by an exact octant reduction
+// and a Taylor series (step_forcing), and a Taylor rotation gives it at
+// sub-step offsets.
 
 // Mode flags (mirror of model::Mode).
 const MODE_SLIP_PLUS: u32 = 0u;     // x' > v0
@@ -143,13 +147,16 @@ struct Uniforms {
     density_lane0: u32,
     // DENSITY_STORE, DENSITY_STREAM or DENSITY_FAILED
     density_mode: u32,
-    pad0: u32,
+    // FORCING_TABLE: index in `desc` of the forcing table, (cos, sin) of
+    // pi i / N for i = 0 ..= 2 N, interleaved (AXIS_NONE without it)
+    forcing_table: u32,
     pad1: u32,
     pad2: u32,
 }
 
 @group(0) @binding(0) var<uniform> u: Uniforms;
 // base params [0, 8), start x0 y0 [8, 10), user period [10], axis values
+// (then per-lane starts, the density x range, the forcing table)
 @group(0) @binding(1) var<storage, read> desc: array<Real>;
 // bin_samples: each lane's density column (NO_BIN: outside the grid)
 @group(0) @binding(2) var<storage, read> param_bin: array<u32>;
@@ -351,6 +358,7 @@ fn taylor_sin(a: Real) -> Real {
 // every lane, so the unit forcing at step j is cos(2 pi j / N) whatever w.
 struct Grid {
     n: u32,
+    table: u32,             // FORCING_TABLE: where the table starts in desc
     eighths: Real,          // 8 / N
     octant: Real,           // 2 pi / (8 N): the angle of one unit of 8 j
     half: vec2<Real>,       // (cos, sin) of a half step, pi / N
@@ -361,18 +369,36 @@ fn grid_new(n: u32) -> Grid {
     let nr = Real(n);
     let half = PI / nr;
     let full = 2.0 * half;
-    return Grid(n, 8.0 / nr, 0.25 * half,
+    return Grid(n, u.forcing_table, 8.0 / nr, 0.25 * half,
         vec2<Real>(taylor_cos(half), taylor_sin(half)),
         vec2<Real>(taylor_cos(full), taylor_sin(full)));
 }
 
 // Step j's forcing vector: (cos, sin) of 2 pi j / N, and the cos at the
-// next half step and step, computed, not loaded (a storage load indexed by
-// lane is a loop over the SIMD lanes on CPU adapters): the angle is reduced
-// to the nearest eighth of a turn q (exactly, in integers: 8 j - q N), its
-// rest |a| <= pi / 8 goes through the Taylor series, and the eighth is put
-// back by a rotation. Within a few ulps of the host's cos and sin.
+// next half step and step (mirror of integrate::Forcing::aligned, unit
+// amplitude). On GPUs (FORCING_TABLE) four loads from the host's table;
+// on CPU adapters, where a storage load indexed by lane is a loop over the
+// SIMD lanes, computed (forcing_by_octants).
 fn step_forcing(g: Grid, j: u32) -> vec4<Real> {
+    if FORCING_TABLE {
+        return forcing_from_table(g, j);
+    }
+    return forcing_by_octants(g, j);
+}
+
+// step_forcing from the table: entry i, (cos, sin) of pi i / N, at
+// desc[g.table + 2 i]; step j is entry 2 j, its half step 2 j + 1, the
+// next step 2 j + 2 (j < N, so at most entry 2 N).
+fn forcing_from_table(g: Grid, j: u32) -> vec4<Real> {
+    let i = g.table + 4u * j;
+    return vec4<Real>(desc[i], desc[i + 1u], desc[i + 2u], desc[i + 4u]);
+}
+
+// step_forcing computed: the angle is reduced to the nearest eighth of a
+// turn q (exactly, in integers: 8 j - q N), its rest |a| <= pi / 8 goes
+// through the Taylor series, and the eighth is put back by a rotation.
+// Within a few ulps of the host's cos and sin.
+fn forcing_by_octants(g: Grid, j: u32) -> vec4<Real> {
     let q = u32(round(Real(j) * g.eighths));
     let a = Real(i32(8u * j) - i32(q * g.n)) * g.octant;
     var c = taylor_cos(a);

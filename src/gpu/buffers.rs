@@ -35,9 +35,23 @@ pub(super) fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry
     }
 }
 
+/// The forcing table of a period of `n` aligned steps: (cos, sin) of
+/// pi i / n for i = 0 ..= 2 n (every half step of the period and its end),
+/// interleaved, in f64; the descriptor's upload rounds it to the lane
+/// precision. Step j's forcing vector is entries 2 j, 2 j + 1 and 2 j + 2.
+pub(super) fn forcing_table(n: u32) -> Vec<f64> {
+    (0..=2 * u64::from(n))
+        .flat_map(|i| {
+            let (s, c) = (std::f64::consts::PI * i as f64 / f64::from(n)).sin_cos();
+            [c, s]
+        })
+        .collect()
+}
+
 /// Buffers every chunk of a run reads: the uniform template and the sweep
-/// descriptor (the kernel computes the forcing of each aligned step
-/// itself), and for a density run each lane's grid column and the grid.
+/// descriptor (with the forcing table where the kernel reads it; else the
+/// kernel computes the forcing of each aligned step itself), and for a
+/// density run each lane's grid column and the grid.
 pub(super) struct SharedBuffers {
     pub(super) uniforms: Uniforms,
     pub(super) desc: Arc<wgpu::Buffer>,
@@ -61,6 +75,7 @@ impl SharedBuffers {
         precision: Precision,
         range: &Range<usize>,
         grid: Option<(&DensityGrid, u32)>,
+        forcing: bool,
         cache: &DescriptorCache,
     ) -> Result<Self, GpuError> {
         let sched = &spec.schedule;
@@ -77,6 +92,7 @@ impl SharedBuffers {
             axis1: AXIS_NONE,
             has_user_period: u32::from(sched.user_period.is_some()),
             starts: AXIS_NONE,
+            forcing_table: AXIS_NONE,
             sample_reals: sample_reals(spec.lyapunov),
             ..Uniforms::default()
         };
@@ -125,6 +141,10 @@ impl SharedBuffers {
                 })
                 .collect();
             param_bin.resize(param_bin.len().max(4), NO_BIN);
+        }
+        if forcing {
+            u.forcing_table = desc.len() as u32;
+            desc.extend(forcing_table(sched.steps_per_period));
         }
         let len = desc.len();
         if len as u64 * rs > cap {
@@ -413,4 +433,66 @@ pub(super) fn bytes_to_reals(bytes: &[u8], p: Precision) -> Vec<f64> {
 /// not), the growth 1 without Lyapunov exponents.
 pub(super) fn sample_reals(_lyapunov: bool) -> u32 {
     4
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// What the device gets of `table` in `p`: the descriptor's upload.
+    fn uploaded(table: &[f64], p: Precision) -> Vec<f64> {
+        let bytes = to_real_bytes(table, p);
+        match p {
+            Precision::F32 => bytes
+                .chunks_exact(4)
+                .map(|b| f64::from(f32::from_le_bytes(b.try_into().expect("4 bytes"))))
+                .collect(),
+            Precision::F64 => bytes
+                .chunks_exact(8)
+                .map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes")))
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn the_forcing_table_is_f64_cos_and_sin_of_every_half_step_rounded_to_the_lane_precision() {
+        use std::f64::consts::{PI, TAU};
+        for n in [4u32, 7, 64, 250, 500, 1000] {
+            let table = forcing_table(n);
+            assert_eq!(table.len(), 2 * (2 * n as usize + 1), "n = {n}");
+            let (t32, t64) = (
+                uploaded(&table, Precision::F32),
+                uploaded(&table, Precision::F64),
+            );
+            for i in 0..=2 * n {
+                let (s, c) = (PI * f64::from(i) / f64::from(n)).sin_cos();
+                let k = 2 * i as usize;
+                assert_eq!((t64[k], t64[k + 1]), (c, s), "n = {n}, entry {i}");
+                // Rounded to nearest, not truncated: the f32 of the f64.
+                assert_eq!(
+                    (t32[k], t32[k + 1]),
+                    (f64::from(c as f32), f64::from(s as f32)),
+                    "n = {n}, entry {i}"
+                );
+            }
+            // Step j's forcing vector (cos, sin at j, cos at j + 1/2 and
+            // j + 1) sits at 4 j, 4 j + 1, 4 j + 2, 4 j + 4: the angles
+            // 2 pi j / N, 2 pi (j + 1/2) / N, 2 pi (j + 1) / N of the
+            // kernel's step_forcing, computed another way.
+            for j in 0..n as usize {
+                let at = |steps: f64| TAU * (j as f64 + steps) / f64::from(n);
+                let want = [at(0.0).cos(), at(0.0).sin(), at(0.5).cos(), at(1.0).cos()];
+                let got = [t64[4 * j], t64[4 * j + 1], t64[4 * j + 2], t64[4 * j + 4]];
+                for (g, w) in got.iter().zip(want) {
+                    assert!(
+                        (g - w).abs() <= 4.0 * f64::EPSILON,
+                        "n = {n}, step {j}: {got:?} vs {want:?}"
+                    );
+                }
+            }
+            // The period closes: the last entry is step N, angle 2 pi.
+            assert_eq!(t32[4 * n as usize], 1.0);
+            assert!(t64[4 * n as usize + 1].abs() < 1e-15);
+        }
+    }
 }

@@ -755,6 +755,7 @@ mod tests {
                     lyapunov: false,
                     subgroups,
                     test_cut_at: 0,
+                    forcing_table: false,
                 };
                 let src = classify_source(key);
                 let module = super::super::naga_check::parse_and_validate(&src, p)

@@ -32,6 +32,6 @@ pub use context::{AdapterRow, GpuContext, list_adapters, require_gpu};
 pub use error::GpuError;
 pub use pipeline::{
     ENTRY_ADVANCE, ENTRY_BIN, ENTRY_INIT, LANE_WGSL, PipelineKey, STATE_REALS, STATE_WORDS,
-    UNIFORMS_SIZE, Uniforms, WORKGROUP_SIZE, shader_header, shader_source,
+    UNIFORMS_SIZE, Uniforms, WORKGROUP_SIZE, forcing_table_for, shader_header, shader_source,
 };
 pub use runner::{GpuEngine, RunOptions};

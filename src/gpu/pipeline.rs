@@ -75,8 +75,12 @@ pub struct Uniforms {
     /// [`DENSITY_STREAM`](super::layout::DENSITY_STREAM) or
     /// [`DENSITY_FAILED`](super::layout::DENSITY_FAILED).
     pub density_mode: u32,
+    /// Index of the forcing table in the descriptor ((cos, sin) of pi i / N,
+    /// i = 0 ..= 2 N, interleaved), or [`AXIS_NONE`](super::layout::AXIS_NONE)
+    /// when the variant computes the forcing ([`PipelineKey::forcing_table`]).
+    pub forcing_table: u32,
     /// Padding to a multiple of 16 bytes.
-    pub pad: [u32; 3],
+    pub pad: [u32; 2],
 }
 
 /// Size of [`Uniforms`] as WGSL lays it out (checked by a naga test).
@@ -100,6 +104,24 @@ pub struct PipelineKey {
     /// exit once its subgroup made this many loop passes, as a driver's
     /// loop limit would (`SDSWEEP_TEST_CUT_AT`).
     pub test_cut_at: u32,
+    /// The kernel reads each step's forcing vector from the host's table in
+    /// the descriptor (true: cheaper on GPUs) or computes it by an exact
+    /// octant reduction (false: on CPU adapters a storage load indexed per
+    /// lane is a loop over the SIMD lanes); see [`forcing_table_for`].
+    pub forcing_table: bool,
+}
+
+/// The forcing path an adapter of type `device` gets by default: the table
+/// ([`PipelineKey::forcing_table`]) on discrete, integrated and virtual
+/// GPUs; the computed octant reduction on CPU adapters and on those of
+/// unknown type (`Other`), which `bench::auto_gpu_lanes` treats as
+/// software too.
+pub fn forcing_table_for(device: wgpu::DeviceType) -> bool {
+    use wgpu::DeviceType as T;
+    match device {
+        T::DiscreteGpu | T::IntegratedGpu | T::VirtualGpu => true,
+        T::Cpu | T::Other => false,
+    }
 }
 
 /// The header that defines `Real` and the variant's constants.
@@ -113,6 +135,7 @@ pub fn shader_header(key: PipelineKey) -> String {
         lyapunov,
         subgroups,
         test_cut_at,
+        forcing_table,
         ..
     } = key;
     // any_lane: whether the condition holds on any active lane of the
@@ -132,6 +155,7 @@ pub fn shader_header(key: PipelineKey) -> String {
          const LYAPUNOV: bool = {lyapunov};\n\
          const REAL_IS_F64: bool = {is_f64};\n\
          const TEST_CUT_AT: u32 = {test_cut_at}u;\n\
+         const FORCING_TABLE: bool = {forcing_table};\n\
          fn any_lane(b: bool) -> bool {{ return {any_lane}; }}\n"
     )
 }
@@ -260,11 +284,16 @@ impl Pipelines {
         };
         let (layout, [init, advance, bin]) = compute_pipelines(device, desc, || {
             let variant = format!(
-                "{}, events {}{}{}",
+                "{}, events {}{}{}{}",
                 key.precision.name(),
                 if key.events { "on" } else { "off" },
                 if key.lyapunov { ", lyapunov" } else { "" },
-                if key.subgroups { ", subgroups" } else { "" }
+                if key.subgroups { ", subgroups" } else { "" },
+                if key.forcing_table {
+                    ", forcing table"
+                } else {
+                    ""
+                }
             );
             if key.test_cut_at > 0 {
                 format!("{variant}, cut at {}", key.test_cut_at)

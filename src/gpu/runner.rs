@@ -10,7 +10,7 @@ use super::decode::{begin_readback, finish_readback};
 use super::dispatch::{DispatchLimits, DispatchPlan};
 use super::error::GpuError;
 use super::layout::{DENSITY_FAILED, DENSITY_STORE, DENSITY_STREAM, STATE_REALS, STATE_WORDS};
-use super::pipeline::{PipelineKey, Pipelines, WORKGROUP_SIZE};
+use super::pipeline::{PipelineKey, Pipelines, WORKGROUP_SIZE, forcing_table_for};
 use crate::classify::{LaneSummary, PeriodTolerance};
 use crate::integrate::{LaneResult, Status};
 use crate::sweep::density::DensityGrid;
@@ -49,6 +49,7 @@ pub struct GpuEngine {
     iterations_per_dispatch: Option<u64>,
     classify_passes: Option<u64>,
     test_cut_at: Option<u32>,
+    forcing_table: Option<bool>,
     retried: Arc<AtomicU64>,
     descriptor: Arc<DescriptorCache>,
 }
@@ -63,6 +64,7 @@ impl GpuEngine {
             iterations_per_dispatch: None,
             classify_passes: None,
             test_cut_at: None,
+            forcing_table: None,
             retried: Arc::default(),
             descriptor: Arc::default(),
         }
@@ -93,6 +95,26 @@ impl GpuEngine {
     pub fn with_test_cut_at(mut self, n: u32) -> Self {
         self.test_cut_at = Some(n);
         self
+    }
+
+    /// Chooses how the kernel gets each aligned step's forcing: from a
+    /// (cos, sin) table the host computes in f64 and appends to the sweep
+    /// descriptor (`true`), or by the kernel's exact octant reduction
+    /// (`false`). Default: `SDSWEEP_FORCING_TABLE` (1 or 0) where set,
+    /// else [`forcing_table_for`] the adapter's device type (the table on
+    /// GPUs, the reduction on CPU adapters). Both give the reference's
+    /// numbers within the lane precision; tests and benches force either.
+    pub fn with_forcing_table(mut self, on: bool) -> Self {
+        self.forcing_table = Some(on);
+        self
+    }
+
+    /// Whether this engine's kernels read the forcing table (see
+    /// [`GpuEngine::with_forcing_table`]).
+    pub fn forcing_table(&self) -> bool {
+        self.forcing_table
+            .or_else(forcing_table_env)
+            .unwrap_or_else(|| forcing_table_for(self.ctx.adapter_info().device_type))
     }
 
     /// Chunks this engine recomputed because their kernel passes were cut
@@ -220,12 +242,14 @@ impl GpuEngine {
         if range.is_empty() {
             return Ok(Vec::new());
         }
+        let forcing_table = self.forcing_table();
         let pipelines = self.ctx.pipelines(PipelineKey {
             precision,
             events: opts.events,
             lyapunov: spec.lyapunov,
             subgroups: self.ctx.supports_subgroups(),
             test_cut_at: self.test_cut_at.unwrap_or_else(test_cut_at),
+            forcing_table,
         })?;
         self.ctx.take_errors();
         let shared = SharedBuffers::new(
@@ -234,6 +258,7 @@ impl GpuEngine {
             precision,
             &range,
             density.as_ref().map(|(g, mode)| (&**g, *mode)),
+            forcing_table,
             &self.descriptor,
         )?;
         let run = ChunkRun {
@@ -711,6 +736,17 @@ impl LaneEngine for GpuEngine {
     /// What every engine on this engine's context did so far.
     fn stats(&self) -> EngineStats {
         self.ctx.stats()
+    }
+}
+
+/// `SDSWEEP_FORCING_TABLE`: 1 forces the forcing table, 0 the octant
+/// reduction, on every engine without [`GpuEngine::with_forcing_table`]
+/// (`sdsweep bench` measures either path with it); anything else is unset.
+fn forcing_table_env() -> Option<bool> {
+    match std::env::var("SDSWEEP_FORCING_TABLE").ok()?.as_str() {
+        "1" => Some(true),
+        "0" => Some(false),
+        _ => None,
     }
 }
 
