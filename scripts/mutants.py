@@ -34,6 +34,7 @@ TESTS = [
     ("gpu", "fig12_periodic_cases_match_the_cpu_reference"),
     ("gpu", "f32_time_shares_keep_their_increments"),
     ("gpu_maps", "gpu_lyapunov_exponents_match_the_cpu_on_the_fig12_cases"),
+    ("forcing_table", "fig12_periodic_cases_match_the_cpu_reference_with_the_forcing_table"),
     ("density", "gpu_density_grid_is_the_cpu_reference_grid"),
     ("density", "a_streamed_grid_takes_away_the_lanes_that_leave_the_domain"),
     ("density", "gpu_density_grid_is_the_host_binning_of_the_same_lanes"),
@@ -94,6 +95,11 @@ MUTANTS = {
         "report the first lane's steps left, not the subgroup's most",
         "    let most = lanes_max(left);",
         "    let most = left;",
+    ),
+    "table-step": (
+        "read the forcing table's cos at j + 1/2 where step j + 1's belongs",
+        "    return vec4<Real>(desc[i], desc[i + 1u], desc[i + 2u], desc[i + 4u]);",
+        "    return vec4<Real>(desc[i], desc[i + 1u], desc[i + 2u], desc[i + 2u]);",
     ),
     "group-count": (
         "count a fast batch as one loop pass, not its subgroup's passes",
