@@ -214,16 +214,24 @@ fn write_record(local: u32, k: Work) {
     copy_record(local, w, local * STATE_REALS);
 }
 
+// Invocation gid's lane, if it has one whose classification is not done;
+// NO_LANE otherwise.
+const NO_LANE: u32 = 0xffffffffu;
+fn pending_lane(gid: vec3<u32>) -> u32 {
+    let local = gid.x + gid.y * c.row_lanes;
+    if local >= c.lane_count || load_work(local).phase == PHASE_DONE {
+        return NO_LANE;
+    }
+    return local;
+}
+
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn classify_lanes(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let local = gid.x + gid.y * c.row_lanes;
-    if local >= c.lane_count {
+    let local = pending_lane(gid);
+    if local == NO_LANE {
         return;
     }
     var k = load_work(local);
-    if k.phase == PHASE_DONE {
-        return;
-    }
     let w = local * STATE_WORDS;
     let v = LaneView(local * c.samples, min(state_word[w + SU_SAMPLES], c.samples),
         state_word[w + SU_STATUS] == STATUS_OK);
@@ -261,14 +269,11 @@ fn classify_lanes(@builtin(global_invocation_id) gid: vec3<u32>) {
 // so, and the host classifies them.
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn classify_unfinished(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let local = gid.x + gid.y * c.row_lanes;
-    if local >= c.lane_count {
+    let local = pending_lane(gid);
+    if local == NO_LANE {
         return;
     }
     var k = load_work(local);
-    if k.phase == PHASE_DONE {
-        return;
-    }
     k.flags |= FLAG_UNFINISHED;
     k.phase = PHASE_DONE;
     work_word[local] = vec4<u32>(k.phase, k.flags, k.p, k.i);
