@@ -35,6 +35,7 @@ TESTS = [
     ("gpu", "f32_time_shares_keep_their_increments"),
     ("gpu_maps", "gpu_lyapunov_exponents_match_the_cpu_on_the_fig12_cases"),
     ("forcing_table", "fig12_periodic_cases_match_the_cpu_reference_with_the_forcing_table"),
+    ("invariance", "lanes_that_leave_the_domain_first_in_their_subgroup"),
     ("density", "gpu_density_grid_is_the_cpu_reference_grid"),
     ("density", "a_streamed_grid_takes_away_the_lanes_that_leave_the_domain"),
     ("density", "gpu_density_grid_is_the_host_binning_of_the_same_lanes"),
@@ -91,10 +92,10 @@ MUTANTS = {
         "    let mode = lane_word[u.lane_word0 + local] >> LANE_MODE_SHIFT;",
         "    let mode = MODE_SLIP_PLUS;",
     ),
-    "progress-reduce": (
-        "report the first lane's steps left, not the subgroup's most",
-        "    let most = lanes_max(left);",
-        "    let most = left;",
+    "progress-none": (
+        "report no steps left (the host must not trust progress for the end)",
+        "        atomicMax(&progress[0], most);",
+        "",
     ),
     "table-step": (
         "read the forcing table's cos at j + 1/2 where step j + 1's belongs",

@@ -538,3 +538,37 @@ fn every_adapter_runs_the_hard_sweep_uncut_and_independent_of_its_dispatches() {
         eprintln!("  {name}: uncut, independent of chunks and dispatches");
     }
 }
+
+#[test]
+fn lanes_that_leave_the_domain_first_in_their_subgroup_do_not_hide_its_progress() {
+    // Even lanes (f = 0.6 on the lost-contact base) lose contact after a
+    // few periods, all in the same dispatch; odd lanes (f = 0.3) run on.
+    // Every subgroup's first lane is even: the steps its subgroup has
+    // left must still be reported (subgroupMax), or the host would stop
+    // with the odd lanes unfinished.
+    let mut spec = common::lost_contact_spec();
+    let lanes = 64;
+    spec.axes = vec![sdsweep::sweep::AxisValues {
+        axis: sdsweep::sweep::Axis::Param(sdsweep::model::Param::F),
+        values: (0..lanes)
+            .map(|i| if i % 2 == 0 { 0.6 } else { 0.3 })
+            .collect(),
+    }];
+    spec.schedule = Schedule::new(200, 0, 20);
+    let cpu = CpuEngine.run(&spec, 0..lanes, Precision::F64).unwrap();
+    let ok = |r: &LaneResult| r.status() == sdsweep::integrate::Status::Ok;
+    assert!(cpu.iter().step_by(2).all(|r| !ok(r) && r.final_state.period > 0));
+    assert!(cpu.iter().skip(1).step_by(2).all(ok));
+    let Some(ctx) = context("lanes_that_leave_the_domain_first") else {
+        return;
+    };
+    for precision in precisions(&ctx, "lanes_that_leave_the_domain_first") {
+        let got = GpuEngine::new(ctx.clone())
+            .with_steps_per_dispatch(16)
+            .run(&spec, 0..lanes, precision)
+            .expect("every lane runs its schedule");
+        let statuses: Vec<bool> = got.iter().map(ok).collect();
+        let expected: Vec<bool> = cpu.iter().map(ok).collect();
+        assert_eq!(statuses, expected, "{}", precision.name());
+    }
+}
