@@ -25,6 +25,9 @@
 //                                `advance` ends, without its clean exit,
 //                                once its subgroup made that many loop
 //                                passes, as a driver's loop limit would
+//   const STREAM_DENSITY: bool;  write_sample counts each sample into the
+//                                density grid instead of storing it (a
+//                                streamed density run's variant)
 //   const FORCING_TABLE: bool;   step_forcing reads the host's (cos, sin)
 //                                table at `desc[u.forcing_table]` (GPUs);
 //                                false: it computes them (CPU adapters)
@@ -927,7 +930,7 @@ fn out_of_budget(s: Lane, steps: u32, it: u32, run: Run) -> bool {
 // iteration of the loop it sits in, so the fast loop leaves it to here.)
 // A streamed density run stores no sample: it counts it into the grid now.
 fn write_sample(a: ptr<function, Acc>, s: Lane, local: u32, run: Run) {
-    if u.density_mode == DENSITY_STREAM {
+    if STREAM_DENSITY {
         bin_sample(lane_column(local), s.x, s.mode);
     } else {
         let tag = Real(s.mode) + 4.0 * Real((*a).sample_index);

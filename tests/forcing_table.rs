@@ -45,6 +45,7 @@ fn key(precision: Precision, forcing_table: bool) -> PipelineKey {
         subgroups: true,
         test_cut_at: 0,
         forcing_table,
+        stream_density: false,
     }
 }
 

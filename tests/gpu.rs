@@ -80,6 +80,7 @@ fn shader_parses_and_validates_for_f32_and_f64_and_layout_matches() {
                 subgroups,
                 test_cut_at: 0,
                 forcing_table: false,
+                stream_density: events && !lyapunov,
             });
             let module = parse_and_validate(&src, precision)
                 .unwrap_or_else(|e| panic!("{}: {e}", precision.name()));

@@ -557,7 +557,11 @@ fn lanes_that_leave_the_domain_first_in_their_subgroup_do_not_hide_its_progress(
     spec.schedule = Schedule::new(200, 0, 20);
     let cpu = CpuEngine.run(&spec, 0..lanes, Precision::F64).unwrap();
     let ok = |r: &LaneResult| r.status() == sdsweep::integrate::Status::Ok;
-    assert!(cpu.iter().step_by(2).all(|r| !ok(r) && r.final_state.period > 0));
+    assert!(
+        cpu.iter()
+            .step_by(2)
+            .all(|r| !ok(r) && r.final_state.period > 0)
+    );
     assert!(cpu.iter().skip(1).step_by(2).all(ok));
     let Some(ctx) = context("lanes_that_leave_the_domain_first") else {
         return;

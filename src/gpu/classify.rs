@@ -748,6 +748,7 @@ mod tests {
                     subgroups,
                     test_cut_at: 0,
                     forcing_table: false,
+                    stream_density: false,
                 };
                 let src = classify_source(key);
                 let module = super::super::naga_check::parse_and_validate(&src, p)

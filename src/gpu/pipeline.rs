@@ -109,6 +109,11 @@ pub struct PipelineKey {
     /// octant reduction (false: on CPU adapters a storage load indexed per
     /// lane is a loop over the SIMD lanes); see [`forcing_table_for`].
     pub forcing_table: bool,
+    /// A streamed density run's variant: `write_sample` counts each sample
+    /// into the grid instead of storing it (`DENSITY_STREAM`). Other runs'
+    /// kernels do not carry the binning code in their step loop (on a CPU
+    /// adapter it costs f64 lanes about a tenth of their rate).
+    pub stream_density: bool,
 }
 
 /// The forcing path an adapter of type `device` gets by default: the table
@@ -136,6 +141,7 @@ pub fn shader_header(key: PipelineKey) -> String {
         subgroups,
         test_cut_at,
         forcing_table,
+        stream_density,
         ..
     } = key;
     // any_lane: whether the condition holds on any active lane of the
@@ -164,6 +170,7 @@ pub fn shader_header(key: PipelineKey) -> String {
          const REAL_IS_F64: bool = {is_f64};\n\
          const TEST_CUT_AT: u32 = {test_cut_at}u;\n\
          const FORCING_TABLE: bool = {forcing_table};\n\
+         const STREAM_DENSITY: bool = {stream_density};\n\
          fn any_lane(b: bool) -> bool {{ return {any_lane}; }}\n\
          fn lanes_max(v: u32) -> u32 {{ return {lanes_max}; }}\n\
          fn lanes_first(id: u32) -> bool {{ return {lanes_first}; }}\n"
@@ -303,8 +310,12 @@ impl Pipelines {
                     ", forcing table"
                 } else {
                     ""
-                }
-            );
+                },
+            ) + if key.stream_density {
+                ", streamed density"
+            } else {
+                ""
+            };
             if key.test_cut_at > 0 {
                 format!("{variant}, cut at {}", key.test_cut_at)
             } else {

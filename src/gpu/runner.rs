@@ -261,6 +261,7 @@ impl GpuEngine {
             subgroups: self.ctx.supports_subgroups(),
             test_cut_at: self.test_cut_at.unwrap_or_else(test_cut_at),
             forcing_table,
+            stream_density: density.as_ref().is_some_and(|(_, m)| *m == DENSITY_STREAM),
         })?;
         self.ctx.take_errors();
         let shared = SharedBuffers::new(
