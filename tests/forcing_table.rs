@@ -17,9 +17,7 @@ use std::collections::HashMap;
 use wgpu::naga;
 
 mod common;
-use common::{
-    FIG12_PERIODIC, assert_stick_exact, context, fig12_sweep, orbit_distance, precisions,
-};
+use common::{FIG12_PERIODIC, context, fig12_sweep, orbit_distance, precisions};
 
 fn tolerance(p: Precision) -> PeriodTolerance {
     PeriodTolerance::for_precision(p == Precision::F32)
@@ -388,18 +386,7 @@ fn stick_is_exact_with_the_forcing_table() {
         return;
     };
     let engine = GpuEngine::new(ctx.clone()).with_forcing_table(true);
-    let fs: Vec<f64> = (0..32).map(|i| 0.02 + 0.025 * i as f64).collect();
-    let spec = fig12_sweep(&fs, Schedule::new(64, 20, 40));
-    for precision in precisions(&ctx, "stick_is_exact_with_the_forcing_table") {
-        let res = engine
-            .run(&spec, 0..spec.lanes(), precision)
-            .expect("gpu run");
-        let v0 = match precision {
-            Precision::F32 => f64::from(0.2f32),
-            Precision::F64 => 0.2,
-        };
-        assert_stick_exact(&res, v0, precision.name());
-    }
+    common::check_stick_exact_on(&ctx, &engine, "stick_is_exact_with_the_forcing_table");
 }
 
 /// Lanes of one sweep on both paths, the same precision: every lane ends

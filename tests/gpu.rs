@@ -13,8 +13,8 @@ use std::time::Instant;
 
 mod common;
 use common::{
-    FIG12_PERIODIC, FIG12_START, assert_stick_exact, context, fig12_sweep, lane_bits,
-    lost_contact_spec, orbit_distance, precisions, quiet_lavapipe, start_by_f_spec,
+    FIG12_PERIODIC, FIG12_START, context, fig12_sweep, lane_bits, lost_contact_spec,
+    orbit_distance, precisions, quiet_lavapipe, start_by_f_spec,
 };
 
 fn tolerance(p: Precision) -> PeriodTolerance {
@@ -425,18 +425,7 @@ fn stick_is_exact_on_the_gpu() {
         return;
     };
     let engine = GpuEngine::new(ctx.clone());
-    let fs: Vec<f64> = (0..32).map(|i| 0.02 + 0.025 * i as f64).collect();
-    let spec = fig12_sweep(&fs, Schedule::new(64, 20, 40));
-    for precision in precisions(&ctx, "stick_is_exact_on_the_gpu") {
-        let res = engine
-            .run(&spec, 0..spec.lanes(), precision)
-            .expect("gpu run");
-        let v0 = match precision {
-            Precision::F32 => f64::from(0.2f32),
-            Precision::F64 => 0.2,
-        };
-        assert_stick_exact(&res, v0, precision.name());
-    }
+    common::check_stick_exact_on(&ctx, &engine, "stick_is_exact_on_the_gpu");
 }
 
 #[test]

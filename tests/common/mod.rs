@@ -224,6 +224,23 @@ pub fn orbit_distance(a: &LaneResult, b: &LaneResult, p: u32) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
+/// Runs a 32-lane Fig. 12 f sweep on `engine` in every precision the
+/// context has, and checks each with [`assert_stick_exact`] (v0 = 0.2 in the
+/// lane float).
+pub fn check_stick_exact_on(ctx: &GpuContext, engine: &sdsweep::gpu::GpuEngine, test: &str) {
+    let fs: Vec<f64> = (0..32).map(|i| 0.02 + 0.025 * i as f64).collect();
+    let spec = fig12_sweep(&fs, Schedule::new(64, 20, 40));
+    for precision in precisions(ctx, test) {
+        let res = sdsweep::sweep::LaneEngine::run(engine, &spec, 0..spec.lanes(), precision)
+            .expect("gpu run");
+        let v0 = match precision {
+            Precision::F32 => f64::from(0.2f32),
+            Precision::F64 => 0.2,
+        };
+        assert_stick_exact(&res, v0, precision.name());
+    }
+}
+
 /// Checks that every stuck sample and stuck final state of `res` has x'
 /// equal to `v0` bit for bit, and that stick times lie in the sampled time;
 /// returns how many stuck states were seen.
