@@ -273,47 +273,26 @@ fn cli_sweep(
     outputs: &[(&str, &str)],
 ) -> (EngineStats, f64, std::path::PathBuf) {
     let dir = common::scratch("engine_stats", tag);
-    let range = format!("0.3:0.5:{lanes}");
-    let samples = samples.to_string();
-    let mut args = vec![
-        "bifurcation",
-        "--vary",
-        "f",
-        &range,
-        "--transient",
-        "1",
-        "--samples",
-        &samples,
-        "--steps-per-period",
-        "16",
-        "--backend",
-        "gpu",
-        "--precision",
-        "f32",
-        "--quiet",
-    ];
-    let paths: Vec<String> = outputs
-        .iter()
-        .map(|(_, name)| dir.join(name).to_str().unwrap().to_string())
-        .collect();
-    for ((flag, name), path) in outputs.iter().zip(&paths) {
-        args.push(flag);
-        args.push(if name.contains('.') { path } else { name });
+    let mut cli = common::binary::Cli::new("bifurcation")
+        .flag("--vary", "f")
+        .args(&[&format!("0.3:0.5:{lanes}")])
+        .schedule(1, samples, 16)
+        .args(&["--backend", "gpu", "--precision", "f32", "--quiet"]);
+    // A value with an extension names a file in the scratch directory.
+    let mut first = None;
+    for (flag, value) in outputs {
+        if value.contains('.') {
+            let path = dir.join(value);
+            first.get_or_insert_with(|| path.clone());
+            cli = cli.path(flag, &path);
+        } else {
+            cli = cli.flag(flag, value);
+        }
     }
-    let out = common::run_binary(&args, &[]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let first = outputs
-        .iter()
-        .zip(&paths)
-        .find(|((_, n), _)| n.contains('.'))
-        .unwrap()
-        .1;
+    cli.run_ok();
+    let first = first.expect("an output file");
     let m = sdsweep::output::manifest::Manifest::read(
-        &sdsweep::output::manifest::Manifest::path_for(std::path::Path::new(first)),
+        &sdsweep::output::manifest::Manifest::path_for(&first),
     )
     .unwrap();
     (
