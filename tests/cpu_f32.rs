@@ -132,6 +132,7 @@ fn stick_is_exact_in_f32_lanes() {
             values: (0..32).map(|i| 0.1 * i as f64 - 1.5).collect(),
         }],
         starts: None,
+        tangents: None,
         lyapunov: false,
         schedule: Schedule {
             user_period: Some(1.0),

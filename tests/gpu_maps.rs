@@ -138,6 +138,7 @@ fn gpu_lyapunov_of_a_damped_linear_oscillator_is_minus_c_over_2() {
         start: FIG12_START,
         axes: Vec::new(),
         starts: None,
+        tangents: None,
         lyapunov: true,
         schedule: Schedule::new(500, 50, 200),
     };
@@ -371,6 +372,7 @@ proptest! {
             starts: Some(
                 starts.iter().map(|&(dx, dy)| (FIG12_START.0 + dx, FIG12_START.1 + dy)).collect(),
             ),
+            tangents: None,
             lyapunov: false,
             schedule: Schedule::new(200, 100, 32),
         };

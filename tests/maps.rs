@@ -111,6 +111,7 @@ fn lyapunov(p: &Params, sched: &Schedule) -> f64 {
             LaneOptions {
                 trajectory: false,
                 lyapunov: true,
+                sequence: false,
             },
         )
         .lyapunov

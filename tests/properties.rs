@@ -36,7 +36,7 @@ proptest! {
     #[test]
     fn stuck_lanes_have_velocity_v0_bit_for_bit(p in forced_params(), x0 in -1.5f64..1.5, y0 in -1.0f64..1.0) {
         let sched = Schedule::new(64, 0, 30);
-        let r = Stepper::new(&p, &sched).run(LaneState::start(&p, x0, y0), LaneOptions { trajectory: true, lyapunov: false });
+        let r = Stepper::new(&p, &sched).run(LaneState::start(&p, x0, y0), LaneOptions { trajectory: true, ..LaneOptions::default() });
         for pt in r.trajectory.unwrap() {
             if pt.mode == Mode::Stick {
                 prop_assert_eq!(pt.y, p.v0);
@@ -53,7 +53,7 @@ proptest! {
     fn samples_fall_at_exact_multiples_of_the_period(p in forced_params(), n in 16u32..200, transient in 0u32..5, samples in 1u32..12) {
         let sched = Schedule::new(n, transient, samples);
         let stepper = Stepper::new(&p, &sched);
-        let r = stepper.run(LaneState::start(&p, 0.12, 0.01), LaneOptions { trajectory: true, lyapunov: false });
+        let r = stepper.run(LaneState::start(&p, 0.12, 0.01), LaneOptions { trajectory: true, ..LaneOptions::default() });
         prop_assume!(r.status() == Status::Ok);
         let ks: Vec<u64> = r.samples.iter().map(|s| s.k).collect();
         let want: Vec<u64> = (u64::from(transient) + 1..=u64::from(transient + samples)).collect();
@@ -76,7 +76,7 @@ proptest! {
         let x0 = e.x2 + frac * (e.x_r2 - e.x2) * 0.5;
         prop_assume!(e.contains_pure_slip(&p, x0, y0));
         let sched = Schedule::new(400, 0, 20);
-        let r = Stepper::new(&p, &sched).run(LaneState::start(&p, x0, y0), LaneOptions { trajectory: true, lyapunov: false });
+        let r = Stepper::new(&p, &sched).run(LaneState::start(&p, x0, y0), LaneOptions { trajectory: true, ..LaneOptions::default() });
         let h0 = analysis::hamiltonian(&p, x0, y0);
         for pt in r.trajectory.unwrap() {
             prop_assert_eq!(pt.mode, Mode::SlipMinus);

@@ -565,6 +565,7 @@ fn regime_spec(a: &RegimeArgs) -> Result<(SweepSpec, u32), CliError> {
             },
         ],
         starts: None,
+        tangents: None,
         lyapunov: a.run.lyapunov,
         schedule: a.run.sweep.schedule(),
     };

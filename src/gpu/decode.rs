@@ -214,6 +214,8 @@ fn decode_lane(
         trajectory: None,
         lyapunov,
         last_stick: (w[SU_HAS_LAST] != 0).then_some((r[SR_LAST_STUCK], r[SR_LAST_BROKE])),
+        tangent: None,
+        sequence: None,
     })
 }
 

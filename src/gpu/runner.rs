@@ -706,6 +706,11 @@ impl LaneEngine for GpuEngine {
     }
 
     fn run(&self, spec: &SweepSpec, range: Range<usize>, precision: Precision) -> EngineResult {
+        if spec.tangents.is_some() {
+            return Err(EngineError::Spec(
+                "per-lane tangent starts (Floquet passes) do not run on the GPU yet".into(),
+            ));
+        }
         self.run_with(spec, range, precision, RunOptions::default())
     }
 

@@ -14,7 +14,7 @@ pub fn run_lane(p: &Params, sched: &Schedule, start: LaneState, trajectory: bool
         start,
         LaneOptions {
             trajectory,
-            lyapunov: false,
+            ..LaneOptions::default()
         },
     )
 }
@@ -35,6 +35,24 @@ pub fn run_lanes(
     run_lanes_in::<f64>(lanes, sched, opts)
 }
 
+/// [`run_lanes_in`] for a Floquet pass: each lane carries its own tangent
+/// start (given with it, not [`TANGENT_START`]) and reports its final
+/// tangent ([`LaneResult::tangent`]) and the modes it went through
+/// ([`LaneResult::sequence`]).
+pub fn run_tangent_lanes_in<R: Real>(
+    lanes: &[(Params, LaneState)],
+    tangents: &[[f64; 2]],
+    sched: &Schedule,
+) -> Vec<LaneResult> {
+    assert_eq!(lanes.len(), tangents.len(), "one tangent start per lane");
+    let opts = LaneOptions {
+        lyapunov: true,
+        sequence: true,
+        ..LaneOptions::default()
+    };
+    run_lanes_dispatch::<R>(lanes, Some(tangents), sched, opts)
+}
+
 /// [`run_lanes`] with the lanes computing in the lane float `R`
 /// (`run_lanes_in::<f32>`: f32 lanes on the CPU). Parameters and starts are
 /// rounded to `R` once per lane; the results are f64.
@@ -43,15 +61,25 @@ pub fn run_lanes_in<R: Real>(
     sched: &Schedule,
     opts: LaneOptions,
 ) -> Vec<LaneResult> {
+    run_lanes_dispatch::<R>(lanes, None, sched, opts)
+}
+
+/// The AVX2 build of the lane loop where the CPU has it, else the generic one.
+fn run_lanes_dispatch<R: Real>(
+    lanes: &[(Params, LaneState)],
+    tangents: Option<&[[f64; 2]]>,
+    sched: &Schedule,
+    opts: LaneOptions,
+) -> Vec<LaneResult> {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: the CPU has the features the clone is compiled for.
-            return unsafe { run_lanes_avx2::<R>(lanes, sched, opts) };
+            return unsafe { run_lanes_avx2::<R>(lanes, tangents, sched, opts) };
         }
     }
-    run_lanes_generic::<R>(lanes, sched, opts)
+    run_lanes_generic::<R>(lanes, tangents, sched, opts)
 }
 
 /// [`run_lanes_generic`] compiled for AVX2 (VEX encoding, better scheduling
@@ -61,20 +89,22 @@ pub fn run_lanes_in<R: Real>(
 #[target_feature(enable = "avx2,fma")]
 unsafe fn run_lanes_avx2<R: Real>(
     lanes: &[(Params, LaneState)],
+    tangents: Option<&[[f64; 2]]>,
     sched: &Schedule,
     opts: LaneOptions,
 ) -> Vec<LaneResult> {
-    run_lanes_generic::<R>(lanes, sched, opts)
+    run_lanes_generic::<R>(lanes, tangents, sched, opts)
 }
 
 #[inline(always)]
 fn run_lanes_generic<R: Real>(
     lanes: &[(Params, LaneState)],
+    tangents: Option<&[[f64; 2]]>,
     sched: &Schedule,
     opts: LaneOptions,
 ) -> Vec<LaneResult> {
     let mut out = Vec::with_capacity(lanes.len());
-    for group in lanes.chunks(INTERLEAVE) {
+    for (g, group) in lanes.chunks(INTERLEAVE).enumerate() {
         let steppers: Vec<Stepper<R>> = group
             .iter()
             .map(|(p, _)| Stepper::with_lane_float(p, sched))
@@ -82,7 +112,11 @@ fn run_lanes_generic<R: Real>(
         let mut runs: Vec<LaneRun<R>> = steppers
             .iter()
             .zip(group)
-            .map(|(st, (_, start))| LaneRun::new(st, *start, opts))
+            .enumerate()
+            .map(|(i, (st, (_, start)))| {
+                let tangent = tangents.map(|t| t[g * INTERLEAVE + i]);
+                LaneRun::new(st, *start, opts, tangent)
+            })
             .collect();
         let mut active = true;
         while active {
@@ -106,6 +140,7 @@ struct LaneRun<'a, R: Real> {
     trajectory: Option<Vec<TrajectoryPoint>>,
     tangent: Option<[R; 2]>,
     log_growth: f64,
+    sequence: Option<ModeSequence>,
     stuck_at: Option<f64>,
     last_stick: Option<(f64, f64)>,
     end_period: u64,
@@ -113,20 +148,37 @@ struct LaneRun<'a, R: Real> {
 }
 
 impl<'a, R: Real> LaneRun<'a, R> {
-    fn new(stepper: &'a Stepper<R>, start: LaneState, opts: LaneOptions) -> Self {
+    /// A lane from `start`; with `lyapunov` its tangent starts at
+    /// `tangent`, or at [`TANGENT_START`] without one.
+    fn new(
+        stepper: &'a Stepper<R>,
+        start: LaneState,
+        opts: LaneOptions,
+        tangent: Option<[f64; 2]>,
+    ) -> Self {
         let sched = &stepper.sched;
+        let sample_from = start.period + u64::from(sched.transient);
         let mut run = LaneRun {
             stepper,
             s: start.cast(),
             samples: Vec::with_capacity(sched.samples as usize),
             stats: LaneStats::default(),
             trajectory: opts.trajectory.then(Vec::new),
-            tangent: opts.lyapunov.then_some(TANGENT_START.map(R::from_f64)),
+            tangent: opts
+                .lyapunov
+                .then_some(tangent.unwrap_or(TANGENT_START).map(R::from_f64)),
             log_growth: 0.0,
+            sequence: opts.sequence.then(|| {
+                let mut seq = ModeSequence::default();
+                if sched.transient == 0 {
+                    seq.push(start.mode);
+                }
+                seq
+            }),
             stuck_at: None,
             last_stick: None,
             end_period: start.period + sched.total_periods(),
-            sample_from: start.period + u64::from(sched.transient),
+            sample_from,
         };
         run.record_point();
         run
@@ -154,8 +206,14 @@ impl<'a, R: Real> LaneRun<'a, R> {
         let stepper = self.stepper;
         let (stuck_at, last_stick) = (&mut self.stuck_at, &mut self.last_stick);
         let mut trajectory = self.trajectory.as_mut();
+        let mut sequence = self.sequence.as_mut().filter(|_| sampling);
         let times =
             stepper.step_with_tangent(&mut self.s, self.tangent.as_mut(), |offset, st, tr| {
+                if let Some(seq) = sequence.as_deref_mut()
+                    && !matches!(tr, Transition::Grazed { .. })
+                {
+                    seq.push(st.mode);
+                }
                 match tr {
                     Transition::Stuck { .. } => *stuck_at = Some(st.x.to_f64()),
                     Transition::BrokeAway { .. } => {
@@ -181,6 +239,12 @@ impl<'a, R: Real> LaneRun<'a, R> {
             self.stats.add(&times, self.stepper.dt.to_f64());
         }
         self.record_point();
+        if self.s.step == 0 && self.s.period == self.sample_from {
+            // The sampled window starts: its sequence with the mode here.
+            if let Some(seq) = self.sequence.as_mut() {
+                seq.push(self.s.mode);
+            }
+        }
         if self.s.step == 0 {
             if let Some(d) = self.tangent.as_mut() {
                 // Renormalise once a period; the growth counts when sampled.
@@ -212,6 +276,13 @@ impl<'a, R: Real> LaneRun<'a, R> {
             .tangent
             .filter(|_| !self.samples.is_empty() && self.s.status == Status::Ok)
             .map(|_| self.log_growth / (self.samples.len() as f64 * self.stepper.period));
+        let tangent = self
+            .tangent
+            .filter(|_| self.sequence.is_some())
+            .map(|d| Tangent {
+                direction: d.map(R::to_f64),
+                log_growth: self.log_growth,
+            });
         LaneResult {
             samples: self.samples,
             stats: self.stats,
@@ -219,6 +290,8 @@ impl<'a, R: Real> LaneRun<'a, R> {
             trajectory: self.trajectory,
             lyapunov,
             last_stick: self.last_stick,
+            tangent,
+            sequence: self.sequence,
         }
     }
 }
@@ -233,7 +306,7 @@ impl<R: Real> Stepper<R> {
     /// Runs one lane from `start` (rounded to the lane float) for the whole
     /// schedule with these options.
     pub fn run(&self, start: LaneState, opts: LaneOptions) -> LaneResult {
-        let mut run = LaneRun::new(self, start, opts);
+        let mut run = LaneRun::new(self, start, opts, None);
         while run.advance() {}
         run.finish()
     }

@@ -19,7 +19,7 @@ mod orbit;
 
 pub use crate::model::Real;
 pub use events::{RootBracket, find_root};
-pub use lanes::{INTERLEAVE, run_lane, run_lanes, run_lanes_in};
+pub use lanes::{INTERLEAVE, run_lane, run_lanes, run_lanes_in, run_tangent_lanes_in};
 pub use orbit::dense_orbit;
 
 use crate::model::{self, Mode, Params};
@@ -802,6 +802,79 @@ pub struct LaneResult {
     /// The last completed stick segment: x where the mass stuck and x where
     /// it broke away (labels stick-slip attractors whose period is not T).
     pub last_stick: Option<(f64, f64)>,
+    /// The tangent at the end, in a Floquet pass (lanes given their own
+    /// tangent start).
+    pub tangent: Option<Tangent>,
+    /// The modes the lane went through in its sampled window, in a Floquet
+    /// pass.
+    pub sequence: Option<ModeSequence>,
+}
+
+/// A lane's tangent at the end of its run: the tangent's direction (unit
+/// length unless it vanished) and the logarithm of its growth over the
+/// sampled window, so that the tangent itself is
+/// `exp(log_growth) * direction` without overflow.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tangent {
+    /// The final tangent, renormalised at each period end.
+    pub direction: [f64; 2],
+    /// The sum of the logarithms of the norms taken out.
+    pub log_growth: f64,
+}
+
+impl Tangent {
+    /// The tangent without renormalisation.
+    pub fn vector(&self) -> [f64; 2] {
+        let g = self.log_growth.exp();
+        [g * self.direction[0], g * self.direction[1]]
+    }
+}
+
+/// The most modes a [`ModeSequence`] keeps (the GPU packs them 2 bits each
+/// into two words).
+pub const MAX_SEQUENCE: usize = 32;
+
+/// The modes a lane went through, in order: the mode at the start of its
+/// sampled window, then each new mode (a graze keeps the mode and adds
+/// none). At most [`MAX_SEQUENCE`] are kept; `len` counts them all.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct ModeSequence {
+    /// The first modes, at most [`MAX_SEQUENCE`].
+    pub modes: Vec<Mode>,
+    /// How many modes the lane went through.
+    pub len: u32,
+}
+
+impl ModeSequence {
+    /// Appends a mode.
+    pub fn push(&mut self, m: Mode) {
+        if self.modes.len() < MAX_SEQUENCE {
+            self.modes.push(m);
+        }
+        self.len = self.len.saturating_add(1);
+    }
+
+    /// Whether every mode the lane went through is kept.
+    pub fn complete(&self) -> bool {
+        self.modes.len() == self.len as usize
+    }
+}
+
+impl std::fmt::Display for ModeSequence {
+    /// The modes joined by commas (`slip-,stick,slip-`), `...` after the
+    /// last kept one when more were not kept.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        for (i, m) in self.modes.iter().enumerate() {
+            if i > 0 {
+                f.write_str(",")?;
+            }
+            f.write_str(m.name())?;
+        }
+        if !self.complete() {
+            f.write_str(",...")?;
+        }
+        Ok(())
+    }
 }
 
 /// What a lane run keeps besides samples and statistics.
@@ -811,6 +884,8 @@ pub struct LaneOptions {
     pub trajectory: bool,
     /// Carry a tangent vector and report the largest Lyapunov exponent.
     pub lyapunov: bool,
+    /// Record the modes of the sampled window, and the final tangent.
+    pub sequence: bool,
 }
 
 /// The tangent vector every Lyapunov lane starts with.

@@ -116,6 +116,7 @@ pub(super) fn settle_from(p: &Params, from: LaneState, steps: u32, transient: u3
         LaneOptions {
             trajectory: false,
             lyapunov: true,
+            sequence: false,
         },
     );
     Settled {
@@ -134,6 +135,7 @@ pub(super) fn dense(p: &Params, from: LaneState, periods: u32) -> Vec<Trajectory
             LaneOptions {
                 trajectory: true,
                 lyapunov: false,
+                sequence: false,
             },
         )
         .trajectory

@@ -311,6 +311,7 @@ impl Unforced {
             LaneOptions {
                 trajectory: true,
                 lyapunov: false,
+                sequence: false,
             },
         );
         let tr = r.trajectory.take().unwrap_or_default();

@@ -131,6 +131,7 @@ impl BasinSpec {
                 },
             ],
             starts: None,
+            tangents: None,
             lyapunov: false,
             schedule: self.schedule,
         }
@@ -257,6 +258,7 @@ impl Continuation {
                     values: idx.iter().map(|&i| self.values[i]).collect(),
                 }],
                 starts: Some(active.iter().map(|&r| state[r]).collect()),
+                tangents: None,
                 lyapunov: self.lyapunov,
                 schedule: self.schedule,
             };

@@ -10,7 +10,9 @@ pub mod progress;
 pub mod shard;
 pub use shard::Shard;
 
-use crate::integrate::{LaneOptions, LaneResult, LaneState, Schedule, ScheduleError, run_lanes_in};
+use crate::integrate::{
+    LaneOptions, LaneResult, LaneState, Schedule, ScheduleError, run_lanes_in, run_tangent_lanes_in,
+};
 use crate::model::{Param, ParamError, Params};
 use serde::{Deserialize, Serialize};
 use std::ops::Range;
@@ -140,6 +142,13 @@ pub struct SweepSpec {
     /// exponent.
     #[serde(default)]
     pub lyapunov: bool,
+    /// Per-lane tangent starts (dx, dy), for a Floquet pass: each lane
+    /// carries its own tangent (not the Lyapunov start) and reports its
+    /// final tangent and the modes of its sampled window
+    /// ([`LaneResult::tangent`], [`LaneResult::sequence`]). `lyapunov` is
+    /// implied.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tangents: Option<Vec<[f64; 2]>>,
     /// Sampling schedule.
     pub schedule: Schedule,
 }
@@ -221,6 +230,7 @@ impl SweepSpec {
             }],
             starts: None,
             lyapunov: false,
+            tangents: None,
             schedule,
         }
     }
@@ -325,6 +335,15 @@ impl SweepSpec {
             return Err(SweepError::Shape(format!(
                 "{} per-lane starts for {} lanes; allowed: one per lane",
                 starts.len(),
+                self.lanes()
+            )));
+        }
+        if let Some(t) = &self.tangents
+            && t.len() != self.lanes()
+        {
+            return Err(SweepError::Shape(format!(
+                "{} per-lane tangent starts for {} lanes; allowed: one per lane",
+                t.len(),
                 self.lanes()
             )));
         }
@@ -626,6 +645,7 @@ impl LaneEngine for CpuEngine {
     fn run(&self, spec: &SweepSpec, range: Range<usize>, precision: Precision) -> EngineResult {
         use rayon::prelude::*;
         spec.check_runnable(&range)?;
+        let tangents = spec.tangents.as_ref().map(|t| &t[range.clone()]);
         let lanes: Vec<(Params, LaneState)> = range
             .map(|lane| {
                 let (p, x0, y0) = spec.lane(lane);
@@ -633,16 +653,26 @@ impl LaneEngine for CpuEngine {
             })
             .collect();
         // Groups of lanes per task: enough to interleave, small enough to balance.
+        let group_lanes = 4 * crate::integrate::INTERLEAVE;
         Ok(lanes
-            .par_chunks(4 * crate::integrate::INTERLEAVE)
-            .flat_map_iter(|group| {
+            .par_chunks(group_lanes)
+            .enumerate()
+            .flat_map_iter(|(g, group)| {
                 let opts = LaneOptions {
-                    trajectory: false,
                     lyapunov: spec.lyapunov,
+                    ..LaneOptions::default()
                 };
-                let done = match precision {
-                    Precision::F32 => run_lanes_in::<f32>(group, &spec.schedule, opts),
-                    Precision::F64 => run_lanes_in::<f64>(group, &spec.schedule, opts),
+                let sched = &spec.schedule;
+                let at = g * group_lanes;
+                let done = match (precision, tangents) {
+                    (Precision::F32, None) => run_lanes_in::<f32>(group, sched, opts),
+                    (Precision::F64, None) => run_lanes_in::<f64>(group, sched, opts),
+                    (Precision::F32, Some(t)) => {
+                        run_tangent_lanes_in::<f32>(group, &t[at..at + group.len()], sched)
+                    }
+                    (Precision::F64, Some(t)) => {
+                        run_tangent_lanes_in::<f64>(group, &t[at..at + group.len()], sched)
+                    }
                 };
                 crate::sweep::progress::report_lane_steps(
                     group.len() as u64 * spec.schedule.total_steps(),

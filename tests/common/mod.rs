@@ -158,6 +158,7 @@ pub fn lost_contact_spec() -> SweepSpec {
             values: vec![0.5, 3.0, 4.0, 6.0],
         }],
         starts: None,
+        tangents: None,
         lyapunov: false,
         schedule: Schedule::new(200, 5, 10),
     };
@@ -188,6 +189,7 @@ pub fn start_by_f_spec(
             },
         ],
         starts: None,
+        tangents: None,
         lyapunov,
         schedule,
     }
