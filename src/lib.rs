@@ -12,4 +12,5 @@ pub mod output;
 pub mod paper;
 pub mod plot;
 pub mod run;
+pub mod stability;
 pub mod sweep;
