@@ -9,8 +9,10 @@
 //   const WORKGROUP_SIZE: u32;
 //   const EVENTS: bool;          false: the smooth benchmark kernel
 //   const LYAPUNOV: bool;        carry a tangent vector (largest Lyapunov
-//                                exponent); samples get a third real, the
-//                                tangent's growth over the period
+//                                exponent, Floquet passes); samples get a
+//                                fourth real, the tangent's growth over the
+//                                period, and the lane records the modes of
+//                                its sampled window (SU_SEQ_*)
 //   const REAL_MAX: Real;        largest finite Real
 //   const REAL_IS_F64: bool;     Real is f64 (longer Taylor series)
 //   fn any_lane(b: bool) -> bool whether b holds on any active lane of the
@@ -128,7 +130,16 @@ const SU_CUT: u32 = 11u;
 // reassociate (lavapipe's does). f64 lanes sum in SR_*_FRAC.
 const SU_STICK_Q: u32 = 12u;
 const SU_ABOVE_Q: u32 = 14u;
-const STATE_WORDS: u32 = 16u;
+// LYAPUNOV lanes: the modes of the sampled window (mirror of
+// integrate::ModeSequence): how many the lane went through, and the first
+// SEQ_KEPT of them, 2 bits each, SEQ_PER_WORD to a word from the low bits.
+const SU_SEQ_LEN: u32 = 16u;
+const SU_SEQ0: u32 = 17u;
+const SU_SEQ1: u32 = 18u;
+const STATE_WORDS: u32 = 19u;
+// mirror of integrate::MAX_SEQUENCE
+const SEQ_KEPT: u32 = 32u;
+const SEQ_PER_WORD: u32 = 16u;
 // 2^20: fixed-point units per step of the f32 folded times.
 const FIXED_UNITS_PER_STEP: Real = 1048576.0;
 
@@ -161,13 +172,17 @@ struct Uniforms {
     // FORCING_TABLE: index in `desc` of the forcing table, (cos, sin) of
     // pi i / N for i = 0 ..= 2 N, interleaved (AXIS_NONE without it)
     forcing_table: u32,
-    pad1: u32,
+    // index in `desc` of the per-lane tangent starts (dx, dy) of a Floquet
+    // pass, one pair per lane of the sweep like `starts` (AXIS_NONE:
+    // TANGENT_START)
+    tangents: u32,
     pad2: u32,
 }
 
 @group(0) @binding(0) var<uniform> u: Uniforms;
 // base params [0, 8), start x0 y0 [8, 10), user period [10], axis values
-// (then per-lane starts, the density x range, the forcing table)
+// (then per-lane starts, per-lane tangent starts, the density x range, the
+// forcing table)
 @group(0) @binding(1) var<storage, read> desc: array<Real>;
 // per lane of the run: its start mode and density column (NO_BIN & ...)
 @group(0) @binding(2) var<storage, read> lane_word: array<u32>;
@@ -218,6 +233,9 @@ struct Lane {
     // tangent vector (dx, dy), LYAPUNOV only
     dx: Real,
     dy: Real,
+    // the modes of the sampled window (SU_SEQ_*), LYAPUNOV only
+    seq_len: u32,
+    seq: vec2<u32>,
     // spring_stretch(p, x), carried from one evaluation to the next: every
     // RK4 stage set starts where the last one's state was checked (the
     // switch rules, the domain check and the next stage set share it)
@@ -716,10 +734,28 @@ fn mode_after_event(p: Params, stuck: bool, x: Real, s_cur: Real, q: Real) -> u3
     return mode_on_switching_surface(p, x, s_cur, q);
 }
 
+// Appends `mode` to the lane's mode sequence (mirror of
+// integrate::ModeSequence::push): the first SEQ_KEPT modes are kept, 2 bits
+// each, and the count saturates.
+fn seq_push(s: ptr<function, Lane>, mode: u32) {
+    let i = (*s).seq_len;
+    let bits = mode << (2u * (i % SEQ_PER_WORD));
+    if i < SEQ_PER_WORD {
+        (*s).seq.x |= bits;
+    } else if i < SEQ_KEPT {
+        (*s).seq.y |= bits;
+    }
+    (*s).seq_len = select(i + 1u, i, i == 0xffffffffu);
+}
+
 // The switch into `new_mode` with its stick-segment bookkeeping (mirror of
 // integrate's Transition::BrokeAway and Transition::Stuck handling in
-// LaneRun::advance), and a stick entry counted.
-fn switch_mode(s: ptr<function, Lane>, cur: ptr<function, Step>, stuck: bool, new_mode: u32) {
+// LaneRun::advance), a stick entry counted, and in the sampled window
+// (`sampling`: the step began there) the new mode recorded, unless the
+// switch is a graze (the mode stays; mirror of LaneRun::advance's
+// on_event).
+fn switch_mode(s: ptr<function, Lane>, cur: ptr<function, Step>, stuck: bool, new_mode: u32,
+    sampling: bool) {
     if stuck {
         // Transition::BrokeAway
         if (*s).stuck {
@@ -732,6 +768,9 @@ fn switch_mode(s: ptr<function, Lane>, cur: ptr<function, Step>, stuck: bool, ne
         // Transition::Stuck
         (*s).stuck_at = (*s).x;
         (*s).stuck = true;
+    }
+    if LYAPUNOV && sampling && new_mode != (*s).mode {
+        seq_push(s, new_mode);
     }
     (*s).mode = new_mode;
     if new_mode == MODE_STICK {
@@ -896,6 +935,10 @@ fn period_end(s: ptr<function, Lane>, a: ptr<function, Acc>, run: Run) {
     }
     (*a).stick_period = 0.0;
     (*a).above_period = 0.0;
+    if LYAPUNOV && (*s).period == run.transient {
+        // The sampled window starts: its sequence with the mode here.
+        seq_push(s, (*s).mode);
+    }
     // Renormalise the tangent once a period (mirror of
     // integrate::LaneRun::advance); its growth is stored with the
     // sample, the host takes the logarithm (no ln on the device).
@@ -995,23 +1038,40 @@ fn init_lanes(@builtin(global_invocation_id) gid: vec3<u32>) {
     state_real[r + SR_STUCK_AT] = 0.0;
     state_real[r + SR_LAST_STUCK] = 0.0;
     state_real[r + SR_LAST_BROKE] = 0.0;
-    state_real[r + SR_DX] = TANGENT_START;
-    state_real[r + SR_DY] = TANGENT_START;
+    // A Floquet pass's lane starts its tangent where the host says, the
+    // others at TANGENT_START (mirror of integrate's LaneRun::new).
+    var d = vec2<Real>(TANGENT_START, TANGENT_START);
+    if LYAPUNOV && u.tangents != AXIS_NONE {
+        let at = u.tangents + 2u * (u.lane_offset + local);
+        d = vec2<Real>(desc[at], desc[at + 1u]);
+    }
+    state_real[r + SR_DX] = d.x;
+    state_real[r + SR_DY] = d.y;
     state_word[w + SU_MODE] = mode;
     state_word[w + SU_STATUS] = STATUS_OK;
     for (var i = SU_PERIOD; i < STATE_WORDS; i++) {
         state_word[w + i] = 0u;
+    }
+    if LYAPUNOV && u.transient == 0u {
+        // No transient: the sampled window starts here, with the start mode.
+        state_word[w + SU_SEQ_LEN] = 1u;
+        state_word[w + SU_SEQ0] = mode;
     }
 }
 
 // A lane's state from its state reals (from r) and words (from w); its
 // `stretch` is left to the caller, who knows the parameters.
 fn load_lane(r: u32, w: u32) -> Lane {
-    return Lane(state_real[r + SR_X], state_real[r + SR_Y], state_word[w + SU_MODE],
+    var s = Lane(state_real[r + SR_X], state_real[r + SR_Y], state_word[w + SU_MODE],
         state_word[w + SU_STATUS], state_word[w + SU_PERIOD], state_word[w + SU_STEP],
         state_real[r + SR_STUCK_AT], state_word[w + SU_STUCK] != 0u,
         state_real[r + SR_LAST_STUCK], state_real[r + SR_LAST_BROKE], state_word[w + SU_HAS_LAST] != 0u,
-        state_real[r + SR_DX], state_real[r + SR_DY], 0.0);
+        state_real[r + SR_DX], state_real[r + SR_DY], 0u, vec2<u32>(0u), 0.0);
+    if LYAPUNOV {
+        s.seq_len = state_word[w + SU_SEQ_LEN];
+        s.seq = vec2<u32>(state_word[w + SU_SEQ0], state_word[w + SU_SEQ1]);
+    }
+    return s;
 }
 
 // A lane's statistics so far, with nothing yet taken in this dispatch.
@@ -1041,6 +1101,11 @@ fn store_lane(r: u32, w: u32, s: Lane) {
     state_word[w + SU_STATUS] = s.status;
     state_word[w + SU_PERIOD] = s.period;
     state_word[w + SU_STEP] = s.step;
+    if LYAPUNOV {
+        state_word[w + SU_SEQ_LEN] = s.seq_len;
+        state_word[w + SU_SEQ0] = s.seq.x;
+        state_word[w + SU_SEQ1] = s.seq.y;
+    }
 }
 
 // Stores a lane's statistics (the inverse of load_acc): the partial times,
@@ -1289,7 +1354,7 @@ fn take_event(s: ptr<function, Lane>, cur: ptr<function, Step>, m: ptr<function,
 // the event and then Stepper::saltation, and of the Transition
 // bookkeeping); `m` is the closed search, whose sub-step ends at the event.
 fn switch_at_event(s: ptr<function, Lane>, cur: ptr<function, Step>, m: Search, st: Stepper, ev: Event,
-    stuck: bool, sign: Real, tj: vec4<Real>) {
+    stuck: bool, sign: Real, tj: vec4<Real>, sampling: bool) {
     let new_mode = mode_after_event(st.p, stuck, (*s).x, (*s).stretch, ev.q);
     if LYAPUNOV {
         var d = vec2<Real>((*s).dx, (*s).dy);
@@ -1304,7 +1369,7 @@ fn switch_at_event(s: ptr<function, Lane>, cur: ptr<function, Step>, m: Search, 
         (*s).dx = d.x;
         (*s).dy = d.y;
     }
-    switch_mode(s, cur, stuck, new_mode);
+    switch_mode(s, cur, stuck, new_mode, sampling);
 }
 
 // The end of a pass that took an event or completed the step (mirror of
@@ -1369,7 +1434,7 @@ fn step_pass(s: ptr<function, Lane>, acc: ptr<function, Acc>, cur: ptr<function,
     // and the next evaluation's first stage share it.
     (*s).stretch = spring_stretch(st.p, (*s).x);
     if ev.found {
-        switch_at_event(s, cur, *m, st, ev, stuck, sign, tj);
+        switch_at_event(s, cur, *m, st, ev, stuck, sign, tj, (*s).period >= run.transient);
     }
     return end_pass(s, acc, cur, st.p, ev.found, step_done, run, local);
 }

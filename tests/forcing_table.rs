@@ -114,9 +114,30 @@ fn the_table_variant_validates_and_keeps_the_uniform_layout() {
     };
     let words: &[u32] = bytemuck::cast_slice(std::slice::from_ref(&u));
     assert_eq!(words.iter().position(|&w| w == 0x0102_0304), Some(21));
-    assert!(
-        gpu::LANE_WGSL.contains("    density_mode: u32,\n")
-            && gpu::LANE_WGSL.contains("    forcing_table: u32,\n    pad1: u32,\n    pad2: u32,\n")
+    // The tangent starts' offset follows it (byte 88), then the padding.
+    let u = gpu::Uniforms {
+        tangents: 0x0102_0304,
+        ..Default::default()
+    };
+    let words: &[u32] = bytemuck::cast_slice(std::slice::from_ref(&u));
+    assert_eq!(words.iter().position(|&w| w == 0x0102_0304), Some(22));
+    let fields: Vec<&str> = gpu::LANE_WGSL
+        .split("struct Uniforms {")
+        .nth(1)
+        .and_then(|s| s.split('}').next())
+        .expect("the kernel's Uniforms")
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with("//"))
+        .collect();
+    assert_eq!(
+        fields[fields.len() - 4..],
+        [
+            "density_mode: u32,",
+            "forcing_table: u32,",
+            "tangents: u32,",
+            "pad2: u32,"
+        ]
     );
 }
 

@@ -112,7 +112,8 @@ impl SharedBuffers {
             has_user_period: u32::from(sched.user_period.is_some()),
             starts: AXIS_NONE,
             forcing_table: AXIS_NONE,
-            sample_reals: sample_reals(spec.lyapunov),
+            tangents: AXIS_NONE,
+            sample_reals: sample_reals(carries_tangent(spec)),
             ..Uniforms::default()
         };
         for (i, a) in spec.axes.iter().enumerate() {
@@ -138,6 +139,12 @@ impl SharedBuffers {
         if let Some(starts) = &spec.starts {
             u.starts = desc.len() as u32;
             desc.extend(starts.iter().flat_map(|&(x, y)| [x, y]));
+        }
+        // A Floquet pass's tangent starts: one (dx, dy) pair per lane of the
+        // whole sweep, as the starts.
+        if let Some(tangents) = &spec.tangents {
+            u.tangents = desc.len() as u32;
+            desc.extend(tangents.iter().flatten());
         }
         let cap = ctx
             .limits()
@@ -483,6 +490,13 @@ pub(super) fn bytes_to_reals(bytes: &[u8], p: Precision) -> Vec<f64> {
             .collect(),
         Precision::F64 => bytemuck::pod_collect_to_vec::<u8, f64>(bytes),
     }
+}
+
+/// Whether the lanes of `spec` carry a tangent: Lyapunov exponents, or a
+/// Floquet pass (per-lane tangent starts, which imply them). Their pipeline
+/// is the `LYAPUNOV` variant.
+pub(super) fn carries_tangent(spec: &SweepSpec) -> bool {
+    spec.lyapunov || spec.tangents.is_some()
 }
 
 /// Reals per sample record (mirror of `u.sample_reals` in the kernel):

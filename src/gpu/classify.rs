@@ -22,8 +22,8 @@
 //! [`super::decode`].
 
 use super::buffers::{
-    ChunkBuffers, MapAnswer, bind_group, bytes_to_reals, map_and_read, map_for_reading, real_size,
-    wait_mapped,
+    ChunkBuffers, MapAnswer, bind_group, bytes_to_reals, carries_tangent, map_and_read,
+    map_for_reading, real_size, sample_reals, wait_mapped,
 };
 use super::context::GpuContext;
 use super::decode::{checked_status, decode_samples, lane_stats, mode_of};
@@ -682,8 +682,8 @@ fn classify_on_host(
     out: &mut [SummaryLane],
 ) -> Result<(), GpuError> {
     let spec = run.spec;
-    let record =
-        u64::from(super::buffers::sample_reals(spec.lyapunov)) * real_size(run.precision) as u64;
+    let per_sample = sample_reals(carries_tangent(spec)) as usize;
+    let record = per_sample as u64 * real_size(run.precision) as u64;
     let stride = u64::from(spec.schedule.samples) * record;
     let total: u64 = host.iter().map(|h| h.samples as u64 * record).sum();
     let bytes = if total > 0 {
@@ -711,7 +711,6 @@ fn classify_on_host(
         Vec::new()
     };
     let all = bytes_to_reals(&bytes, run.precision);
-    let per_sample = super::buffers::sample_reals(spec.lyapunov) as usize;
     let mut at = 0;
     for h in host {
         let lane = start + h.i;

@@ -7,7 +7,7 @@ use super::buffers::*;
 use super::context::GpuContext;
 use super::error::GpuError;
 use super::layout::*;
-use crate::integrate::{LaneResult, LaneState, LaneStats, Sample, Status};
+use crate::integrate::{LaneResult, LaneState, LaneStats, ModeSequence, Sample, Status, Tangent};
 use crate::model::Mode;
 use crate::sweep::{Precision, SweepSpec};
 
@@ -25,7 +25,7 @@ pub(super) fn begin_readback(
 ) -> Readback {
     let rs = real_size(b.precision);
     let sample_bytes =
-        count * spec.schedule.samples as usize * sample_reals(spec.lyapunov) as usize * rs;
+        count * spec.schedule.samples as usize * sample_reals(carries_tangent(spec)) as usize * rs;
     let lens = [
         (count * STATE_REALS * rs) as u64,
         (count * STATE_WORDS * 4) as u64,
@@ -190,16 +190,24 @@ fn decode_lane(
     } else {
         0
     };
-    let sr = sample_reals(spec.lyapunov) as usize;
+    let sr = sample_reals(carries_tangent(spec)) as usize;
     let lane_samples = &data.samples[(sr * i * s).min(data.samples.len())..];
     let samples = decode_samples(spec, lane_samples, lane, n)?;
     // Mirror of integrate::LaneRun::finish: the kernel stored the tangent's
-    // growth over each sampled period (1 where the CPU skips it); the
-    // logarithms are taken here, in f64.
-    let lyapunov = (spec.lyapunov && n > 0 && status == Status::Ok).then(|| {
-        let log_growth: f64 = (0..n).map(|j| lane_samples[sr * j + 3].ln()).sum();
-        log_growth / (n as f64 * sched.period(&p))
+    // growth over each sampled period (1 where the CPU skips it, whose
+    // logarithm adds 0); the logarithms are taken and summed here, in f64,
+    // in period order from 0 as the reference sums them.
+    let log_growth = (0..n).fold(0.0, |sum: f64, j| sum + lane_samples[sr * j + 3].ln());
+    let lyapunov = (carries_tangent(spec) && n > 0 && status == Status::Ok)
+        .then(|| log_growth / (n as f64 * sched.period(&p)));
+    // A Floquet pass: the final tangent (renormalised at each period end)
+    // with the growth taken out of it, and the modes of the sampled window.
+    let floquet = spec.tangents.is_some();
+    let tangent = floquet.then(|| Tangent {
+        direction: [r[SR_DX], r[SR_DY]],
+        log_growth,
     });
+    let sequence = floquet.then(|| mode_sequence(w)).transpose()?;
     Ok(LaneResult {
         samples,
         stats: lane_stats(w, r, dt),
@@ -214,9 +222,24 @@ fn decode_lane(
         trajectory: None,
         lyapunov,
         last_stick: (w[SU_HAS_LAST] != 0).then_some((r[SR_LAST_STUCK], r[SR_LAST_BROKE])),
-        tangent: None,
-        sequence: None,
+        tangent,
+        sequence,
     })
+}
+
+/// A lane's mode sequence from its state words `w` (mirror of
+/// `integrate::ModeSequence`): the count, and the first [`SEQ_KEPT`] modes
+/// unpacked, 2 bits each, [`SEQ_PER_WORD`] to a word.
+fn mode_sequence(w: &[u32]) -> Result<ModeSequence, GpuError> {
+    let len = w[SU_SEQ_LEN];
+    let kept = (len as usize).min(SEQ_KEPT);
+    let modes = (0..kept)
+        .map(|i| {
+            let word = w[SU_SEQ0 + i / SEQ_PER_WORD];
+            mode_of((word >> (2 * (i % SEQ_PER_WORD))) & 3)
+        })
+        .collect::<Result<_, _>>()?;
+    Ok(ModeSequence { modes, len })
 }
 
 /// The first `n` samples of lane `lane`, from its sample records
@@ -228,7 +251,7 @@ pub(super) fn decode_samples(
     lane: usize,
     n: usize,
 ) -> Result<Vec<Sample>, GpuError> {
-    let sr = sample_reals(spec.lyapunov) as usize;
+    let sr = sample_reals(carries_tangent(spec)) as usize;
     let transient = u64::from(spec.schedule.transient);
     (0..n)
         .map(|j| {

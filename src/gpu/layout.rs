@@ -59,8 +59,21 @@ pub const SU_STICK_Q: usize = 12;
 /// Lane-state words: the f32 lanes' folded time above the belt speed, in
 /// the same units.
 pub const SU_ABOVE_Q: usize = 14;
+/// Lane-state word (Lyapunov lanes): how many modes the lane went through
+/// in its sampled window (`integrate::ModeSequence::len`, saturating).
+pub const SU_SEQ_LEN: usize = 16;
+/// Lane-state words (Lyapunov lanes): the first [`SEQ_KEPT`] modes of the
+/// sampled window, [`SEQ_PER_WORD`] to a word, 2 bits each from the low
+/// bits (`model::Mode` flags); this word the first 16, the next the rest.
+pub const SU_SEQ0: usize = 17;
+/// Lane-state word (Lyapunov lanes): modes 16 to 31 of the sampled window.
+pub const SU_SEQ1: usize = 18;
 /// u32 words of lane state per lane.
-pub const STATE_WORDS: usize = 16;
+pub const STATE_WORDS: usize = 19;
+/// Modes the kernel keeps of a sampled window (`integrate::MAX_SEQUENCE`).
+pub const SEQ_KEPT: usize = crate::integrate::MAX_SEQUENCE;
+/// Modes per sequence word, 2 bits each.
+pub const SEQ_PER_WORD: usize = 16;
 
 /// Descriptor index of the start's x0 (base parameters at [0, 8)).
 pub const DESC_START_X: usize = 8;
@@ -123,6 +136,11 @@ pub const SHADER_CONSTANTS: &[(&str, u64)] = &[
     ("SU_CUT", SU_CUT as u64),
     ("SU_STICK_Q", SU_STICK_Q as u64),
     ("SU_ABOVE_Q", SU_ABOVE_Q as u64),
+    ("SU_SEQ_LEN", SU_SEQ_LEN as u64),
+    ("SU_SEQ0", SU_SEQ0 as u64),
+    ("SU_SEQ1", SU_SEQ1 as u64),
+    ("SEQ_KEPT", SEQ_KEPT as u64),
+    ("SEQ_PER_WORD", SEQ_PER_WORD as u64),
     ("STATE_WORDS", STATE_WORDS as u64),
     ("DESC_START_X", DESC_START_X as u64),
     ("DESC_START_Y", DESC_START_Y as u64),

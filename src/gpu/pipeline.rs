@@ -79,8 +79,13 @@ pub struct Uniforms {
     /// i = 0 ..= 2 N, interleaved), or [`AXIS_NONE`](super::layout::AXIS_NONE)
     /// when the variant computes the forcing ([`PipelineKey::forcing_table`]).
     pub forcing_table: u32,
+    /// Index of the per-lane tangent starts (dx, dy pairs, one per lane of
+    /// the sweep, laid out like `starts`) of a Floquet pass in the
+    /// descriptor, or [`AXIS_NONE`](super::layout::AXIS_NONE): every
+    /// tangent starts at `integrate::TANGENT_START`.
+    pub tangents: u32,
     /// Padding to a multiple of 16 bytes.
-    pub pad: [u32; 2],
+    pub pad: u32,
 }
 
 /// Size of [`Uniforms`] as WGSL lays it out (checked by a naga test).

@@ -194,9 +194,11 @@ impl GpuEngine {
     /// lanes the device could not decide exactly (see
     /// [`SummaryLane::host_classified`]), which the host classifies itself.
     ///
-    /// Lanes with Lyapunov exponents are refused ([`EngineError::Spec`]):
-    /// the exponent is a sum of f64 logarithms of every sample's growth,
-    /// taken on the host; run them with [`LaneEngine::run`].
+    /// Lanes with Lyapunov exponents or Floquet tangents
+    /// ([`SweepSpec::tangents`]) are refused ([`EngineError::Spec`]): the
+    /// exponent and the tangent's log growth are sums of f64 logarithms of
+    /// every sample's growth, taken on the host; run them with
+    /// [`LaneEngine::run`].
     ///
     /// [`LaneSummary`]: crate::classify::LaneSummary
     pub fn run_summaries(
@@ -219,9 +221,9 @@ impl GpuEngine {
         tol: &PeriodTolerance,
         grid: Option<&mut DensityGrid>,
     ) -> Result<Vec<SummaryLane>, EngineError> {
-        if spec.lyapunov {
+        if carries_tangent(spec) {
             return Err(EngineError::Spec(
-                "device summaries carry no Lyapunov exponent (it needs every sample's growth on the host); run the lanes with samples".into(),
+                "device summaries carry no Lyapunov exponent nor Floquet tangent (they need every sample's growth on the host); run the lanes with samples".into(),
             ));
         }
         let passes = self.classify_passes.or(self.iterations_per_dispatch);
@@ -257,7 +259,7 @@ impl GpuEngine {
         let pipelines = self.ctx.pipelines(PipelineKey {
             precision,
             events: opts.events,
-            lyapunov: spec.lyapunov,
+            lyapunov: carries_tangent(spec),
             subgroups: self.ctx.supports_subgroups(),
             test_cut_at: self.test_cut_at.unwrap_or_else(test_cut_at),
             forcing_table,
@@ -390,7 +392,8 @@ impl GpuEngine {
         reader: &mut R,
     ) -> Result<Vec<R::Lane>, EngineError> {
         let spec = run.spec;
-        let chunk = self.chunk_lanes_with(run.stored_samples(), run.precision, spec.lyapunov);
+        let chunk =
+            self.chunk_lanes_with(run.stored_samples(), run.precision, carries_tangent(spec));
         let mut retry = CutRetry {
             // A streamed grid has counted a cut chunk's samples already.
             counted: run.streamed,
@@ -421,7 +424,7 @@ impl GpuEngine {
                     &self.ctx,
                     count,
                     run.stored_samples(),
-                    sample_reals(spec.lyapunov),
+                    sample_reals(carries_tangent(spec)),
                     run.precision,
                     reader.full_readback(),
                 )?);
@@ -706,11 +709,6 @@ impl LaneEngine for GpuEngine {
     }
 
     fn run(&self, spec: &SweepSpec, range: Range<usize>, precision: Precision) -> EngineResult {
-        if spec.tangents.is_some() {
-            return Err(EngineError::Spec(
-                "per-lane tangent starts (Floquet passes) do not run on the GPU yet".into(),
-            ));
-        }
         self.run_with(spec, range, precision, RunOptions::default())
     }
 
@@ -722,23 +720,31 @@ impl LaneEngine for GpuEngine {
         grid: &mut DensityGrid,
         keep_samples: bool,
     ) -> EngineResult {
-        if !keep_samples {
+        if !keep_samples && spec.tangents.is_none() {
             return self.run_density_streamed(spec, range, precision, grid);
         }
-        let mut reader = LaneReader { keep_samples };
-        self.run_inner(
+        // A Floquet pass's log growth is a sum over its samples' growth on
+        // the host: its samples are stored and read back, then dropped when
+        // not asked for.
+        let mut reader = LaneReader { keep_samples: true };
+        let mut results = self.run_inner(
             spec,
             range,
             precision,
             RunOptions::default(),
             Some((grid, DENSITY_STORE)),
             &mut reader,
-        )
+        )?;
+        if !keep_samples {
+            results.iter_mut().for_each(|r| r.samples = Vec::new());
+        }
+        Ok(results)
     }
 
     /// Classified on the device ([`GpuEngine::run_summaries`]), the density
     /// grid binned from the stored samples before they are classified;
-    /// lanes with Lyapunov exponents are summarised on the host.
+    /// lanes with Lyapunov exponents or Floquet tangents are summarised on
+    /// the host.
     fn summarise(
         &self,
         spec: &SweepSpec,
@@ -747,7 +753,7 @@ impl LaneEngine for GpuEngine {
         tol: &PeriodTolerance,
         grid: Option<&mut DensityGrid>,
     ) -> Result<Vec<LaneSummary>, EngineError> {
-        if spec.lyapunov {
+        if carries_tangent(spec) {
             return crate::sweep::summarise_on_host(self, spec, range, precision, tol, grid);
         }
         Ok(self
