@@ -33,6 +33,8 @@ BUILD = ["cargo", "test", "--release", "--no-run", "-q"]
 TESTS = [
     ("gpu", "fig12_periodic_cases_match_the_cpu_reference"),
     ("gpu", "f32_time_shares_keep_their_increments"),
+    ("gpu_floquet", "floquet_pass"),
+    ("gpu_floquet", "long_sequences_keep_their_first_32_modes"),
     ("gpu_maps", "gpu_lyapunov_exponents_match_the_cpu_on_the_fig12_cases"),
     ("forcing_table", "fig12_periodic_cases_match_the_cpu_reference_with_the_forcing_table"),
     ("invariance", "lanes_that_leave_the_domain_first_in_their_subgroup"),
@@ -111,6 +113,16 @@ MUTANTS = {
         "count a cut chunk's samples into the density grid",
         "    if atomicLoad(&progress[1]) != 0u {",
         "    if false {",
+    ),
+    "tangent-start": (
+        "swap a Floquet lane's tangent start (dy, dx for dx, dy)",
+        "        d = vec2<Real>(desc[at], desc[at + 1u]);",
+        "        d = vec2<Real>(desc[at + 1u], desc[at]);",
+    ),
+    "seq-pack": (
+        "pack a sequence's 17th mode into its first word (over its first mode)",
+        "    if i < SEQ_PER_WORD {\n        (*s).seq.x |= bits;",
+        "    if i <= SEQ_PER_WORD {\n        (*s).seq.x |= bits;",
     ),
     "f32-fold": (
         "fold f32 partial times in f32 (no fixed point)",
