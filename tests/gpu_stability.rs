@@ -1,0 +1,212 @@
+//! Floquet multipliers on the GPU against the CPU reference (SPEC section
+//! 9): the same seeds refined by Newton on each engine, their multipliers
+//! compared lane by lane, on the Fig. 12 periodic cases and on the periodic
+//! lanes of a 2000-lane f sweep; and bifurcation points located on the GPU
+//! where the CPU locates them.
+
+mod common;
+
+use common::{FIG12_PERIODIC, FIG12_START, context, precisions};
+use sdsweep::classify::PeriodTolerance;
+use sdsweep::gpu::GpuEngine;
+use sdsweep::integrate::{Schedule, Status};
+use sdsweep::model::{Param, Params};
+use sdsweep::stability::{Floquet, Multiplier, NewtonOptions, Seed, floquet};
+use sdsweep::sweep::{CpuEngine, LaneEngine, Precision, SweepSpec, host_summary};
+
+/// The seeds of a sweep's periodic lanes, as the f64 reference settles
+/// them: each lane's last sample and its period.
+fn seeds(fs: &[f64], sched: Schedule) -> Vec<Seed> {
+    let spec = SweepSpec::one_param(
+        Params::fig12(0.0),
+        FIG12_START,
+        Param::F,
+        fs.to_vec(),
+        sched,
+    );
+    let results = CpuEngine
+        .run(&spec, 0..spec.lanes(), Precision::F64)
+        .expect("runs");
+    results
+        .iter()
+        .zip(fs)
+        .filter_map(|(r, &f)| {
+            let s = host_summary(r, sched.samples, &PeriodTolerance::default());
+            let last = r.samples.last()?;
+            (s.status == Status::Ok && s.period > 0).then_some(Seed {
+                params: Params::fig12(f),
+                point: (last.x, last.y),
+                mode: last.mode,
+                period: s.period,
+            })
+        })
+        .collect()
+}
+
+fn refine(
+    engine: &(dyn LaneEngine + Send + Sync),
+    precision: Precision,
+    steps: u32,
+    seeds: &[Seed],
+) -> Vec<Option<Floquet>> {
+    floquet(
+        engine,
+        precision,
+        &Schedule::new(steps, 0, 1),
+        seeds,
+        &NewtonOptions::for_precision(precision),
+    )
+    .expect("runs")
+}
+
+fn distance(a: &[Multiplier; 2], b: &[Multiplier; 2]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x.re - y.re).abs().max(x.im - y.im).abs())
+        .fold(0.0, f64::max)
+}
+
+/// What [`compare`] finds.
+struct Comparison {
+    /// The largest multiplier difference.
+    worst: f64,
+    /// Seeds refined on both engines.
+    both: usize,
+    /// Seeds the reference refined.
+    refs: usize,
+    /// Seeds whose multipliers differ by at most [`tolerance`].
+    within: usize,
+}
+
+/// The multiplier differences over the seeds both engines refined, and how
+/// many the GPU refined of those the CPU did.
+fn compare(
+    cpu: &[Option<Floquet>],
+    gpu: &[Option<Floquet>],
+    seeds: &[Seed],
+    precision: Precision,
+) -> Comparison {
+    let mut worst = (0.0f64, 0usize);
+    let (mut both, mut refs, mut within) = (0, 0, 0);
+    for (k, (c, g)) in cpu.iter().zip(gpu).enumerate() {
+        let Some(c) = c.as_ref().filter(|c| c.converged) else {
+            continue;
+        };
+        refs += 1;
+        let Some(g) = g.as_ref().filter(|g| g.converged) else {
+            eprintln!("  f = {}: not refined on the GPU", seeds[k].params.f);
+            continue;
+        };
+        both += 1;
+        let d = distance(&c.multipliers, &g.multipliers);
+        within += usize::from(d <= tolerance(precision));
+        if d > worst.0 {
+            worst = (d, k);
+        }
+    }
+    if refs > 0 {
+        let k = worst.1;
+        eprintln!(
+            "  worst at f = {} (period {}): {:.1e}; {within} of {both} within {:.0e}",
+            seeds[k].params.f,
+            seeds[k].period,
+            worst.0,
+            tolerance(precision)
+        );
+    }
+    Comparison {
+        worst: worst.0,
+        both,
+        refs,
+        within,
+    }
+}
+
+/// The tolerance of each precision's multipliers against the f64 reference.
+fn tolerance(precision: Precision) -> f64 {
+    match precision {
+        Precision::F64 => 1e-8,
+        Precision::F32 => 1e-4,
+    }
+}
+
+#[test]
+fn multipliers_on_the_gpu_equal_the_cpu_references_on_the_fig12_cases() {
+    let Some(ctx) = context("multipliers_on_the_gpu_fig12") else {
+        return;
+    };
+    let gpu = GpuEngine::new(ctx.clone());
+    let fs: Vec<f64> = FIG12_PERIODIC.iter().map(|c| c.0).collect();
+    let seeds = seeds(&fs, Schedule::new(500, 300, 64));
+    let periods: Vec<u32> = seeds.iter().map(|s| s.period).collect();
+    assert_eq!(periods, FIG12_PERIODIC.map(|c| c.1), "the paper's periods");
+    let cpu = refine(&CpuEngine, Precision::F64, 500, &seeds);
+    for precision in precisions(&ctx, "multipliers_on_the_gpu_fig12") {
+        let on_gpu = refine(&gpu, precision, 500, &seeds);
+        eprintln!("{}:", precision.name());
+        let c = compare(&cpu, &on_gpu, &seeds, precision);
+        assert_eq!(
+            (c.both, c.refs),
+            (seeds.len(), seeds.len()),
+            "every case refined"
+        );
+        // Observed: f64 7e-16, f32 6.7e-6 (lavapipe).
+        assert!(
+            c.worst <= tolerance(precision),
+            "{}: {:.1e}",
+            precision.name(),
+            c.worst
+        );
+    }
+}
+
+#[test]
+fn multipliers_on_the_gpu_equal_the_cpu_references_on_a_2000_lane_f_sweep() {
+    let Some(ctx) = context("multipliers_on_the_gpu_2000") else {
+        return;
+    };
+    let gpu = GpuEngine::new(ctx.clone());
+    let n = 2000;
+    let fs: Vec<f64> = (0..n).map(|i| 1.4 * i as f64 / (n - 1) as f64).collect();
+    let steps = 250;
+    let seeds = seeds(&fs, Schedule::new(steps, 300, 64));
+    eprintln!("{} periodic lanes of {n}", seeds.len());
+    assert!(
+        seeds.len() >= n / 4,
+        "a quarter of the lanes or more are periodic"
+    );
+    let cpu = refine(&CpuEngine, Precision::F64, steps, &seeds);
+    for precision in precisions(&ctx, "multipliers_on_the_gpu_2000") {
+        let on_gpu = refine(&gpu, precision, steps, &seeds);
+        eprintln!("{}:", precision.name());
+        let c = compare(&cpu, &on_gpu, &seeds, precision);
+        eprintln!("  {} of {} refined on both", c.both, c.refs);
+        assert!(
+            c.refs * 100 >= seeds.len() * 99,
+            "the reference refines its seeds"
+        );
+        assert!(
+            c.both == c.refs,
+            "{}: {} of {}",
+            precision.name(),
+            c.both,
+            c.refs
+        );
+        match precision {
+            Precision::F64 => assert_eq!(c.within, c.both, "f64: worst {:.1e}", c.worst),
+            Precision::F32 => {
+                // Observed on lavapipe: 870 of 884 within 1e-4, the worst
+                // 2.1e-3 (a period-14 stick-slip orbit at f = 1.1017: f32
+                // rounding of its event times over 14 periods), a few more
+                // near-degenerate pairs (sqrt-sensitive) and long orbits.
+                assert!(
+                    c.within * 100 >= c.both * 97,
+                    "f32: {} of {}",
+                    c.within,
+                    c.both
+                );
+                assert!(c.worst <= 2e-2, "f32: worst {:.1e}", c.worst);
+            }
+        }
+    }
+}
