@@ -36,6 +36,9 @@ pub enum Command {
     Orbit(OrbitArgs),
     /// A one-parameter sweep: Poincaré samples and per-lane summaries.
     Bifurcation(BifurcationArgs),
+    /// Bifurcation points along a one-parameter sweep, located by bisection
+    /// and named (period_doubling, saddle_node, stick_end, crossing_onset, ...).
+    Bifurcations(BifurcationsArgs),
     /// Basins of attraction: one lane per (x0, y0), labelled by the attractor it reaches.
     Basin(BasinArgs),
     /// A two-parameter regime map: period, stick fraction, Lyapunov exponent per cell.
@@ -376,9 +379,9 @@ pub struct OrbitArgs {
     pub png: PngArgs,
 }
 
-/// Flags of `bifurcation`.
+/// The one swept parameter of `bifurcation` and `bifurcations`, and its values.
 #[derive(Debug, Clone, Args)]
-pub struct BifurcationArgs {
+pub struct OneAxisArgs {
     /// The parameter swept (alpha, g1, mu-s, mu-k, v0, c, f, w), and
     /// optionally its values: `--vary f 0:1.4:4000` (A:B:N) or `--vary f
     /// 0.1,0.2` (the grammar of every sweep); without them,
@@ -398,6 +401,13 @@ pub struct BifurcationArgs {
     /// An explicit list of values: a,b,c.
     #[arg(long, allow_hyphen_values = true, value_delimiter = ',')]
     pub values: Option<Vec<f64>>,
+}
+
+/// Flags of `bifurcation`.
+#[derive(Debug, Clone, Args)]
+pub struct BifurcationArgs {
+    #[command(flatten)]
+    pub axis: OneAxisArgs,
     /// Samples, .csv (<param>,lane,k,x,y,mode) or .npy (float64 rows; mode
     /// 0 slip+, 1 slip-, 2 stick).
     #[arg(long)]
@@ -427,6 +437,41 @@ pub struct BifurcationArgs {
     pub runs: Option<usize>,
     #[command(flatten)]
     pub run: StartSweepArgs,
+}
+
+/// Flags of `bifurcations`.
+#[derive(Debug, Clone, Args)]
+pub struct BifurcationsArgs {
+    #[command(flatten)]
+    pub axis: OneAxisArgs,
+    /// The points found, .csv (<param>,kind,mechanism,period_before,period_after,
+    /// mult_before,mult_after,sequence_before,sequence_after,bracket).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Follow the attractor a continuation walk reaches (each value from
+    /// the previous value's final state) instead of the one reached from
+    /// the start at every value.
+    #[arg(long, value_enum)]
+    pub continuation: Option<WalkChoice>,
+    /// Continuation runs (default: walks of 50 values).
+    #[arg(long, requires = "continuation")]
+    pub runs: Option<usize>,
+    /// Width at which a bisection stops, relative to the value.
+    #[arg(long = "rel-tol", default_value_t = 1e-7)]
+    pub rel_tol: f64,
+    #[command(flatten)]
+    pub start: StartArgs,
+    #[command(flatten)]
+    pub sweep: SweepArgs,
+}
+
+/// The direction of one continuation walk.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum WalkChoice {
+    /// Increasing values.
+    Up,
+    /// Decreasing values.
+    Down,
 }
 
 /// Directions of a continuation sweep.

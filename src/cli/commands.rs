@@ -20,6 +20,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Energies(a) => energies(&a),
         Command::Orbit(a) => orbit(&a),
         Command::Bifurcation(a) => super::sweeps::bifurcation(&a),
+        Command::Bifurcations(a) => super::bifurcations::bifurcations(&a),
         Command::Basin(a) => super::basin::basin(&a),
         Command::Regime(a) => super::sweeps::regime(&a),
         Command::Merge(a) => Ok(sdsweep::run::merge(&a.out, &a.shards)?),

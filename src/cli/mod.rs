@@ -4,6 +4,7 @@
 mod args;
 mod basin;
 pub mod bench;
+mod bifurcations;
 mod commands;
 mod figures;
 mod progress;
@@ -91,7 +92,7 @@ pub fn one_line(e: &dyn std::error::Error) -> String {
         .join(" ")
 }
 
-impl BifurcationArgs {
+impl OneAxisArgs {
     /// The swept parameter and its values, validated.
     pub fn sweep_values(&self) -> Result<(Param, Vec<f64>), CliError> {
         let name = self.vary.first().map_or("", String::as_str);

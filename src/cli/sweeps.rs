@@ -188,7 +188,7 @@ struct BifPlan {
 
 /// Checks every flag of a bifurcation, in the order the errors say them.
 fn bifurcation_plan(a: &BifurcationArgs) -> Result<BifPlan, CliError> {
-    let (param, mut values) = a.sweep_values()?;
+    let (param, mut values) = a.axis.sweep_values()?;
     let p_max = a.run.sweep.p_max()?;
     if a.continuation.is_some() {
         // A walk goes through the values in order.

@@ -1029,6 +1029,43 @@ fn attractor_round(
         .collect())
 }
 
+/// The points as CSV: `<param>,kind,mechanism,period_before,period_after,
+/// mult_before,mult_after,sequence_before,sequence_after,bracket`, numbers
+/// in round-trip precision, empty cells where a side has no orbit.
+pub fn points_csv(param: &str, points: &[BifurcationPoint]) -> String {
+    use crate::output::push_f64;
+    let mut out = format!(
+        "{param},kind,mechanism,period_before,period_after,mult_before,mult_after,\
+         sequence_before,sequence_after,bracket\n"
+    );
+    let opt = |line: &mut String, v: Option<f64>| {
+        if let Some(v) = v {
+            push_f64(line, v);
+        }
+    };
+    for p in points {
+        push_f64(&mut out, p.value);
+        out.push_str(&format!(
+            ",{},{},{},{},",
+            p.kind.name(),
+            p.mechanism.name(),
+            p.period_before,
+            p.period_after
+        ));
+        opt(&mut out, p.mult_before);
+        out.push(',');
+        opt(&mut out, p.mult_after);
+        // Sequences hold commas: quoted.
+        out.push_str(&format!(
+            ",\"{}\",\"{}\",",
+            p.sequence_before, p.sequence_after
+        ));
+        push_f64(&mut out, p.bracket);
+        out.push('\n');
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,0 +1,132 @@
+//! `bifurcations`: the flags checked into a [`Problem`], the library's
+//! [`locate`] on the chosen engine, the points written as CSV (and drawn).
+
+use super::commands::{RunInfo, describe_params};
+use super::sweeps::start;
+use super::{BifurcationsArgs, CliError, WalkChoice};
+use sdsweep::output::{AtomicFile, check_output_path};
+use sdsweep::plot;
+use sdsweep::stability::bifurcations::{Options, Problem, locate, points_csv};
+use sdsweep::sweep::SweepSpec;
+use sdsweep::sweep::maps::Direction;
+use std::io::Write;
+use std::path::Path;
+
+/// `bifurcations`.
+pub fn bifurcations(a: &BifurcationsArgs) -> Result<(), CliError> {
+    let (param, mut values) = a.axis.sweep_values()?;
+    values.sort_by(f64::total_cmp);
+    values.dedup();
+    if values.len() < 2 {
+        return Err(CliError::Input(format!(
+            "--vary {}: {} value; allowed: 2 or more (changes are found between neighbours)",
+            param.name(),
+            values.len()
+        )));
+    }
+    if !(a.rel_tol > 0.0 && a.rel_tol < 1.0) {
+        return Err(CliError::Input(format!(
+            "--rel-tol {}: allowed: 0 < tol < 1 (relative width of the final bracket)",
+            a.rel_tol
+        )));
+    }
+    let scale = &a.sweep.scale;
+    if scale.run_dir.is_some() || scale.shard.is_some() {
+        return Err(CliError::Input(
+            "bifurcations bisects across the whole range; allowed without --run-dir and --shard"
+                .into(),
+        ));
+    }
+    let p_max = a.sweep.p_max()?;
+    let spec = SweepSpec::one_param(
+        a.sweep.params.params(),
+        (a.start.x0, a.start.y0),
+        param,
+        values,
+        a.sweep.schedule(),
+    );
+    super::validate_spec(&spec, &a.sweep.steps)?;
+    if let Some(runs) = a.runs
+        && (runs == 0 || runs > spec.lanes())
+    {
+        return Err(CliError::Input(format!(
+            "--runs = {runs} with {} values; allowed: 1 ..= {}",
+            spec.lanes(),
+            spec.lanes()
+        )));
+    }
+    check_output_path("--out", &a.out, &["csv"], "a .csv file").map_err(CliError::input)?;
+    let png = a.sweep.png.png.as_deref();
+    let plot_opts = a.sweep.png.options()?;
+    let named = [("--out", Some(a.out.as_path())), ("--png", png)];
+    let running = start(&named, &a.sweep.engine)?;
+    let sel = &running.sel;
+    let mut opts = Options::for_precision(sel.precision);
+    opts.relative = a.rel_tol;
+    opts.tol = sel.tolerance(p_max);
+    opts.continuation = a.continuation.map(|c| match c {
+        WalkChoice::Up => Direction::Up,
+        WalkChoice::Down => Direction::Down,
+    });
+    opts.runs = a.runs.unwrap_or_else(|| spec.lanes().div_ceil(50));
+    let problem = Problem {
+        base: spec.base,
+        start: spec.start,
+        param,
+        values: spec.axes[0].values.clone(),
+        schedule: spec.schedule,
+    };
+    let found = locate(sel.engine.as_ref(), sel.precision, &problem, &opts)?;
+    eprintln!(
+        "sdsweep: {} points over {} values in {} rounds",
+        found.points.len(),
+        problem.values.len(),
+        found.rounds
+    );
+    write_text(&a.out, &points_csv(param.name(), &found.points))?;
+    if let Some(png) = png {
+        let samples: Vec<plot::BifPoint> = found
+            .coarse
+            .iter()
+            .flat_map(|c| {
+                c.result.samples.iter().map(move |s| plot::BifPoint {
+                    param: c.value,
+                    x: s.x,
+                    stuck: s.mode == sdsweep::model::Mode::Stick,
+                })
+            })
+            .collect();
+        let title = format!(
+            "bifurcation points ({}), {}",
+            found.points.len(),
+            describe_params(&spec.base)
+        );
+        let lo = problem.values[0];
+        let hi = problem.values[problem.values.len() - 1];
+        plot::bifurcation(
+            png,
+            &plot_opts,
+            &title,
+            param.name(),
+            &samples,
+            Some((lo, hi)),
+        )
+        .map_err(CliError::runtime)?;
+    }
+    let outputs: Vec<&Path> = named.iter().filter_map(|n| n.1).collect();
+    let run = RunInfo::of("bifurcations", &spec);
+    running.commit(&run, &outputs, None)
+}
+
+/// Writes `text` to `path` through the run's output set.
+fn write_text(path: &Path, text: &str) -> Result<(), CliError> {
+    let mut f = AtomicFile::create(path).map_err(CliError::runtime)?;
+    f.writer().write_all(text.as_bytes()).map_err(|source| {
+        CliError::runtime(sdsweep::output::OutputError::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+    })?;
+    // Staged: it appears with the run's other files, or not at all.
+    f.commit().map_err(CliError::runtime)
+}
