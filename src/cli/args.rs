@@ -303,6 +303,11 @@ pub struct StartSweepArgs {
     /// regime layer).
     #[arg(long)]
     pub lyapunov: bool,
+    /// Add each periodic lane's Floquet multipliers, at its orbit refined
+    /// by Newton (summary columns mult1_re, mult1_im, mult2_re, mult2_im,
+    /// mult_max, det, newton, residual, sequence; a regime layer).
+    #[arg(long)]
+    pub multipliers: bool,
     #[command(flatten)]
     pub start: StartArgs,
     #[command(flatten)]

@@ -190,6 +190,16 @@ struct BifPlan {
 fn bifurcation_plan(a: &BifurcationArgs) -> Result<BifPlan, CliError> {
     let (param, mut values) = a.axis.sweep_values()?;
     let p_max = a.run.sweep.p_max()?;
+    if a.run.multipliers && a.summary.is_none() {
+        return Err(CliError::Input(
+            "--multipliers adds summary columns; allowed with --summary FILE".into(),
+        ));
+    }
+    if a.run.multipliers && a.continuation.is_some() {
+        return Err(CliError::Input(
+            "--multipliers with --continuation: not yet; allowed: --multipliers on a plain sweep (`sdsweep bifurcations --continuation` locates the walk's changes)".into(),
+        ));
+    }
     if a.continuation.is_some() {
         // A walk goes through the values in order.
         values.sort_by(f64::total_cmp);
@@ -317,6 +327,7 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
         a.run.sweep.periods.samples,
         a.continuation.is_some(),
         a.run.lyapunov,
+        a.run.multipliers,
     )?;
     w.density = plan.density;
     let outputs: Vec<&Path> = named.iter().filter_map(|n| n.1).collect();
@@ -517,6 +528,7 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
         a.run.sweep.periods.samples,
         false,
         a.run.lyapunov,
+        a.run.multipliers,
     )?;
     let all = a.run.sweep.scale.lanes(spec.lanes()).len();
     let outputs: Vec<&Path> = named.iter().map(|n| n.1.as_path()).collect();
@@ -583,10 +595,10 @@ fn draw_regime(
     opts: &plot::PlotOptions,
 ) -> Result<Vec<PathBuf>, CliError> {
     let layers = regime_layers(&OutputSet::readable(&a.out), spec.lanes())?;
-    let names = ["period", "stick_fraction", "lyapunov"];
-    let count = if a.run.lyapunov { 3 } else { 2 };
+    let names = ["period", "stick_fraction", "lyapunov", "mult_max"];
+    let asked = [true, true, a.run.lyapunov, a.run.multipliers];
     let mut written = Vec::new();
-    for (k, name) in names.iter().enumerate().take(count) {
+    for (k, name) in names.iter().enumerate().filter(|(k, _)| asked[*k]) {
         let path = if k == 0 {
             png.to_path_buf()
         } else {
@@ -612,11 +624,11 @@ fn draw_regime(
     Ok(written)
 }
 
-/// Period, stick fraction and Lyapunov exponent per lane from a regime CSV,
-/// its columns found by name (NaN where a lane has none: not computed, or
-/// left the domain).
-fn regime_layers(summary: &Path, lanes: usize) -> Result<[Vec<f64>; 3], CliError> {
-    let mut layers: [Vec<f64>; 3] = std::array::from_fn(|_| vec![f64::NAN; lanes]);
+/// Period, stick fraction, Lyapunov exponent and largest multiplier
+/// modulus per lane from a regime CSV, its columns found by name (NaN where
+/// a lane has none: not computed, no period, or left the domain).
+fn regime_layers(summary: &Path, lanes: usize) -> Result<[Vec<f64>; 4], CliError> {
+    let mut layers: [Vec<f64>; 4] = std::array::from_fn(|_| vec![f64::NAN; lanes]);
     let table = CsvRows::open(summary).map_err(CliError::runtime)?;
     let column = |name| table.column(name).map_err(CliError::runtime);
     let (lane, period, stick) = (
@@ -625,6 +637,7 @@ fn regime_layers(summary: &Path, lanes: usize) -> Result<[Vec<f64>; 3], CliError
         column("stick_fraction")?,
     );
     let lyapunov = table.find("lyapunov");
+    let mult_max = table.find("mult_max");
     for row in table.rows() {
         let row = row.map_err(CliError::runtime)?;
         let Some(lane) = row
@@ -638,6 +651,7 @@ fn regime_layers(summary: &Path, lanes: usize) -> Result<[Vec<f64>; 3], CliError
         layers[0][lane] = num(Some(period));
         layers[1][lane] = num(Some(stick));
         layers[2][lane] = num(lyapunov);
+        layers[3][lane] = num(mult_max);
     }
     Ok(layers)
 }

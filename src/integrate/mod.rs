@@ -854,6 +854,19 @@ impl ModeSequence {
         self.len = self.len.saturating_add(1);
     }
 
+    /// The sequence as one number, exact in f64 for up to 26 modes: the
+    /// digits (mode code + 1) in base 4, the first mode the lowest digit;
+    /// NaN for a longer or incomplete one. (A .npy column's value.)
+    pub fn code(&self) -> f64 {
+        if !self.complete() || self.modes.len() > 26 {
+            return f64::NAN;
+        }
+        self.modes
+            .iter()
+            .rev()
+            .fold(0.0, |acc, m| acc * 4.0 + f64::from(m.as_u32() + 1))
+    }
+
     /// Whether every mode the lane went through is kept.
     pub fn complete(&self) -> bool {
         self.modes.len() == self.len as usize

@@ -20,6 +20,9 @@ pub enum ColumnType {
     /// One of a few names (a [`Coded`] value: a mode, a status, a
     /// direction): the name in CSV, its code in .npy.
     Code,
+    /// Free text (a sequence of phases): the text in CSV (quoted where it
+    /// holds commas), a number the writer gives in .npy.
+    Text,
 }
 
 /// A value that CSV writes by name and .npy by number.
@@ -250,6 +253,15 @@ impl RowEncoder {
         match &mut self.out {
             Encoded::Csv(w) => Self::csv_field(w, v.name().as_bytes()),
             Encoded::Npy(b) => b.extend_from_slice(&f64::from(v.code()).to_le_bytes()),
+        }
+    }
+
+    /// A text field: the text in CSV, `code` in .npy.
+    pub fn text(&mut self, text: &str, code: f64) {
+        self.next(Some(ColumnType::Text));
+        match &mut self.out {
+            Encoded::Csv(w) => Self::csv_field(w, text.as_bytes()),
+            Encoded::Npy(b) => b.extend_from_slice(&code.to_le_bytes()),
         }
     }
 

@@ -297,6 +297,7 @@ fn run_plan(
     let ask = ChunkAsk {
         summary_only: w.summary_only(),
         keep_samples: w.keeps_samples(),
+        multipliers: w.multipliers(),
         grid: w.density().map(DensityGrid::empty_like),
     };
     std::thread::scope(|scope| {
@@ -342,12 +343,17 @@ struct ChunkAsk {
     summary_only: Option<crate::classify::PeriodTolerance>,
     keep_samples: bool,
     grid: Option<DensityGrid>,
+    /// Refine each periodic lane's orbit and find its multipliers, its
+    /// period found with this tolerance.
+    multipliers: Option<crate::classify::PeriodTolerance>,
 }
 
-/// One chunk's lanes as the engine gave them, and its density grid.
+/// One chunk's lanes as the engine gave them, its density grid, and each
+/// lane's orbit stability where asked.
 struct ComputedChunk {
     lanes: ChunkLanes,
     grid: Option<DensityGrid>,
+    floquet: Option<Vec<Option<crate::stability::Floquet>>>,
 }
 
 /// A chunk's lanes: their summaries, or their results.
@@ -374,18 +380,62 @@ fn compute_chunk(
     let mut grid = ask.grid.clone();
     let lanes = match (&ask.summary_only, grid.as_mut()) {
         (Some(tol), g) => {
-            ChunkLanes::Summaries(engine.summarise(spec, range, sel.precision, tol, g)?)
+            ChunkLanes::Summaries(engine.summarise(spec, range.clone(), sel.precision, tol, g)?)
         }
         (None, Some(g)) => ChunkLanes::Results(engine.run_density(
             spec,
-            range,
+            range.clone(),
             sel.precision,
             g,
             ask.keep_samples,
         )?),
-        (None, None) => ChunkLanes::Results(engine.run(spec, range, sel.precision)?),
+        (None, None) => ChunkLanes::Results(engine.run(spec, range.clone(), sel.precision)?),
     };
-    Ok(ComputedChunk { lanes, grid })
+    let floquet = match (&lanes, &ask.multipliers) {
+        (ChunkLanes::Results(results), Some(tol)) => {
+            Some(chunk_floquet(sel, spec, range, results, tol)?)
+        }
+        _ => None,
+    };
+    Ok(ComputedChunk {
+        lanes,
+        grid,
+        floquet,
+    })
+}
+
+/// The Floquet data of a chunk's periodic lanes (None for the others):
+/// each lane's last sample refined by Newton on the chunk's engine.
+fn chunk_floquet(
+    sel: &Selected,
+    spec: &SweepSpec,
+    range: std::ops::Range<usize>,
+    results: &[crate::integrate::LaneResult],
+    tol: &crate::classify::PeriodTolerance,
+) -> Result<Vec<Option<crate::stability::Floquet>>, crate::sweep::EngineError> {
+    use crate::stability::{NewtonOptions, Seed, floquet};
+    let seeds: Vec<Seed> = range
+        .zip(results)
+        .map(|(lane, r)| {
+            let sum = crate::sweep::host_summary(r, spec.schedule.samples, tol);
+            let last = r.samples.last();
+            let periodic = sum.status == crate::integrate::Status::Ok && last.is_some();
+            Seed {
+                params: spec.lane(lane).0,
+                point: last.map_or((0.0, 0.0), |s| (s.x, s.y)),
+                mode: last.map_or(crate::model::Mode::SlipMinus, |s| s.mode),
+                period: if periodic { sum.period } else { 0 },
+            }
+        })
+        .collect();
+    let newton = NewtonOptions::for_precision(sel.precision);
+    floquet(
+        sel.engine.as_ref(),
+        sel.precision,
+        &spec.schedule,
+        &seeds,
+        &newton,
+    )
 }
 
 /// Renders computed chunk `c` (lanes `range`) into `w`: its rows flushed
@@ -405,11 +455,18 @@ fn write_chunk(
                 w.summary(&spec.lane_coords(lane), lane, s);
             }
         }
-        ChunkLanes::Results(results) => {
-            for (lane, r) in range.zip(results) {
-                w.lane(&spec.lane_coords(lane), lane, r);
+        ChunkLanes::Results(results) => match &done.floquet {
+            Some(fl) => {
+                for ((lane, r), f) in range.zip(results).zip(fl) {
+                    w.lane_with_floquet(&spec.lane_coords(lane), lane, r, f.as_ref());
+                }
             }
-        }
+            None => {
+                for (lane, r) in range.zip(results) {
+                    w.lane(&spec.lane_coords(lane), lane, r);
+                }
+            }
+        },
     }
     match rundir {
         Some(rd) => {

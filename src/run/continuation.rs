@@ -25,7 +25,7 @@ pub fn write_continuation(
         if let Some(d) = w.density.as_mut() {
             d.add_lane(c.values[i], r);
         }
-        w.lane(&[c.values[i]], i, r, Some(c.direction));
+        w.lane(&[c.values[i]], i, r, Some(c.direction), None);
         advance(1);
         buffered += 1;
         if buffered >= FLUSH_LANES {

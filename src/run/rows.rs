@@ -48,6 +48,74 @@ pub fn summary_columns(coords: &[&str], continuation: bool, lyapunov: bool) -> C
     c
 }
 
+/// The summary columns of `--multipliers`, after the others: the two
+/// Floquet multipliers (smaller modulus first), the largest modulus, det,
+/// whether Newton converged, its residual, and the orbit's sequence of
+/// phases (text in CSV, [`crate::integrate::ModeSequence::code`] in .npy).
+pub fn with_multiplier_columns(c: Columns) -> Columns {
+    use ColumnType::*;
+    c.with_all(&[
+        ("mult1_re", Float),
+        ("mult1_im", Float),
+        ("mult2_re", Float),
+        ("mult2_im", Float),
+        ("mult_max", Float),
+        ("det", Float),
+        ("newton", Code),
+        ("residual", Float),
+        ("sequence", Text),
+    ])
+}
+
+/// Whether Newton converged (a `newton` cell).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NewtonOutcome {
+    /// |P^p(z) - z| reached the tolerance.
+    Converged,
+    /// It did not: the multipliers are those of the best point tried.
+    Failed,
+}
+
+impl crate::output::rows::Coded for NewtonOutcome {
+    fn name(self) -> &'static str {
+        match self {
+            NewtonOutcome::Converged => "converged",
+            NewtonOutcome::Failed => "failed",
+        }
+    }
+
+    fn code(self) -> u32 {
+        match self {
+            NewtonOutcome::Converged => 1,
+            NewtonOutcome::Failed => 0,
+        }
+    }
+}
+
+/// The multiplier columns of a lane's summary row: its orbit's Floquet
+/// data, or empty cells (no period, or no orbit refined).
+fn multiplier_cells(rows: &mut RowEncoder, floquet: Option<&crate::stability::Floquet>) {
+    let Some(f) = floquet else {
+        for _ in 0..9 {
+            rows.empty();
+        }
+        return;
+    };
+    for m in f.multipliers {
+        rows.float(m.re);
+        rows.float(m.im);
+    }
+    rows.float(f.mult_max());
+    rows.float(f.det());
+    rows.code(if f.converged {
+        NewtonOutcome::Converged
+    } else {
+        NewtonOutcome::Failed
+    });
+    rows.float(f.residual);
+    rows.text(&f.sequence.to_string(), f.sequence.code());
+}
+
 /// The columns that name a lane: its coordinates, then its index.
 fn lane_columns(coords: &[&str]) -> Columns {
     coords
@@ -155,6 +223,7 @@ pub struct SweepWriter {
     sampled_periods: u32,
     continuation: bool,
     lyapunov: bool,
+    multipliers: bool,
     not_ok: usize,
     /// The density grid (`--density`), filled by the engine
     /// ([`crate::sweep::LaneEngine::run_density`]) or, for continuation runs, lane by lane.
@@ -175,20 +244,22 @@ impl SweepWriter {
         sampled_periods: u32,
         continuation: bool,
         lyapunov: bool,
+        multipliers: bool,
     ) -> Result<Self, RunError> {
+        let mut columns = summary_columns(coords, continuation, lyapunov);
+        if multipliers {
+            columns = with_multiplier_columns(columns);
+        }
         // The header goes straight into the file; buffers hold rows only, so
         // a chunk's bytes are the same whether it is computed or resumed.
         Ok(SweepWriter {
             samples: RowFile::open(samples, "samples", sample_columns(coords, continuation))?,
-            summary: RowFile::open(
-                summary,
-                "summary",
-                summary_columns(coords, continuation, lyapunov),
-            )?,
+            summary: RowFile::open(summary, "summary", columns)?,
             tol,
             sampled_periods,
             continuation,
             lyapunov,
+            multipliers,
             not_ok: 0,
             density: None,
         })
@@ -212,13 +283,15 @@ impl SweepWriter {
     }
 
     /// Appends one lane's rows: its samples if it ended inside the
-    /// model's domain, and its summary (only a status if it did not).
+    /// model's domain, and its summary (only a status if it did not), with
+    /// its orbit's Floquet data where the columns ask for them.
     pub fn lane(
         &mut self,
         coords: &[f64],
         lane: usize,
         r: &LaneResult,
         direction: Option<Direction>,
+        floquet: Option<&crate::stability::Floquet>,
     ) {
         let status = r.status();
         if status != Status::Ok {
@@ -262,7 +335,8 @@ impl SweepWriter {
                 LaneSummary::with_period(0, &r.stats, status, self.sampled_periods)
             };
             let lyapunov = r.lyapunov.filter(|_| status == Status::Ok);
-            self.summary_row(coords, lane, &sum, direction, lyapunov);
+            let floquet = floquet.filter(|_| sum.period > 0);
+            self.summary_row(coords, lane, &sum, direction, lyapunov, floquet);
         }
     }
 
@@ -272,8 +346,18 @@ impl SweepWriter {
     /// sample rows, Lyapunov exponents or continuation directions, which
     /// need the lanes' results.
     pub fn summary_only(&self) -> Option<PeriodTolerance> {
-        (self.summary.is_some() && self.samples.is_none() && !self.lyapunov && !self.continuation)
+        (self.summary.is_some()
+            && self.samples.is_none()
+            && !self.lyapunov
+            && !self.continuation
+            && !self.multipliers)
             .then_some(self.tol)
+    }
+
+    /// The tolerance periods are found with, when the summary rows carry
+    /// Floquet multipliers.
+    pub fn multipliers(&self) -> Option<PeriodTolerance> {
+        (self.multipliers && self.summary.is_some()).then_some(self.tol)
     }
 
     /// Appends the summary row of a lane summarised by the engine (a
@@ -282,7 +366,7 @@ impl SweepWriter {
         if sum.status != Status::Ok {
             self.not_ok += 1;
         }
-        self.summary_row(coords, lane, sum, None, None);
+        self.summary_row(coords, lane, sum, None, None, None);
     }
 
     /// One summary row: the lane's coordinates and index, its summary (only
@@ -295,8 +379,10 @@ impl SweepWriter {
         sum: &LaneSummary,
         direction: Option<Direction>,
         lyapunov: Option<f64>,
+        floquet: Option<&crate::stability::Floquet>,
     ) {
         let (continuation, with_lyapunov) = (self.continuation, self.lyapunov);
+        let with_multipliers = self.multipliers;
         let Some(f) = self.summary.as_mut() else {
             return;
         };
@@ -328,6 +414,9 @@ impl SweepWriter {
                 Some(l) => rows.float(l),
                 None => rows.empty(),
             }
+        }
+        if with_multipliers {
+            multiplier_cells(rows, floquet);
         }
         rows.end_row();
     }

@@ -6,6 +6,7 @@ use super::RunError;
 use super::rows::SweepWriter;
 use crate::classify::{LaneSummary, PeriodTolerance};
 use crate::integrate::LaneResult;
+use crate::stability::Floquet;
 use crate::sweep::density::DensityGrid;
 
 /// Where the chunk loop puts finished lanes. Each lane is rendered as text
@@ -23,6 +24,27 @@ pub trait LaneSink {
 
     /// Renders one finished lane (`coords`: its axis values).
     fn lane(&mut self, coords: &[f64], lane: usize, r: &LaneResult);
+
+    /// The tolerance to find periods with when the sink renders each
+    /// periodic lane's Floquet multipliers: the chunk loop then refines
+    /// their orbits ([`crate::stability::floquet`]) and hands them to
+    /// [`LaneSink::lane_with_floquet`].
+    fn multipliers(&self) -> Option<PeriodTolerance> {
+        None
+    }
+
+    /// Renders one finished lane with its orbit's stability (a
+    /// [`LaneSink::multipliers`] sink; None for a lane without a period).
+    fn lane_with_floquet(
+        &mut self,
+        coords: &[f64],
+        lane: usize,
+        r: &LaneResult,
+        floquet: Option<&Floquet>,
+    ) {
+        let _ = floquet;
+        self.lane(coords, lane, r);
+    }
 
     /// The tolerance to classify with when a lane's summary is all the
     /// sink renders of it: the engine then returns summaries alone
@@ -68,7 +90,21 @@ impl LaneSink for SweepWriter {
     }
 
     fn lane(&mut self, coords: &[f64], lane: usize, r: &LaneResult) {
-        SweepWriter::lane(self, coords, lane, r, None);
+        SweepWriter::lane(self, coords, lane, r, None, None);
+    }
+
+    fn multipliers(&self) -> Option<PeriodTolerance> {
+        SweepWriter::multipliers(self)
+    }
+
+    fn lane_with_floquet(
+        &mut self,
+        coords: &[f64],
+        lane: usize,
+        r: &LaneResult,
+        floquet: Option<&Floquet>,
+    ) {
+        SweepWriter::lane(self, coords, lane, r, None, floquet);
     }
 
     fn summary_only(&self) -> Option<PeriodTolerance> {
