@@ -35,6 +35,7 @@ TESTS = [
     ("gpu", "f32_time_shares_keep_their_increments"),
     ("gpu_floquet", "floquet_pass"),
     ("gpu_floquet", "long_sequences_keep_their_first_32_modes"),
+    ("gpu_stability", "multipliers_on_the_gpu_equal_the_cpu_references_on_the_fig12_cases"),
     ("gpu_maps", "gpu_lyapunov_exponents_match_the_cpu_on_the_fig12_cases"),
     ("forcing_table", "fig12_periodic_cases_match_the_cpu_reference_with_the_forcing_table"),
     ("invariance", "lanes_that_leave_the_domain_first_in_their_subgroup"),
@@ -47,6 +48,16 @@ TESTS = [
 
 # name: (what it breaks, exact text, replacement)
 MUTANTS = {
+    "crossing-saltation": (
+        "drop the saltation of a crossing of x' = v0",
+        "        out.y *= slip_acceleration(p, x, p.v0, q, slip_sign(to_mode)) / slip_acceleration(p, x, p.v0, q, slip_sign(from_mode));",
+        "",
+    ),
+    "break-away-saltation": (
+        "drop the saltation of a break-away",
+        "            out.y += slip_acceleration(p, x, p.v0, q, sign) * g_x / dg_dt * d.x;",
+        "",
+    ),
     "stick-time": (
         "drop the stick time before a break-away",
         "    add_time(cur, mode, ev.theta, false);",
