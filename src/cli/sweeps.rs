@@ -16,7 +16,9 @@ use sdsweep::output::npy::write_matrix;
 use sdsweep::output::rows::CsvRows;
 use sdsweep::output::{OutputSet, check_output_path};
 use sdsweep::plot;
-use sdsweep::run::{ChunkEvent, ChunkOptions, ChunksDone, RunError, SweepWriter, is_npy};
+use sdsweep::run::{
+    ChunkEvent, ChunkOptions, ChunksDone, RunError, SummaryExtras, SweepWriter, is_npy,
+};
 use sdsweep::sweep::density::DensityGrid;
 use sdsweep::sweep::maps::{Continuation, Direction};
 use sdsweep::sweep::{Axis, AxisValues, SweepSpec};
@@ -325,9 +327,11 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
         &[param.name()],
         running.sel.tolerance(plan.p_max),
         a.run.sweep.periods.samples,
-        a.continuation.is_some(),
-        a.run.lyapunov,
-        a.run.multipliers,
+        SummaryExtras {
+            continuation: a.continuation.is_some(),
+            lyapunov: a.run.lyapunov,
+            multipliers: a.run.multipliers,
+        },
     )?;
     w.density = plan.density;
     let outputs: Vec<&Path> = named.iter().filter_map(|n| n.1).collect();
@@ -526,9 +530,11 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
         &[p1, p2],
         running.sel.tolerance(p_max),
         a.run.sweep.periods.samples,
-        false,
-        a.run.lyapunov,
-        a.run.multipliers,
+        SummaryExtras {
+            continuation: false,
+            lyapunov: a.run.lyapunov,
+            multipliers: a.run.multipliers,
+        },
     )?;
     let all = a.run.sweep.scale.lanes(spec.lanes()).len();
     let outputs: Vec<&Path> = named.iter().map(|n| n.1.as_path()).collect();

@@ -213,6 +213,17 @@ impl RowFile {
     }
 }
 
+/// What a sweep's rows carry besides the common columns.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SummaryExtras {
+    /// A `direction` column (continuation runs).
+    pub continuation: bool,
+    /// A `lyapunov` column.
+    pub lyapunov: bool,
+    /// The Floquet columns ([`with_multiplier_columns`]).
+    pub multipliers: bool,
+}
+
 /// Sample and summary rows of a sweep: encoded per lane, in the format of
 /// their file, into buffers flushed per chunk into files that appear only
 /// when the whole sweep succeeded (or into a run directory's chunk files).
@@ -242,10 +253,13 @@ impl SweepWriter {
         coords: &[&str],
         tol: PeriodTolerance,
         sampled_periods: u32,
-        continuation: bool,
-        lyapunov: bool,
-        multipliers: bool,
+        extra: SummaryExtras,
     ) -> Result<Self, RunError> {
+        let SummaryExtras {
+            continuation,
+            lyapunov,
+            multipliers,
+        } = extra;
         let mut columns = summary_columns(coords, continuation, lyapunov);
         if multipliers {
             columns = with_multiplier_columns(columns);
