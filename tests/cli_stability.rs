@@ -208,7 +208,7 @@ fn multiplier_columns_hold_the_librarys_floquet_data_whatever_the_chunks() {
 }
 
 #[test]
-fn multipliers_need_a_summary_and_no_continuation() {
+fn multipliers_need_a_summary() {
     let dir = scratch("cli-stability", "mult-bad");
     let out = dir.join("s.csv");
     let o = out.to_str().unwrap();
@@ -225,19 +225,39 @@ fn multipliers_need_a_summary_and_no_continuation() {
         "--summary",
         &dir,
     );
-    assert_bad_input(
-        &[
-            "bifurcation",
+}
+
+#[test]
+fn a_continuation_walk_writes_each_values_multipliers() {
+    let dir = scratch("cli-stability", "mult-walk");
+    let out = dir.join("walk.csv");
+    Cli::new("bifurcation")
+        .args(&[
             "--vary",
             "f",
-            "0:1:4",
+            "0.30:0.36:13",
+            "--backend",
+            "cpu",
             "--multipliers",
-            "--summary",
-            o,
-            "--continuation",
-            "up",
-        ],
-        "--continuation",
-        &dir,
+        ])
+        .args(&["--continuation", "both", "--runs", "1"])
+        .schedule(200, 32, 300)
+        .path("--summary", &out)
+        .run_ok();
+    let (names, rows) = table(&out);
+    let [period, direction, newton, max] =
+        ["period", "direction", "newton", "mult_max"].map(|n| col(&names, n));
+    assert_eq!(rows.len(), 26, "both directions");
+    for r in &rows {
+        assert!(r[direction] == "up" || r[direction] == "down", "{r:?}");
+        if r[period] != "0" {
+            assert_eq!(r[newton], "converged", "{r:?}");
+            // Every attractor a walk settles on is stable.
+            assert!(r[max].parse::<f64>().unwrap() < 1.0, "{r:?}");
+        }
+    }
+    assert!(
+        rows.iter().any(|r| r[period] == "2"),
+        "the walk passes the period doubling"
     );
 }

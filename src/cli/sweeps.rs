@@ -197,11 +197,6 @@ fn bifurcation_plan(a: &BifurcationArgs) -> Result<BifPlan, CliError> {
             "--multipliers adds summary columns; allowed with --summary FILE".into(),
         ));
     }
-    if a.run.multipliers && a.continuation.is_some() {
-        return Err(CliError::Input(
-            "--multipliers with --continuation: not yet; allowed: --multipliers on a plain sweep (`sdsweep bifurcations --continuation` locates the walk's changes)".into(),
-        ));
-    }
     if a.continuation.is_some() {
         // A walk goes through the values in order.
         values.sort_by(f64::total_cmp);

@@ -413,29 +413,11 @@ fn chunk_floquet(
     results: &[crate::integrate::LaneResult],
     tol: &crate::classify::PeriodTolerance,
 ) -> Result<Vec<Option<crate::stability::Floquet>>, crate::sweep::EngineError> {
-    use crate::stability::{NewtonOptions, Seed, floquet};
-    let seeds: Vec<Seed> = range
+    let lanes: Vec<(crate::model::Params, &crate::integrate::LaneResult)> = range
         .zip(results)
-        .map(|(lane, r)| {
-            let sum = crate::sweep::host_summary(r, spec.schedule.samples, tol);
-            let last = r.samples.last();
-            let periodic = sum.status == crate::integrate::Status::Ok && last.is_some();
-            Seed {
-                params: spec.lane(lane).0,
-                point: last.map_or((0.0, 0.0), |s| (s.x, s.y)),
-                mode: last.map_or(crate::model::Mode::SlipMinus, |s| s.mode),
-                period: if periodic { sum.period } else { 0 },
-            }
-        })
+        .map(|(lane, r)| (spec.lane(lane).0, r))
         .collect();
-    let newton = NewtonOptions::for_precision(sel.precision);
-    floquet(
-        sel.engine.as_ref(),
-        sel.precision,
-        &spec.schedule,
-        &seeds,
-        &newton,
-    )
+    super::lanes_floquet(sel, &spec.schedule, &lanes, tol)
 }
 
 /// Renders computed chunk `c` (lanes `range`) into `w`: its rows flushed

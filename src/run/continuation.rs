@@ -5,6 +5,7 @@
 
 use super::{RunError, SweepWriter};
 use crate::engine::Selected;
+use crate::integrate::LaneResult;
 use crate::sweep::maps::Continuation;
 
 /// Lanes of a continuation whose rows are buffered before they are written:
@@ -21,18 +22,50 @@ pub fn write_continuation(
     advance: &mut dyn FnMut(u64),
 ) -> Result<(), RunError> {
     let mut buffered = 0usize;
+    // With multipliers, a batch of lanes is held until its orbits are
+    // refined together (one Floquet round for the batch, not per value).
+    let tol = w.multipliers();
+    let mut held: Vec<(usize, LaneResult)> = Vec::new();
     c.run(sel.engine.as_ref(), sel.precision, |i, r| {
         if let Some(d) = w.density.as_mut() {
             d.add_lane(c.values[i], r);
         }
-        w.lane(&[c.values[i]], i, r, Some(c.direction), None);
+        match tol {
+            Some(_) => held.push((i, r.clone())),
+            None => w.lane(&[c.values[i]], i, r, Some(c.direction), None),
+        }
         advance(1);
         buffered += 1;
         if buffered >= FLUSH_LANES {
             buffered = 0;
+            write_held(c, sel, w, &mut held)?;
             w.flush()?;
         }
         Ok::<(), RunError>(())
     })?;
+    write_held(c, sel, w, &mut held)?;
     w.flush()
+}
+
+/// Writes the held lanes of a walk with their orbits' Floquet data, in the
+/// order the walk reached them, and empties `held`.
+fn write_held(
+    c: &Continuation,
+    sel: &Selected,
+    w: &mut SweepWriter,
+    held: &mut Vec<(usize, LaneResult)>,
+) -> Result<(), RunError> {
+    let Some(tol) = w.multipliers() else {
+        return Ok(());
+    };
+    let lanes: Vec<(crate::model::Params, &LaneResult)> = held
+        .iter()
+        .map(|(i, r)| (c.base.with(c.param, c.values[*i]), r))
+        .collect();
+    let floquet = super::lanes_floquet(sel, &c.schedule, &lanes, &tol)?;
+    for ((i, r), f) in held.iter().zip(&floquet) {
+        w.lane(&[c.values[*i]], *i, r, Some(c.direction), f.as_ref());
+    }
+    held.clear();
+    Ok(())
 }

@@ -638,18 +638,10 @@ pub fn coarse_sweep(
         .map(|r| crate::sweep::host_summary(r, samples, &opts.tol))
         .collect();
     let seed_of = |k: usize, period: u32| {
-        let last = results[k].samples.last();
-        Seed {
-            params: problem.params_at(problem.values[k]),
-            point: last.map_or((0.0, 0.0), |l| (l.x, l.y)),
-            mode: last.map_or(Mode::SlipMinus, |l| l.mode),
-            period,
-        }
+        Seed::of_lane(problem.params_at(problem.values[k]), &results[k], period)
     };
     let ok = |k: usize| summaries[k].status == Status::Ok && !results[k].samples.is_empty();
-    let seeds: Vec<Seed> = (0..n)
-        .map(|k| seed_of(k, if ok(k) { summaries[k].period } else { 0 }))
-        .collect();
+    let seeds: Vec<Seed> = (0..n).map(|k| seed_of(k, summaries[k].period)).collect();
     let mut refined = floquet(engine, precision, &problem.schedule, &seeds, &opts.newton)?;
     // A lane with no period found next to one of period p may be settling
     // slowly onto a p-orbit (a multiplier near the unit circle, close to a
@@ -716,13 +708,7 @@ pub fn coarse_sweep(
             .zip(&unsettled)
             .map(|(r, &k)| {
                 let s = crate::sweep::host_summary(r, samples, &opts.tol);
-                let last = r.samples.last();
-                Seed {
-                    params: problem.params_at(problem.values[k]),
-                    point: last.map_or((0.0, 0.0), |l| (l.x, l.y)),
-                    mode: last.map_or(Mode::SlipMinus, |l| l.mode),
-                    period: if s.status == Status::Ok { s.period } else { 0 },
-                }
+                Seed::of_lane(problem.params_at(problem.values[k]), r, s.period)
             })
             .collect();
         let found = floquet(engine, precision, &problem.schedule, &seeds, &opts.newton)?;

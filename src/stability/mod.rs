@@ -39,6 +39,22 @@ pub struct Seed {
     pub period: u32,
 }
 
+impl Seed {
+    /// The seed a lane gives: its last sample, with `period` (as its
+    /// summary found it); period 0, no orbit to refine, for a lane that
+    /// left the domain or took no sample.
+    pub fn of_lane(params: Params, r: &LaneResult, period: u32) -> Seed {
+        let last = r.samples.last();
+        let usable = r.status() == Status::Ok && last.is_some();
+        Seed {
+            params,
+            point: last.map_or((0.0, 0.0), |l| (l.x, l.y)),
+            mode: last.map_or(Mode::SlipMinus, |l| l.mode),
+            period: if usable { period } else { 0 },
+        }
+    }
+}
+
 /// How Newton refines an orbit point.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct NewtonOptions {
