@@ -117,7 +117,7 @@ impl Floquet {
     pub fn least_period(&self, eps: f64) -> u32 {
         let z = self.point;
         (1..=self.period)
-            .filter(|q| self.period % q == 0)
+            .filter(|q| self.period.is_multiple_of(*q))
             .find(|&q| {
                 self.orbit
                     .get(q as usize - 1)
