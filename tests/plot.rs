@@ -5,8 +5,8 @@
 use std::path::{Path, PathBuf};
 
 use sdsweep::plot::{
-    self, BasinMap, BifPoint, Branch, Curve, DensityGrid, EnergyLevel, LayerKind, Mark, PALETTE,
-    PlotError, PlotOptions, RegimeMap, Rgb, SlidingRegion, StatePoint,
+    self, BasinMap, BifMarker, BifPoint, Branch, Curve, DensityGrid, EnergyLevel, LayerKind, Mark,
+    PALETTE, PlotError, PlotOptions, RegimeMap, Rgb, SlidingRegion, StatePoint,
 };
 
 /// A decoded RGB image.
@@ -288,6 +288,104 @@ fn bifurcation_density_grid_lands_in_its_row() {
         "{err:?}"
     );
     assert!(!dir.join("bad.png").exists());
+}
+
+/// The plot area's frame: the innermost (left, right, top, bottom) lines
+/// that are pure black over more than half the image's height or width.
+fn plot_frame(img: &Img) -> (usize, usize, usize, usize) {
+    let cols: Vec<usize> = (0..img.w)
+        .filter(|&x| img.count(x..x + 1, 0..img.h, |p| p == Rgb::BLACK) > img.h / 2)
+        .collect();
+    let rows: Vec<usize> = (0..img.h)
+        .filter(|&y| img.count(0..img.w, y..y + 1, |p| p == Rgb::BLACK) > img.w / 2)
+        .collect();
+    let (l, r) = (cols[0], cols[cols.len() - 1]);
+    let (t, b) = (rows[0], rows[rows.len() - 1]);
+    (l, r, t, b)
+}
+
+#[test]
+fn bifurcation_points_draw_a_line_per_point_in_its_kinds_colour_with_a_legend() {
+    let dir = out_dir("bifurcation_points");
+    // Samples high up (x in [0.9, 1]), stuck on the right: the lower
+    // corners stay empty for the legend.
+    let mut points = Vec::new();
+    for i in 0..400 {
+        let param = i as f64 / 400.0;
+        for x in [0.9, 1.0] {
+            points.push(BifPoint {
+                param,
+                x,
+                stuck: param > 0.8 && x < 1.0,
+            });
+        }
+    }
+    let marker = |value: f64, kind: &str, tag: &str| BifMarker {
+        value,
+        kind: kind.into(),
+        label: format!("{tag} {value:.5}"),
+    };
+    // Two close points of one kind (their labels would overlap), one of another.
+    let markers = [
+        marker(0.3, "PD: period_doubling", "PD"),
+        marker(0.31, "PD: period_doubling", "PD"),
+        marker(0.7, "SE: stick_end", "SE"),
+    ];
+    let opts = PlotOptions {
+        width: 800,
+        height: 600,
+        dpi: 100.0,
+    };
+    let path = dir.join("points.png");
+    plot::bifurcation_points(
+        &path,
+        &opts,
+        "located",
+        "f",
+        &points,
+        &markers,
+        Some((0.0, 1.0)),
+    )
+    .expect("plots");
+    let img = check_png(&path, &opts);
+    let (l, r, t, b) = plot_frame(&img);
+    let col = |v: f64| l as f64 + v * (r - l) as f64;
+    let (pd, se) = (PALETTE[0], PALETTE[1]);
+    // Each line runs down most of the plot area at its value's column.
+    for (v, c) in [(0.3, pd), (0.31, pd), (0.7, se)] {
+        let cols = columns_of(&img, c, (b - t) / 2);
+        assert!(
+            cols.iter().any(|&x| (x as f64 - col(v)).abs() <= 2.0),
+            "a line of {c:?} at f = {v} (column {:.0}): {cols:?}",
+            col(v)
+        );
+    }
+    assert!(
+        columns_of(&img, pd, (b - t) / 2)
+            .iter()
+            .all(|&x| (x as f64 - col(0.3)).abs() <= 2.0 || (x as f64 - col(0.31)).abs() <= 2.0),
+        "no other line of the first kind's colour"
+    );
+    // The legend's swatches: a horizontal run of each kind's colour, in
+    // the lower half (the upper one holds the labels).
+    let swatch = |c: Rgb| (t + (b - t) / 2..b).any(|y| img.count(l..r, y..y + 1, |p| p == c) >= 25);
+    assert!(swatch(pd) && swatch(se), "legend swatches of both kinds");
+    // The labels of the two close points are staggered: two boxes rimmed
+    // in their colour right of the first line, one above the other (two
+    // top rims and two bottom rims in different rows).
+    let x0 = col(0.31).round() as usize + 3;
+    let rims: Vec<usize> = (t..t + (b - t) / 2)
+        .filter(|&y| img.count(x0..x0 + 40, y..y + 1, |p| p == pd) >= 30)
+        .collect();
+    assert!(
+        rims.len() >= 4,
+        "two label boxes, one above the other: rim rows {rims:?}"
+    );
+    // The labels sit above the samples: no sample ink between the top of
+    // the plot area and the lowest rim.
+    let lowest = rims.iter().copied().max().unwrap_or(t);
+    let ink = img.count(l + 2..r - 1, t + 2..lowest, |p| p == Rgb(0, 0, 24));
+    assert_eq!(ink, 0, "the label band is above the data");
 }
 
 #[test]

@@ -2,9 +2,12 @@
 //! area's pixel resolution and each bin is drawn as one pixel, shaded on a
 //! log scale (dense = dark), with stuck samples in green over them. Millions
 //! of samples cost one pass over the samples plus one over the pixels.
+//! [`bifurcation_points`] marks located bifurcation points on the diagram
+//! (see [`super::annotate`]).
 
 use std::path::Path;
 
+use super::annotate::{Annotations, BifMarker};
 use super::frame::{self, Entry, Swatch};
 use super::{PlotError, PlotOptions, Rgb, render};
 
@@ -46,13 +49,36 @@ pub struct DensityGrid<'a> {
 /// the finite x values with 2% room. Non-finite samples and samples outside
 /// `param_range` are skipped.
 ///
-/// See also [`bifurcation_density`] for a precomputed grid.
+/// See also [`bifurcation_density`] for a precomputed grid,
+/// [`bifurcation_points`] for located points marked on the diagram.
 pub fn bifurcation(
     path: &Path,
     opts: &PlotOptions,
     title: &str,
     param_name: &str,
     points: &[BifPoint],
+    param_range: Option<(f64, f64)>,
+) -> Result<(), PlotError> {
+    bifurcation_points(path, opts, title, param_name, points, &[], param_range)
+}
+
+/// Draws a bifurcation diagram of `points` as [`bifurcation`] does, with
+/// each of `markers` (located bifurcation points) as a vertical line in its
+/// kind's colour, its label beside the line in a band kept free at the top
+/// of the plot area (labels staggered in rows so that none overlaps
+/// another), and the kinds present in the legend.
+///
+/// Output: a `opts.width` x `opts.height` PNG at `path`. Markers outside
+/// `param_range` (or not finite) are left out; kinds get colours in order
+/// of first appearance in `markers`, from the categorical palette without
+/// its green and grey (more than eight kinds repeat them).
+pub fn bifurcation_points(
+    path: &Path,
+    opts: &PlotOptions,
+    title: &str,
+    param_name: &str,
+    points: &[BifPoint],
+    markers: &[BifMarker],
     param_range: Option<(f64, f64)>,
 ) -> Result<(), PlotError> {
     let param_range = match param_range {
@@ -73,11 +99,10 @@ pub fn bifurcation(
     draw(
         path,
         opts,
-        title,
-        param_name,
+        Labels { title, param_name },
         Source::Points(points),
-        param_range,
-        x_range,
+        (param_range, x_range),
+        markers,
     )
 }
 
@@ -102,11 +127,10 @@ pub fn bifurcation_density(
     draw(
         path,
         opts,
-        title,
-        param_name,
+        Labels { title, param_name },
         Source::Grid(grid),
-        param_range,
-        x_range,
+        (param_range, x_range),
+        &[],
     )
 }
 
@@ -122,18 +146,27 @@ struct Pixels {
     stuck: Vec<u64>,
 }
 
+/// The texts of a diagram's frame.
+struct Labels<'a> {
+    title: &'a str,
+    param_name: &'a str,
+}
+
 fn draw(
     path: &Path,
     opts: &PlotOptions,
-    title: &str,
-    param_name: &str,
+    labels: Labels<'_>,
     source: Source<'_>,
-    param_range: (f64, f64),
-    x_range: (f64, f64),
+    (param_range, x_range): ((f64, f64), (f64, f64)),
+    markers: &[BifMarker],
 ) -> Result<(), PlotError> {
     render(path, opts, |root, st| {
-        let mut chart = frame::chart(root, st, title, param_range, x_range)?;
-        frame::axes(&mut chart, st, param_name, "x(kT)", true)?;
+        let notes = Annotations::layout(root, st, labels.title, param_range, markers)?;
+        let x_range = notes.y_range(x_range);
+        let mut chart = frame::chart(root, st, labels.title, param_range, x_range)?;
+        frame::axes(&mut chart, st, labels.param_name, "x(kT)", true)?;
+        // Under the samples: where a line crosses data the data shows.
+        notes.lines(&mut chart, st)?;
         let (w, h) = frame::plot_pixels(&chart);
         let px = match source {
             Source::Points(points) => bin_points(points, param_range, x_range, w, h),
@@ -151,6 +184,7 @@ fn draw(
             (c > 0).then(|| density_colour((c as f64 + 1.0).ln() / lmax))
         })?;
         frame::border(&chart, st)?;
+        notes.labels(root, &chart, st)?;
         let mut entries = vec![Entry::new(
             Swatch::Block(density_colour(0.6)),
             "samples (log density)",
@@ -161,7 +195,21 @@ fn draw(
                 "stuck samples (x' = v0)",
             ));
         }
-        frame::legend_upper_right(root, &chart, st, &entries)?;
+        if markers.is_empty() {
+            frame::legend_upper_right(root, &chart, st, &entries)?;
+        } else {
+            entries.extend(notes.entries());
+            // In the corner that hides the fewest samples and labels.
+            let (cols, rows) = chart.plotting_area().get_pixel_range();
+            let inked = (0..px.counts.len()).filter(|&k| px.counts[k] > 0).map(|k| {
+                (
+                    cols.start + (k % px.w) as i32,
+                    rows.end - 1 - (k / px.w) as i32,
+                )
+            });
+            let pixels = inked.chain(notes.box_pixels(&chart, st));
+            frame::legend_least_covering(root, &chart, st, &entries, pixels)?;
+        }
         Ok(())
     })
 }

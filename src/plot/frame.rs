@@ -86,6 +86,24 @@ pub(crate) fn chart<'a, 'b>(
     Ok(b.build_cartesian_2d(x.0..x.1, y.0..y.1)?)
 }
 
+/// The pixel ranges (columns, rows) of the plot area that [`chart`] builds
+/// on `area` with `title`, found without drawing: the frame built with no
+/// title (which draws nothing) lines up horizontally, and the title's band
+/// is cut from its top as plotters' `DrawingArea::titled` cuts it.
+pub(crate) fn plot_area(
+    area: &Area<'_>,
+    st: &Style,
+    title: &str,
+) -> Result<(std::ops::Range<i32>, std::ops::Range<i32>), PlotError> {
+    let bare = chart(area, st, "", (0.0, 1.0), (0.0, 1.0))?;
+    let (cols, mut rows) = bare.plotting_area().get_pixel_range();
+    if !title.is_empty() {
+        let (_, th) = area.estimate_text_size(title, &st.title())?;
+        rows.start += 2 * (th / 2).min(5) as i32 + th as i32;
+    }
+    Ok((cols, rows))
+}
+
 /// Builds a frame whose plot area lines up vertically with one made by
 /// [`chart`] with the same `title` on an area of the same height: used for
 /// colour bars beside a map. Tick labels go on the right.
@@ -551,6 +569,20 @@ pub(crate) fn legend_best(
     entries: &[Entry],
     points: impl Iterator<Item = (f64, f64)>,
 ) -> Result<(), PlotError> {
+    let pixels = points
+        .filter(|p| p.0.is_finite() && p.1.is_finite())
+        .map(|p| chart.backend_coord(&p));
+    legend_least_covering(root, chart, st, entries, pixels)
+}
+
+/// Like [`legend_best`], for points already in pixels of `root`.
+pub(crate) fn legend_least_covering(
+    root: &Area<'_>,
+    chart: &Chart2d<'_, '_>,
+    st: &Style,
+    entries: &[Entry],
+    pixels: impl Iterator<Item = (i32, i32)>,
+) -> Result<(), PlotError> {
     if entries.is_empty() {
         return Ok(());
     }
@@ -564,10 +596,9 @@ pub(crate) fn legend_best(
         (xr.start + inset, yr.end - h - inset),
     ];
     let mut hits = [0usize; 4];
-    for p in points.filter(|p| p.0.is_finite() && p.1.is_finite()) {
-        let (px, py) = chart.backend_coord(&p);
+    let pad = st.ipx(4.0);
+    for (px, py) in pixels {
         for (n, (cx, cy)) in hits.iter_mut().zip(corners) {
-            let pad = st.ipx(4.0);
             if px >= cx - pad && px <= cx + w + pad && py >= cy - pad && py <= cy + h + pad {
                 *n += 1;
             }
@@ -633,6 +664,28 @@ pub(crate) fn viridis(t: f64) -> Rgb {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn plot_area_is_the_plot_area_of_the_chart_with_that_title() {
+        super::super::ensure_font().expect("font");
+        let opts = PlotOptions {
+            width: 640,
+            height: 480,
+            dpi: 150.0,
+        };
+        let mut buf = vec![255u8; 640 * 480 * 3];
+        let root = BitMapBackend::with_buffer(&mut buf, (640, 480)).into_drawing_area();
+        let st = Style::new(&opts);
+        for title in ["", "A title, with its own band"] {
+            let predicted = plot_area(&root, &st, title).expect("layout");
+            let built = chart(&root, &st, title, (0.0, 1.0), (-3.0, 3.0)).expect("chart");
+            assert_eq!(
+                predicted,
+                built.plotting_area().get_pixel_range(),
+                "{title:?}"
+            );
+        }
+    }
 
     #[test]
     fn nearest_picks_the_closest_sample() {

@@ -1,4 +1,5 @@
-//! PNG plots of plain data: bifurcation diagrams (density-shaded), basin and
+//! PNG plots of plain data: bifurcation diagrams (density-shaded, with
+//! located bifurcation points marked where asked), basin and
 //! regime maps, phase portraits, energy curves, equilibrium branches, sliding
 //! regions and oblique views of the (x, x', t) state space.
 //!
@@ -15,6 +16,7 @@
 //! sliding-region rasters), [`lines`] (phase portraits, energy and
 //! equilibrium curves), [`space`] (state-space view).
 
+mod annotate;
 pub mod density;
 pub mod lines;
 pub mod maps;
@@ -30,7 +32,8 @@ use plotters::style::FontStyle;
 
 use crate::output::{AtomicFile, OutputError};
 
-pub use density::{BifPoint, DensityGrid, bifurcation, bifurcation_density};
+pub use annotate::BifMarker;
+pub use density::{BifPoint, DensityGrid, bifurcation, bifurcation_density, bifurcation_points};
 pub use lines::{
     Branch, Curve, EnergyLevel, Mark, energy_curves, equilibrium_curves, phase_portrait,
 };
