@@ -33,6 +33,7 @@ const FIGURES: &[&str] = &[
     "fig10f",
     "fig11",
     "fig12",
+    "fig12_bifurcations",
     "fig13a",
     "fig13b",
     "fig14a",
@@ -81,6 +82,7 @@ const INDEX_IDS: &[&str] = &[
     "Fig. 10f",
     "Fig. 11",
     "Fig. 12",
+    "Fig. 12 bifurcations",
     "Fig. 13",
     "Fig. 14",
     "Fig. 15",
@@ -367,6 +369,78 @@ fn index_names_every_figure_and_reports_what_we_found() {
     ] {
         assert!(index.contains(needle), "index.md lacks {needle:?}");
     }
+}
+
+/// The section of index.md under `## {id}:`, up to the next section.
+fn section<'a>(index: &'a str, id: &str) -> &'a str {
+    let head = format!("## {id}:");
+    let start = index
+        .find(&head)
+        .unwrap_or_else(|| panic!("index.md has no section {id}"));
+    let rest = &index[start + head.len()..];
+    &rest[..rest.find("\n## ").unwrap_or(rest.len())]
+}
+
+#[test]
+fn fig12_bifurcations_locate_the_crossing_onset_and_the_first_period_doubling() {
+    let (out, _) = figures_run();
+    let mut csv = csv::Reader::from_path(out.join("fig12_bifurcations.csv")).unwrap();
+    assert_eq!(
+        csv.headers().unwrap().iter().collect::<Vec<_>>(),
+        [
+            "f",
+            "kind",
+            "mechanism",
+            "period_before",
+            "period_after",
+            "mult_before",
+            "mult_after",
+            "sequence_before",
+            "sequence_after",
+            "bracket"
+        ]
+    );
+    let rows: Vec<csv::StringRecord> = csv.records().map(|r| r.unwrap()).collect();
+    let f = |r: &csv::StringRecord| r[0].parse::<f64>().unwrap();
+    let find = |kind: &str, near: f64, within: f64| {
+        rows.iter()
+            .find(|r| &r[1] == kind && (f(r) - near).abs() <= within)
+            .unwrap_or_else(|| panic!("no {kind} within {within} of {near}: {rows:?}"))
+    };
+    let c = find("crossing_onset", 0.12004, 1e-5);
+    assert!(c[0].len() > 8, "round-trip precision: {c:?}");
+    let d = find("period_doubling", 0.3423, 1e-3);
+    assert_eq!((&d[3], &d[4]), ("1", "2"), "{d:?}");
+    let (mb, ma) = (d[5].parse::<f64>().unwrap(), d[6].parse::<f64>().unwrap());
+    assert!(mb > -1.0 && ma < -1.0, "the multiplier through -1: {d:?}");
+    // A sequence of phases is one quoted field; a missing multiplier an empty one.
+    assert!(rows.iter().all(|r| r.len() == 10));
+    assert!(rows.iter().all(|r| r[9].parse::<f64>().unwrap() > 0.0));
+
+    let index = std::fs::read_to_string(out.join("index.md")).unwrap();
+    let s = section(&index, "Fig. 12 bifurcations");
+    assert!(
+        s.contains("\n\n| f | kind | mechanism |"),
+        "a table with a blank line before it: {s}"
+    );
+    for (value, kind) in [(&c[0], "crossing_onset"), (&d[0], "period_doubling")] {
+        let v: f64 = value.parse().unwrap();
+        let row = format!("| {v:.7} | {kind} |");
+        assert!(s.contains(&row), "index lists {row}: {s}");
+    }
+    assert_eq!(
+        s.lines().filter(|l| l.starts_with("| 0.")).count(),
+        rows.len(),
+        "one table row per point"
+    );
+    let found = s
+        .lines()
+        .find(|l| l.starts_with("**What we found.**"))
+        .unwrap();
+    for needle in ["crossing x' = v0", "stick phase", "first period doubling"] {
+        assert!(found.contains(needle), "{needle:?} in {found}");
+    }
+    assert!(found.contains(&format!("{:.7}", f(c))), "{found}");
 }
 
 #[test]

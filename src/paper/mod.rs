@@ -6,20 +6,23 @@
 //!
 //! Analytic figures (2, 3, 4b-6b, 10, 11) come from [`crate::analysis`];
 //! single trajectories (4a-6a, 13-20) and the bisection of the crossing
-//! onset near f = 0.12 from the f64 reference integrator; the two sweeps
-//! (Fig. 12 and the continuation near f = 0.3734) from the engine given, so
-//! they run on a GPU where there is one.
+//! onset near f = 0.12 from the f64 reference integrator; the sweeps
+//! (Fig. 12, its located bifurcation points over f in [0.05, 0.40] and the
+//! continuation near f = 0.3734) from the engine given, so they run on a
+//! GPU where there is one.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+mod bifurcations;
 mod continuation;
 mod equilibria;
 mod forced;
 mod sliding;
 mod unforced;
 
+use bifurcations::*;
 use continuation::*;
 use equilibria::*;
 use forced::*;
@@ -155,6 +158,7 @@ pub fn write_figures(
     fig4_6(&mut fx)?;
     fig10_11(&mut fx)?;
     fig12(&mut fx, sel)?;
+    fig12_bifurcations(&mut fx, sel)?;
     fig13_20(&mut fx)?;
     crossing_onset(&mut fx)?;
     continuation(&mut fx, sel)?;
@@ -257,7 +261,8 @@ impl Figures<'_> {
             "Written by `{} figures` on {}; {:.1} s wall time. Every PNG is drawn from the CSV \
              of the same stem beside it (numbers in round-trip precision). Trajectories, \
              periods and the onset search run on the f64 reference integrator; the Fig. 12 \
-             sweep and the continuation run on the engine named above.\n",
+             sweep, its located bifurcation points and the continuation run on the engine \
+             named above.\n",
             crate::output::manifest::tool_version(),
             self.engine,
             self.started.elapsed().as_secs_f64()
@@ -316,9 +321,17 @@ impl Csv {
         self
     }
 
+    /// A text field, quoted (RFC 4180) where it holds a comma, a quote or
+    /// a line break: a mode sequence `slip-,stick` is one field.
     fn text(&mut self, s: &str) -> &mut Self {
         self.sep();
-        self.text.push_str(s);
+        if s.contains([',', '"', '\n', '\r']) {
+            self.text.push('"');
+            self.text.push_str(&s.replace('"', "\"\""));
+            self.text.push('"');
+        } else {
+            self.text.push_str(s);
+        }
         self
     }
 
