@@ -9,7 +9,6 @@ use sdsweep::plot;
 use sdsweep::stability::bifurcations::{Options, Problem, locate, points_csv};
 use sdsweep::sweep::SweepSpec;
 use sdsweep::sweep::maps::Direction;
-use std::io::Write;
 use std::path::Path;
 
 /// `bifurcations`.
@@ -83,7 +82,8 @@ pub fn bifurcations(a: &BifurcationsArgs) -> Result<(), CliError> {
         problem.values.len(),
         found.rounds
     );
-    write_text(&a.out, &points_csv(param.name(), &found.points))?;
+    AtomicFile::write_all(&a.out, points_csv(param.name(), &found.points).as_bytes())
+        .map_err(CliError::runtime)?;
     if let Some(png) = png {
         let samples: Vec<plot::BifPoint> = found
             .coarse
@@ -116,17 +116,4 @@ pub fn bifurcations(a: &BifurcationsArgs) -> Result<(), CliError> {
     let outputs: Vec<&Path> = named.iter().filter_map(|n| n.1).collect();
     let run = RunInfo::of("bifurcations", &spec);
     running.commit(&run, &outputs, None)
-}
-
-/// Writes `text` to `path` through the run's output set.
-fn write_text(path: &Path, text: &str) -> Result<(), CliError> {
-    let mut f = AtomicFile::create(path).map_err(CliError::runtime)?;
-    f.writer().write_all(text.as_bytes()).map_err(|source| {
-        CliError::runtime(sdsweep::output::OutputError::Io {
-            path: path.to_path_buf(),
-            source,
-        })
-    })?;
-    // Staged: it appears with the run's other files, or not at all.
-    f.commit().map_err(CliError::runtime)
 }

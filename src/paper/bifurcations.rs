@@ -15,24 +15,6 @@ const BIF_TRANSIENT: u32 = 300;
 const BIF_SAMPLES: u32 = 64;
 
 /// The columns of `fig12_bifurcations.csv`.
-const POINTS_HEADER: &str = "f,kind,mechanism,period_before,period_after,mult_before,mult_after,sequence_before,sequence_after,bracket";
-
-/// The short name a point's label starts with.
-fn tag(kind: Kind) -> &'static str {
-    match kind {
-        Kind::PeriodDoubling => "PD",
-        Kind::SaddleNode => "SN",
-        Kind::NeimarkSacker => "NS",
-        Kind::StickOnset => "SO",
-        Kind::StickEnd => "SE",
-        Kind::CrossingOnset => "CO",
-        Kind::CrossingEnd => "CE",
-        Kind::SequenceChange => "SQ",
-        Kind::ChaosOnset => "CH",
-        Kind::ChaosEnd => "CX",
-    }
-}
-
 /// A multiplier as text for the index, `-` for none.
 fn mult_text(m: Option<f64>) -> String {
     m.map_or("-".into(), |m| format!("{m:.7}"))
@@ -88,20 +70,11 @@ pub(super) fn fig12_bifurcations(fx: &mut Figures, sel: &Selected) -> Result<(),
 /// Writes the points' CSV, the coarse samples' CSV and the marked diagram;
 /// returns the file names.
 fn write_files(fx: &Figures, found: &Located) -> Result<Vec<String>, PaperError> {
-    let mut csv = Csv::new(POINTS_HEADER);
-    for p in &found.points {
-        csv.num(p.value)
-            .text(p.kind.name())
-            .text(p.mechanism.name())
-            .int(p.period_before)
-            .int(p.period_after)
-            .num(p.mult_before.unwrap_or(f64::NAN))
-            .num(p.mult_after.unwrap_or(f64::NAN))
-            .text(&p.sequence_before)
-            .text(&p.sequence_after)
-            .num(p.bracket);
-        csv.end();
-    }
+    // The same CSV as `sdsweep bifurcations --out` writes.
+    let csv = Csv {
+        text: crate::stability::bifurcations::points_csv("f", &found.points),
+        fresh: true,
+    };
     let mut samples = Csv::new("f,lane,k,x,y,mode");
     let mut points = Vec::new();
     for (lane, c) in found.coarse.iter().enumerate() {
@@ -115,8 +88,8 @@ fn write_files(fx: &Figures, found: &Located) -> Result<Vec<String>, PaperError>
         .iter()
         .map(|p| plot::BifMarker {
             value: p.value,
-            kind: format!("{}: {}", tag(p.kind), p.kind.name()),
-            label: format!("{} {:.5}", tag(p.kind), p.value),
+            kind: p.legend(),
+            label: p.label(),
         })
         .collect();
     let title = "Fig. 12, f in [0.05, 0.40]: located bifurcation points";

@@ -133,6 +133,34 @@ pub fn chunk_size(
     Ok(n)
 }
 
+/// The Floquet data of finished lanes (None for those without a period):
+/// each lane's period found with `tol` over the schedule's samples, its
+/// last sample refined by Newton on `sel`'s engine
+/// ([`crate::stability::floquet`]).
+pub fn lanes_floquet(
+    sel: &crate::engine::Selected,
+    schedule: &crate::integrate::Schedule,
+    lanes: &[(crate::model::Params, &crate::integrate::LaneResult)],
+    tol: &crate::classify::PeriodTolerance,
+) -> Result<Vec<Option<crate::stability::Floquet>>, crate::sweep::EngineError> {
+    use crate::stability::{NewtonOptions, Seed, floquet};
+    let seeds: Vec<Seed> = lanes
+        .iter()
+        .map(|(p, r)| {
+            let sum = crate::sweep::host_summary(r, schedule.samples, tol);
+            Seed::of_lane(*p, r, sum.period)
+        })
+        .collect();
+    let newton = NewtonOptions::for_precision(sel.precision);
+    floquet(
+        sel.engine.as_ref(),
+        sel.precision,
+        schedule,
+        &seeds,
+        &newton,
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -203,32 +231,4 @@ mod tests {
             "{bare} vs {default}"
         );
     }
-}
-
-/// The Floquet data of finished lanes (None for those without a period):
-/// each lane's period found with `tol` over the schedule's samples, its
-/// last sample refined by Newton on `sel`'s engine
-/// ([`crate::stability::floquet`]).
-pub fn lanes_floquet(
-    sel: &crate::engine::Selected,
-    schedule: &crate::integrate::Schedule,
-    lanes: &[(crate::model::Params, &crate::integrate::LaneResult)],
-    tol: &crate::classify::PeriodTolerance,
-) -> Result<Vec<Option<crate::stability::Floquet>>, crate::sweep::EngineError> {
-    use crate::stability::{NewtonOptions, Seed, floquet};
-    let seeds: Vec<Seed> = lanes
-        .iter()
-        .map(|(p, r)| {
-            let sum = crate::sweep::host_summary(r, schedule.samples, tol);
-            Seed::of_lane(*p, r, sum.period)
-        })
-        .collect();
-    let newton = NewtonOptions::for_precision(sel.precision);
-    floquet(
-        sel.engine.as_ref(),
-        sel.precision,
-        schedule,
-        &seeds,
-        &newton,
-    )
 }
