@@ -60,6 +60,14 @@ pub fn bifurcations(a: &BifurcationsArgs) -> Result<(), CliError> {
     let named = [("--out", Some(a.out.as_path())), ("--png", png)];
     let running = start(&named, &a.sweep.engine)?;
     let sel = &running.sel;
+    if sel.precision == sdsweep::sweep::Precision::F32 {
+        // Measured on the Fig. 12 sweep over [0.05, 0.40]: f32 lanes put the
+        // first period doubling 6e-4 away from the f64 one.
+        eprintln!(
+            "sdsweep: f32 lanes locate bifurcation points to about 1e-3 in the parameter \
+             (f64: the bracket, 1e-7); --precision f64 where the adapter has it"
+        );
+    }
     let mut opts = Options::for_precision(sel.precision);
     opts.relative = a.rel_tol;
     opts.tol = sel.tolerance(p_max);
