@@ -210,3 +210,121 @@ fn multipliers_on_the_gpu_equal_the_cpu_references_on_a_2000_lane_f_sweep() {
         }
     }
 }
+
+/// The multiplier cells of a summary CSV: lane -> (period, [mult1_re,
+/// mult1_im, mult2_re, mult2_im, det]) for the lanes Newton refined.
+fn multiplier_cells(path: &std::path::Path) -> Vec<(u32, [f64; 5])> {
+    let t = sdsweep::output::rows::CsvRows::open(path).expect("a summary");
+    let col = |n: &str| t.column(n).expect("the column");
+    let cols = ["mult1_re", "mult1_im", "mult2_re", "mult2_im", "det"].map(col);
+    let (period, newton) = (col("period"), col("newton"));
+    t.rows()
+        .map(|r| {
+            let r = r.expect("a row");
+            let refined = r.get(newton) == Some("converged");
+            let p = r.get(period).and_then(|p| p.parse().ok()).unwrap_or(0);
+            let m = cols.map(|c| r.number(c).unwrap_or(f64::NAN));
+            (if refined { p } else { 0 }, m)
+        })
+        .collect()
+}
+
+#[test]
+fn an_f32_sweeps_multiplier_columns_are_the_f64_references() {
+    // The f32 lanes sweep; their orbits are refined in f64 where the
+    // adapter has it (lavapipe does), so the columns are the exact orbits'.
+    let Some(ctx) = context("an_f32_sweeps_multiplier_columns") else {
+        return;
+    };
+    if !ctx.supports_f64() {
+        eprintln!("SKIPPED an_f32_sweeps_multiplier_columns: no SHADER_F64");
+        return;
+    }
+    let dir = common::scratch("gpu-stability", "f32-columns");
+    let run = |backend: &[&str], name: &str| {
+        let out = dir.join(name);
+        common::binary::Cli::new("bifurcation")
+            .args(&["--vary", "f", "0.04:1.3:64", "--multipliers"])
+            .args(backend)
+            .schedule(300, 64, 300)
+            .path("--summary", &out)
+            .run_ok();
+        multiplier_cells(&out)
+    };
+    let gpu = run(&["--backend", "gpu", "--precision", "f32"], "gpu.csv");
+    let cpu = run(&["--backend", "cpu"], "cpu.csv");
+    let mut compared = 0;
+    let mut worst = 0.0f64;
+    for ((pg, mg), (pc, mc)) in gpu.iter().zip(&cpu) {
+        if *pg == 0 || pg != pc {
+            continue;
+        }
+        compared += 1;
+        for (a, b) in mg.iter().zip(mc) {
+            worst = worst.max((a - b).abs());
+        }
+    }
+    eprintln!("{compared} lanes compared, worst {worst:.1e}");
+    assert!(compared >= 20, "{compared} periodic lanes of both");
+    assert!(worst <= 1e-8, "worst {worst:.1e}");
+}
+
+#[test]
+fn branch_points_located_on_the_gpu_are_the_cpu_references() {
+    use sdsweep::stability::bifurcations::{Kind, Mechanism, Options, Problem, locate};
+    let Some(ctx) = context("branch_points_located_on_the_gpu") else {
+        return;
+    };
+    let gpu = GpuEngine::new(ctx.clone());
+    let problem = Problem {
+        base: Params::fig12(0.0),
+        start: FIG12_START,
+        param: Param::F,
+        values: common::grid(0.10, 0.36, 261, true),
+        schedule: Schedule::new(500, 300, 64),
+    };
+    let branch_points = |engine: &(dyn LaneEngine + Send + Sync), precision| {
+        let found = locate(
+            engine,
+            precision,
+            &problem,
+            &Options::for_precision(precision),
+        )
+        .expect("runs");
+        found
+            .points
+            .into_iter()
+            .filter(|p| p.mechanism == Mechanism::Branch)
+            .map(|p| (p.kind, p.value, p.bracket))
+            .collect::<Vec<_>>()
+    };
+    let cpu = branch_points(&CpuEngine, Precision::F64);
+    let kinds: Vec<Kind> = cpu.iter().map(|p| p.0).collect();
+    assert!(
+        kinds.contains(&Kind::StickEnd) && kinds.contains(&Kind::PeriodDoubling),
+        "{cpu:?}"
+    );
+    // f64 lanes and f32 lanes refined in f64 (where the adapter has it)
+    // put every branch point within a bracket of the reference's.
+    for precision in precisions(&ctx, "branch_points_located_on_the_gpu") {
+        let on_gpu = branch_points(&gpu, precision);
+        eprintln!("{}: {on_gpu:?}", precision.name());
+        if precision == Precision::F32 && !ctx.supports_f64() {
+            continue;
+        }
+        assert_eq!(
+            on_gpu.len(),
+            cpu.len(),
+            "{}: {on_gpu:?} against {cpu:?}",
+            precision.name()
+        );
+        for (g, c) in on_gpu.iter().zip(&cpu) {
+            assert_eq!(g.0, c.0);
+            assert!(
+                (g.1 - c.1).abs() <= c.2,
+                "{}: {g:?} against {c:?}",
+                precision.name()
+            );
+        }
+    }
+}

@@ -7,6 +7,7 @@ use super::{BifurcationsArgs, CliError, WalkChoice};
 use sdsweep::output::{AtomicFile, check_output_path};
 use sdsweep::plot;
 use sdsweep::stability::bifurcations::{Options, Problem, locate, points_csv};
+use sdsweep::stability::refine_precision;
 use sdsweep::sweep::SweepSpec;
 use sdsweep::sweep::maps::Direction;
 use std::path::Path;
@@ -60,14 +61,6 @@ pub fn bifurcations(a: &BifurcationsArgs) -> Result<(), CliError> {
     let named = [("--out", Some(a.out.as_path())), ("--png", png)];
     let running = start(&named, &a.sweep.engine)?;
     let sel = &running.sel;
-    if sel.precision == sdsweep::sweep::Precision::F32 {
-        // Measured on the Fig. 12 sweep over [0.05, 0.40]: f32 lanes put the
-        // first period doubling 6e-4 away from the f64 one.
-        eprintln!(
-            "sdsweep: f32 lanes locate bifurcation points to about 1e-3 in the parameter \
-             (f64: the bracket, 1e-7); --precision f64 where the adapter has it"
-        );
-    }
     let mut opts = Options::for_precision(sel.precision);
     opts.relative = a.rel_tol;
     opts.tol = sel.tolerance(p_max);
@@ -83,7 +76,18 @@ pub fn bifurcations(a: &BifurcationsArgs) -> Result<(), CliError> {
         values: spec.axes[0].values.clone(),
         schedule: spec.schedule,
     };
-    let found = locate(sel.engine.as_ref(), sel.precision, &problem, &opts)?;
+    let engine = sel.engine.as_ref();
+    opts.refine = Some(refine_precision(engine, sel.precision, &problem.schedule)?);
+    if opts.refine == Some(sdsweep::sweep::Precision::F32) {
+        // Measured on the Fig. 12 sweep over [0.05, 0.40] (lavapipe): f32
+        // refinement puts the first period doubling 6e-4 from the f64 one.
+        eprintln!(
+            "sdsweep: {} has no f64: orbits are refined in f32, which locates points to \
+             about 1e-3 in the parameter (f64: the bracket)",
+            engine.describe()
+        );
+    }
+    let found = locate(engine, sel.precision, &problem, &opts)?;
     eprintln!(
         "sdsweep: {} points over {} values in {} rounds",
         found.points.len(),

@@ -136,14 +136,15 @@ pub fn chunk_size(
 /// The Floquet data of finished lanes (None for those without a period):
 /// each lane's period found with `tol` over the schedule's samples, its
 /// last sample refined by Newton on `sel`'s engine
-/// ([`crate::stability::floquet`]).
+/// ([`crate::stability::floquet`]), in f64 where the engine has it
+/// ([`crate::stability::refine_precision`]).
 pub fn lanes_floquet(
     sel: &crate::engine::Selected,
     schedule: &crate::integrate::Schedule,
     lanes: &[(crate::model::Params, &crate::integrate::LaneResult)],
     tol: &crate::classify::PeriodTolerance,
 ) -> Result<Vec<Option<crate::stability::Floquet>>, crate::sweep::EngineError> {
-    use crate::stability::{NewtonOptions, Seed, floquet};
+    use crate::stability::{NewtonOptions, Seed, floquet, refine_precision};
     let seeds: Vec<Seed> = lanes
         .iter()
         .map(|(p, r)| {
@@ -151,14 +152,10 @@ pub fn lanes_floquet(
             Seed::of_lane(*p, r, sum.period)
         })
         .collect();
-    let newton = NewtonOptions::for_precision(sel.precision);
-    floquet(
-        sel.engine.as_ref(),
-        sel.precision,
-        schedule,
-        &seeds,
-        &newton,
-    )
+    let engine = sel.engine.as_ref();
+    let precision = refine_precision(engine, sel.precision, schedule)?;
+    let newton = NewtonOptions::for_precision(precision);
+    floquet(engine, precision, schedule, &seeds, &newton)
 }
 
 #[cfg(test)]

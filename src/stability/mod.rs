@@ -339,6 +339,41 @@ fn newton_step(m: &[[f64; 2]; 2], r: (f64, f64), max_step: f64) -> Option<(f64, 
     Some((dx * scale, dy * scale))
 }
 
+/// The lane float orbits are refined in on `engine` for a sweep in
+/// `precision`: f64 where the engine runs it (a one-lane probe, for an f32
+/// sweep), else `precision`. An f32 sweep's samples seed Newton; the orbit
+/// found and its multipliers are then the f64 map's, those of the exact
+/// orbit to the bracket, where f32 refinement would leave f32 rounding in
+/// them (on lavapipe 98.4% of a 2000-lane sweep's periodic lanes within
+/// 1e-4 of the f64 multipliers, the worst 2.1e-3, and a period doubling
+/// moved by 6e-4). The refinement is a few passes of p periods per orbit,
+/// a small share of the sweep that found it.
+pub fn refine_precision(
+    engine: &(dyn LaneEngine + Send + Sync),
+    precision: Precision,
+    schedule: &Schedule,
+) -> Result<Precision, EngineError> {
+    if precision == Precision::F64 {
+        return Ok(precision);
+    }
+    let probe = SweepSpec::one_param(
+        Params::default(),
+        (0.12, 0.01),
+        Param::F,
+        vec![0.0],
+        Schedule {
+            transient: 0,
+            samples: 1,
+            ..*schedule
+        },
+    );
+    match engine.run(&probe, 0..1, Precision::F64) {
+        Ok(_) => Ok(Precision::F64),
+        Err(EngineError::Precision(..)) => Ok(precision),
+        Err(e) => Err(e),
+    }
+}
+
 /// The Floquet multipliers of every seed's orbit, each point first refined
 /// by Newton on P^p(z) = z, on `engine` in `precision` at the steps per
 /// period (and user period) of `schedule`. Every iteration is one engine

@@ -212,7 +212,13 @@ pub(super) fn follow(
             period: f.period,
         })
         .collect();
-    let out = floquet(engine, precision, &problem.schedule, &seeds, &opts.newton)?;
+    let out = floquet(
+        engine,
+        opts.refine_in(precision),
+        &problem.schedule,
+        &seeds,
+        &opts.newton,
+    )?;
     Ok(out
         .into_iter()
         .zip(asks)

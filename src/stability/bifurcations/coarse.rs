@@ -54,7 +54,13 @@ pub fn coarse_sweep(
     };
     let ok = |k: usize| summaries[k].status == Status::Ok && !results[k].samples.is_empty();
     let seeds: Vec<Seed> = (0..n).map(|k| seed_of(k, summaries[k].period)).collect();
-    let mut refined = floquet(engine, precision, &problem.schedule, &seeds, &opts.newton)?;
+    let mut refined = floquet(
+        engine,
+        opts.refine_in(precision),
+        &problem.schedule,
+        &seeds,
+        &opts.newton,
+    )?;
     // A lane with no period found next to one of period p may be settling
     // slowly onto a p-orbit (a multiplier near the unit circle, close to a
     // bifurcation): Newton from its own last sample tells.
@@ -70,7 +76,13 @@ pub fn coarse_sweep(
         tries.extend(ps.into_iter().map(|p| (k, seed_of(k, p))));
     }
     let tried: Vec<Seed> = tries.iter().map(|(_, s)| *s).collect();
-    let found = floquet(engine, precision, &problem.schedule, &tried, &opts.newton)?;
+    let found = floquet(
+        engine,
+        opts.refine_in(precision),
+        &problem.schedule,
+        &tried,
+        &opts.newton,
+    )?;
     for ((k, _), f) in tries.iter().zip(found) {
         let settles = f.as_ref().is_some_and(|f| {
             f.converged
@@ -123,11 +135,18 @@ pub fn coarse_sweep(
                 Seed::of_lane(problem.params_at(problem.values[k]), r, s.period)
             })
             .collect();
-        let found = floquet(engine, precision, &problem.schedule, &seeds, &opts.newton)?;
+        let found = floquet(
+            engine,
+            opts.refine_in(precision),
+            &problem.schedule,
+            &seeds,
+            &opts.newton,
+        )?;
         for (&k, f) in unsettled.iter().zip(found) {
             refined[k] = f;
         }
     }
+    shortest_periods(engine, precision, problem, opts, &mut refined)?;
     Ok(results
         .into_iter()
         .zip(summaries)
@@ -142,14 +161,58 @@ pub fn coarse_sweep(
         .collect())
 }
 
+/// Orbits refined as p-orbits that are orbits of a shorter period q (an
+/// f32 sweep's period-2 samples just below an f64 period doubling, refined
+/// in f64) refined again as q-orbits, so that a lane's period is its
+/// refined orbit's.
+fn shortest_periods(
+    engine: &(dyn LaneEngine + Send + Sync),
+    precision: Precision,
+    problem: &Problem,
+    opts: &Options,
+    refined: &mut [Option<Floquet>],
+) -> Result<(), EngineError> {
+    let again: Vec<(usize, Seed)> = refined
+        .iter()
+        .enumerate()
+        .filter_map(|(k, f)| {
+            let f = f.as_ref().filter(|f| f.converged)?;
+            let q = f.least_period(opts.tol.relative * scale(f.point));
+            (q < f.period).then_some((
+                k,
+                Seed {
+                    params: problem.params_at(problem.values[k]),
+                    point: f.point,
+                    mode: f.mode,
+                    period: q,
+                },
+            ))
+        })
+        .collect();
+    if again.is_empty() {
+        return Ok(());
+    }
+    let seeds: Vec<Seed> = again.iter().map(|(_, s)| *s).collect();
+    let found = floquet(
+        engine,
+        opts.refine_in(precision),
+        &problem.schedule,
+        &seeds,
+        &opts.newton,
+    )?;
+    for ((k, _), f) in again.iter().zip(found) {
+        refined[*k] = f;
+    }
+    Ok(())
+}
+
 impl CoarseLane {
-    /// The period of the lane's attractor: its summary's, or that of the
-    /// stable orbit it is settling onto where none was found.
+    /// The period of the lane's attractor: its refined orbit's, or its
+    /// summary's where none was refined (0: none found).
     pub fn period(&self) -> u32 {
-        match (&self.floquet, self.summary.period) {
-            (Some(f), 0) => f.period,
-            (_, p) => p,
-        }
+        self.floquet
+            .as_ref()
+            .map_or(self.summary.period, |f| f.period)
     }
 }
 

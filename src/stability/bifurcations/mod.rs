@@ -191,9 +191,19 @@ pub struct Options {
     /// The continuation's runs: the values are cut into this many walks
     /// (each from the start), as [`Continuation::runs`].
     pub runs: usize,
+    /// The lane float orbits are refined and followed in (None: as
+    /// [`crate::stability::refine_precision`] chooses, f64 where the
+    /// engine has it); the coarse sweep and the chaos bisections run in
+    /// the sweep's.
+    pub refine: Option<Precision>,
 }
 
 impl Options {
+    /// The lane float of the Floquet passes of a sweep in `precision`.
+    fn refine_in(&self, precision: Precision) -> Precision {
+        self.refine.unwrap_or(precision)
+    }
+
     /// The defaults for `precision`: 1e-7 relative brackets.
     pub fn for_precision(precision: Precision) -> Self {
         Options {
@@ -202,6 +212,7 @@ impl Options {
             tol: PeriodTolerance::for_precision(precision == Precision::F32),
             continuation: None,
             runs: 1,
+            refine: None,
         }
     }
 }
@@ -328,6 +339,19 @@ pub fn locate(
     problem: &Problem,
     opts: &Options,
 ) -> Result<Located, EngineError> {
+    let refine = match opts.refine {
+        Some(p) => p,
+        None => super::refine_precision(engine, precision, &problem.schedule)?,
+    };
+    let opts = &Options {
+        refine: Some(refine),
+        newton: if refine == precision {
+            opts.newton
+        } else {
+            NewtonOptions::for_precision(refine)
+        },
+        ..*opts
+    };
     let coarse = coarse_sweep(engine, precision, problem, opts)?;
     let eps = opts.tol.relative;
     let at = |c: &CoarseLane| BranchAt::new(c.value, c.floquet.clone(), eps);
