@@ -22,14 +22,18 @@
 //!   one): `crossing_onset`, `crossing_end`;
 //! - another change of its cyclic sequence of phases: `sequence_change`.
 //!
-//! Where the attractor reached from the start gains or loses a period (up to
-//! p_max) the change is located by bisection on that attractor itself:
-//! `chaos_onset`, `chaos_end`. Where it jumps between attractors that both
-//! persist across the interval (coexistence; the start changed basin) it is
-//! `attractor_switch`, which is not a bifurcation of either. A lane whose
-//! period was not found because it converges slowly (near a bifurcation)
-//! but whose samples lie on a stable orbit of a neighbour's branch is no
-//! change at all.
+//! Every such point has mechanism `branch`. Where no branch explains a
+//! change of the attractor reached from the start (or the walk's state), it
+//! is bisected on that attractor itself: a period gained or lost (up to
+//! p_max) is `chaos_end` / `chaos_onset` (mechanism `attractor`); a jump
+//! between attractors that both persist across the interval (coexistence:
+//! the start crossed a basin boundary) is named by what changes in the
+//! attractor reached, with mechanism `basin_switch` (the crossing onset of
+//! the paper's f = 0.12 is one: both period-1 orbits exist on both sides).
+//! A lane with no period found that Newton, or three more transients, put
+//! on a stable orbit is settling slowly (near a bifurcation), no change.
+//! An f32 sweep's orbits are refined and followed in f64 where the engine
+//! has it ([`super::refine_precision`]).
 
 mod attractor;
 mod branch;
