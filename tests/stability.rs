@@ -283,6 +283,20 @@ fn newton_follows_the_period_one_orbit_past_its_period_doubling() {
     assert!(growth(&Params::fig12(0.34), stable.point) < 1e-3);
 }
 
+/// One located point on stderr (a failure shows them all).
+fn show(p: &BifurcationPoint) {
+    eprintln!(
+        "{:.9} {} {} {}->{} {:?} {:?}",
+        p.value,
+        p.kind.name(),
+        p.mechanism.name(),
+        p.period_before,
+        p.period_after,
+        p.mult_before,
+        p.mult_after
+    );
+}
+
 fn paper_problem(a: f64, b: f64, n: usize, steps: u32) -> Problem {
     Problem {
         base: Params::fig12(0.0),
@@ -323,16 +337,7 @@ fn bifurcations_along_the_branch_from_the_paper_start() {
     let opts = Options::for_precision(Precision::F64);
     let found = locate(engine(), Precision::F64, &problem, &opts).expect("runs");
     for p in &found.points {
-        eprintln!(
-            "{:.9} {} {} {}->{} {:?} {:?}",
-            p.value,
-            p.kind.name(),
-            p.mechanism.name(),
-            p.period_before,
-            p.period_after,
-            p.mult_before,
-            p.mult_after
-        );
+        show(p);
         assert!(p.bracket <= 1e-7 * p.value.abs() * 1.0001, "{p:?}");
     }
     // The crossing onset near f = 0.12: where the attractor from the start
@@ -424,16 +429,7 @@ fn the_period_four_window_walked_up_shows_where_its_branches_end() {
     opts.runs = 20;
     let found = locate(engine(), Precision::F64, &problem, &opts).expect("runs");
     for p in &found.points {
-        eprintln!(
-            "{:.9} {} {} {}->{} {:?} {:?}",
-            p.value,
-            p.kind.name(),
-            p.mechanism.name(),
-            p.period_before,
-            p.period_after,
-            p.mult_before,
-            p.mult_after
-        );
+        show(p);
     }
     // The period-2 orbit ends in a fold (the walk goes on to period 4),
     // and the period-8 orbit the walks reach ends in folds at both of its

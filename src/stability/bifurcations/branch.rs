@@ -212,13 +212,7 @@ pub(super) fn follow(
             period: f.period,
         })
         .collect();
-    let out = floquet(
-        engine,
-        opts.refine_in(precision),
-        &problem.schedule,
-        &seeds,
-        &opts.newton,
-    )?;
+    let out = refine(engine, precision, problem, opts, &seeds)?;
     Ok(out
         .into_iter()
         .zip(asks)

@@ -54,13 +54,7 @@ pub fn coarse_sweep(
     };
     let ok = |k: usize| summaries[k].status == Status::Ok && !results[k].samples.is_empty();
     let seeds: Vec<Seed> = (0..n).map(|k| seed_of(k, summaries[k].period)).collect();
-    let mut refined = floquet(
-        engine,
-        opts.refine_in(precision),
-        &problem.schedule,
-        &seeds,
-        &opts.newton,
-    )?;
+    let mut refined = refine(engine, precision, problem, opts, &seeds)?;
     // A lane with no period found next to one of period p may be settling
     // slowly onto a p-orbit (a multiplier near the unit circle, close to a
     // bifurcation): Newton from its own last sample tells.
@@ -76,13 +70,7 @@ pub fn coarse_sweep(
         tries.extend(ps.into_iter().map(|p| (k, seed_of(k, p))));
     }
     let tried: Vec<Seed> = tries.iter().map(|(_, s)| *s).collect();
-    let found = floquet(
-        engine,
-        opts.refine_in(precision),
-        &problem.schedule,
-        &tried,
-        &opts.newton,
-    )?;
+    let found = refine(engine, precision, problem, opts, &tried)?;
     for ((k, _), f) in tries.iter().zip(found) {
         let settles = f.as_ref().is_some_and(|f| {
             f.converged
@@ -135,13 +123,7 @@ pub fn coarse_sweep(
                 Seed::of_lane(problem.params_at(problem.values[k]), r, s.period)
             })
             .collect();
-        let found = floquet(
-            engine,
-            opts.refine_in(precision),
-            &problem.schedule,
-            &seeds,
-            &opts.newton,
-        )?;
+        let found = refine(engine, precision, problem, opts, &seeds)?;
         for (&k, f) in unsettled.iter().zip(found) {
             refined[k] = f;
         }
@@ -193,13 +175,7 @@ fn shortest_periods(
         return Ok(());
     }
     let seeds: Vec<Seed> = again.iter().map(|(_, s)| *s).collect();
-    let found = floquet(
-        engine,
-        opts.refine_in(precision),
-        &problem.schedule,
-        &seeds,
-        &opts.newton,
-    )?;
+    let found = refine(engine, precision, problem, opts, &seeds)?;
     for ((k, _), f) in again.iter().zip(found) {
         refined[*k] = f;
     }

@@ -313,6 +313,24 @@ pub fn crosses(cyclic: &[Mode]) -> bool {
         })
 }
 
+/// `seeds` refined on `engine` in the options' refinement lane float, at
+/// the problem's steps per period.
+fn refine(
+    engine: &(dyn LaneEngine + Send + Sync),
+    precision: Precision,
+    problem: &Problem,
+    opts: &Options,
+    seeds: &[Seed],
+) -> Result<Vec<Option<Floquet>>, EngineError> {
+    floquet(
+        engine,
+        opts.refine_in(precision),
+        &problem.schedule,
+        seeds,
+        &opts.newton,
+    )
+}
+
 /// The coarse lanes i whose attractor differs from lane i + 1's, both ok;
 /// with continuation only neighbours one walk joins (lanes either side of a
 /// run's start are not related by the walk: no change between them).
