@@ -96,7 +96,7 @@ fn below_the_belt() -> Params {
 }
 
 #[test]
-fn multipliers_equal_a_finite_difference_jacobian_on_six_orbits() {
+fn multipliers_equal_a_finite_difference_jacobian_on_seven_orbits() {
     use Mode::*;
     // (what the orbit is, its parameters, its period, what its sequence
     // must show)
@@ -104,8 +104,17 @@ fn multipliers_equal_a_finite_difference_jacobian_on_six_orbits() {
     let sticks: Shape = |m| m.contains(&Stick);
     let crosses: Shape = |m| sdsweep::stability::bifurcations::crosses(m) && !m.contains(&Stick);
     let below: Shape = |m| m.iter().all(|&x| x == SlipMinus);
-    let cases: [(&str, Params, u32, Shape); 6] = [
+    let cases: [(&str, Params, u32, Shape); 7] = [
         ("stick-slip period 1", Params::fig12(0.06), 1, sticks),
+        (
+            "stick-slip period 1 sampled while stuck (f = 0.1, w = 0.75)",
+            Params {
+                w: 0.75,
+                ..Params::fig12(0.1)
+            },
+            1,
+            sticks,
+        ),
         (
             "pure slip crossing x' = v0, period 1",
             Params::fig12(1.3),
@@ -131,11 +140,30 @@ fn multipliers_equal_a_finite_difference_jacobian_on_six_orbits() {
         let s = seed(p, FIG12_START, 300);
         assert_eq!(s.period, period, "{what}: the sampled orbit's period");
         let q = one(nudged(s));
+        if what.contains("while stuck") {
+            assert_eq!(q.mode, Mode::Stick, "{what}: refined on the stick surface");
+        }
         assert!(q.converged && q.residual <= 1e-10, "{what}: Newton: {q:?}");
         assert!(q.passes >= 2, "{what}: the nudged seed took Newton steps");
         let cyc = sdsweep::stability::bifurcations::cyclic_sequence(&q.sequence.modes);
         assert!(shape(&cyc), "{what}: sequence {}", q.sequence);
-        let fd = fd_jacobian(&p, q.point, q.period, 1e-6);
+        let mut fd = fd_jacobian(&p, q.point, q.period, 1e-6);
+        if q.mode == Mode::Stick {
+            // On the stick surface a change of x' sticks again at once: the
+            // image moves by O(h^2) either side, so the central difference
+            // of the x' column is O(h) and vanishes with h (the derivative
+            // M holds, 0), where a nonzero derivative would stay.
+            let finer = fd_jacobian(&p, q.point, q.period, 1e-7);
+            for i in 0..2 {
+                let (coarse, fine) = (fd[i][1].abs(), finer[i][1].abs());
+                assert!(
+                    fine <= 0.2 * coarse + 1e-9,
+                    "{what}: FD x' column {coarse} -> {fine}"
+                );
+                assert_eq!(q.monodromy[i][1], 0.0, "{what}: M's x' column");
+                fd[i][1] = 0.0;
+            }
+        }
         let err = max_diff(&fd, &q.monodromy);
         eprintln!(
             "{what}: |M - FD| = {err:.1e}, multipliers {:?}",
