@@ -328,3 +328,63 @@ fn branch_points_located_on_the_gpu_are_the_cpu_references() {
         }
     }
 }
+
+#[test]
+fn a_2000_lane_f32_sweeps_multipliers_are_the_f64_references() {
+    // The f32 sweep on the GPU, its periodic lanes' orbits refined as a
+    // sweep refines them (run::lanes_floquet: in f64 where the adapter has
+    // it), against the f64 reference's sweep and refinement, on every lane
+    // both find the same period for.
+    let Some(ctx) = context("a_2000_lane_f32_sweeps_multipliers") else {
+        return;
+    };
+    let gpu = GpuEngine::new(ctx.clone());
+    let n = 2000;
+    let fs: Vec<f64> = (0..n).map(|i| 1.4 * i as f64 / (n - 1) as f64).collect();
+    let sched = Schedule::new(250, 300, 64);
+    let spec = SweepSpec::one_param(Params::fig12(0.0), FIG12_START, Param::F, fs.clone(), sched);
+    let sweep = |engine: Box<dyn LaneEngine + Send + Sync>, precision: Precision| {
+        let results = engine.run(&spec, 0..n, precision).expect("runs");
+        let tol = PeriodTolerance::for_precision(precision == Precision::F32);
+        let sel = sdsweep::engine::Selected {
+            engine,
+            precision,
+            backend: "test",
+            precision_reason: "asked",
+        };
+        let lanes: Vec<(Params, &sdsweep::integrate::LaneResult)> =
+            fs.iter().map(|&f| Params::fig12(f)).zip(&results).collect();
+        sdsweep::run::lanes_floquet(&sel, &sched, &lanes, &tol).expect("refines")
+    };
+    let on_gpu = sweep(Box::new(gpu), Precision::F32);
+    let reference = sweep(Box::new(CpuEngine), Precision::F64);
+    let (mut both, mut other, mut worst) = (0, 0, 0.0f64);
+    for (g, c) in on_gpu.iter().zip(&reference) {
+        let (Some(g), Some(c)) = (g, c) else { continue };
+        if g.period != c.period || !(g.converged && c.converged) {
+            continue;
+        }
+        // The same orbit (an f32 lane may settle on a coexisting one of
+        // the same period): the GPU's point is one of the reference's.
+        let on = c
+            .orbit
+            .iter()
+            .any(|o| (o.0 - g.point.0).abs().max((o.1 - g.point.1).abs()) <= 1e-6);
+        if !on {
+            other += 1;
+            continue;
+        }
+        both += 1;
+        worst = worst.max(distance(&g.multipliers, &c.multipliers));
+    }
+    eprintln!(
+        "{both} lanes on the same orbit, worst {worst:.1e}; {other} on another orbit of the same period"
+    );
+    assert!(both >= 800, "{both} lanes");
+    // Observed on lavapipe: 860 lanes on the same orbit, the worst 2.0e-8
+    // (two Newton runs from different seeds, each to a 1e-10 residual);
+    // the f32 bound is 1e-4. Without f64 the refinement is f32's
+    // (see the test above).
+    let limit = if ctx.supports_f64() { 2e-7 } else { 2e-2 };
+    assert!(worst <= limit, "worst {worst:.1e}");
+}
