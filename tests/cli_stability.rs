@@ -261,3 +261,57 @@ fn a_continuation_walk_writes_each_values_multipliers() {
         "the walk passes the period doubling"
     );
 }
+
+#[test]
+fn multiplier_columns_are_the_same_bytes_through_shards_and_a_resume() {
+    let dir = scratch("cli-stability", "mult-shards");
+    let sweep = || {
+        Cli::new("bifurcation")
+            .args(&[
+                "--vary",
+                "f",
+                "0.04:1.3:24",
+                "--backend",
+                "cpu",
+                "--multipliers",
+            ])
+            .schedule(200, 32, 300)
+            .args(&["--quiet"])
+    };
+    let whole = dir.join("whole.csv");
+    sweep().path("--summary", &whole).run_ok();
+    let whole = std::fs::read(&whole).unwrap();
+    // Three shards, merged.
+    let shards: Vec<std::path::PathBuf> = (0..3).map(|i| dir.join(format!("s{i}.csv"))).collect();
+    for (i, s) in shards.iter().enumerate() {
+        sweep()
+            .flag("--shard", format!("{i}/3"))
+            .path("--summary", s)
+            .run_ok();
+    }
+    let merged = dir.join("merged.csv");
+    let mut merge = vec![
+        "merge".to_string(),
+        "--out".into(),
+        merged.display().to_string(),
+    ];
+    merge.extend(shards.iter().map(|s| s.display().to_string()));
+    common::binary::run_ok(&merge, &[]);
+    assert!(
+        std::fs::read(&merged).unwrap() == whole,
+        "merged shards differ"
+    );
+    // A run directory killed at its second chunk, then resumed.
+    let (rd, out) = (dir.join("rd"), dir.join("resumed.csv"));
+    let chunked = sweep()
+        .flag("--chunk-lanes", 5)
+        .path("--run-dir", &rd)
+        .path("--summary", &out);
+    let o = chunked.run(&[("SDSWEEP_FAIL_ENGINE_AT_CHUNK", "2")]);
+    assert_eq!(o.status.code(), Some(1), "the failure hook stops the run");
+    chunked.clone().args(&["--resume"]).run_ok();
+    assert!(
+        std::fs::read(&out).unwrap() == whole,
+        "the resumed run differs"
+    );
+}
