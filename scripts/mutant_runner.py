@@ -22,12 +22,14 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-def run_tests(tests, env_var, kernel_path):
-    """Runs tests, (test binary, filter) pairs, with env_var pointing at the
-    kernel at kernel_path; returns the first test that failed (or None), and
-    the seconds taken. A kernel that does not compile is reported as such."""
+def run_tests(tests, env_var=None, kernel_path=None, invalid="shader/pipeline"):
+    """Runs tests, (test binary, filter) pairs, with env_var (if any)
+    pointing at the kernel at kernel_path; returns the first test that
+    failed (or None), and the seconds taken. A mutant that does not build
+    (its output holds `invalid`) is reported as such."""
     env = dict(os.environ, SDSWEEP_REQUIRE_GPU="1")
-    env[env_var] = kernel_path
+    if env_var:
+        env[env_var] = kernel_path
     t0 = time.time()
     for binary, name in tests:
         r = subprocess.run(
@@ -38,8 +40,8 @@ def run_tests(tests, env_var, kernel_path):
             text=True,
         )
         if r.returncode != 0:
-            if "shader/pipeline" in r.stdout + r.stderr:
-                return "INVALID: the mutated kernel does not compile", time.time() - t0
+            if invalid in r.stdout + r.stderr:
+                return "INVALID: the mutant does not build", time.time() - t0
             return f"{binary}::{name}", time.time() - t0
     return None, time.time() - t0
 

@@ -17,11 +17,12 @@ Exit 0 when the baseline passes and every mutant is killed, 1 otherwise.
 """
 
 import os
-import subprocess
 import sys
-import time
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.dont_write_bytecode = True  # leaves no scripts/__pycache__ in the checkout
+import mutant_runner  # noqa: E402
+
+ROOT = mutant_runner.ROOT
 
 # (test binary, filter): fastest first.
 TESTS = [
@@ -67,20 +68,9 @@ MUTANTS = {
 
 
 def run_tests():
-    """The first test that fails (or None), and the seconds taken."""
-    t0 = time.time()
-    for binary, name in TESTS:
-        r = subprocess.run(
-            ["cargo", "test", "--release", "-q", "--test", binary, "--", name],
-            cwd=ROOT,
-            capture_output=True,
-            text=True,
-        )
-        if r.returncode != 0:
-            if "error[E" in r.stderr:
-                return "INVALID: the mutated source does not compile", time.time() - t0
-            return f"{binary}::{name}", time.time() - t0
-    return None, time.time() - t0
+    """The first test that fails (or None), and the seconds taken: the
+    shared runner's loop, with no kernel to swap (the source is rebuilt)."""
+    return mutant_runner.run_tests(TESTS, invalid="error[E")
 
 
 def main(argv):

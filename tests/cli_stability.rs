@@ -119,11 +119,9 @@ fn bifurcations_refuses_bad_input_in_one_line() {
     assert_bad_input(&args, "--out", &dir);
 }
 
-/// A 24-lane f sweep's summary with multipliers, chunked `chunk` lanes at
-/// a time (0: the default).
-fn multiplier_summary(dir: &std::path::Path, chunk: usize) -> Vec<u8> {
-    let out = dir.join(format!("s{chunk}.csv"));
-    let mut cli = Cli::new("bifurcation")
+/// The 24-lane f sweep with multipliers the invariance tests cut.
+fn multiplier_sweep() -> Cli {
+    Cli::new("bifurcation")
         .args(&[
             "--vary",
             "f",
@@ -133,7 +131,12 @@ fn multiplier_summary(dir: &std::path::Path, chunk: usize) -> Vec<u8> {
             "--multipliers",
         ])
         .schedule(200, 32, 300)
-        .path("--summary", &out);
+}
+
+/// Its summary, chunked `chunk` lanes at a time (0: the default).
+fn multiplier_summary(dir: &std::path::Path, chunk: usize) -> Vec<u8> {
+    let out = dir.join(format!("s{chunk}.csv"));
+    let mut cli = multiplier_sweep().path("--summary", &out);
     if chunk > 0 {
         cli = cli.flag("--chunk-lanes", chunk);
     }
@@ -265,19 +268,7 @@ fn a_continuation_walk_writes_each_values_multipliers() {
 #[test]
 fn multiplier_columns_are_the_same_bytes_through_shards_and_a_resume() {
     let dir = scratch("cli-stability", "mult-shards");
-    let sweep = || {
-        Cli::new("bifurcation")
-            .args(&[
-                "--vary",
-                "f",
-                "0.04:1.3:24",
-                "--backend",
-                "cpu",
-                "--multipliers",
-            ])
-            .schedule(200, 32, 300)
-            .args(&["--quiet"])
-    };
+    let sweep = || multiplier_sweep().args(&["--quiet"]);
     let whole = dir.join("whole.csv");
     sweep().path("--summary", &whole).run_ok();
     let whole = std::fs::read(&whole).unwrap();

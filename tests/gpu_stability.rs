@@ -354,7 +354,9 @@ fn a_2000_lane_f32_sweeps_multipliers_are_the_f64_references() {
         };
         let lanes: Vec<(Params, &sdsweep::integrate::LaneResult)> =
             fs.iter().map(|&f| Params::fig12(f)).zip(&results).collect();
-        sdsweep::run::lanes_floquet(&sel, &sched, &lanes, &tol).expect("refines")
+        let refine = sdsweep::stability::refine_precision(sel.engine.as_ref(), precision, &sched)
+            .expect("probes");
+        sdsweep::run::lanes_floquet(&sel, &sched, &lanes, &tol, refine).expect("refines")
     };
     let on_gpu = sweep(Box::new(gpu), Precision::F32);
     let reference = sweep(Box::new(CpuEngine), Precision::F64);

@@ -294,10 +294,18 @@ fn run_plan(
     let todo: Vec<usize> = (0..plan.count())
         .filter(|&c| !rundir.as_ref().is_some_and(|rd| rd.has(c)))
         .collect();
+    // The refinement's lane float, asked of the engine once per run.
+    let multipliers = match w.multipliers() {
+        Some(tol) => Some((
+            tol,
+            crate::stability::refine_precision(sel.engine.as_ref(), sel.precision, &spec.schedule)?,
+        )),
+        None => None,
+    };
     let ask = ChunkAsk {
         summary_only: w.summary_only(),
         keep_samples: w.keeps_samples(),
-        multipliers: w.multipliers(),
+        multipliers,
         grid: w.density().map(DensityGrid::empty_like),
     };
     std::thread::scope(|scope| {
@@ -344,8 +352,8 @@ struct ChunkAsk {
     keep_samples: bool,
     grid: Option<DensityGrid>,
     /// Refine each periodic lane's orbit and find its multipliers, its
-    /// period found with this tolerance.
-    multipliers: Option<crate::classify::PeriodTolerance>,
+    /// period found with this tolerance, in this lane float.
+    multipliers: Option<(crate::classify::PeriodTolerance, crate::sweep::Precision)>,
 }
 
 /// One chunk's lanes as the engine gave them, its density grid, and each
@@ -392,8 +400,8 @@ fn compute_chunk(
         (None, None) => ChunkLanes::Results(engine.run(spec, range.clone(), sel.precision)?),
     };
     let floquet = match (&lanes, &ask.multipliers) {
-        (ChunkLanes::Results(results), Some(tol)) => {
-            Some(chunk_floquet(sel, spec, range, results, tol)?)
+        (ChunkLanes::Results(results), Some((tol, refine))) => {
+            Some(chunk_floquet(sel, spec, range, results, tol, *refine)?)
         }
         _ => None,
     };
@@ -405,19 +413,21 @@ fn compute_chunk(
 }
 
 /// The Floquet data of a chunk's periodic lanes (None for the others):
-/// each lane's last sample refined by Newton on the chunk's engine.
+/// each lane's last sample refined by Newton on the chunk's engine in
+/// `refine`.
 fn chunk_floquet(
     sel: &Selected,
     spec: &SweepSpec,
     range: std::ops::Range<usize>,
     results: &[crate::integrate::LaneResult],
     tol: &crate::classify::PeriodTolerance,
+    refine: crate::sweep::Precision,
 ) -> Result<Vec<Option<crate::stability::Floquet>>, crate::sweep::EngineError> {
     let lanes: Vec<(crate::model::Params, &crate::integrate::LaneResult)> = range
         .zip(results)
         .map(|(lane, r)| (spec.lane(lane).0, r))
         .collect();
-    super::lanes_floquet(sel, &spec.schedule, &lanes, tol)
+    super::lanes_floquet(sel, &spec.schedule, &lanes, tol, refine)
 }
 
 /// Renders computed chunk `c` (lanes `range`) into `w`: its rows flushed

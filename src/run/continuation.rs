@@ -24,13 +24,19 @@ pub fn write_continuation(
     let mut buffered = 0usize;
     // With multipliers, a batch of lanes is held until its orbits are
     // refined together (one Floquet round for the batch, not per value).
-    let tol = w.multipliers();
+    let refine = match w.multipliers() {
+        Some(tol) => Some((
+            tol,
+            crate::stability::refine_precision(sel.engine.as_ref(), sel.precision, &c.schedule)?,
+        )),
+        None => None,
+    };
     let mut held: Vec<(usize, LaneResult)> = Vec::new();
     c.run(sel.engine.as_ref(), sel.precision, |i, r| {
         if let Some(d) = w.density.as_mut() {
             d.add_lane(c.values[i], r);
         }
-        match tol {
+        match refine {
             Some(_) => held.push((i, r.clone())),
             None => w.lane(&[c.values[i]], i, r, Some(c.direction), None),
         }
@@ -38,12 +44,12 @@ pub fn write_continuation(
         buffered += 1;
         if buffered >= FLUSH_LANES {
             buffered = 0;
-            write_held(c, sel, w, &mut held)?;
+            write_held(c, sel, w, refine, &mut held)?;
             w.flush()?;
         }
         Ok::<(), RunError>(())
     })?;
-    write_held(c, sel, w, &mut held)?;
+    write_held(c, sel, w, refine, &mut held)?;
     w.flush()
 }
 
@@ -53,16 +59,17 @@ fn write_held(
     c: &Continuation,
     sel: &Selected,
     w: &mut SweepWriter,
+    refine: Option<(crate::classify::PeriodTolerance, crate::sweep::Precision)>,
     held: &mut Vec<(usize, LaneResult)>,
 ) -> Result<(), RunError> {
-    let Some(tol) = w.multipliers() else {
+    let Some((tol, precision)) = refine else {
         return Ok(());
     };
     let lanes: Vec<(crate::model::Params, &LaneResult)> = held
         .iter()
         .map(|(i, r)| (c.base.with(c.param, c.values[*i]), r))
         .collect();
-    let floquet = super::lanes_floquet(sel, &c.schedule, &lanes, &tol)?;
+    let floquet = super::lanes_floquet(sel, &c.schedule, &lanes, &tol, precision)?;
     for ((i, r), f) in held.iter().zip(&floquet) {
         w.lane(&[c.values[*i]], *i, r, Some(c.direction), f.as_ref());
     }

@@ -135,16 +135,17 @@ pub fn chunk_size(
 
 /// The Floquet data of finished lanes (None for those without a period):
 /// each lane's period found with `tol` over the schedule's samples, its
-/// last sample refined by Newton on `sel`'s engine
-/// ([`crate::stability::floquet`]), in f64 where the engine has it
-/// ([`crate::stability::refine_precision`]).
+/// last sample refined by Newton on `sel`'s engine in `precision` (a run
+/// asks [`crate::stability::refine_precision`] once, f64 where the engine
+/// has it) ([`crate::stability::floquet`]).
 pub fn lanes_floquet(
     sel: &crate::engine::Selected,
     schedule: &crate::integrate::Schedule,
     lanes: &[(crate::model::Params, &crate::integrate::LaneResult)],
     tol: &crate::classify::PeriodTolerance,
+    precision: crate::sweep::Precision,
 ) -> Result<Vec<Option<crate::stability::Floquet>>, crate::sweep::EngineError> {
-    use crate::stability::{NewtonOptions, Seed, floquet, refine_precision};
+    use crate::stability::{NewtonOptions, Seed, floquet};
     let seeds: Vec<Seed> = lanes
         .iter()
         .map(|(p, r)| {
@@ -152,10 +153,8 @@ pub fn lanes_floquet(
             Seed::of_lane(*p, r, sum.period)
         })
         .collect();
-    let engine = sel.engine.as_ref();
-    let precision = refine_precision(engine, sel.precision, schedule)?;
     let newton = NewtonOptions::for_precision(precision);
-    floquet(engine, precision, schedule, &seeds, &newton)
+    floquet(sel.engine.as_ref(), precision, schedule, &seeds, &newton)
 }
 
 #[cfg(test)]

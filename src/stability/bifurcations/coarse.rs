@@ -83,16 +83,12 @@ pub fn coarse_sweep(
     }
     // One not settled that way may still be on a long transient (the ghost
     // of a fold): run on from where it stopped, three transients more.
-    let unsettled: Vec<usize> = tries
+    let mut unsettled: Vec<usize> = tries
         .iter()
         .map(|(k, _)| *k)
         .filter(|&k| refined[k].is_none())
-        .fold(Vec::new(), |mut v, k| {
-            if v.last() != Some(&k) {
-                v.push(k);
-            }
-            v
-        });
+        .collect();
+    unsettled.dedup();
     if !unsettled.is_empty() {
         let spec = SweepSpec {
             base: problem.base,
