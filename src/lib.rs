@@ -2,6 +2,7 @@
 #![warn(missing_docs)]
 
 pub mod analysis;
+pub mod atlas;
 pub mod bench;
 pub mod classify;
 pub mod engine;

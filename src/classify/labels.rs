@@ -12,6 +12,9 @@
 //!   pure-slip level set of its well (it keeps its energy level).
 //! - A forced lane with no period up to p_max is chaotic (or longer): it is
 //!   labelled by its class (stick-slip or pure slip) and well.
+//! - A forced lane with no period that is still closing in on a periodic
+//!   orbit ([`still_settling`]) and lies on no periodic attractor found did
+//!   not settle: label -2, its own class, not an attractor.
 //! - Lanes that lost contact or diverged get label -1.
 
 use super::LaneSummary;
@@ -94,7 +97,16 @@ pub struct Labelling {
     pub attractors: Vec<Attractor>,
     /// Lanes with label -1.
     pub lost: usize,
+    /// Lanes with label -2 (still settling at the end of their window).
+    #[serde(default)]
+    pub unsettled: usize,
 }
+
+/// The label of lanes that lost contact or diverged.
+pub const LOST: i32 = -1;
+
+/// The label of lanes that had not settled by the end of their window.
+pub const UNSETTLED: i32 = -2;
 
 impl Labelling {
     /// Share of the lanes in each label's basin, label order, then the lost share.
@@ -104,6 +116,11 @@ impl Labelling {
             self.attractors.iter().map(|a| a.lanes as f64 / n).collect(),
             self.lost as f64 / n,
         )
+    }
+
+    /// Share of the lanes that had not settled (label -2).
+    pub fn unsettled_fraction(&self) -> f64 {
+        self.unsettled as f64 / self.labels.len().max(1) as f64
     }
 
     /// The label table: one row per attractor, in label order, then a
@@ -134,31 +151,49 @@ impl Labelling {
                     .join(";"),
             })
             .collect();
-        if self.lost > 0 {
-            rows.push(AttractorRow {
-                label: -1,
-                name: "lost contact or diverged".into(),
-                kind: AttractorKind::Aperiodic,
-                period: 0,
-                stick_fraction: f64::NAN,
-                above_fraction: f64::NAN,
-                well: WellSide::Single,
-                stick_in: None,
-                stick_out: None,
-                cells: self.lost,
-                fraction: lost,
-                points: String::new(),
-            });
+        let classes = [
+            (
+                UNSETTLED,
+                CLASS_UNSETTLED,
+                self.unsettled,
+                self.unsettled_fraction(),
+            ),
+            (LOST, CLASS_LOST, self.lost, lost),
+        ];
+        for (label, name, cells, fraction) in classes {
+            if cells > 0 {
+                rows.push(AttractorRow {
+                    label,
+                    name: name.into(),
+                    kind: AttractorKind::Aperiodic,
+                    period: 0,
+                    stick_fraction: f64::NAN,
+                    above_fraction: f64::NAN,
+                    well: WellSide::Single,
+                    stick_in: None,
+                    stick_out: None,
+                    cells,
+                    fraction,
+                    points: String::new(),
+                });
+            }
         }
         rows
     }
 }
 
+/// What the label -2 rows say.
+pub const CLASS_UNSETTLED: &str = "did not settle (still closing in on an orbit)";
+
+/// What the label -1 rows say.
+pub const CLASS_LOST: &str = "lost contact or diverged";
+
 /// One row of a label table ([`Labelling::table`]): an attractor, its
 /// basin's cells and share (the basin fractions).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct AttractorRow {
-    /// The label (-1: the lanes that left the model's domain).
+    /// The label (-1: the lanes that left the model's domain; -2: the
+    /// lanes that had not settled).
     pub label: i32,
     /// What it is, in words ([`Attractor::describe`]).
     pub name: String,
@@ -307,6 +342,8 @@ struct Pending {
     points: Vec<(f64, f64)>,
     summary: LaneSummary,
     well: WellSide,
+    /// Whether it was still closing in on a periodic orbit ([`still_settling`]).
+    settling: bool,
 }
 
 /// Points kept per pending lane.
@@ -344,6 +381,7 @@ impl Labeller {
                 points,
                 summary: o.summary,
                 well: sig.well,
+                settling: !o.autonomous && still_settling(o.samples, super::DEFAULT_P_MAX),
             });
             self.out.labels.push(-1);
             return;
@@ -430,6 +468,7 @@ impl Labeller {
             points,
             summary,
             well,
+            settling,
         } in pending
         {
             let on = (0..n).find(|&b| {
@@ -439,6 +478,11 @@ impl Labeller {
             });
             let label = match on {
                 Some(b) => b,
+                None if settling => {
+                    self.out.labels[lane] = UNSETTLED;
+                    self.out.unsettled += 1;
+                    continue;
+                }
                 None => {
                     let sig = Signature {
                         kind: AttractorKind::Aperiodic,
@@ -488,6 +532,42 @@ impl Labeller {
         out.attractors = kept;
         out
     }
+}
+
+/// Whether a lane without a period is still closing in on a periodic
+/// orbit: for some q <= `q_max` (and below half its samples), the largest
+/// q-step distance |z(k + q) - z(k)| (max norm) over the second half of its
+/// samples is at most half what it was over the first half, and at most
+/// 5% of the samples' extent. A chaotic lane's q-step distances stay of the
+/// attractor's size in both halves.
+pub fn still_settling(samples: &[Sample], q_max: u32) -> bool {
+    let n = samples.len();
+    let half = n / 2;
+    if half < 4 {
+        return false;
+    }
+    let (lo, hi) = samples.iter().fold(
+        ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),
+        |(lo, hi), s| {
+            (
+                [lo[0].min(s.x), lo[1].min(s.y)],
+                [hi[0].max(s.x), hi[1].max(s.y)],
+            )
+        },
+    );
+    let extent = (hi[0] - lo[0]).max(hi[1] - lo[1]);
+    let gap = |range: &[Sample], q: usize| {
+        range
+            .iter()
+            .zip(&range[q..])
+            .map(|(a, b)| (a.x - b.x).abs().max((a.y - b.y).abs()))
+            .fold(0.0f64, f64::max)
+    };
+    let (first, second) = samples.split_at(half);
+    (1..=(q_max as usize).min(half - 1)).any(|q| {
+        let late = gap(second, q);
+        late <= 0.5 * gap(first, q) && late <= 0.05 * extent
+    })
 }
 
 /// Labels lanes by the attractor their orbit reached (see the module docs).

@@ -41,6 +41,9 @@ pub enum Command {
     Bifurcations(BifurcationsArgs),
     /// Basins of attraction: one lane per (x0, y0), labelled by the attractor it reaches.
     Basin(BasinArgs),
+    /// The attractor atlas: every attractor a set of starts reaches at each
+    /// value of one parameter, matched across values, with basin fractions.
+    Atlas(AtlasArgs),
     /// A two-parameter regime map: period, stick fraction, Lyapunov exponent per cell.
     Regime(RegimeArgs),
     /// The stick region of the forced system over one period: parts, crossing ovals, x extent.
@@ -510,9 +513,66 @@ pub struct BasinArgs {
     /// Label table CSV: one row per attractor.
     #[arg(long)]
     pub labels: Option<PathBuf>,
+    /// Basin metrics, .csv: basin entropy and boundary basin entropy (boxes
+    /// of 5 x 5 cells), uncertainty exponent and its fit error (also
+    /// printed under the table with --format table).
+    #[arg(long)]
+    pub metrics: Option<PathBuf>,
     /// Orbit matching tolerance, relative to the orbit size.
     #[arg(long = "match-tol", default_value_t = sdsweep::classify::labels::DEFAULT_MATCH_TOLERANCE)]
     pub match_tol: f64,
+    #[command(flatten)]
+    pub format: FormatArgs,
+    #[command(flatten)]
+    pub sweep: SweepArgs,
+}
+
+/// Flags of `atlas`.
+#[derive(Debug, Clone, Args)]
+pub struct AtlasArgs {
+    /// The parameter and its values, `--vary f 0.36:0.38:21`; the start
+    /// grid as `--vary x0 A:B:N --vary y0 A:B:N` (or --x A:B:N --y A:B:N).
+    #[arg(long, num_args = 2, value_names = ["NAME", "A:B:N"], allow_hyphen_values = true, action = clap::ArgAction::Append)]
+    pub vary: Vec<String>,
+    /// Seeded random starts instead of a grid: K points in the box --x A:B by --y A:B.
+    #[arg(long)]
+    pub starts: Option<usize>,
+    /// x0 range: A:B:N (a grid) or A:B (the box of --starts).
+    #[arg(long, allow_hyphen_values = true)]
+    pub x: Option<String>,
+    /// x'0 range: A:B:N (a grid) or A:B (the box of --starts).
+    #[arg(long, allow_hyphen_values = true)]
+    pub y: Option<String>,
+    /// Seed of the random starts (SplitMix64).
+    #[arg(long, default_value_t = 1, requires = "starts")]
+    pub seed: u64,
+    /// The atlas, .csv: <param>,attractor,label,kind,period,fraction,
+    /// fraction_stderr,lanes,stick_fraction,sequence,mult_max,mult1_re,...,
+    /// x_min,x_max,y_min,y_max,occupancy,points; one row per attractor per
+    /// value, then its unsettled (-2) and lost (-1) shares.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// The attractors' Poincaré points, .npy: value,attractor,label,k,x,y.
+    #[arg(long)]
+    pub points: Option<PathBuf>,
+    /// Basin metrics per value of a start grid, .csv: basin entropy,
+    /// boundary basin entropy (boxes of 5 x 5 starts), uncertainty exponent.
+    #[arg(long)]
+    pub metrics: Option<PathBuf>,
+    /// The bifurcation diagram of every attractor, coloured by id, .png
+    /// (--png draws the basin fractions, stacked).
+    #[arg(long = "diagram-png")]
+    pub diagram_png: Option<PathBuf>,
+    /// Orbit matching tolerance within one value, relative to the orbit size.
+    #[arg(long = "match-tol", default_value_t = sdsweep::classify::labels::DEFAULT_MATCH_TOLERANCE)]
+    pub match_tol: f64,
+    /// Largest distance (max norm in x, x') between one attractor's
+    /// descriptions at neighbouring values.
+    #[arg(long = "match-distance", default_value_t = sdsweep::atlas::DEFAULT_MATCH_DISTANCE)]
+    pub match_distance: f64,
+    /// Order in which ids are given along the parameter.
+    #[arg(long, value_enum, default_value_t = WalkChoice::Up)]
+    pub direction: WalkChoice,
     #[command(flatten)]
     pub format: FormatArgs,
     #[command(flatten)]

@@ -6,6 +6,7 @@
 use super::commands::{check_csv, describe_params, emit};
 use super::sweeps::start;
 use super::*;
+use sdsweep::atlas::ValueMetrics;
 use sdsweep::output::AtomicFile;
 use sdsweep::plot;
 use sdsweep::sweep::maps::BasinSpec;
@@ -22,7 +23,11 @@ pub fn basin(a: &BasinArgs) -> Result<(), CliError> {
     }
     // The labeller reads every lane's samples.
     let chunk = a.sweep.scale.chunk(&sweep, true)?;
-    for (flag, path) in [("--out", &a.out), ("--labels", &a.labels)] {
+    for (flag, path) in [
+        ("--out", &a.out),
+        ("--labels", &a.labels),
+        ("--metrics", &a.metrics),
+    ] {
         if let Some(p) = path {
             check_csv(p, flag)?;
         }
@@ -31,6 +36,7 @@ pub fn basin(a: &BasinArgs) -> Result<(), CliError> {
     let named = [
         ("--out", a.out.as_deref()),
         ("--labels", a.labels.as_deref()),
+        ("--metrics", a.metrics.as_deref()),
         ("--png", a.sweep.png.png.as_deref()),
     ];
     let running = start(&named, &a.sweep.engine)?;
@@ -49,6 +55,10 @@ pub fn basin(a: &BasinArgs) -> Result<(), CliError> {
         sdsweep::run::write_basin_csv(path, &map)?;
     }
     let rows = map.labelling.table();
+    let metrics = ValueMetrics::of(&map.labelling.labels, map.x.len(), map.y.len());
+    if let Some(path) = &a.metrics {
+        sdsweep::run::write_basin_metrics(path, &metrics)?;
+    }
     if let Some(path) = &a.labels {
         let text = super::report::render(&rows, report::Format::Csv).map_err(CliError::runtime)?;
         AtomicFile::write_all(path, text.as_bytes()).map_err(CliError::runtime)?;
@@ -70,7 +80,33 @@ pub fn basin(a: &BasinArgs) -> Result<(), CliError> {
         ..super::commands::RunInfo::of("basin", &sweep)
     };
     running.commit(&run, &outputs, Some(done))?;
-    emit(&rows, a.format.format)
+    emit(&rows, a.format.format)?;
+    if a.format.format == report::Format::Table {
+        println!("\n{}", metrics_report(&metrics));
+    }
+    Ok(())
+}
+
+/// The metrics as the printed report says them, one line each.
+pub(super) fn metrics_report(m: &ValueMetrics) -> String {
+    let entropy = match &m.entropy {
+        Ok(e) => format!(
+            "basin entropy {:.4}, boundary basin entropy {:.4} ({} boxes of {} x {} cells, {} on a boundary; above ln 2 = 0.6931 the boundary is fractal)",
+            e.entropy, e.boundary_entropy, e.boxes, e.box_cells, e.box_cells, e.boundary_boxes
+        ),
+        Err(why) => format!("basin entropy: none ({why})"),
+    };
+    let uncertainty = match &m.uncertainty {
+        Ok(u) => format!(
+            "uncertainty exponent {:.4} +- {:.4} (fit over eps = {}..{} cells; 1 for a smooth boundary, below 1 for a fractal one)",
+            u.exponent,
+            u.stderr,
+            u.eps_cells.first().copied().unwrap_or(0),
+            u.eps_cells.last().copied().unwrap_or(0)
+        ),
+        Err(why) => format!("uncertainty exponent: none ({why})"),
+    };
+    format!("{entropy}\n{uncertainty}")
 }
 
 /// A basin's flags, checked: the grid (its size first: every cell's label

@@ -22,6 +22,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Bifurcation(a) => super::sweeps::bifurcation(&a),
         Command::Bifurcations(a) => super::bifurcations::bifurcations(&a),
         Command::Basin(a) => super::basin::basin(&a),
+        Command::Atlas(a) => super::atlas::atlas(&a),
         Command::Regime(a) => super::sweeps::regime(&a),
         Command::Merge(a) => Ok(sdsweep::run::merge(&a.out, &a.shards)?),
         Command::SlidingRegion(a) => sliding_region(&a),
@@ -354,6 +355,8 @@ pub(super) struct RunInfo<'a> {
     pub density: Option<&'a sdsweep::output::manifest::DensityOutput>,
     /// Lanes computed and reused, for runs through a run directory.
     pub lanes: Option<sdsweep::output::manifest::LaneCounts>,
+    /// The atlas of an `atlas` run.
+    pub atlas: Option<&'a sdsweep::atlas::AtlasSpec>,
 }
 
 impl<'a> RunInfo<'a> {
@@ -367,6 +370,7 @@ impl<'a> RunInfo<'a> {
             steps_per_period: 0,
             density: None,
             lanes: None,
+            atlas: None,
         }
     }
 
@@ -397,6 +401,7 @@ pub(super) fn write_manifests(
         steps_per_period,
         density,
         lanes,
+        atlas,
     } = *run;
     let wall = started.elapsed().as_secs_f64();
     let m = Manifest {
@@ -431,6 +436,7 @@ pub(super) fn write_manifests(
             .collect(),
         merged_from: Vec::new(),
         lanes,
+        atlas: atlas.cloned(),
     };
     for out in outputs {
         m.write_beside(out).map_err(CliError::runtime)?;

@@ -2,6 +2,7 @@
 //! specs, and one function per subcommand.
 
 mod args;
+mod atlas;
 mod basin;
 pub mod bench;
 mod bifurcations;

@@ -136,9 +136,11 @@ impl SharedBuffers {
         }
         // Per-lane starts (continuation stages) are state, not parameters:
         // one (x0, y0) pair per lane of the whole sweep.
+        // A repeating set (an atlas's) is laid out once per lane.
         if let Some(starts) = &spec.starts {
             u.starts = desc.len() as u32;
-            desc.extend(starts.iter().flat_map(|&(x, y)| [x, y]));
+            let lanes = spec.lanes();
+            desc.extend(starts.iter().cycle().take(lanes).flat_map(|&(x, y)| [x, y]));
         }
         // A Floquet pass's tangent starts: one (dx, dy) pair per lane of the
         // whole sweep, as the starts.

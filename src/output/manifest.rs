@@ -60,6 +60,10 @@ pub struct Manifest {
     /// ones only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lanes: Option<LaneCounts>,
+    /// The atlas an `atlas` run computed (its values, starts and matching
+    /// choices): `merge` matches its shards' values again with it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub atlas: Option<crate::atlas::AtlasSpec>,
 }
 
 /// How many lanes a run computed and how many it reused (`--resume`).

@@ -14,9 +14,12 @@
 //!
 //! See also: [`density`] (bifurcation diagrams), [`maps`] (basin, regime and
 //! sliding-region rasters), [`lines`] (phase portraits, energy and
-//! equilibrium curves), [`space`] (state-space view).
+//! equilibrium curves), [`space`] (state-space view), [`atlas_fractions`] and
+//! [`atlas_diagram`] (the attractor atlas: stacked basin fractions, Poincaré
+//! points by attractor id).
 
 mod annotate;
+mod atlas;
 pub mod density;
 pub mod lines;
 pub mod maps;
@@ -33,6 +36,7 @@ use plotters::style::FontStyle;
 use crate::output::{AtomicFile, OutputError};
 
 pub use annotate::BifMarker;
+pub use atlas::{AtlasPoint, FractionBand, atlas_diagram, atlas_fractions};
 pub use density::{BifPoint, DensityGrid, bifurcation, bifurcation_density, bifurcation_points};
 pub use lines::{
     Branch, Curve, EnergyLevel, Mark, energy_curves, equilibrium_curves, phase_portrait,

@@ -141,15 +141,15 @@ impl LaneSink for BasinSink {
 /// `status,stick_time,above_time,sampled_time,stick_episodes,last_stick,samples`
 /// (status as its code, last_stick `in out` or empty, samples `k x y
 /// mode;...`, numbers in round-trip precision).
-struct Observed {
-    status: Status,
-    stats: LaneStats,
-    last_stick: Option<(f64, f64)>,
-    samples: Vec<Sample>,
+pub(super) struct Observed {
+    pub(super) status: Status,
+    pub(super) stats: LaneStats,
+    pub(super) last_stick: Option<(f64, f64)>,
+    pub(super) samples: Vec<Sample>,
 }
 
 impl Observed {
-    fn render(r: &LaneResult, text: &mut String) {
+    pub(super) fn render(r: &LaneResult, text: &mut String) {
         let s = &r.stats;
         text.push_str(&format!("{},", r.status() as u32));
         for v in [s.stick_time, s.above_time, s.sampled_time] {
@@ -176,7 +176,7 @@ impl Observed {
         text.push('\n');
     }
 
-    fn parse(line: &str) -> Option<Observed> {
+    pub(super) fn parse(line: &str) -> Option<Observed> {
         let f: Vec<&str> = line.split(',').collect();
         let [status, stick, above, sampled, episodes, last, samples] = f[..] else {
             return None;
@@ -247,6 +247,19 @@ pub fn write_basin_csv(path: &Path, map: &BasinMap) -> Result<(), RunError> {
     }
     write(&mut text)?;
     file.commit().map_err(RunError::runtime)
+}
+
+/// Writes a basin map's metrics as `metrics.csv` (one row; empty cells
+/// where a metric does not apply).
+pub fn write_basin_metrics(path: &Path, m: &crate::atlas::ValueMetrics) -> Result<(), RunError> {
+    use crate::output::rows::{Format, RowEncoder};
+    let columns = super::metrics_columns(None);
+    let mut out = columns.csv_header();
+    let mut rows = RowEncoder::new(columns, Format::Csv);
+    super::metrics_cells(&mut rows, Some(m));
+    rows.end_row();
+    out.extend(rows.take());
+    AtomicFile::write_all(path, &out).map_err(RunError::runtime)
 }
 
 #[cfg(test)]

@@ -118,7 +118,11 @@ fn check_one_sweep(parts: &[ShardFile]) -> Result<(SweepSpec, Vec<usize>), RunEr
     let count = parts[0].shard.count;
     for p in parts {
         let m = &p.manifest;
-        if m.sweep != first.sweep || m.command != first.command || p.shard.count != count {
+        if m.sweep != first.sweep
+            || m.atlas != first.atlas
+            || m.command != first.command
+            || p.shard.count != count
+        {
             return Err(RunError::Input(format!(
                 "merge: {} belongs to another sweep than {}; allowed: shards of one sweep",
                 p.path.display(),
@@ -180,6 +184,19 @@ fn merge_files(
     ordered: &[&ShardFile],
     sweep: &SweepSpec,
 ) -> Result<Option<DensityOutput>, RunError> {
+    // An atlas's shards are values: matched again, or their metrics joined.
+    if let Some(spec) = &parts[0].manifest.atlas {
+        let shards: Vec<super::atlas::AtlasShard> = ordered
+            .iter()
+            .map(|p| super::atlas::AtlasShard {
+                path: p.path,
+                shard: p.shard,
+                body: &p.body,
+            })
+            .collect();
+        super::atlas::merge_atlas(out, &shards, spec)?;
+        return Ok(None);
+    }
     // A density grid (named so by its manifest) is a sum over the shards,
     // not a table whose rows join.
     let density = |p: &ShardFile| {

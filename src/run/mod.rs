@@ -3,6 +3,7 @@
 //! `run.json` state, and `merge`, which joins shard outputs and refuses
 //! gaps and doubles. `--shard i/N` computes lanes [i L / N, (i + 1) L / N).
 
+mod atlas;
 mod basin;
 mod chunks;
 mod continuation;
@@ -13,7 +14,11 @@ mod rows;
 mod sink;
 
 pub use crate::sweep::Shard;
-pub use basin::{run_basin, write_basin_csv};
+pub use atlas::{
+    atlas, atlas_columns, atlas_csv, metrics_cells, metrics_columns, read_atlas_csv, run_atlas,
+    write_atlas_csv, write_atlas_metrics, write_atlas_points,
+};
+pub use basin::{run_basin, write_basin_csv, write_basin_metrics};
 pub use chunks::{ChunkEvent, ChunkOptions, ChunksDone, run_chunks};
 pub use continuation::write_continuation;
 pub use dir::{ChunkPlan, ChunkRecord, RunDir, RunState, fnv1a};

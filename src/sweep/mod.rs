@@ -136,6 +136,9 @@ pub struct SweepSpec {
     pub axes: Vec<AxisValues>,
     /// Per-lane starts (x0, y0) overriding `start` and the x0/y0 axes: a
     /// continuation stage starts each lane where its previous stage ended.
+    /// Fewer starts than lanes repeat (lane i starts at `starts[i % len]`,
+    /// `len` dividing the lanes): an atlas runs one set of starts at every
+    /// value without storing it once per value.
     #[serde(default)]
     pub starts: Option<Vec<(f64, f64)>>,
     /// Carry a tangent vector per lane and report the largest Lyapunov
@@ -260,7 +263,7 @@ impl SweepSpec {
             }
         }
         if let Some(starts) = &self.starts {
-            (x0, y0) = starts[lane];
+            (x0, y0) = starts[lane % starts.len()];
         }
         (p, x0, y0)
     }
@@ -330,10 +333,10 @@ impl SweepSpec {
             .join(" by ");
         limits::check_lanes(&format!("a sweep of {what}"), &dims)?;
         if let Some(starts) = &self.starts
-            && starts.len() != self.lanes()
+            && (starts.is_empty() || !self.lanes().is_multiple_of(starts.len()))
         {
             return Err(SweepError::Shape(format!(
-                "{} per-lane starts for {} lanes; allowed: one per lane",
+                "{} per-lane starts for {} lanes; allowed: one per lane, or a set that repeats (its size dividing the lanes)",
                 starts.len(),
                 self.lanes()
             )));
