@@ -21,6 +21,7 @@
 
 pub mod matching;
 pub mod metrics;
+pub mod pictures;
 
 use crate::classify::labels::{Attractor, AttractorKind, Labelling, WellSide};
 use crate::integrate::Schedule;

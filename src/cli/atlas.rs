@@ -6,9 +6,7 @@
 use super::commands::{RunInfo, check_csv, describe_params, emit};
 use super::sweeps::start;
 use super::*;
-use sdsweep::atlas::{Atlas, AtlasSpec, Direction, Starts};
-use sdsweep::classify::labels::AttractorKind;
-use sdsweep::plot;
+use sdsweep::atlas::{Atlas, AtlasSpec, Direction, Starts, pictures};
 use serde::Serialize;
 use std::path::Path;
 
@@ -73,10 +71,10 @@ pub fn atlas(a: &AtlasArgs) -> Result<(), CliError> {
         describe_params(&spec.params)
     );
     if let Some(p) = &a.sweep.png.png {
-        draw_fractions(p, &plot_opts, &title, &atlas)?;
+        pictures::fractions(p, &plot_opts, &title, &atlas).map_err(CliError::runtime)?;
     }
     if let Some(p) = &a.diagram_png {
-        draw_diagram(p, &plot_opts, &title, &atlas)?;
+        pictures::diagram(p, &plot_opts, &title, &atlas).map_err(CliError::runtime)?;
     }
     let run = RunInfo {
         lane_steps: done.computed as u64 * sweep.schedule.total_steps(),
@@ -111,7 +109,7 @@ fn table(atlas: &Atlas) -> Vec<Row> {
             rows.push(Row {
                 value: v.value,
                 attractor: a.id,
-                kind: kind_word(a.kind),
+                kind: sdsweep::atlas::pictures::kind_word(a.kind),
                 period: a.period,
                 fraction,
                 stderr,
@@ -139,118 +137,6 @@ fn table(atlas: &Atlas) -> Vec<Row> {
         }
     }
     rows
-}
-
-fn kind_word(k: AttractorKind) -> &'static str {
-    match k {
-        AttractorKind::Periodic => "periodic",
-        AttractorKind::StickSlipOrbit => "stick-slip orbit",
-        AttractorKind::PureSlipLevelSets => "pure-slip level sets",
-        AttractorKind::Aperiodic => "aperiodic",
-    }
-}
-
-/// Each id's legend name: its kind and period where it first appears.
-fn legend(atlas: &Atlas) -> Vec<(i32, String)> {
-    atlas
-        .ids()
-        .into_iter()
-        .map(|id| {
-            let first = atlas
-                .values
-                .iter()
-                .find_map(|v| v.attractors.iter().find(|a| a.id == id));
-            let name = match first {
-                Some(a) if a.kind == AttractorKind::Periodic => format!("#{id} P{}", a.period),
-                Some(a) => format!("#{id} {}", kind_word(a.kind)),
-                None => format!("#{id}"),
-            };
-            (id, name)
-        })
-        .collect()
-}
-
-fn draw_fractions(
-    path: &Path,
-    opts: &plot::PlotOptions,
-    title: &str,
-    atlas: &Atlas,
-) -> Result<(), CliError> {
-    let values: Vec<f64> = atlas.values.iter().map(|v| v.value).collect();
-    let mut bands: Vec<plot::FractionBand> = legend(atlas)
-        .into_iter()
-        .map(|(id, name)| plot::FractionBand {
-            id,
-            name,
-            fractions: atlas
-                .values
-                .iter()
-                .map(|v| {
-                    let n: usize = v
-                        .attractors
-                        .iter()
-                        .filter(|a| a.id == id)
-                        .map(|a| a.lanes)
-                        .sum();
-                    sdsweep::atlas::share(n, v.lanes).0
-                })
-                .collect(),
-        })
-        .collect();
-    for (id, name, count) in [
-        (
-            -2,
-            "did not settle",
-            (|v: &sdsweep::atlas::AtlasValue| v.unsettled) as fn(&_) -> usize,
-        ),
-        (-1, "lost contact or diverged", |v| v.lost),
-    ] {
-        let fractions: Vec<f64> = atlas
-            .values
-            .iter()
-            .map(|v| sdsweep::atlas::share(count(v), v.lanes).0)
-            .collect();
-        if fractions.iter().any(|&f| f > 0.0) {
-            bands.push(plot::FractionBand {
-                id,
-                name: name.into(),
-                fractions,
-            });
-        }
-    }
-    plot::atlas_fractions(path, opts, title, atlas.param.name(), &values, &bands)
-        .map_err(CliError::runtime)
-}
-
-fn draw_diagram(
-    path: &Path,
-    opts: &plot::PlotOptions,
-    title: &str,
-    atlas: &Atlas,
-) -> Result<(), CliError> {
-    let points: Vec<plot::AtlasPoint> = atlas
-        .values
-        .iter()
-        .flat_map(|v| {
-            v.attractors.iter().flat_map(move |a| {
-                a.points.iter().map(move |p| plot::AtlasPoint {
-                    value: v.value,
-                    x: p.0,
-                    id: a.id,
-                })
-            })
-        })
-        .collect();
-    plot::atlas_diagram(
-        path,
-        opts,
-        title,
-        atlas.param.name(),
-        &points,
-        &legend(atlas),
-        None,
-    )
-    .map_err(CliError::runtime)
 }
 
 /// The atlas's flags, checked: the parameter's values and the starts

@@ -15,6 +15,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+mod atlas;
 mod bifurcations;
 mod continuation;
 mod equilibria;
@@ -162,6 +163,7 @@ pub fn write_figures(
     fig13_20(&mut fx)?;
     crossing_onset(&mut fx)?;
     continuation(&mut fx, sel)?;
+    atlas::fig_atlas(&mut fx, sel)?;
     let index = fx.write_index()?;
     set.commit().map_err(PaperError::runtime)?;
     Ok(Written {

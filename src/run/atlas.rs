@@ -556,8 +556,9 @@ pub fn metrics_cells(rows: &mut RowEncoder, m: Option<&crate::atlas::ValueMetric
     }
 }
 
-/// Writes the atlas's `metrics.csv`: one row per value of a grid of starts.
-pub fn write_atlas_metrics(path: &Path, atlas: &Atlas) -> Result<(), RunError> {
+/// The atlas's `metrics.csv`: one row per value (empty cells for random
+/// starts, or where a metric does not apply).
+pub fn atlas_metrics_csv(atlas: &Atlas) -> Vec<u8> {
     let columns = metrics_columns(Some(atlas.param.name()));
     let mut out = columns.csv_header();
     let mut rows = RowEncoder::new(columns, Format::Csv);
@@ -567,7 +568,12 @@ pub fn write_atlas_metrics(path: &Path, atlas: &Atlas) -> Result<(), RunError> {
         rows.end_row();
     }
     out.extend(rows.take());
-    AtomicFile::write_all(path, &out).map_err(RunError::runtime)
+    out
+}
+
+/// Writes the atlas's `metrics.csv` ([`atlas_metrics_csv`]).
+pub fn write_atlas_metrics(path: &Path, atlas: &Atlas) -> Result<(), RunError> {
+    AtomicFile::write_all(path, &atlas_metrics_csv(atlas)).map_err(RunError::runtime)
 }
 
 /// One shard of an atlas for `merge`: its file, its shard, its bytes.

@@ -15,8 +15,8 @@ mod sink;
 
 pub use crate::sweep::Shard;
 pub use atlas::{
-    atlas, atlas_columns, atlas_csv, metrics_cells, metrics_columns, read_atlas_csv, run_atlas,
-    write_atlas_csv, write_atlas_metrics, write_atlas_points,
+    atlas, atlas_columns, atlas_csv, atlas_metrics_csv, metrics_cells, metrics_columns,
+    read_atlas_csv, run_atlas, write_atlas_csv, write_atlas_metrics, write_atlas_points,
 };
 pub use basin::{run_basin, write_basin_csv, write_basin_metrics};
 pub use chunks::{ChunkEvent, ChunkOptions, ChunksDone, run_chunks};
