@@ -88,3 +88,51 @@ def check(kernel, env_var, tests, mutants, build, title, argv):
             print(f"{name:<14} {what:<{width}}  {result} ({secs:.0f} s)")
     print(f"{title}:", "every mutant killed" if ok else "FAILED")
     return 0 if ok else 1
+
+
+def source_check(tests, mutants, title, argv):
+    """The check of Rust-source mutants (scripts/stability_mutants.py,
+    scripts/atlas_mutants.py): mutants, name: (file, what it breaks, exact
+    text, replacement), each written into its file, the tests rebuilt and
+    run against it (the first failing test kills it), the file restored
+    whatever happens; the unmutated source must pass them all. argv names
+    the mutants to run (all when empty). Prints the baseline, the table and
+    "{title}: every mutant killed" or "{title}: FAILED"; returns 0 when
+    the baseline passes and every mutant is killed, 1 when not, 2 for an
+    unknown name."""
+    names = argv or list(mutants)
+    unknown = [n for n in names if n not in mutants]
+    if unknown:
+        print(f"unknown mutants {unknown}; allowed: {', '.join(mutants)}", file=sys.stderr)
+        return 2
+    failed, secs = run_tests(tests, invalid="error[E")
+    if failed:
+        print(f"baseline (unmutated source): FAILS {failed}")
+        print(f"{title}: FAILED")
+        return 1
+    print(f"baseline (unmutated source): passes ({secs:.0f} s)")
+    print(f"{'mutant':20} {'what it breaks':50} result")
+    survivors = 0
+    for name in names:
+        path, what, text, replacement = mutants[name]
+        full = os.path.join(ROOT, path)
+        source = open(full).read()
+        if source.count(text) != 1:
+            print(f"{name:20} {what:50} STALE: the edit matches {source.count(text)} times")
+            survivors += 1
+            continue
+        try:
+            with open(full, "w") as f:
+                f.write(source.replace(text, replacement))
+            killer, secs = run_tests(tests, invalid="error[E")
+        finally:
+            with open(full, "w") as f:
+                f.write(source)
+        if killer is None or killer.startswith("INVALID"):
+            survivors += 1
+            print(f"{name:20} {what:50} SURVIVED {killer or ''}")
+        else:
+            print(f"{name:20} {what:50} killed by {killer} ({secs:.0f} s)")
+    ok = survivors == 0
+    print(f"{title}: {'every mutant killed' if ok else 'FAILED'}")
+    return 0 if ok else 1

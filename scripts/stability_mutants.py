@@ -16,13 +16,10 @@ file is restored whatever happens. The unmutated source must pass them all.
 Exit 0 when the baseline passes and every mutant is killed, 1 otherwise.
 """
 
-import os
 import sys
 
 sys.dont_write_bytecode = True  # leaves no scripts/__pycache__ in the checkout
 import mutant_runner  # noqa: E402
-
-ROOT = mutant_runner.ROOT
 
 # (test binary, filter): fastest first.
 TESTS = [
@@ -67,49 +64,8 @@ MUTANTS = {
 }
 
 
-def run_tests():
-    """The first test that fails (or None), and the seconds taken: the
-    shared runner's loop, with no kernel to swap (the source is rebuilt)."""
-    return mutant_runner.run_tests(TESTS, invalid="error[E")
-
-
 def main(argv):
-    names = argv or list(MUTANTS)
-    unknown = [n for n in names if n not in MUTANTS]
-    if unknown:
-        print(f"unknown mutants {unknown}; allowed: {', '.join(MUTANTS)}", file=sys.stderr)
-        return 2
-    failed, secs = run_tests()
-    if failed:
-        print(f"baseline (unmutated source): FAILS {failed}")
-        print("stability mutation check: FAILED")
-        return 1
-    print(f"baseline (unmutated source): passes ({secs:.0f} s)")
-    print(f"{'mutant':20} {'what it breaks':50} result")
-    survivors = 0
-    for name in names:
-        path, what, text, replacement = MUTANTS[name]
-        full = os.path.join(ROOT, path)
-        source = open(full).read()
-        if source.count(text) != 1:
-            print(f"{name:20} {what:50} STALE: the edit matches {source.count(text)} times")
-            survivors += 1
-            continue
-        try:
-            with open(full, "w") as f:
-                f.write(source.replace(text, replacement))
-            killer, secs = run_tests()
-        finally:
-            with open(full, "w") as f:
-                f.write(source)
-        if killer is None or killer.startswith("INVALID"):
-            survivors += 1
-            print(f"{name:20} {what:50} SURVIVED {killer or ''}")
-        else:
-            print(f"{name:20} {what:50} killed by {killer} ({secs:.0f} s)")
-    ok = survivors == 0
-    print(f"stability mutation check: {'every mutant killed' if ok else 'FAILED'}")
-    return 0 if ok else 1
+    return mutant_runner.source_check(TESTS, MUTANTS, "stability mutation check", argv)
 
 
 if __name__ == "__main__":

@@ -144,6 +144,12 @@ fn at_0_06_the_atlas_has_the_basin_maps_two_attractors_and_its_fractions() {
         assert_eq!(a.points, b.points);
     }
     assert_eq!((v.lost, v.unsettled), (0, 0));
+    // The binomial error of a share p of n lanes: sqrt(p (1 - p) / n).
+    for a in &v.attractors {
+        let (p, se) = a.fraction(v.lanes);
+        assert!((se - (p * (1.0 - p) / v.lanes as f64).sqrt()).abs() < 1e-15);
+        assert!(se > 0.02 && se < 0.05, "{se}");
+    }
     assert_eq!(lost, 0.0);
     // One P1 slides in the left well, the other sticks in the right one.
     let sticks: Vec<bool> = v
@@ -320,4 +326,53 @@ fn gpu_and_cpu_atlases_are_equal_on_a_small_case() {
             }
         }
     }
+}
+
+#[test]
+fn a_lane_still_closing_in_on_an_orbit_did_not_settle_and_a_chaotic_one_did() {
+    use sdsweep::classify::labels::{Labeller, LaneObservation, UNSETTLED, still_settling};
+    use sdsweep::classify::{LaneSummary, PeriodTolerance, period};
+    use sdsweep::integrate::{LaneStats, Sample, Status};
+    use sdsweep::model::Mode;
+    let sample = |k: usize, x: f64, y: f64| Sample {
+        k: k as u64,
+        x,
+        y,
+        mode: Mode::SlipPlus,
+    };
+    // A period-2 orbit approached as 0.95^k: no period within 1e-6 after
+    // 100 samples (the last offset is 6e-5), but closing in.
+    let closing: Vec<Sample> = (0..100)
+        .map(|k| {
+            let side = if k % 2 == 0 { 0.5 } else { -0.7 };
+            let off = 0.01 * 0.95f64.powi(k as i32) * if k % 4 < 2 { 1.0 } else { -1.0 };
+            sample(k, side + off, 0.3 * side - off)
+        })
+        .collect();
+    assert_eq!(period(&closing, &PeriodTolerance::default()), 0);
+    assert!(still_settling(&closing, 64));
+    // The logistic map at r = 4 (chaotic): its q-step distances stay large.
+    let mut u = 0.3;
+    let chaotic: Vec<Sample> = (0..100)
+        .map(|k| {
+            u = 4.0 * u * (1.0 - u);
+            sample(k, u, 1.0 - u)
+        })
+        .collect();
+    assert!(!still_settling(&chaotic, 64));
+    // The labeller: the closing lane is unsettled, the chaotic one an attractor.
+    let mut l = Labeller::new(1e-3);
+    for samples in [&closing, &chaotic] {
+        l.push(&LaneObservation {
+            summary: LaneSummary::with_period(0, &LaneStats::default(), Status::Ok, 100),
+            samples,
+            last_stick: None,
+            autonomous: false,
+            saddle_x: None,
+        });
+    }
+    let out = l.finish();
+    assert_eq!(out.labels, vec![UNSETTLED, 0]);
+    assert_eq!((out.unsettled, out.attractors.len()), (1, 1));
+    assert_eq!(out.unsettled_fraction(), 0.5);
 }

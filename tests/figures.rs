@@ -14,6 +14,8 @@ const HEIGHT: u32 = 600;
 
 /// The figure stems that must each have a PNG and a CSV.
 const FIGURES: &[&str] = &[
+    "atlas",
+    "atlas_diagram",
     "fig2b",
     "fig2c",
     "fig3a",
@@ -294,6 +296,12 @@ fn every_png_decodes_at_the_asked_size_and_is_not_blank() {
                 )
             }
         };
+        // The atlas diagram's points stand at its 21 values of f, each a
+        // marker 3 pixels wide: at least 2 inked columns per value.
+        if *stem == "atlas_diagram" {
+            assert!(inked >= 2 * 21, "{stem}: {inked} inked columns");
+            continue;
+        }
         // A legend alone covers well under 40% of the columns.
         assert!(
             inked * 10 >= cols * 4,

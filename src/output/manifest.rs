@@ -63,7 +63,7 @@ pub struct Manifest {
     /// The atlas an `atlas` run computed (its values, starts and matching
     /// choices): `merge` matches its shards' values again with it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub atlas: Option<crate::atlas::AtlasSpec>,
+    pub atlas: Option<crate::sweep::atlas::AtlasSpec>,
 }
 
 /// How many lanes a run computed and how many it reused (`--resume`).

@@ -49,10 +49,24 @@ pub(super) fn fig_atlas(fx: &mut Figures, sel: &Selected) -> Result<(), PaperErr
         let text = String::from_utf8(bytes).map_err(PaperError::runtime)?;
         files.push(fx.csv(stem, &Csv { text, fresh: true })?);
     }
+    let mut points = Csv::new("f,attractor,label,k,x,y");
+    for v in &atlas.values {
+        for a in &v.attractors {
+            for (k, (x, y)) in a.points.iter().enumerate() {
+                points
+                    .num(v.value)
+                    .int(a.id)
+                    .int(a.label)
+                    .int(k)
+                    .num(*x)
+                    .num(*y)
+                    .end();
+            }
+        }
+    }
+    files.push(fx.csv("atlas_diagram", &points)?);
     let title = "attractor atlas, Fig. 12 case, f in [0.36, 0.38]";
-    files.push(fx.png("atlas_fractions", |p, o| {
-        pictures::fractions(p, o, title, &atlas)
-    })?);
+    files.push(fx.png("atlas", |p, o| pictures::fractions(p, o, title, &atlas))?);
     files.push(fx.png("atlas_diagram", |p, o| {
         pictures::diagram(p, o, title, &atlas)
     })?);

@@ -8,8 +8,8 @@
 //! precision, so `merge` matches shards' values again
 //! ([`read_atlas_csv`]) into the bytes one run writes.
 
-use super::basin::Observed;
-use super::{ChunkEvent, ChunkOptions, ChunksDone, LaneSink, RunError, run_chunks};
+use super::basin::{Observed, ObservedSink, Observes};
+use super::{ChunkEvent, ChunkOptions, ChunksDone, RunError, run_chunks};
 use crate::atlas::{
     Atlas, AtlasAttractor, AtlasSpec, AtlasValue, Stability, ValueLanes, describe_value, matching,
 };
@@ -18,16 +18,13 @@ use crate::classify::labels::{
 };
 use crate::classify::{LaneSummary, PeriodTolerance};
 use crate::engine::Selected;
-use crate::integrate::{LaneResult, Status};
+use crate::integrate::Status;
 use crate::output::rows::{ColumnType, Columns, CsvRows, Format, RowEncoder};
 use crate::output::{AtomicFile, push_f64};
 use crate::stability::{NewtonOptions, Seed, floquet, refine_precision};
 use crate::sweep::maps::saddle_x;
 use std::ops::Range;
 use std::path::Path;
-
-/// The run-directory file kind of an atlas chunk.
-const KIND: &str = "observations";
 
 /// Last points kept of a lane without a period (its aperiodic box).
 const TAIL_POINTS: usize = 16;
@@ -46,7 +43,11 @@ pub fn run_atlas(
     events: &mut dyn FnMut(ChunkEvent),
 ) -> Result<Option<(Atlas, ChunksDone)>, RunError> {
     let sweep = spec.sweep();
-    let mut sink = AtlasSink::new(spec, sel.tolerance(spec.p_max), values.start);
+    let mut sink = ObservedSink::new(AtlasSink::new(
+        spec,
+        sel.tolerance(spec.p_max),
+        values.start,
+    ));
     let done = run_chunks(
         "atlas",
         sel,
@@ -63,7 +64,7 @@ pub fn run_atlas(
     };
     let mut atlas = Atlas {
         param: spec.param,
-        values: sink.done,
+        values: sink.inner.done,
     };
     attach_stability(spec, sel, &mut atlas)?;
     matching::assign_ids(&mut atlas.values, spec.direction, spec.match_distance);
@@ -130,7 +131,6 @@ fn attach_stability(spec: &AtlasSpec, sel: &Selected, atlas: &mut Atlas) -> Resu
 
 /// Labels each value's lanes as they come, in lane order.
 struct AtlasSink {
-    text: String,
     spec: AtlasSpec,
     tol: PeriodTolerance,
     /// Starts per value.
@@ -146,7 +146,6 @@ struct AtlasSink {
 impl AtlasSink {
     fn new(spec: &AtlasSpec, tol: PeriodTolerance, first: usize) -> Self {
         AtlasSink {
-            text: String::new(),
             spec: spec.clone(),
             tol,
             k: spec.starts.len(),
@@ -158,46 +157,36 @@ impl AtlasSink {
         }
     }
 
-    /// Labels the lanes of `text`, in order; a value whose last lane came
-    /// is described.
-    fn push(&mut self, text: &str) -> Result<(), RunError> {
-        for line in text.lines() {
-            let o = Observed::parse(line).ok_or_else(|| {
-                RunError::Input(format!(
-                    "an atlas chunk holds an unreadable row ({}); allowed: chunks this version wrote",
-                    line.chars().take(60).collect::<String>()
-                ))
-            })?;
-            let params = self.spec.params_at(self.value);
-            let summary = LaneSummary::new(
-                &o.samples,
-                &o.stats,
-                o.status,
-                self.spec.schedule.samples,
-                &self.tol,
-            );
-            self.labeller.push(&LaneObservation {
-                summary,
-                samples: &o.samples,
-                last_stick: o.last_stick,
-                autonomous: params.f == 0.0,
-                saddle_x: saddle_x(&params),
-            });
+    /// Labels the next lane; a value whose last lane came is described.
+    fn take(&mut self, o: Observed) {
+        let params = self.spec.params_at(self.value);
+        let summary = LaneSummary::new(
+            &o.samples,
+            &o.stats,
+            o.status,
+            self.spec.schedule.samples,
+            &self.tol,
+        );
+        self.labeller.push(&LaneObservation {
+            summary,
+            samples: &o.samples,
+            last_stick: o.last_stick,
+            autonomous: params.f == 0.0,
+            saddle_x: saddle_x(&params),
+        });
+        self.lanes
+            .last
+            .push(o.samples.last().map(|s| ((s.x, s.y), s.mode)));
+        if summary.status == Status::Ok && summary.period == 0 {
+            let tail = o.samples.iter().rev().take(TAIL_POINTS);
             self.lanes
-                .last
-                .push(o.samples.last().map(|s| ((s.x, s.y), s.mode)));
-            if summary.status == Status::Ok && summary.period == 0 {
-                let tail = o.samples.iter().rev().take(TAIL_POINTS);
-                self.lanes
-                    .tails
-                    .push((self.seen, tail.map(|s| (s.x, s.y)).collect()));
-            }
-            self.seen += 1;
-            if self.seen == self.k {
-                self.finish_value();
-            }
+                .tails
+                .push((self.seen, tail.map(|s| (s.x, s.y)).collect()));
         }
-        Ok(())
+        self.seen += 1;
+        if self.seen == self.k {
+            self.finish_value();
+        }
     }
 
     fn finish_value(&mut self) {
@@ -216,35 +205,12 @@ impl AtlasSink {
     }
 }
 
-impl LaneSink for AtlasSink {
-    fn kinds(&self) -> Vec<String> {
-        vec![KIND.to_string()]
-    }
+impl Observes for AtlasSink {
+    const WHAT: &'static str = "atlas";
 
-    fn keeps_samples(&self) -> bool {
-        true
-    }
-
-    fn lane(&mut self, _coords: &[f64], _lane: usize, r: &LaneResult) {
-        Observed::render(r, &mut self.text);
-    }
-
-    fn take(&mut self) -> Vec<Vec<u8>> {
-        vec![std::mem::take(&mut self.text).into_bytes()]
-    }
-
-    fn append(&mut self, rows: &[Vec<u8>]) -> Result<(), RunError> {
-        rows.iter().try_for_each(|t| {
-            let text = std::str::from_utf8(t).map_err(|e| {
-                RunError::Refused(format!("an atlas chunk is not text: {e}").into())
-            })?;
-            self.push(text)
-        })
-    }
-
-    fn flush(&mut self) -> Result<(), RunError> {
-        let text = std::mem::take(&mut self.text);
-        self.push(&text)
+    fn observe(&mut self, o: Observed) -> Result<(), RunError> {
+        self.take(o);
+        Ok(())
     }
 }
 

@@ -33,15 +33,14 @@ pub fn run_basin(
 ) -> Result<Option<(BasinMap, ChunksDone)>, RunError> {
     let sweep = spec.sweep();
     let lanes = sweep.lanes();
-    let mut sink = BasinSink {
-        text: String::new(),
+    let mut sink = ObservedSink::new(BasinSink {
         labeller: Labeller::new(spec.match_tol),
         summaries: Vec::with_capacity(lanes),
         tol: sel.tolerance(spec.p_max),
         sampled_periods: spec.schedule.samples,
         autonomous: spec.params.f == 0.0,
         saddle: saddle_x(&spec.params),
-    };
+    });
     let done = run_chunks(
         "basin",
         sel,
@@ -57,8 +56,8 @@ pub fn run_basin(
         let map = BasinMap {
             x: spec.x.clone(),
             y: spec.y.clone(),
-            labelling: sink.labeller.finish(),
-            summaries: sink.summaries,
+            labelling: sink.inner.labeller.finish(),
+            summaries: sink.inner.summaries,
         };
         (map, done)
     }))
@@ -66,8 +65,6 @@ pub fn run_basin(
 
 /// The labeller fed from chunk text.
 struct BasinSink {
-    /// Rows rendered since the last take or flush.
-    text: String,
     labeller: Labeller,
     summaries: Vec<LaneSummary>,
     tol: PeriodTolerance,
@@ -76,37 +73,74 @@ struct BasinSink {
     saddle: Option<f64>,
 }
 
-impl BasinSink {
-    /// Labels the lanes of `text`, in order.
+impl Observes for BasinSink {
+    const WHAT: &'static str = "basin";
+
+    fn observe(&mut self, o: Observed) -> Result<(), RunError> {
+        let summary = LaneSummary::new(
+            &o.samples,
+            &o.stats,
+            o.status,
+            self.sampled_periods,
+            &self.tol,
+        );
+        self.labeller.push(&LaneObservation {
+            summary,
+            samples: &o.samples,
+            last_stick: o.last_stick,
+            autonomous: self.autonomous,
+            saddle_x: self.saddle,
+        });
+        self.summaries.push(summary);
+        Ok(())
+    }
+}
+
+/// What takes the lanes of a chunk one [`Observed`] at a time, in lane
+/// order (a basin's labeller, an atlas's).
+pub(super) trait Observes {
+    /// What the chunks are of, for errors (`basin`).
+    const WHAT: &'static str;
+
+    /// Takes the next lane.
+    fn observe(&mut self, o: Observed) -> Result<(), RunError>;
+}
+
+/// A [`LaneSink`] that renders each lane as an [`Observed`] row and hands
+/// the rows, computed now or read back from a run directory, to `inner`.
+pub(super) struct ObservedSink<T> {
+    /// Rows rendered since the last take or flush.
+    text: String,
+    /// Where the lanes go.
+    pub(super) inner: T,
+}
+
+impl<T: Observes> ObservedSink<T> {
+    pub(super) fn new(inner: T) -> Self {
+        ObservedSink {
+            text: String::new(),
+            inner,
+        }
+    }
+
+    /// Hands the lanes of `text` on, in order.
     fn push(&mut self, text: &str) -> Result<(), RunError> {
         for line in text.lines() {
             let o = Observed::parse(line).ok_or_else(|| {
                 RunError::Input(format!(
-                    "a basin chunk holds an unreadable row ({}); allowed: chunks this version wrote",
+                    "a{} {} chunk holds an unreadable row ({}); allowed: chunks this version wrote",
+                    if T::WHAT.starts_with('a') { "n" } else { "" },
+                    T::WHAT,
                     line.chars().take(60).collect::<String>()
                 ))
             })?;
-            let summary = LaneSummary::new(
-                &o.samples,
-                &o.stats,
-                o.status,
-                self.sampled_periods,
-                &self.tol,
-            );
-            self.labeller.push(&LaneObservation {
-                summary,
-                samples: &o.samples,
-                last_stick: o.last_stick,
-                autonomous: self.autonomous,
-                saddle_x: self.saddle,
-            });
-            self.summaries.push(summary);
+            self.inner.observe(o)?;
         }
         Ok(())
     }
 }
 
-impl LaneSink for BasinSink {
+impl<T: Observes> LaneSink for ObservedSink<T> {
     fn kinds(&self) -> Vec<String> {
         vec![KIND.to_string()]
     }
@@ -125,8 +159,9 @@ impl LaneSink for BasinSink {
 
     fn append(&mut self, rows: &[Vec<u8>]) -> Result<(), RunError> {
         rows.iter().try_for_each(|t| {
-            let text = std::str::from_utf8(t)
-                .map_err(|e| RunError::Refused(format!("a basin chunk is not text: {e}").into()))?;
+            let text = std::str::from_utf8(t).map_err(|e| {
+                RunError::Refused(format!("a {} chunk is not text: {e}", T::WHAT).into())
+            })?;
             self.push(text)
         })
     }

@@ -2,6 +2,7 @@
 //! engines that run them: the GPU lanes (`crate::gpu`) and the native CPU
 //! path here, both producing the same [`LaneResult`]s.
 
+pub mod atlas;
 pub mod density;
 pub mod limits;
 pub mod maps;
