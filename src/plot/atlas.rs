@@ -12,8 +12,8 @@
 use std::collections::BTreeSet;
 use std::path::Path;
 
-use super::frame::{self, Chart2d, Entry, Style, Swatch};
-use super::{Area, PlotError, PlotOptions, Rgb, label_colour, render};
+use super::frame::{self, Entry, Swatch};
+use super::{PlotError, PlotOptions, Rgb, label_colour, render};
 
 /// The class id of starts that lost contact or diverged (black).
 const LOST: i32 = -1;
@@ -94,7 +94,7 @@ pub fn atlas_fractions(
         .map(|(b, c)| Entry::new(Swatch::Block(*c), b.name.clone()))
         .collect();
     render(path, opts, |root, st| {
-        let main = with_side_legend(root, st, &entries)?;
+        let main = frame::with_side_legend(root, st, &entries)?;
         let mut chart = frame::chart(&main, st, title, x_range, (0.0, 1.0))?;
         let (xs, ys) = frame::pixel_centres(&chart);
         let columns: Vec<Vec<f64>> = xs
@@ -106,7 +106,7 @@ pub fn atlas_fractions(
         })?;
         frame::axes(&mut chart, st, param, "basin fraction", false)?;
         frame::border(&chart, st)?;
-        side_legend(root, &chart, st, &entries)
+        frame::side_legend(root, &chart, st, &entries)
     })
 }
 
@@ -219,7 +219,7 @@ pub fn atlas_diagram(
     let y_range = frame::data_range("atlas points", shown.iter().map(|p| p.x), 0.02)?;
     let entries = diagram_entries(&shown, legend);
     render(path, opts, |root, st| {
-        let main = with_side_legend(root, st, &entries)?;
+        let main = frame::with_side_legend(root, st, &entries)?;
         let mut chart = frame::chart(&main, st, title, x_range, y_range)?;
         frame::axes(&mut chart, st, param, "x", true)?;
         let (w, h) = frame::plot_pixels(&chart);
@@ -232,7 +232,7 @@ pub fn atlas_diagram(
         }
         frame::raster_pixels(&chart, |col, row| ink[row * w + col])?;
         frame::border(&chart, st)?;
-        side_legend(root, &chart, st, &entries)
+        frame::side_legend(root, &chart, st, &entries)
     })
 }
 
@@ -281,30 +281,6 @@ fn square(
             ink[row * w + col] = Some(colour);
         }
     }
-}
-
-/// The part of `root` left of a legend panel for `entries` (as the maps
-/// lay out theirs).
-fn with_side_legend<'b>(
-    root: &Area<'b>,
-    st: &Style,
-    entries: &[Entry],
-) -> Result<Area<'b>, PlotError> {
-    let (lw, _) = frame::legend_size(root, st, entries)?;
-    let w = root.dim_in_pixel().0 as i32;
-    let main_w = (w - lw - st.ipx(24.0)).max(w / 2);
-    Ok(root.split_horizontally(main_w).0)
-}
-
-/// Draws the legend right of the chart's plot area, level with its top.
-fn side_legend(
-    root: &Area<'_>,
-    chart: &Chart2d<'_, '_>,
-    st: &Style,
-    entries: &[Entry],
-) -> Result<(), PlotError> {
-    let (xr, yr) = chart.plotting_area().get_pixel_range();
-    frame::legend(root, st, entries, (xr.end + st.ipx(18.0), yr.start))
 }
 
 #[cfg(test)]

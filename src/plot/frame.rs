@@ -661,6 +661,30 @@ pub(crate) fn viridis(t: f64) -> Rgb {
     lerp(STOPS[i], STOPS[i + 1], s - i as f64)
 }
 
+/// The part of `root` left of a legend panel for `entries` (the maps and
+/// the atlas plots put their legends beside the plot).
+pub(crate) fn with_side_legend<'b>(
+    root: &Area<'b>,
+    st: &Style,
+    entries: &[Entry],
+) -> Result<Area<'b>, PlotError> {
+    let (lw, _) = legend_size(root, st, entries)?;
+    let w = root.dim_in_pixel().0 as i32;
+    let main_w = (w - lw - st.ipx(24.0)).max(w / 2);
+    Ok(root.split_horizontally(main_w).0)
+}
+
+/// Draws the legend right of the chart's plot area, level with its top.
+pub(crate) fn side_legend(
+    root: &Area<'_>,
+    chart: &Chart2d<'_, '_>,
+    st: &Style,
+    entries: &[Entry],
+) -> Result<(), PlotError> {
+    let (xr, yr) = chart.plotting_area().get_pixel_range();
+    legend(root, st, entries, (xr.end + st.ipx(18.0), yr.start))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -336,10 +336,10 @@ impl MapView<'_> {
         colour: impl Fn(usize) -> Option<Rgb>,
     ) -> Result<(), PlotError> {
         render(path, opts, |root, st| {
-            let main = with_side_legend(root, st, entries)?;
+            let main = frame::with_side_legend(root, st, entries)?;
             let chart = self.draw(&main, st, colour)?;
             frame::border(&chart, st)?;
-            side_legend(root, &chart, st, entries)
+            frame::side_legend(root, &chart, st, entries)
         })
     }
 }
@@ -351,27 +351,4 @@ fn pixel_cells(chart: &frame::Chart2d<'_, '_>, xs: &[f64], ys: &[f64]) -> (Vec<u
         px.iter().map(|&x| frame::nearest(xs, x)).collect(),
         py.iter().map(|&y| frame::nearest(ys, y)).collect(),
     )
-}
-
-/// The part of `root` left of a legend panel for `entries`.
-fn with_side_legend<'b>(
-    root: &Area<'b>,
-    st: &frame::Style,
-    entries: &[Entry],
-) -> Result<Area<'b>, PlotError> {
-    let (lw, _) = frame::legend_size(root, st, entries)?;
-    let w = root.dim_in_pixel().0 as i32;
-    let main_w = (w - lw - st.ipx(24.0)).max(w / 2);
-    Ok(root.split_horizontally(main_w).0)
-}
-
-/// Draws the legend right of the chart's plot area, level with its top.
-fn side_legend(
-    root: &Area<'_>,
-    chart: &frame::Chart2d<'_, '_>,
-    st: &frame::Style,
-    entries: &[Entry],
-) -> Result<(), PlotError> {
-    let (xr, yr) = chart.plotting_area().get_pixel_range();
-    frame::legend(root, st, entries, (xr.end + st.ipx(18.0), yr.start))
 }
