@@ -9,6 +9,7 @@
 mod checks;
 mod engines;
 mod errors;
+mod located;
 mod rows;
 mod sweeps;
 
@@ -288,8 +289,11 @@ fn _sdsweep(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweeps::bifurcation, m)?)?;
     m.add_function(wrap_pyfunction!(sweeps::regime, m)?)?;
     m.add_function(wrap_pyfunction!(sweeps::basin, m)?)?;
+    m.add_function(wrap_pyfunction!(located::bifurcations, m)?)?;
+    m.add_function(wrap_pyfunction!(located::atlas, m)?)?;
     m.add_function(wrap_pyfunction!(engines::engine_info, m)?)?;
     m.add("DEFAULT_MATCH_TOLERANCE", sdsweep::classify::labels::DEFAULT_MATCH_TOLERANCE)?;
+    m.add("DEFAULT_MATCH_DISTANCE", sdsweep::atlas::DEFAULT_MATCH_DISTANCE)?;
     m.add("DEFAULT_P_MAX", sdsweep::classify::DEFAULT_P_MAX)?;
     m.add("VERSION", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -174,3 +174,39 @@ def test_devices_are_the_clis(cli):
     p = cli("devices", "--format", "json")
     want = json.loads(p.stdout) if p.stdout.strip() else []
     assert sdsweep.devices() == want
+
+
+def test_bifurcations_are_the_clis_points_csv(cli, tmp_path, backend):
+    cli(
+        "bifurcations", "--vary", "f", "0.34:0.376:5", "--transient", 100, "--samples", 40,
+        "--backend", backend, "--quiet", "--out", tmp_path / "p.csv",
+    )
+    b = sdsweep.bifurcations(
+        "f", sdsweep.linspace(0.34, 0.376, 5), transient=100, samples=40, backend=backend
+    )
+    assert b.csv == (tmp_path / "p.csv").read_text()
+    want = read_csv(tmp_path / "p.csv")
+    assert len(b) == len(want) > 0
+    assert_bits_equal(b.points["f"], [float(r["f"]) for r in want], "f")
+    assert list(b.points["kind"]) == [r["kind"] for r in want]
+    assert "period_doubling" in list(b.points["kind"])
+
+
+@pytest.mark.parametrize("random", [False, True])
+def test_atlas_is_the_clis_csv_metrics_and_points(cli, tmp_path, backend, random):
+    starts = ["--starts", 6, "--x", "-0.5:0.5", "--y", "-0.3:0.3", "--seed", 3] if random else [
+        "--vary", "x0", "-0.5:0.5:3", "--vary", "y0", "-0.3:0.3:3"]
+    cli(
+        "atlas", "--vary", "f", "0.36:0.38:3", *starts, "--transient", 60, "--samples", 24,
+        "--backend", backend, "--quiet", "--out", tmp_path / "a.csv",
+        "--metrics", tmp_path / "m.csv", "--points", tmp_path / "p.npy",
+    )
+    kw = dict(starts=6, x=(-0.5, 0.5), y=(-0.3, 0.3), seed=3) if random else dict(
+        x=sdsweep.linspace(-0.5, 0.5, 3), y=sdsweep.linspace(-0.3, 0.3, 3))
+    a = sdsweep.atlas(
+        "f", sdsweep.linspace(0.36, 0.38, 3), transient=60, samples=24, backend=backend, **kw
+    )
+    assert a.csv == (tmp_path / "a.csv").read_text()
+    assert a.metrics_csv == (tmp_path / "m.csv").read_text()
+    assert_bits_equal(a.points, np.load(tmp_path / "p.npy"), "points")
+    assert set(a.fractions()) >= {0}
