@@ -341,8 +341,11 @@ def _progress(progress: Progress, desc: str):
     if progress is True:
         try:
             from tqdm.auto import tqdm
-        except ImportError as e:  # pragma: no cover - depends on the environment
-            raise ValueError("progress=True draws a tqdm bar; allowed: install tqdm, or give a callable") from e
+        except ImportError:  # pragma: no cover - depends on the environment
+            import warnings
+
+            warnings.warn("progress=True draws a tqdm bar, and tqdm is not installed: no bar", stacklevel=4)
+            return None, None
         bar = tqdm(total=0, desc=desc, unit="lane")
 
         def update(done: int, total: int) -> None:

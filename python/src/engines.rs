@@ -220,7 +220,9 @@ impl LaneEngine for Stoppable {
         grid: Option<&mut DensityGrid>,
     ) -> Result<Vec<sdsweep::classify::LaneSummary>, EngineError> {
         self.check()?;
-        self.inner.engine.summarise(spec, range, precision, tol, grid)
+        self.inner
+            .engine
+            .summarise(spec, range, precision, tol, grid)
     }
 
     fn stats(&self) -> EngineStats {
@@ -278,7 +280,12 @@ pub fn run<T: Send>(
     });
     match result {
         Err(f) => Err(control.or(f)),
-        Ok(v) => match control.error.lock().unwrap_or_else(|p| p.into_inner()).take() {
+        Ok(v) => match control
+            .error
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .take()
+        {
             // Stopped after the last engine call: the exception still wins.
             Some(e) => Err(Failure::Python(e)),
             None => Ok(v),

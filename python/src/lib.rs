@@ -166,10 +166,9 @@ fn sliding_region<'py>(
     if let Some(f_hi) = transitions_to
         && !(f_hi.is_finite() && f_hi > 0.0)
     {
-        return Err(Failure::Input(format!(
-            "--transitions-to {f_hi}: allowed: a finite F > 0"
-        ))
-        .into());
+        return Err(
+            Failure::Input(format!("--transitions-to {f_hi}: allowed: a finite F > 0")).into(),
+        );
     }
     let (text, mask) = py.detach(|| -> Result<_, Failure> {
         use sdsweep::analysis as a;
@@ -292,8 +291,14 @@ fn _sdsweep(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(located::bifurcations, m)?)?;
     m.add_function(wrap_pyfunction!(located::atlas, m)?)?;
     m.add_function(wrap_pyfunction!(engines::engine_info, m)?)?;
-    m.add("DEFAULT_MATCH_TOLERANCE", sdsweep::classify::labels::DEFAULT_MATCH_TOLERANCE)?;
-    m.add("DEFAULT_MATCH_DISTANCE", sdsweep::atlas::DEFAULT_MATCH_DISTANCE)?;
+    m.add(
+        "DEFAULT_MATCH_TOLERANCE",
+        sdsweep::classify::labels::DEFAULT_MATCH_TOLERANCE,
+    )?;
+    m.add(
+        "DEFAULT_MATCH_DISTANCE",
+        sdsweep::atlas::DEFAULT_MATCH_DISTANCE,
+    )?;
     m.add("DEFAULT_P_MAX", sdsweep::classify::DEFAULT_P_MAX)?;
     m.add("VERSION", env!("CARGO_PKG_VERSION"))?;
     Ok(())

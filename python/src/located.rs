@@ -24,9 +24,7 @@ fn direction(name: Option<&str>, flag: &str) -> Result<Option<Direction>, Failur
         None => Ok(None),
         Some("up") => Ok(Some(Direction::Up)),
         Some("down") => Ok(Some(Direction::Down)),
-        Some(other) => Err(Failure::Input(format!(
-            "{flag} {other}: allowed: up, down"
-        ))),
+        Some(other) => Err(Failure::Input(format!("{flag} {other}: allowed: up, down"))),
     }
 }
 
@@ -110,7 +108,8 @@ pub fn bifurcations<'py>(
             schedule: spec.schedule,
         };
         let engine = sel.engine.as_ref();
-        let refine = sdsweep::stability::refine_precision(engine, sel.precision, &problem.schedule)?;
+        let refine =
+            sdsweep::stability::refine_precision(engine, sel.precision, &problem.schedule)?;
         opts.refine = Some(refine);
         let found = locate(engine, sel.precision, &problem, &opts)?;
         let csv = points_csv(param.name(), &found.points);
@@ -127,7 +126,10 @@ pub fn bifurcations<'py>(
     let n = coarse.len() / 3;
     out.set_item("coarse", PyArray1::from_vec(py, coarse).reshape([n, 3])?)?;
     out.set_item("refined_in", refined)?;
-    out.set_item("engine", engines::describe(py, &chosen, fell_back.as_deref())?)?;
+    out.set_item(
+        "engine",
+        engines::describe(py, &chosen, fell_back.as_deref())?,
+    )?;
     Ok(out)
 }
 
@@ -207,12 +209,14 @@ pub fn atlas<'py>(
         "starts",
     )
     .map_err(|e| input(&e))?;
-    for (flag, v) in [("--match-tol", match_tol), ("--match-distance", match_distance)] {
+    for (flag, v) in [
+        ("--match-tol", match_tol),
+        ("--match-distance", match_distance),
+    ] {
         if !(v.is_finite() && v > 0.0) {
-            return Err(Failure::Input(format!(
-                "{flag} = {v}; allowed: a finite tolerance > 0"
-            ))
-            .into());
+            return Err(
+                Failure::Input(format!("{flag} = {v}; allowed: a finite tolerance > 0")).into(),
+            );
         }
     }
     let spec = AtlasSpec {
@@ -231,8 +235,8 @@ pub fn atlas<'py>(
     };
     let sweep = spec.sweep();
     checks::spec(&sweep, period)?;
-    let chunk = sdsweep::run::chunk_size(chunk_lanes, max_memory, &sweep, true)
-        .map_err(Failure::from)?;
+    let chunk =
+        sdsweep::run::chunk_size(chunk_lanes, max_memory, &sweep, true).map_err(Failure::from)?;
     let (chosen, fell_back) = engines::select(py, backend, precision, adapter)?;
     let control = Control::default();
     let sel = control.engine(&chosen);
@@ -256,7 +260,8 @@ pub fn atlas<'py>(
             }
         }
         let csv = String::from_utf8_lossy(&sdsweep::run::atlas_csv(&atlas)).into_owned();
-        let metrics = String::from_utf8_lossy(&sdsweep::run::atlas_metrics_csv(&atlas)).into_owned();
+        let metrics =
+            String::from_utf8_lossy(&sdsweep::run::atlas_metrics_csv(&atlas)).into_owned();
         Ok((csv, metrics, points))
     })?;
     let out = PyDict::new(py);
@@ -264,6 +269,9 @@ pub fn atlas<'py>(
     out.set_item("metrics_csv", metrics)?;
     let n = points.len() / 6;
     out.set_item("points", PyArray1::from_vec(py, points).reshape([n, 6])?)?;
-    out.set_item("engine", engines::describe(py, &chosen, fell_back.as_deref())?)?;
+    out.set_item(
+        "engine",
+        engines::describe(py, &chosen, fell_back.as_deref())?,
+    )?;
     Ok(out)
 }

@@ -39,8 +39,14 @@ fn table<'py>(py: Python<'py>, t: Table) -> PyResult<(Bound<'py, PyAny>, Vec<Str
 /// The density grid's counts and stuck counts as (ny, nx) arrays.
 fn density_items<'py>(py: Python<'py>, d: DensityGrid, out: &Bound<'py, PyDict>) -> PyResult<()> {
     let (nx, ny) = (d.nx, d.ny);
-    out.set_item("density", PyArray1::from_vec(py, d.counts).reshape([ny, nx])?)?;
-    out.set_item("density_stuck", PyArray1::from_vec(py, d.stuck).reshape([ny, nx])?)?;
+    out.set_item(
+        "density",
+        PyArray1::from_vec(py, d.counts).reshape([ny, nx])?,
+    )?;
+    out.set_item(
+        "density_stuck",
+        PyArray1::from_vec(py, d.stuck).reshape([ny, nx])?,
+    )?;
     out.set_item("density_param_range", d.param_range)?;
     out.set_item("density_x_range", d.x_range)?;
     Ok(())
@@ -127,10 +133,9 @@ pub fn bifurcation<'py>(
         Some("down") => Some(&[Direction::Down]),
         Some("both") => Some(&[Direction::Up, Direction::Down]),
         Some(other) => {
-            return Err(Failure::Input(format!(
-                "--continuation {other}: allowed: up, down, both"
-            ))
-            .into());
+            return Err(
+                Failure::Input(format!("--continuation {other}: allowed: up, down, both")).into(),
+            );
         }
     };
     if directions.is_some() {
@@ -229,12 +234,20 @@ pub fn bifurcation<'py>(
     })?;
     let out = PyDict::new(py);
     sink_items(py, sink, &out)?;
-    out.set_item("engine", engines::describe(py, &chosen, fell_back.as_deref())?)?;
+    out.set_item(
+        "engine",
+        engines::describe(py, &chosen, fell_back.as_deref())?,
+    )?;
     Ok(out)
 }
 
 /// The density grid of `--density WxH` (`cli::sweeps::density_grid`).
-fn density_grid(w: u32, h: u32, values: &[f64], x_range: (f64, f64)) -> Result<DensityGrid, Failure> {
+fn density_grid(
+    w: u32,
+    h: u32,
+    values: &[f64],
+    x_range: (f64, f64),
+) -> Result<DensityGrid, Failure> {
     let bins = u64::from(w) * u64::from(h);
     if w == 0 || h == 0 || bins > 1 << 28 {
         return Err(Failure::Input(format!(
@@ -251,7 +264,12 @@ fn density_grid(w: u32, h: u32, values: &[f64], x_range: (f64, f64)) -> Result<D
         .map_err(|e| input(&e))?;
     let plo = values.iter().copied().fold(f64::INFINITY, f64::min);
     let phi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    Ok(DensityGrid::new(w as usize, h as usize, (plo, phi), x_range))
+    Ok(DensityGrid::new(
+        w as usize,
+        h as usize,
+        (plo, phi),
+        x_range,
+    ))
 }
 
 /// Lanes of a walk held before they are written (`run::continuation`'s
@@ -303,7 +321,10 @@ fn write_held(
     c: &Continuation,
     sel: &Selected,
     sink: &mut ArraySink,
-    refine: Option<(sdsweep::classify::PeriodTolerance, sdsweep::sweep::Precision)>,
+    refine: Option<(
+        sdsweep::classify::PeriodTolerance,
+        sdsweep::sweep::Precision,
+    )>,
     held: &mut Vec<(usize, LaneResult)>,
 ) -> Result<(), sdsweep::run::RunError> {
     let Some((tol, precision)) = refine else {
@@ -357,14 +378,19 @@ pub fn regime<'py>(
     let v1 = checks::values(values1.as_slice()?.to_vec())?;
     let v2 = checks::values(values2.as_slice()?.to_vec())?;
     limits::check_lanes(
-        &format!("--vary {vary1} x --vary {vary2} ({} x {})", v1.len(), v2.len()),
+        &format!(
+            "--vary {vary1} x --vary {vary2} ({} x {})",
+            v1.len(),
+            v2.len()
+        ),
         &[v1.len() as u64, v2.len() as u64],
     )
     .map_err(|e| input(&e))?;
     if p1 == p2 {
-        return Err(
-            Failure::Input(format!("--vary {p1} twice; allowed: two different parameters")).into(),
-        );
+        return Err(Failure::Input(format!(
+            "--vary {p1} twice; allowed: two different parameters"
+        ))
+        .into());
     }
     let p_max = checks::p_max(p_max, samples)?;
     let spec = SweepSpec {
@@ -423,7 +449,10 @@ pub fn regime<'py>(
     })?;
     let out = PyDict::new(py);
     sink_items(py, sink, &out)?;
-    out.set_item("engine", engines::describe(py, &chosen, fell_back.as_deref())?)?;
+    out.set_item(
+        "engine",
+        engines::describe(py, &chosen, fell_back.as_deref())?,
+    )?;
     Ok(out)
 }
 
@@ -500,8 +529,8 @@ pub fn basin<'py>(
             sdsweep::run::run_basin(&spec, &sel, chunk, &options, &[], &mut |e| control.event(e))?;
         let (map, _) = ran.ok_or_else(|| Failure::Runtime("the basin did not run".into()))?;
         let metrics = sdsweep::atlas::ValueMetrics::of(&map.labelling.labels, nx, ny);
-        let table = serde_json::to_string(&map.labelling.table())
-            .map_err(|e| crate::runtime(&e))?;
+        let table =
+            serde_json::to_string(&map.labelling.table()).map_err(|e| crate::runtime(&e))?;
         Ok((map, metrics, table))
     })?;
     let (labels, period, stick, status): (Vec<i32>, Vec<f64>, Vec<f64>, Vec<f64>) = {
@@ -554,6 +583,9 @@ pub fn basin<'py>(
             ("metric_values", metric_values.into_pyarray(py).into_any()),
         ],
     )?;
-    out.set_item("engine", engines::describe(py, &chosen, fell_back.as_deref())?)?;
+    out.set_item(
+        "engine",
+        engines::describe(py, &chosen, fell_back.as_deref())?,
+    )?;
     Ok(out)
 }
