@@ -62,6 +62,27 @@ def test_bifurcation_arrays_are_the_clis_npy_files(cli, tmp_path, backend, extra
     assert_bits_equal(r.density((16, 12), (-5, 5)), r.density(), "density from samples")
 
 
+@pytest.mark.parametrize("only", ["summary", "density"])
+def test_summary_only_and_density_only_sweeps_are_the_clis(cli, tmp_path, backend, only):
+    # Without samples the engine takes its other paths: summaries classified
+    # on the device, samples binned on the device and never read back.
+    out = ["--summary", tmp_path / "u.npy"] if only == "summary" else [
+        "--density", "20x16", "--density-out", tmp_path / "d.npy"]
+    cli("bifurcation", "--vary", "f", "0.05:1.3:40", *SWEEP, "--backend", backend, *out)
+    r = sdsweep.bifurcation(
+        "f", sdsweep.linspace(0.05, 1.3, 40), transient=40, samples=24, backend=backend,
+        keep_samples=False, summary=only == "summary", density=(20, 16) if only == "density" else None,
+    )
+    assert r.sample_rows is None
+    if only == "summary":
+        assert_bits_equal(r.summary_rows, np.load(tmp_path / "u.npy"), "summary")
+    else:
+        assert r.summary_rows is None
+        assert_bits_equal(r.density(), np.load(tmp_path / "d.npy"), "density")
+        with pytest.raises(ValueError, match="kept no samples"):
+            r.samples
+
+
 def test_bifurcation_with_numpy_values_is_the_clis_values_list(cli, tmp_path):
     values = np.linspace(0.3, 0.4, 7)
     cli(
