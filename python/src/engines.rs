@@ -243,7 +243,14 @@ pub fn run<T: Send>(
 ) -> Result<T, Failure> {
     let result = py.detach(|| {
         std::thread::scope(|scope| {
-            let worker = scope.spawn(work);
+            // The worker wakes this thread when it is done, so a short
+            // sweep does not wait out the polling interval.
+            let caller = std::thread::current();
+            let worker = scope.spawn(move || {
+                let done = work();
+                caller.unpark();
+                done
+            });
             let mut shown = (u64::MAX, u64::MAX);
             loop {
                 let finished = worker.is_finished();
