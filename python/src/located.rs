@@ -133,43 +133,17 @@ pub fn bifurcations<'py>(
     Ok(out)
 }
 
-/// `atlas`: the atlas CSV text (`--out atlas.csv`), the metrics CSV text
-/// (`--metrics`) and the points (`--points points.npy`'s rows: value,
-/// attractor, label, k, x, y).
-#[pyfunction]
-#[pyo3(signature = (
-    vary, values, params, grid_x, grid_y, random, transient, samples, steps_per_period, period,
-    p_max, match_tol, match_distance, walk, backend, precision, adapter, chunk_lanes, max_memory,
-    progress
-))]
-#[allow(clippy::too_many_arguments, clippy::type_complexity)]
-pub fn atlas<'py>(
-    py: Python<'py>,
-    vary: &str,
-    values: PyReadonlyArray1<'py, f64>,
-    params: ParamTuple,
-    grid_x: Option<PyReadonlyArray1<'py, f64>>,
-    grid_y: Option<PyReadonlyArray1<'py, f64>>,
-    random: Option<(usize, (f64, f64), (f64, f64), u64)>,
-    transient: u32,
-    samples: u32,
-    steps_per_period: u32,
-    period: Option<f64>,
-    p_max: Option<u32>,
-    match_tol: f64,
-    match_distance: f64,
-    walk: &str,
-    backend: &str,
-    precision: &str,
-    adapter: Option<&str>,
-    chunk_lanes: Option<usize>,
-    max_memory: Option<u64>,
-    progress: Option<Py<PyAny>>,
-) -> PyResult<Bound<'py, PyDict>> {
-    use sdsweep::atlas::{AtlasSpec, Starts};
-    let param = checks::param(vary)?;
-    let values = checks::values(values.as_slice()?.to_vec())?;
-    let starts = match (random, grid_x, grid_y) {
+/// `--starts K --x A:B --y A:B --seed S` as Python passes it.
+type RandomStarts = (usize, (f64, f64), (f64, f64), u64);
+
+/// The atlas's starts: `random` (K, x box, y box, seed) or a grid.
+fn starts(
+    random: Option<RandomStarts>,
+    grid_x: Option<PyReadonlyArray1<'_, f64>>,
+    grid_y: Option<PyReadonlyArray1<'_, f64>>,
+) -> PyResult<sdsweep::atlas::Starts> {
+    use sdsweep::atlas::Starts;
+    Ok(match (random, grid_x, grid_y) {
         (Some((count, x, y, seed)), None, None) => {
             if count == 0 {
                 return Err(Failure::Input("--starts 0; allowed: K >= 1".into()).into());
@@ -195,7 +169,46 @@ pub fn atlas<'py>(
             )
             .into());
         }
-    };
+    })
+}
+
+/// `atlas`: the atlas CSV text (`--out atlas.csv`), the metrics CSV text
+/// (`--metrics`) and the points (`--points points.npy`'s rows: value,
+/// attractor, label, k, x, y).
+#[pyfunction]
+#[pyo3(signature = (
+    vary, values, params, grid_x, grid_y, random, transient, samples, steps_per_period, period,
+    p_max, match_tol, match_distance, walk, backend, precision, adapter, chunk_lanes, max_memory,
+    progress
+))]
+#[allow(clippy::too_many_arguments)]
+pub fn atlas<'py>(
+    py: Python<'py>,
+    vary: &str,
+    values: PyReadonlyArray1<'py, f64>,
+    params: ParamTuple,
+    grid_x: Option<PyReadonlyArray1<'py, f64>>,
+    grid_y: Option<PyReadonlyArray1<'py, f64>>,
+    random: Option<RandomStarts>,
+    transient: u32,
+    samples: u32,
+    steps_per_period: u32,
+    period: Option<f64>,
+    p_max: Option<u32>,
+    match_tol: f64,
+    match_distance: f64,
+    walk: &str,
+    backend: &str,
+    precision: &str,
+    adapter: Option<&str>,
+    chunk_lanes: Option<usize>,
+    max_memory: Option<u64>,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    use sdsweep::atlas::AtlasSpec;
+    let param = checks::param(vary)?;
+    let values = checks::values(values.as_slice()?.to_vec())?;
+    let starts = starts(random, grid_x, grid_y)?;
     let k = starts.len();
     limits::check_lanes(
         &format!("atlas values by starts ({} x {k})", values.len()),

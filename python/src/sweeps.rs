@@ -194,42 +194,16 @@ pub fn bifurcation<'py>(
         max_memory_given: max_memory.is_some(),
         ..ChunkOptions::default()
     };
+    let run = Walks {
+        sel: &sel,
+        options: &options,
+        chunk,
+        directions,
+        runs,
+        control: &control,
+    };
     let sink = engines::run(py, &control, progress, || {
-        match directions {
-            None => {
-                let lanes = 0..spec.lanes();
-                sdsweep::run::run_chunks(
-                    "bifurcation",
-                    &sel,
-                    &spec,
-                    lanes,
-                    chunk,
-                    &options,
-                    &mut sink,
-                    &[],
-                    &mut |e| control.event(e),
-                )?;
-            }
-            Some(dirs) => {
-                control.total.store(
-                    (spec.lanes() * dirs.len()) as u64,
-                    std::sync::atomic::Ordering::Relaxed,
-                );
-                for &direction in dirs {
-                    let c = Continuation {
-                        base: spec.base,
-                        start: spec.start,
-                        param,
-                        values: spec.axes[0].values.clone(),
-                        runs,
-                        direction,
-                        schedule: spec.schedule,
-                        lyapunov,
-                    };
-                    walk(&c, &sel, &mut sink, &control)?;
-                }
-            }
-        }
+        run.rows(&spec, &mut sink)?;
         Ok(sink)
     })?;
     let out = PyDict::new(py);
@@ -239,6 +213,58 @@ pub fn bifurcation<'py>(
         engines::describe(py, &chosen, fell_back.as_deref())?,
     )?;
     Ok(out)
+}
+
+/// How a bifurcation's lanes run: through the chunk loop, or as
+/// continuation walks in `directions`.
+struct Walks<'a> {
+    sel: &'a Selected,
+    options: &'a ChunkOptions,
+    chunk: usize,
+    directions: Option<&'a [Direction]>,
+    runs: usize,
+    control: &'a Control,
+}
+
+impl Walks<'_> {
+    /// Every lane of `spec` into `sink`.
+    fn rows(&self, spec: &SweepSpec, sink: &mut ArraySink) -> Result<(), Failure> {
+        let Some(dirs) = self.directions else {
+            sdsweep::run::run_chunks(
+                "bifurcation",
+                self.sel,
+                spec,
+                0..spec.lanes(),
+                self.chunk,
+                self.options,
+                sink,
+                &[],
+                &mut |e| self.control.event(e),
+            )?;
+            return Ok(());
+        };
+        let total = (spec.lanes() * dirs.len()) as u64;
+        self.control
+            .total
+            .store(total, std::sync::atomic::Ordering::Relaxed);
+        let Axis::Param(param) = spec.axes[0].axis else {
+            return Err(Failure::Runtime("a walk varies a parameter".into()));
+        };
+        for &direction in dirs {
+            let c = Continuation {
+                base: spec.base,
+                start: spec.start,
+                param,
+                values: spec.axes[0].values.clone(),
+                runs: self.runs,
+                direction,
+                schedule: spec.schedule,
+                lyapunov: spec.lyapunov,
+            };
+            walk(&c, self.sel, sink, self.control)?;
+        }
+        Ok(())
+    }
 }
 
 /// The density grid of `--density WxH` (`cli::sweeps::density_grid`).
@@ -456,6 +482,45 @@ pub fn regime<'py>(
     Ok(out)
 }
 
+/// Each basin cell's label, and its period, stick fraction (NaN off the
+/// domain) and status code, as `write_basin_csv` writes them.
+fn cell_arrays(map: &sdsweep::sweep::maps::BasinMap) -> (Vec<i32>, Vec<f64>, Vec<f64>, Vec<f64>) {
+    use sdsweep::integrate::Status;
+    let mut l = Vec::with_capacity(map.summaries.len());
+    let (mut p, mut s, mut st) = (Vec::new(), Vec::new(), Vec::new());
+    for (label, sum) in map.labelling.labels.iter().zip(&map.summaries) {
+        l.push(*label);
+        let ok = sum.status == Status::Ok;
+        p.push(if ok { f64::from(sum.period) } else { f64::NAN });
+        s.push(if ok { sum.stick_fraction } else { f64::NAN });
+        st.push(f64::from(sum.status as u32));
+    }
+    (l, p, s, st)
+}
+
+/// The `--metrics` row: its column names and values (NaN where a metric
+/// does not apply).
+fn metrics_row(metrics: &sdsweep::atlas::ValueMetrics) -> (Vec<String>, Vec<f64>) {
+    let mut m = sdsweep::output::rows::RowEncoder::new(
+        sdsweep::run::metrics_columns(None),
+        sdsweep::output::rows::Format::Npy,
+    );
+    sdsweep::run::metrics_cells(&mut m, Some(metrics));
+    m.end_row();
+    let header = sdsweep::run::metrics_columns(None).csv_header();
+    let metric_names: Vec<String> = String::from_utf8_lossy(&header)
+        .trim_end()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let metric_values: Vec<f64> = m
+        .take()
+        .chunks_exact(8)
+        .map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes")))
+        .collect();
+    (metric_names, metric_values)
+}
+
 /// `basin`: labels on the (x0, y0) grid, each cell's period, stick
 /// fraction and status, the label table (JSON, as `--format json` prints
 /// it) and the metrics row (`--metrics`'s columns).
@@ -533,36 +598,8 @@ pub fn basin<'py>(
             serde_json::to_string(&map.labelling.table()).map_err(|e| crate::runtime(&e))?;
         Ok((map, metrics, table))
     })?;
-    let (labels, period, stick, status): (Vec<i32>, Vec<f64>, Vec<f64>, Vec<f64>) = {
-        use sdsweep::integrate::Status;
-        let mut l = Vec::with_capacity(map.summaries.len());
-        let (mut p, mut s, mut st) = (Vec::new(), Vec::new(), Vec::new());
-        for (label, sum) in map.labelling.labels.iter().zip(&map.summaries) {
-            l.push(*label);
-            let ok = sum.status == Status::Ok;
-            p.push(if ok { f64::from(sum.period) } else { f64::NAN });
-            s.push(if ok { sum.stick_fraction } else { f64::NAN });
-            st.push(f64::from(sum.status as u32));
-        }
-        (l, p, s, st)
-    };
-    let mut m = sdsweep::output::rows::RowEncoder::new(
-        sdsweep::run::metrics_columns(None),
-        sdsweep::output::rows::Format::Npy,
-    );
-    sdsweep::run::metrics_cells(&mut m, Some(&metrics));
-    m.end_row();
-    let header = sdsweep::run::metrics_columns(None).csv_header();
-    let metric_names: Vec<String> = String::from_utf8_lossy(&header)
-        .trim_end()
-        .split(',')
-        .map(str::to_string)
-        .collect();
-    let metric_values: Vec<f64> = m
-        .take()
-        .chunks_exact(8)
-        .map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes")))
-        .collect();
+    let (labels, period, stick, status) = cell_arrays(&map);
+    let (metric_names, metric_values) = metrics_row(&metrics);
     let grid = |v: Vec<f64>| -> PyResult<Bound<'py, PyAny>> {
         Ok(PyArray1::from_vec(py, v).reshape([ny, nx])?.into_any())
     };
