@@ -13,7 +13,9 @@ use crate::engines::Control;
 use sdsweep::classify::{LaneSummary, PeriodTolerance};
 use sdsweep::integrate::{LaneResult, Status};
 use sdsweep::output::rows::{Columns, Format, RowEncoder};
-use sdsweep::run::{LaneSink, RunError, sample_columns, summary_columns};
+use sdsweep::run::{
+    LaneSink, RunError, multiplier_cells, sample_columns, summary_columns, with_multiplier_columns,
+};
 use sdsweep::stability::Floquet;
 use sdsweep::sweep::density::DensityGrid;
 use sdsweep::sweep::maps::Direction;
@@ -235,56 +237,6 @@ impl ArraySink {
         {
             t.flush();
         }
-    }
-}
-
-/// The `--multipliers` summary columns (`run::rows::with_multiplier_columns`,
-/// not re-exported by the library).
-fn with_multiplier_columns(c: Columns) -> Columns {
-    use sdsweep::output::rows::ColumnType::*;
-    c.with_all(&[
-        ("mult1_re", Float),
-        ("mult1_im", Float),
-        ("mult2_re", Float),
-        ("mult2_im", Float),
-        ("mult_max", Float),
-        ("det", Float),
-        ("newton", Code),
-        ("residual", Float),
-        ("sequence", Text),
-    ])
-}
-
-/// The multiplier cells (`run::rows::multiplier_cells`): .npy codes, the
-/// `newton` column 1 converged / 0 failed, the sequence by its code.
-fn multiplier_cells(rows: &mut RowEncoder, floquet: Option<&Floquet>) {
-    let Some(f) = floquet else {
-        for _ in 0..9 {
-            rows.empty();
-        }
-        return;
-    };
-    for m in f.multipliers {
-        rows.float(m.re);
-        rows.float(m.im);
-    }
-    rows.float(f.mult_max());
-    rows.float(f.det());
-    rows.code(Newton(f.converged));
-    rows.float(f.residual);
-    rows.text(&f.sequence.to_string(), f.sequence.code());
-}
-
-/// The `newton` cell (`run::rows::NewtonOutcome`, not public).
-#[derive(Clone, Copy)]
-struct Newton(bool);
-
-impl sdsweep::output::rows::Coded for Newton {
-    fn name(self) -> &'static str {
-        if self.0 { "converged" } else { "failed" }
-    }
-    fn code(self) -> u32 {
-        u32::from(self.0)
     }
 }
 

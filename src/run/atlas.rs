@@ -138,6 +138,8 @@ struct AtlasSink {
     /// The value whose lanes come next, and how many of them came.
     value: usize,
     seen: usize,
+    /// The value's saddle x0 (eq. 8 solved once per value, not per lane).
+    saddle: Option<f64>,
     labeller: Labeller,
     lanes: ValueLanes,
     done: Vec<AtlasValue>,
@@ -151,6 +153,9 @@ impl AtlasSink {
             k: spec.starts.len(),
             value: first,
             seen: 0,
+            saddle: (first < spec.values.len())
+                .then(|| saddle_x(&spec.params_at(first)))
+                .flatten(),
             labeller: Labeller::new(spec.match_tol),
             lanes: ValueLanes::default(),
             done: Vec::new(),
@@ -159,7 +164,6 @@ impl AtlasSink {
 
     /// Labels the next lane; a value whose last lane came is described.
     fn take(&mut self, o: Observed) {
-        let params = self.spec.params_at(self.value);
         let summary = LaneSummary::new(
             &o.samples,
             &o.stats,
@@ -171,8 +175,8 @@ impl AtlasSink {
             summary,
             samples: &o.samples,
             last_stick: o.last_stick,
-            autonomous: params.f == 0.0,
-            saddle_x: saddle_x(&params),
+            autonomous: self.spec.params_at(self.value).f == 0.0,
+            saddle_x: self.saddle,
         });
         self.lanes
             .last
@@ -202,6 +206,9 @@ impl AtlasSink {
         ));
         self.value += 1;
         self.seen = 0;
+        if self.value < self.spec.values.len() {
+            self.saddle = saddle_x(&self.spec.params_at(self.value));
+        }
     }
 }
 

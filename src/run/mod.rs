@@ -23,7 +23,10 @@ pub use chunks::{ChunkEvent, ChunkOptions, ChunksDone, run_chunks};
 pub use continuation::write_continuation;
 pub use dir::{ChunkPlan, ChunkRecord, RunDir, RunState, fnv1a};
 pub use merge::merge;
-pub use rows::{SummaryExtras, SweepWriter, is_npy, sample_columns, summary_columns};
+pub use rows::{
+    SummaryExtras, SweepWriter, is_npy, multiplier_cells, sample_columns, summary_columns,
+    with_multiplier_columns,
+};
 pub use sink::LaneSink;
 
 use crate::sweep::{BoxError, EngineError, SweepSpec, limits};

@@ -94,7 +94,7 @@ impl crate::output::rows::Coded for NewtonOutcome {
 
 /// The multiplier columns of a lane's summary row: its orbit's Floquet
 /// data, or empty cells (no period, or no orbit refined).
-fn multiplier_cells(rows: &mut RowEncoder, floquet: Option<&crate::stability::Floquet>) {
+pub fn multiplier_cells(rows: &mut RowEncoder, floquet: Option<&crate::stability::Floquet>) {
     let Some(f) = floquet else {
         for _ in 0..9 {
             rows.empty();
