@@ -13,6 +13,7 @@ Not a script of its own: the two scripts import it (their folder is on
 sys.path when Python runs them).
 """
 
+import json
 import os
 import subprocess
 import sys
@@ -90,10 +91,29 @@ def check(kernel, env_var, tests, mutants, build, title, argv):
     return 0 if ok else 1
 
 
+def source_check_file(name, argv):
+    """The source check of scripts/mutants/NAME.json: its title, its tests
+    ([binary, filter], fastest first) and its mutants (name: file, what it
+    breaks, exact text, replacement), as :func:`source_check` runs them.
+
+        scripts/NAME_mutants.py            # every mutant, prints the table
+        scripts/NAME_mutants.py MUTANT...  # only these
+
+    Exit 0 when the baseline passes and every mutant is killed, 1 otherwise
+    (2: an unknown mutant)."""
+    with open(os.path.join(ROOT, "scripts", "mutants", f"{name}.json")) as f:
+        spec = json.load(f)
+    mutants = {
+        k: (m["file"], m["breaks"], m["text"], m["replacement"]) for k, m in spec["mutants"].items()
+    }
+    tests = [tuple(t) for t in spec["tests"]]
+    return source_check(tests, mutants, spec["title"], argv)
+
+
 def source_check(tests, mutants, title, argv):
-    """The check of Rust-source mutants (scripts/stability_mutants.py,
-    scripts/atlas_mutants.py): mutants, name: (file, what it breaks, exact
-    text, replacement), each written into its file, the tests rebuilt and
+    """The check of Rust-source mutants (scripts/mutants/*.json, run by
+    scripts/stability_mutants.py and scripts/atlas_mutants.py): mutants,
+    name: (file, what it breaks, exact text, replacement), each written into its file, the tests rebuilt and
     run against it (the first failing test kills it), the file restored
     whatever happens; the unmutated source must pass them all. argv names
     the mutants to run (all when empty). Prints the baseline, the table and

@@ -53,12 +53,11 @@ fn precision(name: &str) -> Result<PrecisionChoice, Failure> {
 /// use, with the GIL released), and why `auto` fell back, if it did.
 pub fn select(
     py: Python<'_>,
-    b: &str,
-    p: &str,
-    adapter: Option<&str>,
+    choice: &(String, String, Option<String>),
 ) -> Result<(Arc<Selected>, Option<String>), Failure> {
-    let key = (b.to_string(), p.to_string(), adapter.map(str::to_string));
-    let (bk, pk) = (backend(b)?, precision(p)?);
+    let key = choice.clone();
+    let (bk, pk) = (backend(&choice.0)?, precision(&choice.1)?);
+    let adapter = choice.2.as_deref();
     py.detach(|| {
         let mut chosen = CHOSEN.lock().unwrap_or_else(|e| e.into_inner());
         if let Some(c) = chosen.iter().find(|c| c.key == key) {
@@ -74,6 +73,17 @@ pub fn select(
         chosen.push(c);
         Ok(out)
     })
+}
+
+/// `out` with its `engine` entry ([`describe`]), as every sweep returns it.
+pub fn with_engine<'py>(
+    py: Python<'py>,
+    out: Bound<'py, PyDict>,
+    sel: &Selected,
+    fell_back: Option<String>,
+) -> PyResult<Bound<'py, PyDict>> {
+    out.set_item("engine", describe(py, sel, fell_back.as_deref())?)?;
+    Ok(out)
 }
 
 /// What a result says of its engine: `backend` (gpu/cpu), `adapter`
@@ -102,7 +112,12 @@ pub fn engine_info<'py>(
     precision: &str,
     adapter: Option<&str>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let (sel, fell) = select(py, backend, precision, adapter)?;
+    let choice = (
+        backend.into(),
+        precision.into(),
+        adapter.map(str::to_string),
+    );
+    let (sel, fell) = select(py, &choice)?;
     describe(py, &sel, fell.as_deref())
 }
 

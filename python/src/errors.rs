@@ -5,6 +5,7 @@
 
 use pyo3::PyErr;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use sdsweep::run::one_line;
 
 /// Why a call failed, sorted as the CLI sorts exit codes (2 and 1), or the
 /// Python exception a progress callback or a signal handler raised.
@@ -26,26 +27,6 @@ impl From<Failure> for PyErr {
             Failure::Python(e) => e,
         }
     }
-}
-
-/// The error and its causes on one line, as the CLI's `one_line` prints
-/// them (a mirror of `cli::one_line`, which lives in the binary).
-pub fn one_line(e: &dyn std::error::Error) -> String {
-    let mut line = e.to_string();
-    let mut cause = e.source();
-    while let Some(c) = cause {
-        let text = c.to_string();
-        if !line.contains(&text) {
-            line.push_str(": caused by ");
-            line.push_str(&text);
-        }
-        cause = c.source();
-    }
-    line.split('\n')
-        .map(str::trim)
-        .filter(|l| !l.is_empty())
-        .collect::<Vec<_>>()
-        .join(" ")
 }
 
 /// Bad input from a library check.

@@ -10,7 +10,6 @@ mod checks;
 mod engines;
 mod errors;
 mod located;
-mod rows;
 mod sweeps;
 
 use numpy::{IntoPyArray, PyArray1};
@@ -23,6 +22,55 @@ pub(crate) use errors::{Failure, input, runtime};
 /// The eight parameters of eq. 34 in the order Python passes them:
 /// alpha, g1, mu_s, mu_k, v0, c, f, w.
 pub(crate) type ParamTuple = (f64, f64, f64, f64, f64, f64, f64, f64);
+
+/// The options every sweep shares, as the Python package's `_Options`
+/// hands them over (a dict; the keywords of its option groups): the
+/// model, the start, the schedule, the engine and the chunking.
+#[derive(FromPyObject)]
+#[pyo3(from_item_all)]
+pub(crate) struct Shared {
+    /// alpha ... w.
+    params: ParamTuple,
+    /// (x0, y0).
+    pub start: (f64, f64),
+    /// (transient, samples, steps_per_period, period, p_max).
+    schedule: (u32, u32, u32, Option<f64>, Option<u32>),
+    /// (backend, precision, adapter).
+    pub engine: (String, String, Option<String>),
+    /// (chunk_lanes, max_memory in MiB).
+    pub chunks: (Option<usize>, Option<u64>),
+}
+
+impl Shared {
+    /// The model's parameters (unvalidated).
+    pub fn params(&self) -> Params {
+        params_of(self.params)
+    }
+
+    /// The schedule every lane runs (`cli::commands::schedule`).
+    pub fn schedule(&self) -> sdsweep::integrate::Schedule {
+        let (transient, samples, steps_per_period, period, _) = self.schedule;
+        sdsweep::integrate::Schedule {
+            user_period: period,
+            ..sdsweep::integrate::Schedule::new(steps_per_period, transient, samples)
+        }
+    }
+
+    /// Sampled periods per lane (`--samples`).
+    pub fn samples(&self) -> u32 {
+        self.schedule.1
+    }
+
+    /// The sampling period given for w = 0 (`--period`).
+    pub fn period(&self) -> Option<f64> {
+        self.schedule.3
+    }
+
+    /// The largest period searched, checked against the samples.
+    pub fn p_max(&self) -> Result<u32, Failure> {
+        checks::p_max(self.schedule.4, self.samples())
+    }
+}
 
 /// The library's parameter struct from Python's tuple (unvalidated).
 pub(crate) fn params_of(t: ParamTuple) -> Params {
@@ -172,29 +220,13 @@ fn sliding_region<'py>(
     }
     let (text, mask) = py.detach(|| -> Result<_, Failure> {
         use sdsweep::analysis as a;
-        let report = a::sliding_region_topology(&p, nx, nt, (lo, hi)).map_err(|e| runtime(&e))?;
-        let mut out = serde_json::to_value(report).map_err(|e| runtime(&e))?;
-        if let Some(f_hi) = transitions_to {
-            let grid = a::SlidingGrid {
-                nx,
-                nt,
-                x_min: lo,
-                x_max: hi,
-            };
-            let tr = a::sliding_region_transitions(&Params { f: 0.0, ..p }, 0.0, f_hi, 0.01, 1e-5, &grid)
-                .map_err(|e| runtime(&e))?;
-            let rows: Vec<serde_json::Value> = tr
-                .iter()
-                .map(|t| {
-                    serde_json::json!({
-                        "f": t.f,
-                        "components_below": t.below.components, "components_above": t.above.components,
-                        "holes_below": t.below.holes, "holes_above": t.above.holes,
-                    })
-                })
-                .collect();
-            out["transitions"] = serde_json::Value::Array(rows);
-        }
+        let grid = a::SlidingGrid {
+            nx,
+            nt,
+            x_min: lo,
+            x_max: hi,
+        };
+        let out = a::sliding_region_json(&p, &grid, transitions_to).map_err(|e| runtime(&e))?;
         let mask = a::sliding_region_mask(&p, (lo, hi), nx, nt);
         Ok((serde_json::to_string(&out).map_err(|e| runtime(&e))?, mask))
     })?;

@@ -8,16 +8,14 @@
 
 use crate::engines::{self, Control};
 use crate::errors::{Failure, input};
-use crate::{ParamTuple, checks, params_of};
+use crate::{Shared, checks};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use sdsweep::integrate::Schedule;
-use sdsweep::run::ChunkOptions;
 use sdsweep::stability::bifurcations::{Options, Problem, locate, points_csv};
 use sdsweep::sweep::SweepSpec;
 use sdsweep::sweep::limits;
-use sdsweep::sweep::maps::Direction;
+use sdsweep::sweep::maps::{Direction, continuation_runs};
 
 fn direction(name: Option<&str>, flag: &str) -> Result<Option<Direction>, Failure> {
     match name {
@@ -32,25 +30,14 @@ fn direction(name: Option<&str>, flag: &str) -> Result<Option<Direction>, Failur
 /// sweep's lanes as (value, x, mode) sample rows for a diagram.
 #[pyfunction]
 #[pyo3(signature = (
-    vary, values, params, x0, y0, transient, samples, steps_per_period, period, p_max,
-    backend, precision, adapter, continuation, runs, rel_tol
+    vary, values, o, continuation, runs, rel_tol
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn bifurcations<'py>(
     py: Python<'py>,
     vary: &str,
     values: PyReadonlyArray1<'py, f64>,
-    params: ParamTuple,
-    x0: f64,
-    y0: f64,
-    transient: u32,
-    samples: u32,
-    steps_per_period: u32,
-    period: Option<f64>,
-    p_max: Option<u32>,
-    backend: &str,
-    precision: &str,
-    adapter: Option<&str>,
+    o: Shared,
     continuation: Option<&str>,
     runs: Option<usize>,
     rel_tol: f64,
@@ -73,40 +60,20 @@ pub fn bifurcations<'py>(
         ))
         .into());
     }
-    let p_max = checks::p_max(p_max, samples)?;
-    let schedule = Schedule {
-        user_period: period,
-        ..Schedule::new(steps_per_period, transient, samples)
-    };
-    let spec = SweepSpec::one_param(params_of(params), (x0, y0), param, values, schedule);
-    checks::spec(&spec, period)?;
-    if let Some(r) = runs
-        && (r == 0 || r > spec.lanes())
-    {
-        return Err(Failure::Input(format!(
-            "--runs = {r} with {} values; allowed: 1 ..= {}",
-            spec.lanes(),
-            spec.lanes()
-        ))
-        .into());
-    }
+    let p_max = o.p_max()?;
+    let schedule = o.schedule();
+    let spec = SweepSpec::one_param(o.params(), o.start, param, values, schedule);
+    checks::spec(&spec, o.period())?;
+    let runs = continuation_runs(runs, spec.lanes()).map_err(|e| input(&e))?;
     let walk = direction(continuation, "--continuation")?;
-    let (chosen, fell_back) = engines::select(py, backend, precision, adapter)?;
+    let (chosen, fell_back) = engines::select(py, &o.engine)?;
     let control = Control::default();
     let sel = control.engine(&chosen);
     let (csv, coarse, refined) = engines::run(py, &control, None, || {
-        let mut opts = Options::for_precision(sel.precision);
-        opts.relative = rel_tol;
-        opts.tol = sel.tolerance(p_max);
-        opts.continuation = walk;
-        opts.runs = runs.unwrap_or_else(|| spec.lanes().div_ceil(50));
-        let problem = Problem {
-            base: spec.base,
-            start: spec.start,
-            param,
-            values: spec.axes[0].values.clone(),
-            schedule: spec.schedule,
-        };
+        let tol = sel.tolerance(p_max);
+        let mut opts =
+            Options::for_sweep(sel.precision, rel_tol, tol, walk, Some(runs), spec.lanes());
+        let problem = Problem::of_sweep(&spec, param);
         let engine = sel.engine.as_ref();
         let refine =
             sdsweep::stability::refine_precision(engine, sel.precision, &problem.schedule)?;
@@ -126,11 +93,7 @@ pub fn bifurcations<'py>(
     let n = coarse.len() / 3;
     out.set_item("coarse", PyArray1::from_vec(py, coarse).reshape([n, 3])?)?;
     out.set_item("refined_in", refined)?;
-    out.set_item(
-        "engine",
-        engines::describe(py, &chosen, fell_back.as_deref())?,
-    )?;
-    Ok(out)
+    engines::with_engine(py, out, &chosen, fell_back)
 }
 
 /// `--starts K --x A:B --y A:B --seed S` as Python passes it.
@@ -177,32 +140,20 @@ fn starts(
 /// attractor, label, k, x, y).
 #[pyfunction]
 #[pyo3(signature = (
-    vary, values, params, grid_x, grid_y, random, transient, samples, steps_per_period, period,
-    p_max, match_tol, match_distance, walk, backend, precision, adapter, chunk_lanes, max_memory,
-    progress
+    vary, values, o, grid_x, grid_y, random, match_tol, match_distance, walk, progress
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn atlas<'py>(
     py: Python<'py>,
     vary: &str,
     values: PyReadonlyArray1<'py, f64>,
-    params: ParamTuple,
+    o: Shared,
     grid_x: Option<PyReadonlyArray1<'py, f64>>,
     grid_y: Option<PyReadonlyArray1<'py, f64>>,
     random: Option<RandomStarts>,
-    transient: u32,
-    samples: u32,
-    steps_per_period: u32,
-    period: Option<f64>,
-    p_max: Option<u32>,
     match_tol: f64,
     match_distance: f64,
     walk: &str,
-    backend: &str,
-    precision: &str,
-    adapter: Option<&str>,
-    chunk_lanes: Option<usize>,
-    max_memory: Option<u64>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     use sdsweep::atlas::AtlasSpec;
@@ -233,31 +184,22 @@ pub fn atlas<'py>(
         }
     }
     let spec = AtlasSpec {
-        params: params_of(params),
+        params: o.params(),
         param,
         values,
         starts,
-        schedule: Schedule {
-            user_period: period,
-            ..Schedule::new(steps_per_period, transient, samples)
-        },
-        p_max: checks::p_max(p_max, samples)?,
+        schedule: o.schedule(),
+        p_max: o.p_max()?,
         match_tol,
         match_distance,
         direction: direction(Some(walk), "--direction")?.unwrap_or(Direction::Up),
     };
     let sweep = spec.sweep();
-    checks::spec(&sweep, period)?;
-    let chunk =
-        sdsweep::run::chunk_size(chunk_lanes, max_memory, &sweep, true).map_err(Failure::from)?;
-    let (chosen, fell_back) = engines::select(py, backend, precision, adapter)?;
+    checks::spec(&sweep, o.period())?;
+    let (chunk, options) = crate::sweeps::chunk_plan(o.chunks, &sweep, true)?;
+    let (chosen, fell_back) = engines::select(py, &o.engine)?;
     let control = Control::default();
     let sel = control.engine(&chosen);
-    let options = ChunkOptions {
-        chunk_lanes,
-        max_memory_given: max_memory.is_some(),
-        ..ChunkOptions::default()
-    };
     let (csv, metrics, points) = engines::run(py, &control, progress, || {
         let all = 0..spec.values.len();
         let ran = sdsweep::run::run_atlas(&spec, &sel, all, chunk, &options, &[], &mut |e| {
@@ -282,9 +224,5 @@ pub fn atlas<'py>(
     out.set_item("metrics_csv", metrics)?;
     let n = points.len() / 6;
     out.set_item("points", PyArray1::from_vec(py, points).reshape([n, 6])?)?;
-    out.set_item(
-        "engine",
-        engines::describe(py, &chosen, fell_back.as_deref())?,
-    )?;
-    Ok(out)
+    engines::with_engine(py, out, &chosen, fell_back)
 }

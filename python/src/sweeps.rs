@@ -5,35 +5,28 @@
 
 use crate::engines::{self, Control};
 use crate::errors::{Failure, input};
-use crate::rows::{ArraySink, RowSpec, Table};
-use crate::{ParamTuple, checks, dict, params_of};
+use crate::{Shared, checks, dict};
 use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use sdsweep::engine::Selected;
-use sdsweep::integrate::{LaneResult, Schedule};
-use sdsweep::run::ChunkOptions;
+use sdsweep::run::{ChunkOptions, MemoryRows, RowSpec, SummaryExtras};
 use sdsweep::sweep::density::DensityGrid;
 use sdsweep::sweep::limits;
-use sdsweep::sweep::maps::{BasinSpec, Continuation, Direction};
-use sdsweep::sweep::{Axis, AxisValues, SweepSpec};
-
-/// The schedule every lane runs (`cli::commands::schedule`).
-fn schedule(steps_per_period: u32, transient: u32, samples: u32, period: Option<f64>) -> Schedule {
-    Schedule {
-        user_period: period,
-        ..Schedule::new(steps_per_period, transient, samples)
-    }
-}
+use sdsweep::sweep::maps::{BasinSpec, Continuation, Direction, continuation_runs};
+use sdsweep::sweep::{Axis, SweepSpec};
 
 /// A table as a (rows, columns) float64 array, its values moved into
 /// numpy (the reshape is a view), and its column names.
-fn table<'py>(py: Python<'py>, t: Table) -> PyResult<(Bound<'py, PyAny>, Vec<String>)> {
-    let names = t.names();
-    let cols = names.len().max(1);
-    let rows = t.values.len() / cols;
-    let a = PyArray1::from_vec(py, t.values).reshape([rows, cols])?;
-    Ok((a.into_any(), names))
+fn table<'py>(
+    py: Python<'py>,
+    values: Vec<f64>,
+    columns: &sdsweep::output::rows::Columns,
+) -> PyResult<(Bound<'py, PyAny>, Vec<String>)> {
+    let cols = columns.len().max(1);
+    let rows = values.len() / cols;
+    let a = PyArray1::from_vec(py, values).reshape([rows, cols])?;
+    Ok((a.into_any(), columns.names()))
 }
 
 /// The density grid's counts and stuck counts as (ny, nx) arrays.
@@ -53,17 +46,19 @@ fn density_items<'py>(py: Python<'py>, d: DensityGrid, out: &Bound<'py, PyDict>)
 }
 
 /// The rows of a finished sink into `out`.
-fn sink_items<'py>(py: Python<'py>, sink: ArraySink, out: &Bound<'py, PyDict>) -> PyResult<()> {
-    out.set_item("not_ok", sink.not_ok)?;
-    if let Some(t) = sink.samples {
-        let (a, names) = table(py, t)?;
-        out.set_item("samples", a)?;
-        out.set_item("sample_columns", names)?;
-    }
-    if let Some(t) = sink.summary {
-        let (a, names) = table(py, t)?;
-        out.set_item("summary", a)?;
-        out.set_item("summary_columns", names)?;
+fn sink_items<'py>(py: Python<'py>, sink: MemoryRows, out: &Bound<'py, PyDict>) -> PyResult<()> {
+    out.set_item("not_ok", sink.rows.not_ok())?;
+    let tables = [
+        ("samples", "sample_columns", sink.out.samples),
+        ("summary", "summary_columns", sink.out.summary),
+    ];
+    let columns = [sink.rows.sample_table(), sink.rows.summary_table()];
+    for ((name, names_key, values), columns) in tables.into_iter().zip(columns) {
+        if let (Some(v), Some(c)) = (values, columns) {
+            let (a, names) = table(py, v, c)?;
+            out.set_item(name, a)?;
+            out.set_item(names_key, names)?;
+        }
     }
     if let Some(d) = sink.density {
         density_items(py, d, out)?;
@@ -71,19 +66,20 @@ fn sink_items<'py>(py: Python<'py>, sink: ArraySink, out: &Bound<'py, PyDict>) -
     Ok(())
 }
 
-/// Lanes per chunk (`ScaleArgs::chunk`, without a run directory).
-fn chunk(
-    chunk_lanes: Option<usize>,
-    max_memory: Option<u64>,
+/// Lanes per chunk (`ScaleArgs::chunk`, without a run directory) and the
+/// chunk loop's options.
+pub(crate) fn chunk_plan(
+    (chunk_lanes, max_memory): (Option<usize>, Option<u64>),
     spec: &SweepSpec,
     host_samples: bool,
-) -> Result<usize, Failure> {
-    Ok(sdsweep::run::chunk_size(
+) -> Result<(usize, ChunkOptions), Failure> {
+    let chunk = sdsweep::run::chunk_size(chunk_lanes, max_memory, spec, host_samples)?;
+    let options = ChunkOptions {
         chunk_lanes,
-        max_memory,
-        spec,
-        host_samples,
-    )?)
+        max_memory_given: max_memory.is_some(),
+        ..ChunkOptions::default()
+    };
+    Ok((chunk, options))
 }
 
 /// `bifurcation`: a one-parameter sweep into sample rows, summary rows and
@@ -91,26 +87,15 @@ fn chunk(
 /// --density WxH --density-out Z.npy` writes them.
 #[pyfunction]
 #[pyo3(signature = (
-    vary, values, params, x0, y0, transient, samples, steps_per_period, period, p_max,
-    backend, precision, adapter, multipliers, lyapunov, continuation, runs,
-    keep_samples, keep_summary, density, x_range, chunk_lanes, max_memory, progress
+    vary, values, o, multipliers, lyapunov, continuation, runs,
+    keep_samples, keep_summary, density, x_range, progress
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn bifurcation<'py>(
     py: Python<'py>,
     vary: &str,
     values: PyReadonlyArray1<'py, f64>,
-    params: ParamTuple,
-    x0: f64,
-    y0: f64,
-    transient: u32,
-    samples: u32,
-    steps_per_period: u32,
-    period: Option<f64>,
-    p_max: Option<u32>,
-    backend: &str,
-    precision: &str,
-    adapter: Option<&str>,
+    o: Shared,
     multipliers: bool,
     lyapunov: bool,
     continuation: Option<&str>,
@@ -119,14 +104,12 @@ pub fn bifurcation<'py>(
     keep_summary: bool,
     density: Option<(u32, u32)>,
     x_range: (f64, f64),
-    chunk_lanes: Option<usize>,
-    max_memory: Option<u64>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     // The checks of `cli::sweeps::bifurcation_plan`, in its order.
     let param = checks::param(vary)?;
     let mut values = checks::values(values.as_slice()?.to_vec())?;
-    let p_max = checks::p_max(p_max, samples)?;
+    let p_max = o.p_max()?;
     let directions: Option<&[Direction]> = match continuation {
         None => None,
         Some("up") => Some(&[Direction::Up]),
@@ -143,11 +126,11 @@ pub fn bifurcation<'py>(
         values.sort_by(f64::total_cmp);
     }
     let keep_summary = keep_summary || multipliers;
-    let base = params_of(params);
-    let sched = schedule(steps_per_period, transient, samples, period);
-    let mut spec = SweepSpec::one_param(base, (x0, y0), param, values, sched);
+    let base = o.params();
+    let sched = o.schedule();
+    let mut spec = SweepSpec::one_param(base, o.start, param, values, sched);
     spec.lyapunov = lyapunov;
-    checks::spec(&spec, period)?;
+    checks::spec(&spec, o.period())?;
     if !keep_samples && !keep_summary && density.is_none() {
         return Err(Failure::Input(
             "nothing to return: ask for samples=True, summary=True or density=(W, H)".into(),
@@ -159,41 +142,27 @@ pub fn bifurcation<'py>(
         None => None,
         Some((w, h)) => Some(density_grid(w, h, values, x_range)?),
     };
-    if let Some(r) = runs
-        && (r == 0 || r > values.len())
-    {
-        return Err(Failure::Input(format!(
-            "--runs = {r} with {} values; allowed: 1 ..= {} (one run walks at least one value)",
-            values.len(),
-            values.len()
-        ))
-        .into());
-    }
-    let runs = runs.unwrap_or_else(|| values.len().div_ceil(50).max(1));
+    let runs = continuation_runs(runs, values.len()).map_err(|e| input(&e))?;
     if directions.is_some() {
-        limits::check_chunk(runs, runs, samples).map_err(|e| input(&e))?;
+        limits::check_chunk(runs, runs, o.samples()).map_err(|e| input(&e))?;
     }
     let host_samples = keep_samples || (keep_summary && lyapunov);
-    let chunk = chunk(chunk_lanes, max_memory, &spec, host_samples)?;
-    let (chosen, fell_back) = engines::select(py, backend, precision, adapter)?;
+    let (chunk, options) = chunk_plan(o.chunks, &spec, host_samples)?;
+    let (chosen, fell_back) = engines::select(py, &o.engine)?;
     let control = Control::default();
     let sel = control.engine(&chosen);
     let rows = RowSpec {
         coords: &[param.name()],
-        samples: keep_samples,
-        summary: keep_summary,
         tol: sel.tolerance(p_max),
-        sampled_periods: samples,
-        continuation: directions.is_some(),
-        lyapunov,
-        multipliers,
+        sampled_periods: o.samples(),
+        extra: SummaryExtras {
+            continuation: directions.is_some(),
+            lyapunov,
+            multipliers,
+        },
     };
-    let mut sink = ArraySink::new(&rows, grid, control.clone());
-    let options = ChunkOptions {
-        chunk_lanes,
-        max_memory_given: max_memory.is_some(),
-        ..ChunkOptions::default()
-    };
+    let mut sink = MemoryRows::new(&rows, keep_samples, keep_summary);
+    sink.density = grid;
     let run = Walks {
         sel: &sel,
         options: &options,
@@ -208,11 +177,7 @@ pub fn bifurcation<'py>(
     })?;
     let out = PyDict::new(py);
     sink_items(py, sink, &out)?;
-    out.set_item(
-        "engine",
-        engines::describe(py, &chosen, fell_back.as_deref())?,
-    )?;
-    Ok(out)
+    engines::with_engine(py, out, &chosen, fell_back)
 }
 
 /// How a bifurcation's lanes run: through the chunk loop, or as
@@ -228,7 +193,7 @@ struct Walks<'a> {
 
 impl Walks<'_> {
     /// Every lane of `spec` into `sink`.
-    fn rows(&self, spec: &SweepSpec, sink: &mut ArraySink) -> Result<(), Failure> {
+    fn rows(&self, spec: &SweepSpec, sink: &mut MemoryRows) -> Result<(), Failure> {
         let Some(dirs) = self.directions else {
             sdsweep::run::run_chunks(
                 "bifurcation",
@@ -261,7 +226,9 @@ impl Walks<'_> {
                 schedule: spec.schedule,
                 lyapunov: spec.lyapunov,
             };
-            walk(&c, self.sel, sink, self.control)?;
+            sdsweep::run::write_continuation(&c, self.sel, sink, &mut |n| {
+                self.control.event(sdsweep::run::ChunkEvent::Advance(n))
+            })?;
         }
         Ok(())
     }
@@ -298,83 +265,11 @@ fn density_grid(
     ))
 }
 
-/// Lanes of a walk held before they are written (`run::continuation`'s
-/// `FLUSH_LANES`: with multipliers, the batch refined together).
-const FLUSH_LANES: usize = 4096;
-
-/// A continuation walk into `sink` (a mirror of
-/// `run::write_continuation`, which writes into a `SweepWriter` only).
-fn walk(
-    c: &Continuation,
-    sel: &Selected,
-    sink: &mut ArraySink,
-    control: &Control,
-) -> Result<(), Failure> {
-    use sdsweep::run::RunError;
-    let refine = match sdsweep::run::LaneSink::multipliers(sink) {
-        Some(tol) => Some((
-            tol,
-            sdsweep::stability::refine_precision(sel.engine.as_ref(), sel.precision, &c.schedule)?,
-        )),
-        None => None,
-    };
-    let mut held: Vec<(usize, LaneResult)> = Vec::new();
-    let mut buffered = 0usize;
-    c.run(sel.engine.as_ref(), sel.precision, |i, r| {
-        if let Some(d) = sink.density.as_mut() {
-            d.add_lane(c.values[i], r);
-        }
-        match refine {
-            Some(_) => held.push((i, r.clone())),
-            None => sink.lane_rows(&[c.values[i]], i, r, Some(c.direction), None),
-        }
-        control.event(sdsweep::run::ChunkEvent::Advance(1));
-        buffered += 1;
-        if buffered >= FLUSH_LANES {
-            buffered = 0;
-            write_held(c, sel, sink, refine, &mut held)?;
-            sink.flush_rows();
-        }
-        Ok::<(), RunError>(())
-    })?;
-    write_held(c, sel, sink, refine, &mut held)?;
-    sink.flush_rows();
-    Ok(())
-}
-
-/// The held lanes of a walk with their orbits' Floquet data.
-fn write_held(
-    c: &Continuation,
-    sel: &Selected,
-    sink: &mut ArraySink,
-    refine: Option<(
-        sdsweep::classify::PeriodTolerance,
-        sdsweep::sweep::Precision,
-    )>,
-    held: &mut Vec<(usize, LaneResult)>,
-) -> Result<(), sdsweep::run::RunError> {
-    let Some((tol, precision)) = refine else {
-        return Ok(());
-    };
-    let lanes: Vec<(sdsweep::model::Params, &LaneResult)> = held
-        .iter()
-        .map(|(i, r)| (c.base.with(c.param, c.values[*i]), r))
-        .collect();
-    let floquet = sdsweep::run::lanes_floquet(sel, &c.schedule, &lanes, &tol, precision)?;
-    for ((i, r), f) in held.iter().zip(&floquet) {
-        sink.lane_rows(&[c.values[*i]], *i, r, Some(c.direction), f.as_ref());
-    }
-    held.clear();
-    Ok(())
-}
-
 /// `regime`: a two-parameter map's summary rows, as `sdsweep regime --out
 /// X.csv` writes them (lane = i1 + n1 i2).
 #[pyfunction]
 #[pyo3(signature = (
-    vary1, values1, vary2, values2, params, x0, y0, transient, samples, steps_per_period,
-    period, p_max, backend, precision, adapter, multipliers, lyapunov, chunk_lanes, max_memory,
-    progress
+    vary1, values1, vary2, values2, o, multipliers, lyapunov, progress
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn regime<'py>(
@@ -383,21 +278,9 @@ pub fn regime<'py>(
     values1: PyReadonlyArray1<'py, f64>,
     vary2: &str,
     values2: PyReadonlyArray1<'py, f64>,
-    params: ParamTuple,
-    x0: f64,
-    y0: f64,
-    transient: u32,
-    samples: u32,
-    steps_per_period: u32,
-    period: Option<f64>,
-    p_max: Option<u32>,
-    backend: &str,
-    precision: &str,
-    adapter: Option<&str>,
+    o: Shared,
     multipliers: bool,
     lyapunov: bool,
-    chunk_lanes: Option<usize>,
-    max_memory: Option<u64>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let (p1, p2) = (checks::param(vary1)?, checks::param(vary2)?);
@@ -418,46 +301,25 @@ pub fn regime<'py>(
         ))
         .into());
     }
-    let p_max = checks::p_max(p_max, samples)?;
-    let spec = SweepSpec {
-        base: params_of(params),
-        start: (x0, y0),
-        axes: vec![
-            AxisValues {
-                axis: Axis::Param(p1),
-                values: v1,
-            },
-            AxisValues {
-                axis: Axis::Param(p2),
-                values: v2,
-            },
-        ],
-        starts: None,
-        tangents: None,
-        lyapunov,
-        schedule: schedule(steps_per_period, transient, samples, period),
-    };
-    checks::spec(&spec, period)?;
-    let chunk = chunk(chunk_lanes, max_memory, &spec, lyapunov)?;
-    let (chosen, fell_back) = engines::select(py, backend, precision, adapter)?;
+    let p_max = o.p_max()?;
+    let mut spec = SweepSpec::two_params(o.params(), o.start, (p1, v1), (p2, v2), o.schedule());
+    spec.lyapunov = lyapunov;
+    checks::spec(&spec, o.period())?;
+    let (chunk, options) = chunk_plan(o.chunks, &spec, lyapunov)?;
+    let (chosen, fell_back) = engines::select(py, &o.engine)?;
     let control = Control::default();
     let sel = control.engine(&chosen);
     let rows = RowSpec {
         coords: &[p1.name(), p2.name()],
-        samples: false,
-        summary: true,
         tol: sel.tolerance(p_max),
-        sampled_periods: samples,
-        continuation: false,
-        lyapunov,
-        multipliers,
+        sampled_periods: o.samples(),
+        extra: SummaryExtras {
+            continuation: false,
+            lyapunov,
+            multipliers,
+        },
     };
-    let mut sink = ArraySink::new(&rows, None, control.clone());
-    let options = ChunkOptions {
-        chunk_lanes,
-        max_memory_given: max_memory.is_some(),
-        ..ChunkOptions::default()
-    };
+    let mut sink = MemoryRows::new(&rows, false, true);
     let sink = engines::run(py, &control, progress, || {
         let lanes = 0..spec.lanes();
         sdsweep::run::run_chunks(
@@ -475,11 +337,7 @@ pub fn regime<'py>(
     })?;
     let out = PyDict::new(py);
     sink_items(py, sink, &out)?;
-    out.set_item(
-        "engine",
-        engines::describe(py, &chosen, fell_back.as_deref())?,
-    )?;
-    Ok(out)
+    engines::with_engine(py, out, &chosen, fell_back)
 }
 
 /// Each basin cell's label, and its period, stick fraction (NaN off the
@@ -521,31 +379,20 @@ fn metrics_row(metrics: &sdsweep::atlas::ValueMetrics) -> (Vec<String>, Vec<f64>
     (metric_names, metric_values)
 }
 
-/// `basin`: labels on the (x0, y0) grid, each cell's period, stick
+/// `basin`: labels on the o.start grid, each cell's period, stick
 /// fraction and status, the label table (JSON, as `--format json` prints
 /// it) and the metrics row (`--metrics`'s columns).
 #[pyfunction]
 #[pyo3(signature = (
-    x, y, params, transient, samples, steps_per_period, period, p_max, match_tol,
-    backend, precision, adapter, chunk_lanes, max_memory, progress
+    x, y, o, match_tol, progress
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn basin<'py>(
     py: Python<'py>,
     x: PyReadonlyArray1<'py, f64>,
     y: PyReadonlyArray1<'py, f64>,
-    params: ParamTuple,
-    transient: u32,
-    samples: u32,
-    steps_per_period: u32,
-    period: Option<f64>,
-    p_max: Option<u32>,
+    o: Shared,
     match_tol: f64,
-    backend: &str,
-    precision: &str,
-    adapter: Option<&str>,
-    chunk_lanes: Option<usize>,
-    max_memory: Option<u64>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let x = checks::values(x.as_slice()?.to_vec())?;
@@ -563,7 +410,7 @@ pub fn basin<'py>(
         "cells",
     )
     .map_err(|e| input(&e))?;
-    let p_max = checks::p_max(p_max, samples)?;
+    let p_max = o.p_max()?;
     if !(match_tol.is_finite() && match_tol > 0.0) {
         return Err(Failure::Input(format!(
             "--match-tol = {match_tol}; allowed: a finite tolerance > 0"
@@ -571,24 +418,19 @@ pub fn basin<'py>(
         .into());
     }
     let spec = BasinSpec {
-        params: params_of(params),
+        params: o.params(),
         x,
         y,
-        schedule: schedule(steps_per_period, transient, samples, period),
+        schedule: o.schedule(),
         p_max,
         match_tol,
     };
     let sweep = spec.sweep();
-    checks::spec(&sweep, period)?;
-    let chunk = chunk(chunk_lanes, max_memory, &sweep, true)?;
-    let (chosen, fell_back) = engines::select(py, backend, precision, adapter)?;
+    checks::spec(&sweep, o.period())?;
+    let (chunk, options) = chunk_plan(o.chunks, &sweep, true)?;
+    let (chosen, fell_back) = engines::select(py, &o.engine)?;
     let control = Control::default();
     let sel = control.engine(&chosen);
-    let options = ChunkOptions {
-        chunk_lanes,
-        max_memory_given: max_memory.is_some(),
-        ..ChunkOptions::default()
-    };
     let (map, metrics, table) = engines::run(py, &control, progress, || {
         let ran =
             sdsweep::run::run_basin(&spec, &sel, chunk, &options, &[], &mut |e| control.event(e))?;
@@ -620,9 +462,5 @@ pub fn basin<'py>(
             ("metric_values", metric_values.into_pyarray(py).into_any()),
         ],
     )?;
-    out.set_item(
-        "engine",
-        engines::describe(py, &chosen, fell_back.as_deref())?,
-    )?;
-    Ok(out)
+    engines::with_engine(py, out, &chosen, fell_back)
 }

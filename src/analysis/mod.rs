@@ -30,8 +30,8 @@ pub use equilibria::{
 pub use fold::{Fold, fold_alpha, fold_mu_k};
 pub use sliding::{
     CriticalAmplitude, SlidingGrid, SlidingRegionReport, SlidingTransition, in_sliding_region,
-    sliding_boundaries, sliding_critical_amplitudes, sliding_region_mask, sliding_region_topology,
-    sliding_region_transitions,
+    sliding_boundaries, sliding_critical_amplitudes, sliding_region_json, sliding_region_mask,
+    sliding_region_topology, sliding_region_transitions,
 };
 
 use crate::model::Params;

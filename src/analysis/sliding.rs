@@ -280,6 +280,35 @@ pub struct SlidingTransition {
     pub above: SlidingRegionReport,
 }
 
+/// The `sliding-region --format json` report: the topology of Sigma_s
+/// over one period on `grid` ([`sliding_region_topology`]) and, with
+/// `transitions_to` = F, the amplitudes f in (0, F] where its shape changes
+/// (`transitions`: f and the parts and ovals just below and above).
+pub fn sliding_region_json(
+    p: &Params,
+    grid: &SlidingGrid,
+    transitions_to: Option<f64>,
+) -> Result<serde_json::Value, AnalysisError> {
+    let report = sliding_region_topology(p, grid.nx, grid.nt, (grid.x_min, grid.x_max))?;
+    let mut out = serde_json::to_value(report).expect("a report serialises");
+    if let Some(f_hi) = transitions_to {
+        let unforced = Params { f: 0.0, ..*p };
+        let tr = sliding_region_transitions(&unforced, 0.0, f_hi, 0.01, 1e-5, grid)?;
+        let rows = tr
+            .iter()
+            .map(|t| {
+                serde_json::json!({
+                    "f": t.f,
+                    "components_below": t.below.components, "components_above": t.above.components,
+                    "holes_below": t.below.holes, "holes_above": t.above.holes,
+                })
+            })
+            .collect();
+        out["transitions"] = serde_json::Value::Array(rows);
+    }
+    Ok(out)
+}
+
 fn shape(r: &SlidingRegionReport) -> (usize, usize, usize) {
     (r.components, r.holes, r.strips)
 }

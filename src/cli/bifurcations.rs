@@ -9,7 +9,7 @@ use sdsweep::plot;
 use sdsweep::stability::bifurcations::{Options, Problem, locate, points_csv};
 use sdsweep::stability::refine_precision;
 use sdsweep::sweep::SweepSpec;
-use sdsweep::sweep::maps::Direction;
+use sdsweep::sweep::maps::{Direction, continuation_runs};
 use std::path::Path;
 
 /// `bifurcations`.
@@ -46,36 +46,27 @@ pub fn bifurcations(a: &BifurcationsArgs) -> Result<(), CliError> {
         a.sweep.schedule(),
     );
     super::validate_spec(&spec, &a.sweep.steps)?;
-    if let Some(runs) = a.runs
-        && (runs == 0 || runs > spec.lanes())
-    {
-        return Err(CliError::Input(format!(
-            "--runs = {runs} with {} values; allowed: 1 ..= {}",
-            spec.lanes(),
-            spec.lanes()
-        )));
-    }
+    let runs = continuation_runs(a.runs, spec.lanes()).map_err(CliError::input)?;
     check_output_path("--out", &a.out, &["csv"], "a .csv file").map_err(CliError::input)?;
     let png = a.sweep.png.png.as_deref();
     let plot_opts = a.sweep.png.options()?;
     let named = [("--out", Some(a.out.as_path())), ("--png", png)];
     let running = start(&named, &a.sweep.engine)?;
     let sel = &running.sel;
-    let mut opts = Options::for_precision(sel.precision);
-    opts.relative = a.rel_tol;
-    opts.tol = sel.tolerance(p_max);
-    opts.continuation = a.continuation.map(|c| match c {
+    let walk = a.continuation.map(|c| match c {
         WalkChoice::Up => Direction::Up,
         WalkChoice::Down => Direction::Down,
     });
-    opts.runs = a.runs.unwrap_or_else(|| spec.lanes().div_ceil(50));
-    let problem = Problem {
-        base: spec.base,
-        start: spec.start,
-        param,
-        values: spec.axes[0].values.clone(),
-        schedule: spec.schedule,
-    };
+    let tol = sel.tolerance(p_max);
+    let mut opts = Options::for_sweep(
+        sel.precision,
+        a.rel_tol,
+        tol,
+        walk,
+        Some(runs),
+        spec.lanes(),
+    );
+    let problem = Problem::of_sweep(&spec, param);
     let engine = sel.engine.as_ref();
     opts.refine = Some(refine_precision(engine, sel.precision, &problem.schedule)?);
     if opts.refine == Some(sdsweep::sweep::Precision::F32) {

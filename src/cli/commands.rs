@@ -163,7 +163,7 @@ fn orbit(a: &OrbitArgs) -> Result<(), CliError> {
     let sched = schedule(&a.steps, a.transient, a.periods);
     sched.validate(&p).map_err(CliError::input)?;
     if let Some(t) = a.steps.period {
-        check_period_used(t, p.w == 0.0, p.w)?;
+        sdsweep::sweep::checks::period_used(t, p.w == 0.0, p.w).map_err(CliError::input)?;
     }
     if let Some(out) = &a.out {
         check_csv(out, "--out")?;
@@ -468,42 +468,21 @@ fn sliding_region(a: &SlidingRegionArgs) -> Result<(), CliError> {
         )));
     }
     let plot_opts = a.png.options()?;
-    let report = analysis::sliding_region_topology(&p, a.nx, a.nt, (x_lo, x_hi))
-        .map_err(CliError::runtime)?;
-    let mut out = serde_json::to_value(report).map_err(CliError::runtime)?;
-    if let Some(f_hi) = a.transitions_to {
-        if !(f_hi.is_finite() && f_hi > 0.0) {
-            return Err(CliError::Input(format!(
-                "--transitions-to {f_hi}: allowed: a finite F > 0"
-            )));
-        }
-        let grid = analysis::SlidingGrid {
-            nx: a.nx,
-            nt: a.nt,
-            x_min: x_lo,
-            x_max: x_hi,
-        };
-        let tr = analysis::sliding_region_transitions(
-            &Params { f: 0.0, ..p },
-            0.0,
-            f_hi,
-            0.01,
-            1e-5,
-            &grid,
-        )
-        .map_err(CliError::runtime)?;
-        let rows: Vec<serde_json::Value> = tr
-            .iter()
-            .map(|t| {
-                serde_json::json!({
-                    "f": t.f,
-                    "components_below": t.below.components, "components_above": t.above.components,
-                    "holes_below": t.below.holes, "holes_above": t.above.holes,
-                })
-            })
-            .collect();
-        out["transitions"] = serde_json::Value::Array(rows);
+    if let Some(f_hi) = a.transitions_to
+        && !(f_hi.is_finite() && f_hi > 0.0)
+    {
+        return Err(CliError::Input(format!(
+            "--transitions-to {f_hi}: allowed: a finite F > 0"
+        )));
     }
+    let grid = analysis::SlidingGrid {
+        nx: a.nx,
+        nt: a.nt,
+        x_min: x_lo,
+        x_max: x_hi,
+    };
+    let out =
+        analysis::sliding_region_json(&p, &grid, a.transitions_to).map_err(CliError::runtime)?;
     if let Some(png) = &a.png.png {
         let period = std::f64::consts::TAU / p.w;
         let inside = analysis::sliding_region_mask(&p, (x_lo, x_hi), a.nx, a.nt);

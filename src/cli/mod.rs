@@ -13,7 +13,7 @@ pub mod report;
 mod sweeps;
 
 use sdsweep::model::{Param, Params};
-use sdsweep::sweep::limits;
+use sdsweep::sweep::{checks, limits};
 
 pub use args::*;
 pub use commands::run;
@@ -72,26 +72,7 @@ impl CliError {
     }
 }
 
-/// The error and its causes on one line: `X: caused by Y`, leaving out a
-/// cause whose text the line already shows (the library's messages are
-/// whole, so that `{e}` alone says everything), newlines folded.
-pub fn one_line(e: &dyn std::error::Error) -> String {
-    let mut line = e.to_string();
-    let mut cause = e.source();
-    while let Some(c) = cause {
-        let text = c.to_string();
-        if !line.contains(&text) {
-            line.push_str(": caused by ");
-            line.push_str(&text);
-        }
-        cause = c.source();
-    }
-    line.split('\n')
-        .map(str::trim)
-        .filter(|l| !l.is_empty())
-        .collect::<Vec<_>>()
-        .join(" ")
-}
+pub use sdsweep::run::one_line;
 
 impl OneAxisArgs {
     /// The swept parameter and its values, validated.
@@ -146,52 +127,15 @@ impl OneAxisArgs {
                 )));
             }
         };
-        if let Some(v) = values.iter().find(|v| !v.is_finite()) {
-            return Err(CliError::Input(format!(
-                "--values contains {v}; allowed: finite numbers"
-            )));
-        }
+        checks::finite(&values).map_err(CliError::input)?;
         Ok((param, values))
     }
 }
 
-/// `n` evenly spaced values from `a` to `b` inclusive (the A:B:N of every axis),
-/// checked against the sweep size limits before they are materialised.
+/// `n` evenly spaced values from `a` to `b` inclusive (the A:B:N of every
+/// axis), checked ([`sdsweep::sweep::checks::linspace`]).
 pub fn linspace(flag: &str, a: f64, b: f64, n: usize) -> Result<Vec<f64>, CliError> {
-    if !a.is_finite() || !b.is_finite() {
-        return Err(CliError::Input(format!(
-            "{flag}: {a}..{b} is not finite; allowed: finite numbers"
-        )));
-    }
-    if n == 0 {
-        return Err(CliError::Input(format!("{flag}: N = 0; allowed: N >= 1")));
-    }
-    if n == 1 && a != b {
-        return Err(CliError::Input(format!(
-            "{flag}: N = 1 for the range {a}..{b} would run {a} only; \
-             allowed: N >= 2 for a range, or a single value ({})",
-            if flag.starts_with("--from") {
-                format!("--values {a}")
-            } else {
-                format!("{a}:{a}:1")
-            }
-        )));
-    }
-    if n > 1 && a == b {
-        return Err(CliError::Input(format!(
-            "{flag}: empty range {a}..{b} with N = {n}; allowed: A != B when N > 1"
-        )));
-    }
-    let n64 = n as u64;
-    let what = if flag == "--from/--to/--lanes" {
-        format!("--lanes {n}")
-    } else {
-        format!("{flag} N = {n}")
-    };
-    limits::check_lanes(&what, &[n64]).map_err(CliError::input)?;
-    limits::check_host_bytes(&what, n64, limits::AXIS_VALUE_BYTES, "values")
-        .map_err(CliError::input)?;
-    Ok(sdsweep::sweep::linspace(a, b, n))
+    checks::linspace(flag, a, b, n).map_err(CliError::input)
 }
 
 /// The lane count of a two-axis grid, checked against
@@ -201,52 +145,10 @@ pub fn check_grid_lanes(what: &str, n0: usize, n1: usize) -> Result<u64, CliErro
         .map_err(CliError::input)
 }
 
-/// `--p-max`, checked against the samples: a period p is searched only
-/// where 2p samples can show it, so p <= samples / 2. Not given, the
-/// default (64) is capped at samples / 2.
-pub fn p_max(given: Option<u32>, samples: u32) -> Result<u32, CliError> {
-    let most = samples / 2;
-    match given {
-        None => Ok(sdsweep::classify::DEFAULT_P_MAX.min(most).max(1)),
-        Some(p) if p == 0 || p > most => Err(CliError::Input(format!(
-            "--p-max = {p} with --samples {samples}; allowed: 1 ..= samples / 2 = {most}{}",
-            if most == 0 {
-                " (give --samples >= 2 to search periods)"
-            } else {
-                ""
-            }
-        ))),
-        Some(p) => Ok(p),
-    }
-}
-
 /// [`SweepSpec::validate`], and `--period` only where some lane has w = 0
-/// (elsewhere T = 2 pi / w and the flag would be ignored).
+/// ([`sdsweep::sweep::checks::spec`]).
 pub fn validate_spec(spec: &sdsweep::sweep::SweepSpec, steps: &StepArgs) -> Result<(), CliError> {
-    spec.validate().map_err(CliError::input)?;
-    if let Some(t) = steps.period {
-        let w_axis = spec
-            .axes
-            .iter()
-            .find(|a| a.axis == sdsweep::sweep::Axis::Param(Param::W));
-        let some_w_zero = match w_axis {
-            Some(a) => a.values.contains(&0.0),
-            None => spec.base.w == 0.0,
-        };
-        check_period_used(t, some_w_zero, spec.base.w)?;
-    }
-    Ok(())
-}
-
-/// Refuses `--period T` where no lane has w = 0.
-pub fn check_period_used(t: f64, some_w_zero: bool, w: f64) -> Result<(), CliError> {
-    if some_w_zero {
-        return Ok(());
-    }
-    Err(CliError::Input(format!(
-        "--period {t}: --period is only for w = 0, where the forcing defines no period \
-         (with --w {w} the period is 2 pi / w); allowed: --period with --w 0 (or a w sweep that includes 0), else leave it out"
-    )))
+    checks::spec(spec, steps.period).map_err(CliError::input)
 }
 
 /// `A:B`: an interval (lo, hi) with finite ends, A < B (`--x-range`).
@@ -420,16 +322,8 @@ mod tests {
 
     #[test]
     fn one_line_shows_every_cause_once_on_one_line() {
-        // A cause the message does not show is appended ...
-        #[derive(Debug, thiserror::Error)]
-        #[error("reading run.json")]
-        struct Outer(#[source] std::io::Error);
-        let e = Outer(std::io::Error::other("disk gone\n  second line"));
-        assert_eq!(
-            one_line(&e),
-            "reading run.json: caused by disk gone second line"
-        );
-        // ... one it shows is not repeated; the kind gives the exit code.
+        // A cause the message shows is not repeated; the kind gives the
+        // exit code.
         let e = CliError::from(sdsweep::run::RunError::io(
             "--run-dir d",
             std::io::Error::other("denied"),

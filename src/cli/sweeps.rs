@@ -17,11 +17,11 @@ use sdsweep::output::rows::CsvRows;
 use sdsweep::output::{OutputSet, check_output_path};
 use sdsweep::plot;
 use sdsweep::run::{
-    ChunkEvent, ChunkOptions, ChunksDone, RunError, SummaryExtras, SweepWriter, is_npy,
+    ChunkEvent, ChunkOptions, ChunksDone, RowSpec, RunError, SummaryExtras, SweepWriter, is_npy,
 };
+use sdsweep::sweep::SweepSpec;
 use sdsweep::sweep::density::DensityGrid;
-use sdsweep::sweep::maps::{Continuation, Direction};
-use sdsweep::sweep::{Axis, AxisValues, SweepSpec};
+use sdsweep::sweep::maps::{Continuation, Direction, continuation_runs};
 use std::path::{Path, PathBuf};
 
 impl ScaleArgs {
@@ -61,10 +61,7 @@ impl ScaleArgs {
 impl SweepArgs {
     /// The largest period searched: --p-max within --samples (>= 1).
     pub(super) fn p_max(&self) -> Result<u32, CliError> {
-        if self.periods.samples == 0 {
-            return Err(CliError::Input("--samples = 0; allowed: N >= 1".into()));
-        }
-        super::p_max(self.p_max, self.periods.samples)
+        sdsweep::sweep::checks::p_max(self.p_max, self.periods.samples).map_err(CliError::input)
     }
 
     /// Every lane's schedule.
@@ -229,18 +226,9 @@ fn bifurcation_plan(a: &BifurcationArgs) -> Result<BifPlan, CliError> {
     }
     let values = &spec.axes[0].values;
     let density = density_grid(a, values)?;
-    if let Some(runs) = a.runs
-        && (runs == 0 || runs > values.len())
-    {
-        return Err(CliError::Input(format!(
-            "--runs = {runs} with {} values; allowed: 1 ..= {} (one run walks at least one value)",
-            values.len(),
-            values.len()
-        )));
-    }
+    let runs = continuation_runs(a.runs, values.len()).map_err(CliError::input)?;
     if a.continuation.is_some() {
         // Each stage runs one lane per run at once.
-        let runs = a.runs.unwrap_or_else(|| default_runs(values.len()));
         let samples = a.run.sweep.periods.samples;
         limits::check_chunk(runs, runs, samples).map_err(CliError::input)?;
     }
@@ -316,18 +304,17 @@ pub fn bifurcation(a: &BifurcationArgs) -> Result<(), CliError> {
     // Every file of the run (manifests and PNG included) appears at the end,
     // together, or none does.
     let running = start(&named, &a.run.sweep.engine)?;
-    let mut w = SweepWriter::new(
-        a.out.as_ref(),
-        a.summary.as_ref(),
-        &[param.name()],
-        running.sel.tolerance(plan.p_max),
-        a.run.sweep.periods.samples,
-        SummaryExtras {
+    let rows = RowSpec {
+        coords: &[param.name()],
+        tol: running.sel.tolerance(plan.p_max),
+        sampled_periods: a.run.sweep.periods.samples,
+        extra: SummaryExtras {
             continuation: a.continuation.is_some(),
             lyapunov: a.run.lyapunov,
             multipliers: a.run.multipliers,
         },
-    )?;
+    };
+    let mut w = SweepWriter::new(a.out.as_ref(), a.summary.as_ref(), &rows)?;
     w.density = plan.density;
     let outputs: Vec<&Path> = named.iter().filter_map(|n| n.1).collect();
     let total = a.run.sweep.scale.lanes(spec.lanes()).len();
@@ -393,7 +380,7 @@ fn continuation(
         ContinuationChoice::Both => &[Direction::Up, Direction::Down],
     };
     let values = &spec.axes[0].values;
-    let runs = a.runs.unwrap_or_else(|| default_runs(values.len()));
+    let runs = continuation_runs(a.runs, values.len()).map_err(CliError::input)?;
     let progress = super::progress::Progress::new(
         (values.len() * directions.len()) as u64,
         spec.schedule.total_steps(),
@@ -491,12 +478,6 @@ fn bifurcation_points(samples: &Path, param: &str) -> Result<Vec<plot::BifPoint>
     Ok(points)
 }
 
-/// Runs of a continuation when --runs is not given: walks of 50 values, so
-/// that branches are followed over a stretch and runs still fill the lanes.
-fn default_runs(values: usize) -> usize {
-    values.div_ceil(50).max(1)
-}
-
 /// `regime`.
 pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
     let (spec, p_max) = regime_spec(a)?;
@@ -519,18 +500,17 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
         .collect();
     let running = start(&checked, &a.run.sweep.engine)?;
     let [p1, p2] = [0, 1].map(|i| spec.axes[i].axis.name());
-    let mut w = SweepWriter::new(
-        None,
-        Some(&a.out),
-        &[p1, p2],
-        running.sel.tolerance(p_max),
-        a.run.sweep.periods.samples,
-        SummaryExtras {
+    let rows = RowSpec {
+        coords: &[p1, p2],
+        tol: running.sel.tolerance(p_max),
+        sampled_periods: a.run.sweep.periods.samples,
+        extra: SummaryExtras {
             continuation: false,
             lyapunov: a.run.lyapunov,
             multipliers: a.run.multipliers,
         },
-    )?;
+    };
+    let mut w = SweepWriter::new(None, Some(&a.out), &rows)?;
     let all = a.run.sweep.scale.lanes(spec.lanes()).len();
     let outputs: Vec<&Path> = named.iter().map(|n| n.1.as_path()).collect();
     let Some(done) = running.rows("regime", &spec, &a.run.sweep, chunk, &mut w, &outputs)? else {
@@ -564,24 +544,14 @@ fn regime_spec(a: &RegimeArgs) -> Result<(SweepSpec, u32), CliError> {
         )
         .map_err(CliError::input)?;
     }
-    let spec = SweepSpec {
-        base: a.run.sweep.params.params(),
-        start: (a.run.start.x0, a.run.start.y0),
-        axes: vec![
-            AxisValues {
-                axis: Axis::Param(p1),
-                values: v1,
-            },
-            AxisValues {
-                axis: Axis::Param(p2),
-                values: v2,
-            },
-        ],
-        starts: None,
-        tangents: None,
-        lyapunov: a.run.lyapunov,
-        schedule: a.run.sweep.schedule(),
-    };
+    let mut spec = SweepSpec::two_params(
+        a.run.sweep.params.params(),
+        (a.run.start.x0, a.run.start.y0),
+        (p1, v1),
+        (p2, v2),
+        a.run.sweep.schedule(),
+    );
+    spec.lyapunov = a.run.lyapunov;
     super::validate_spec(&spec, &a.run.sweep.steps)?;
     check_csv(&a.out, "--out")?;
     Ok((spec, p_max))

@@ -111,6 +111,11 @@ impl Columns {
         self.0.is_empty()
     }
 
+    /// The column names, in order.
+    pub fn names(&self) -> Vec<String> {
+        self.0.iter().map(|c| c.name.clone()).collect()
+    }
+
     /// The place of the column named `name`.
     pub fn index(&self, name: &str) -> Option<usize> {
         self.0.iter().position(|c| c.name == name)

@@ -3,7 +3,7 @@
 //! reaches it. A walk runs value by value, so it has no chunks to keep: it
 //! runs without a run directory or shards.
 
-use super::{RunError, SweepWriter};
+use super::{LaneSink, RowDestination, RowSink, RunError};
 use crate::engine::Selected;
 use crate::integrate::LaneResult;
 use crate::sweep::maps::Continuation;
@@ -12,19 +12,19 @@ use crate::sweep::maps::Continuation;
 /// memory stays bounded by one batch of lanes, not the whole walk.
 const FLUSH_LANES: usize = 4096;
 
-/// Walks `c` on `sel` into `w`: every value's rows (and its samples into
+/// Walks `c` on `sel` into `w` (files or memory): every value's rows (and its samples into
 /// `w.density`, if any) as they come, written every few thousand lanes;
 /// `advance(1)` after each value.
-pub fn write_continuation(
+pub fn write_continuation<D: RowDestination>(
     c: &Continuation,
     sel: &Selected,
-    w: &mut SweepWriter,
+    w: &mut RowSink<D>,
     advance: &mut dyn FnMut(u64),
 ) -> Result<(), RunError> {
     let mut buffered = 0usize;
     // With multipliers, a batch of lanes is held until its orbits are
     // refined together (one Floquet round for the batch, not per value).
-    let refine = match w.multipliers() {
+    let refine = match w.rows.multipliers() {
         Some(tol) => Some((
             tol,
             crate::stability::refine_precision(sel.engine.as_ref(), sel.precision, &c.schedule)?,
@@ -38,7 +38,7 @@ pub fn write_continuation(
         }
         match refine {
             Some(_) => held.push((i, r.clone())),
-            None => w.lane(&[c.values[i]], i, r, Some(c.direction), None),
+            None => w.rows.lane(&[c.values[i]], i, r, Some(c.direction), None),
         }
         advance(1);
         buffered += 1;
@@ -55,10 +55,10 @@ pub fn write_continuation(
 
 /// Writes the held lanes of a walk with their orbits' Floquet data, in the
 /// order the walk reached them, and empties `held`.
-fn write_held(
+fn write_held<D: RowDestination>(
     c: &Continuation,
     sel: &Selected,
-    w: &mut SweepWriter,
+    w: &mut RowSink<D>,
     refine: Option<(crate::classify::PeriodTolerance, crate::sweep::Precision)>,
     held: &mut Vec<(usize, LaneResult)>,
 ) -> Result<(), RunError> {
@@ -71,7 +71,8 @@ fn write_held(
         .collect();
     let floquet = super::lanes_floquet(sel, &c.schedule, &lanes, &tol, precision)?;
     for ((i, r), f) in held.iter().zip(&floquet) {
-        w.lane(&[c.values[*i]], *i, r, Some(c.direction), f.as_ref());
+        w.rows
+            .lane(&[c.values[*i]], *i, r, Some(c.direction), f.as_ref());
     }
     held.clear();
     Ok(())

@@ -24,7 +24,8 @@ pub use continuation::write_continuation;
 pub use dir::{ChunkPlan, ChunkRecord, RunDir, RunState, fnv1a};
 pub use merge::merge;
 pub use rows::{
-    SummaryExtras, SweepWriter, is_npy, multiplier_cells, sample_columns, summary_columns,
+    LaneRows, MemoryRows, RowDestination, RowFiles, RowSink, RowSpec, RowTables, SummaryExtras,
+    SweepWriter, is_npy, multiplier_cells, sample_columns, summary_columns,
     with_multiplier_columns,
 };
 pub use sink::LaneSink;
@@ -165,9 +166,42 @@ pub fn lanes_floquet(
     floquet(sel.engine.as_ref(), precision, schedule, &seeds, &newton)
 }
 
+/// The error and its causes on one line: `X: caused by Y`, leaving out a
+/// cause whose text the line already shows (the library's messages are
+/// whole, so that `{e}` alone says everything), newlines folded.
+pub fn one_line(e: &dyn std::error::Error) -> String {
+    let mut line = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        let text = c.to_string();
+        if !line.contains(&text) {
+            line.push_str(": caused by ");
+            line.push_str(&text);
+        }
+        cause = c.source();
+    }
+    line.split('\n')
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn one_line_appends_a_cause_it_does_not_show_and_folds_lines() {
+        #[derive(Debug, thiserror::Error)]
+        #[error("reading run.json")]
+        struct Outer(#[source] std::io::Error);
+        let e = Outer(std::io::Error::other("disk gone\n  second line"));
+        assert_eq!(
+            one_line(&e),
+            "reading run.json: caused by disk gone second line"
+        );
+    }
     use std::error::Error;
 
     #[test]

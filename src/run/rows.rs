@@ -177,30 +177,20 @@ pub fn is_npy(path: &Path) -> bool {
     Format::of(path) == Format::Npy
 }
 
-/// One file of rows: where they go, what kind of rows, and the rows of the
-/// chunk under way, already encoded in the file's format.
+/// One file of rows: where they go and what kind of rows they are.
 struct RowFile {
     sink: Sink,
     path: PathBuf,
     kind: &'static str,
-    rows: RowEncoder,
 }
 
 impl RowFile {
-    fn open(
-        path: Option<&PathBuf>,
-        kind: &'static str,
-        columns: Columns,
-    ) -> Result<Option<Self>, RunError> {
-        path.map(|p| {
-            Ok(RowFile {
-                sink: Sink::open(p, &columns)?,
-                path: p.clone(),
-                kind,
-                rows: RowEncoder::new(columns, Format::of(p)),
-            })
+    fn open(path: &Path, kind: &'static str, columns: &Columns) -> Result<Self, RunError> {
+        Ok(RowFile {
+            sink: Sink::open(path, columns)?,
+            path: path.to_path_buf(),
+            kind,
         })
-        .transpose()
     }
 
     /// The file kind as a run directory's chunk files name it: CSV text
@@ -224,73 +214,66 @@ pub struct SummaryExtras {
     pub multipliers: bool,
 }
 
-/// Sample and summary rows of a sweep: encoded per lane, in the format of
-/// their file, into buffers flushed per chunk into files that appear only
-/// when the whole sweep succeeded (or into a run directory's chunk files).
-pub struct SweepWriter {
-    samples: Option<RowFile>,
-    summary: Option<RowFile>,
-    tol: PeriodTolerance,
-    sampled_periods: u32,
-    continuation: bool,
-    lyapunov: bool,
-    multipliers: bool,
-    not_ok: usize,
-    /// The density grid (`--density`), filled by the engine
-    /// ([`crate::sweep::LaneEngine::run_density`]) or, for continuation runs, lane by lane.
-    pub density: Option<DensityGrid>,
+/// What a sweep's rows are and how each lane is classified: the one
+/// description both row sinks ([`SweepWriter`], [`RowTables`]) are built
+/// from.
+#[derive(Clone, Copy, Debug)]
+pub struct RowSpec<'a> {
+    /// The coordinate columns, first in every row (`f`, or `f`, `w`).
+    pub coords: &'a [&'a str],
+    /// The period tolerance lanes are classified with.
+    pub tol: PeriodTolerance,
+    /// Sampled periods per lane (`--samples`).
+    pub sampled_periods: u32,
+    /// The columns besides the common ones.
+    pub extra: SummaryExtras,
 }
 
-impl SweepWriter {
-    /// Opens the sample and summary files asked for (CSV, or .npy by the
-    /// extension), their columns ([`sample_columns`], [`summary_columns`])
-    /// naming `coords` first; rows are classified with `tol` over
-    /// `sampled_periods`, with a direction column for continuation runs and
-    /// a Lyapunov column when asked.
-    pub fn new(
-        samples: Option<&PathBuf>,
-        summary: Option<&PathBuf>,
-        coords: &[&str],
-        tol: PeriodTolerance,
-        sampled_periods: u32,
-        extra: SummaryExtras,
-    ) -> Result<Self, RunError> {
-        let SummaryExtras {
-            continuation,
-            lyapunov,
-            multipliers,
-        } = extra;
-        let mut columns = summary_columns(coords, continuation, lyapunov);
-        if multipliers {
-            columns = with_multiplier_columns(columns);
+impl RowSpec<'_> {
+    /// The summary columns: [`summary_columns`], then the Floquet columns
+    /// when asked.
+    pub fn summary_columns(&self) -> Columns {
+        let c = summary_columns(self.coords, self.extra.continuation, self.extra.lyapunov);
+        if self.extra.multipliers {
+            with_multiplier_columns(c)
+        } else {
+            c
         }
-        // The header goes straight into the file; buffers hold rows only, so
-        // a chunk's bytes are the same whether it is computed or resumed.
-        Ok(SweepWriter {
-            samples: RowFile::open(samples, "samples", sample_columns(coords, continuation))?,
-            summary: RowFile::open(summary, "summary", columns)?,
-            tol,
-            sampled_periods,
-            continuation,
-            lyapunov,
-            multipliers,
+    }
+
+    /// The sample columns ([`sample_columns`]).
+    pub fn sample_columns(&self) -> Columns {
+        sample_columns(self.coords, self.extra.continuation)
+    }
+}
+
+/// A sweep's sample and summary rows, encoded lane by lane (each table in
+/// its own [`Format`]) into buffers that a [`RowSink`] takes chunk by
+/// chunk: the one place a lane becomes rows, whichever sink keeps them.
+pub struct LaneRows {
+    samples: Option<RowEncoder>,
+    summary: Option<RowEncoder>,
+    tol: PeriodTolerance,
+    sampled_periods: u32,
+    extra: SummaryExtras,
+    not_ok: usize,
+}
+
+impl LaneRows {
+    /// The tables of `spec` asked for: sample rows in `samples`' format,
+    /// summary rows in `summary`'s (None: not kept).
+    pub fn new(spec: &RowSpec, samples: Option<Format>, summary: Option<Format>) -> Self {
+        LaneRows {
+            samples: samples.map(|f| RowEncoder::new(spec.sample_columns(), f)),
+            summary: summary.map(|f| RowEncoder::new(spec.summary_columns(), f)),
+            tol: spec.tol,
+            sampled_periods: spec.sampled_periods,
+            extra: spec.extra,
             not_ok: 0,
-            density: None,
-        })
+        }
     }
 
-    /// The file kinds this writer has, as chunk files name them.
-    pub fn kinds(&self) -> Vec<String> {
-        self.files().map(RowFile::chunk_kind).collect()
-    }
-
-    fn files(&self) -> impl Iterator<Item = &RowFile> {
-        [self.samples.as_ref(), self.summary.as_ref()]
-            .into_iter()
-            .flatten()
-    }
-
-    fn files_mut(&mut self) -> impl Iterator<Item = &mut RowFile> {
+    fn tables_mut(&mut self) -> impl Iterator<Item = &mut RowEncoder> {
         [self.samples.as_mut(), self.summary.as_mut()]
             .into_iter()
             .flatten()
@@ -298,7 +281,8 @@ impl SweepWriter {
 
     /// Appends one lane's rows: its samples if it ended inside the
     /// model's domain, and its summary (only a status if it did not), with
-    /// its orbit's Floquet data where the columns ask for them.
+    /// its walk's direction and its orbit's Floquet data where the columns
+    /// ask for them.
     pub fn lane(
         &mut self,
         coords: &[f64],
@@ -311,29 +295,20 @@ impl SweepWriter {
         if status != Status::Ok {
             self.not_ok += 1;
         }
-        let prefix = |rows: &mut RowEncoder| {
-            for &c in coords {
-                rows.float(c);
-            }
-            rows.count(lane as u64);
-        };
-        let write_direction = |rows: &mut RowEncoder| match direction {
-            Some(d) => rows.code(d),
-            None => rows.empty(),
-        };
-        if let Some(f) = self.samples.as_mut()
+        let continuation = self.extra.continuation;
+        if let Some(rows) = self.samples.as_mut()
             && status == Status::Ok
         {
             for s in &r.samples {
-                prefix(&mut f.rows);
-                f.rows.count(s.k);
-                f.rows.float(s.x);
-                f.rows.float(s.y);
-                f.rows.code(s.mode);
-                if self.continuation {
-                    write_direction(&mut f.rows);
+                lane_prefix(rows, coords, lane);
+                rows.count(s.k);
+                rows.float(s.x);
+                rows.float(s.y);
+                rows.code(s.mode);
+                if continuation {
+                    direction_cell(rows, direction);
                 }
-                f.rows.end_row();
+                rows.end_row();
             }
         }
         if self.summary.is_some() {
@@ -354,28 +329,33 @@ impl SweepWriter {
         }
     }
 
-    /// Whether summary rows are all this writer writes per lane, and what
-    /// they are classified with: the chunk loop may then ask the engine for
+    /// Whether summary rows are all these rows hold per lane, and what they
+    /// are classified with: the chunk loop may then ask the engine for
     /// summaries alone ([`crate::sweep::LaneEngine::summarise`]). Not with
-    /// sample rows, Lyapunov exponents or continuation directions, which
-    /// need the lanes' results.
+    /// sample rows, Lyapunov exponents, continuation directions or
+    /// multipliers, which need the lanes' results.
     pub fn summary_only(&self) -> Option<PeriodTolerance> {
+        let SummaryExtras {
+            continuation,
+            lyapunov,
+            multipliers,
+        } = self.extra;
         (self.summary.is_some()
             && self.samples.is_none()
-            && !self.lyapunov
-            && !self.continuation
-            && !self.multipliers)
+            && !lyapunov
+            && !continuation
+            && !multipliers)
             .then_some(self.tol)
     }
 
     /// The tolerance periods are found with, when the summary rows carry
     /// Floquet multipliers.
     pub fn multipliers(&self) -> Option<PeriodTolerance> {
-        (self.multipliers && self.summary.is_some()).then_some(self.tol)
+        (self.extra.multipliers && self.summary.is_some()).then_some(self.tol)
     }
 
     /// Appends the summary row of a lane summarised by the engine (a
-    /// [`SweepWriter::summary_only`] writer).
+    /// [`LaneRows::summary_only`] table).
     pub fn summary_lane(&mut self, coords: &[f64], lane: usize, sum: &LaneSummary) {
         if sum.status != Status::Ok {
             self.not_ok += 1;
@@ -395,16 +375,11 @@ impl SweepWriter {
         lyapunov: Option<f64>,
         floquet: Option<&crate::stability::Floquet>,
     ) {
-        let (continuation, with_lyapunov) = (self.continuation, self.lyapunov);
-        let with_multipliers = self.multipliers;
-        let Some(f) = self.summary.as_mut() else {
+        let extra = self.extra;
+        let Some(rows) = self.summary.as_mut() else {
             return;
         };
-        let rows = &mut f.rows;
-        for &c in coords {
-            rows.float(c);
-        }
-        rows.count(lane as u64);
+        lane_prefix(rows, coords, lane);
         if sum.status == Status::Ok {
             rows.count(u64::from(sum.period));
             rows.float(sum.stick_fraction);
@@ -417,65 +392,196 @@ impl SweepWriter {
             }
         }
         rows.code(sum.status);
-        if continuation {
-            match direction {
-                Some(d) => rows.code(d),
-                None => rows.empty(),
-            }
+        if extra.continuation {
+            direction_cell(rows, direction);
         }
-        if with_lyapunov {
+        if extra.lyapunov {
             match lyapunov {
                 Some(l) => rows.float(l),
                 None => rows.empty(),
             }
         }
-        if with_multipliers {
+        if extra.multipliers {
             multiplier_cells(rows, floquet);
         }
         rows.end_row();
     }
 
-    /// The rows encoded since the last flush, one buffer per file kind (in
-    /// [`SweepWriter::kinds`] order), emptied.
+    /// The rows encoded since the last take, one buffer per table (samples,
+    /// then summary, those kept), emptied.
     pub fn take(&mut self) -> Vec<Vec<u8>> {
-        self.files_mut().map(|f| f.rows.take()).collect()
+        self.tables_mut().map(RowEncoder::take).collect()
     }
 
-    /// Appends finished rows (one buffer per kind, as [`SweepWriter::take`]
-    /// gave them) to the files.
-    pub fn append(&mut self, rows: &[Vec<u8>]) -> Result<(), RunError> {
-        for (f, bytes) in self.files_mut().zip(rows) {
+    /// Lanes that left the model's domain so far (their rows carry only a
+    /// status).
+    pub fn not_ok(&self) -> usize {
+        self.not_ok
+    }
+
+    /// The sample table's columns, if it is kept.
+    pub fn sample_table(&self) -> Option<&Columns> {
+        self.samples.as_ref().map(RowEncoder::columns)
+    }
+
+    /// The summary table's columns, if it is kept.
+    pub fn summary_table(&self) -> Option<&Columns> {
+        self.summary.as_ref().map(RowEncoder::columns)
+    }
+}
+
+/// The cells that name a lane: its coordinates, then its index.
+fn lane_prefix(rows: &mut RowEncoder, coords: &[f64], lane: usize) {
+    for &c in coords {
+        rows.float(c);
+    }
+    rows.count(lane as u64);
+}
+
+/// A `direction` cell: the walk's direction, empty outside a walk.
+fn direction_cell(rows: &mut RowEncoder, direction: Option<Direction>) {
+    match direction {
+        Some(d) => rows.code(d),
+        None => rows.empty(),
+    }
+}
+
+/// Where a [`RowSink`]'s finished rows go, one buffer per table in
+/// [`LaneRows::take`]'s order.
+pub trait RowDestination {
+    /// The tables' kinds as a run directory's chunk files name them.
+    fn kinds(&self) -> Vec<String>;
+
+    /// Goes on with finished rows, one buffer per table.
+    fn append(&mut self, rows: &[Vec<u8>]) -> Result<(), RunError>;
+}
+
+/// A sweep's rows ([`LaneRows`]) and where they go: the chunk loop's and
+/// the continuation walk's [`super::LaneSink`] for every row output.
+pub struct RowSink<D> {
+    /// The rows, encoded lane by lane.
+    pub rows: LaneRows,
+    /// Where the finished rows go.
+    pub out: D,
+    /// The density grid (`--density`), filled by the engine
+    /// ([`crate::sweep::LaneEngine::run_density`]) or, for continuation
+    /// runs, lane by lane.
+    pub density: Option<DensityGrid>,
+}
+
+/// The sample and summary files of a sweep (CSV, or .npy by the
+/// extension): rows flushed per chunk into files that appear only when
+/// the whole sweep succeeded (or into a run directory's chunk files).
+pub struct RowFiles(Vec<RowFile>);
+
+impl RowDestination for RowFiles {
+    fn kinds(&self) -> Vec<String> {
+        self.0.iter().map(RowFile::chunk_kind).collect()
+    }
+
+    fn append(&mut self, rows: &[Vec<u8>]) -> Result<(), RunError> {
+        for (f, bytes) in self.0.iter_mut().zip(rows) {
             f.sink.write(bytes, &f.path)?;
         }
         Ok(())
     }
+}
 
-    /// Writes the buffered rows out.
-    pub fn flush(&mut self) -> Result<(), RunError> {
-        for f in self.files_mut() {
-            let bytes = f.rows.take();
-            f.sink.write(&bytes, &f.path)?;
+/// Sample and summary rows of a sweep written to files ([`RowFiles`]).
+pub type SweepWriter = RowSink<RowFiles>;
+
+impl SweepWriter {
+    /// Opens the sample and summary files asked for (CSV, or .npy by the
+    /// extension), their columns ([`sample_columns`], [`summary_columns`])
+    /// naming `spec.coords` first.
+    pub fn new(
+        samples: Option<&PathBuf>,
+        summary: Option<&PathBuf>,
+        spec: &RowSpec,
+    ) -> Result<Self, RunError> {
+        let rows = LaneRows::new(
+            spec,
+            samples.map(|p| Format::of(p)),
+            summary.map(|p| Format::of(p)),
+        );
+        // The header goes straight into the file; buffers hold rows only, so
+        // a chunk's bytes are the same whether it is computed or resumed.
+        let mut files = Vec::new();
+        if let (Some(p), Some(c)) = (samples, rows.sample_table()) {
+            files.push(RowFile::open(p, "samples", c)?);
         }
-        Ok(())
+        if let (Some(p), Some(c)) = (summary, rows.summary_table()) {
+            files.push(RowFile::open(p, "summary", c)?);
+        }
+        Ok(RowSink {
+            rows,
+            out: RowFiles(files),
+            density: None,
+        })
     }
 
     /// Flushes and renames every file into place; the number of lanes that
     /// left the model's domain (their rows carry only a status).
     pub fn commit(mut self) -> Result<usize, RunError> {
-        self.flush()?;
-        for f in [self.samples, self.summary].into_iter().flatten() {
+        let rows = self.rows.take();
+        self.out.append(&rows)?;
+        for f in self.out.0 {
             f.sink.commit()?;
         }
-        Ok(self.not_ok)
+        Ok(self.rows.not_ok())
+    }
+}
+
+/// A sweep's sample and summary tables in memory, as float64 values row
+/// after row: the rows of the `.npy` files a [`SweepWriter`] would write,
+/// value for value (a mode, status or direction by its code, an empty
+/// cell NaN).
+#[derive(Default)]
+pub struct RowTables {
+    /// Sample values, if kept.
+    pub samples: Option<Vec<f64>>,
+    /// Summary values, if kept.
+    pub summary: Option<Vec<f64>>,
+}
+
+impl RowDestination for RowTables {
+    fn kinds(&self) -> Vec<String> {
+        let kinds = [("samples.f8", &self.samples), ("summary.f8", &self.summary)];
+        kinds
+            .iter()
+            .filter(|(_, t)| t.is_some())
+            .map(|(k, _)| k.to_string())
+            .collect()
     }
 
-    /// Whether sample rows are written.
-    pub fn has_samples(&self) -> bool {
-        self.samples.is_some()
+    fn append(&mut self, rows: &[Vec<u8>]) -> Result<(), RunError> {
+        let tables = [self.samples.as_mut(), self.summary.as_mut()];
+        for (t, bytes) in tables.into_iter().flatten().zip(rows) {
+            t.reserve(bytes.len() / 8);
+            t.extend(
+                bytes
+                    .chunks_exact(8)
+                    .map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes"))),
+            );
+        }
+        Ok(())
     }
+}
 
-    /// Whether summary rows are written.
-    pub fn has_summary(&self) -> bool {
-        self.summary.is_some()
+/// A sweep's rows kept in memory ([`RowTables`]).
+pub type MemoryRows = RowSink<RowTables>;
+
+impl MemoryRows {
+    /// The tables of `spec` asked for, in memory.
+    pub fn new(spec: &RowSpec, samples: bool, summary: bool) -> Self {
+        let format = |keep: bool| keep.then_some(Format::Npy);
+        RowSink {
+            rows: LaneRows::new(spec, format(samples), format(summary)),
+            out: RowTables {
+                samples: samples.then(Vec::new),
+                summary: summary.then(Vec::new),
+            },
+            density: None,
+        }
     }
 }

@@ -3,7 +3,7 @@
 //! whether it was computed now or read back from a run directory.
 
 use super::RunError;
-use super::rows::SweepWriter;
+use super::rows::{RowDestination, RowSink};
 use crate::classify::{LaneSummary, PeriodTolerance};
 use crate::integrate::LaneResult;
 use crate::stability::Floquet;
@@ -79,22 +79,22 @@ pub trait LaneSink {
     }
 }
 
-impl LaneSink for SweepWriter {
+impl<D: RowDestination> LaneSink for RowSink<D> {
     fn kinds(&self) -> Vec<String> {
-        SweepWriter::kinds(self)
+        self.out.kinds()
     }
 
     fn keeps_samples(&self) -> bool {
         // Samples are written, or classified (the summary's period).
-        self.has_samples() || self.has_summary()
+        self.rows.sample_table().is_some() || self.rows.summary_table().is_some()
     }
 
     fn lane(&mut self, coords: &[f64], lane: usize, r: &LaneResult) {
-        SweepWriter::lane(self, coords, lane, r, None, None);
+        self.rows.lane(coords, lane, r, None, None);
     }
 
     fn multipliers(&self) -> Option<PeriodTolerance> {
-        SweepWriter::multipliers(self)
+        self.rows.multipliers()
     }
 
     fn lane_with_floquet(
@@ -104,27 +104,28 @@ impl LaneSink for SweepWriter {
         r: &LaneResult,
         floquet: Option<&Floquet>,
     ) {
-        SweepWriter::lane(self, coords, lane, r, None, floquet);
+        self.rows.lane(coords, lane, r, None, floquet);
     }
 
     fn summary_only(&self) -> Option<PeriodTolerance> {
-        SweepWriter::summary_only(self)
+        self.rows.summary_only()
     }
 
     fn summary(&mut self, coords: &[f64], lane: usize, s: &LaneSummary) {
-        self.summary_lane(coords, lane, s);
+        self.rows.summary_lane(coords, lane, s);
     }
 
     fn take(&mut self) -> Vec<Vec<u8>> {
-        SweepWriter::take(self)
+        self.rows.take()
     }
 
     fn append(&mut self, rows: &[Vec<u8>]) -> Result<(), RunError> {
-        SweepWriter::append(self, rows)
+        self.out.append(rows)
     }
 
     fn flush(&mut self) -> Result<(), RunError> {
-        SweepWriter::flush(self)
+        let rows = self.rows.take();
+        self.out.append(&rows)
     }
 
     fn density(&self) -> Option<&DensityGrid> {

@@ -21,7 +21,7 @@ pub mod bifurcations;
 
 use crate::integrate::{LaneResult, LaneState, ModeSequence, Schedule, Status};
 use crate::model::{Mode, Param, Params};
-use crate::sweep::{AxisValues, EngineError, LaneEngine, Precision, SweepSpec};
+use crate::sweep::{EngineError, LaneEngine, Precision, SweepSpec};
 use serde::{Deserialize, Serialize};
 
 /// A periodic orbit to refine: a lane's parameters, a point of its orbit
@@ -263,16 +263,10 @@ fn floquet_pass(
             }
         }
         let spec = SweepSpec {
-            base,
-            start: (0.0, 0.0),
-            axes: vec![AxisValues {
-                axis: crate::sweep::Axis::Param(axis),
-                values,
-            }],
             starts: Some(starts),
             lyapunov: true,
             tangents: Some(tangents),
-            schedule: sched,
+            ..SweepSpec::one_param(base, (0.0, 0.0), axis, values, sched)
         };
         let results = engine.run(&spec, 0..spec.lanes(), precision)?;
         for (k, &i) in members.iter().enumerate() {

@@ -132,23 +132,19 @@ impl AtlasSpec {
     /// value slowest.
     pub fn sweep(&self) -> SweepSpec {
         let points = self.starts.points();
+        let axes = vec![
+            AxisValues {
+                axis: Axis::X0,
+                values: points.iter().map(|p| p.0).collect(),
+            },
+            AxisValues {
+                axis: Axis::Param(self.param),
+                values: self.values.clone(),
+            },
+        ];
         SweepSpec {
-            base: self.params,
-            start: (0.0, 0.0),
-            axes: vec![
-                AxisValues {
-                    axis: Axis::X0,
-                    values: points.iter().map(|p| p.0).collect(),
-                },
-                AxisValues {
-                    axis: Axis::Param(self.param),
-                    values: self.values.clone(),
-                },
-            ],
             starts: Some(points),
-            lyapunov: false,
-            tangents: None,
-            schedule: self.schedule,
+            ..SweepSpec::new(self.params, (0.0, 0.0), axes, self.schedule)
         }
     }
 

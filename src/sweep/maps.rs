@@ -117,24 +117,17 @@ pub struct BasinSpec {
 impl BasinSpec {
     /// The sweep of the grid: one lane per (x0, y0), axes x0 then y0.
     pub fn sweep(&self) -> SweepSpec {
-        SweepSpec {
-            base: self.params,
-            start: (0.0, 0.0),
-            axes: vec![
-                AxisValues {
-                    axis: Axis::X0,
-                    values: self.x.clone(),
-                },
-                AxisValues {
-                    axis: Axis::Y0,
-                    values: self.y.clone(),
-                },
-            ],
-            starts: None,
-            tangents: None,
-            lyapunov: false,
-            schedule: self.schedule,
-        }
+        let axes = vec![
+            AxisValues {
+                axis: Axis::X0,
+                values: self.x.clone(),
+            },
+            AxisValues {
+                axis: Axis::Y0,
+                values: self.y.clone(),
+            },
+        ];
+        SweepSpec::new(self.params, (0.0, 0.0), axes, self.schedule)
     }
 
     /// The period tolerance for lanes of `precision`, up to `p_max`.
@@ -194,6 +187,28 @@ impl Direction {
     }
 }
 
+/// `--runs` outside 1 ..= the values: a run walks at least one value.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "--runs = {runs} with {values} values; allowed: 1 ..= {values} (one run walks at least one value)"
+)]
+pub struct RunsError {
+    /// The runs asked for.
+    pub runs: usize,
+    /// The values to walk.
+    pub values: usize,
+}
+
+/// The runs a continuation over `values` values is cut into: `runs`,
+/// checked, or by default one per 50 values.
+pub fn continuation_runs(runs: Option<usize>, values: usize) -> Result<usize, RunsError> {
+    match runs {
+        Some(r) if r == 0 || r > values => Err(RunsError { runs: r, values }),
+        Some(r) => Ok(r),
+        None => Ok(values.div_ceil(50).max(1)),
+    }
+}
+
 /// A continuation sweep: the values of `param` (ascending) cut into `runs`
 /// contiguous runs that go in parallel; each run walks its values in
 /// `direction`, every value started from the previous value's final state.
@@ -250,17 +265,11 @@ impl Continuation {
                 .filter(|&r| stage < order[r].len())
                 .collect();
             let idx: Vec<usize> = active.iter().map(|&r| order[r][stage]).collect();
+            let values = idx.iter().map(|&i| self.values[i]).collect();
             let spec = SweepSpec {
-                base: self.base,
-                start: self.start,
-                axes: vec![AxisValues {
-                    axis: Axis::Param(self.param),
-                    values: idx.iter().map(|&i| self.values[i]).collect(),
-                }],
                 starts: Some(active.iter().map(|&r| state[r]).collect()),
-                tangents: None,
                 lyapunov: self.lyapunov,
-                schedule: self.schedule,
+                ..SweepSpec::one_param(self.base, self.start, self.param, values, self.schedule)
             };
             let results = engine.run(&spec, 0..spec.lanes(), precision)?;
             for ((&r, &i), res) in active.iter().zip(&idx).zip(&results) {

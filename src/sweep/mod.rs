@@ -3,6 +3,7 @@
 //! path here, both producing the same [`LaneResult`]s.
 
 pub mod atlas;
+pub mod checks;
 pub mod density;
 pub mod limits;
 pub mod maps;
@@ -225,18 +226,42 @@ impl SweepSpec {
         values: Vec<f64>,
         schedule: Schedule,
     ) -> Self {
+        let axes = vec![AxisValues {
+            axis: Axis::Param(param),
+            values,
+        }];
+        SweepSpec::new(base, start, axes, schedule)
+    }
+
+    /// A sweep over `axes` (the first fastest), every lane from `start`,
+    /// without Lyapunov exponents or tangents.
+    pub fn new(base: Params, start: (f64, f64), axes: Vec<AxisValues>, schedule: Schedule) -> Self {
         SweepSpec {
             base,
             start,
-            axes: vec![AxisValues {
-                axis: Axis::Param(param),
-                values,
-            }],
+            axes,
             starts: None,
             lyapunov: false,
             tangents: None,
             schedule,
         }
+    }
+
+    /// A two-parameter map: one lane per (value of `p1`, value of `p2`),
+    /// the first fastest, every lane from `start`.
+    pub fn two_params(
+        base: Params,
+        start: (f64, f64),
+        (p1, v1): (Param, Vec<f64>),
+        (p2, v2): (Param, Vec<f64>),
+        schedule: Schedule,
+    ) -> Self {
+        let mut spec = SweepSpec::one_param(base, start, p1, v1, schedule);
+        spec.axes.push(AxisValues {
+            axis: Axis::Param(p2),
+            values: v2,
+        });
+        spec
     }
 
     /// Number of lanes: the product of the axis lengths.

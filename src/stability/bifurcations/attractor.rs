@@ -99,16 +99,14 @@ pub(super) fn attractor_round(
         .map(|&k| 0.5 * (all[k].lo.value + all[k].hi.value))
         .collect();
     let spec = SweepSpec {
-        base: problem.base,
-        start: problem.start,
-        axes: vec![AxisValues {
-            axis: Axis::Param(problem.param),
-            values: values.clone(),
-        }],
         starts: Some(active.iter().map(|&k| all[k].start).collect()),
-        lyapunov: false,
-        tangents: None,
-        schedule: problem.schedule,
+        ..SweepSpec::one_param(
+            problem.base,
+            problem.start,
+            problem.param,
+            values.clone(),
+            problem.schedule,
+        )
     };
     let results = engine.run(&spec, 0..spec.lanes(), precision)?;
     Ok(results

@@ -90,25 +90,19 @@ pub fn coarse_sweep(
         .collect();
     unsettled.dedup();
     if !unsettled.is_empty() {
+        let values = unsettled.iter().map(|&k| problem.values[k]).collect();
+        let schedule = Schedule {
+            transient: problem.schedule.transient.saturating_mul(3),
+            ..problem.schedule
+        };
         let spec = SweepSpec {
-            base: problem.base,
-            start: problem.start,
-            axes: vec![AxisValues {
-                axis: Axis::Param(problem.param),
-                values: unsettled.iter().map(|&k| problem.values[k]).collect(),
-            }],
             starts: Some(
                 unsettled
                     .iter()
                     .map(|&k| (results[k].final_state.x, results[k].final_state.y))
                     .collect(),
             ),
-            lyapunov: false,
-            tangents: None,
-            schedule: Schedule {
-                transient: problem.schedule.transient.saturating_mul(3),
-                ..problem.schedule
-            },
+            ..SweepSpec::one_param(problem.base, problem.start, problem.param, values, schedule)
         };
         let longer = engine.run(&spec, 0..spec.lanes(), precision)?;
         let seeds: Vec<Seed> = longer

@@ -51,7 +51,7 @@ use crate::classify::{LaneSummary, PeriodTolerance};
 use crate::integrate::{LaneResult, Schedule, Status};
 use crate::model::{Mode, Param, Params};
 use crate::sweep::maps::{Continuation, Direction};
-use crate::sweep::{Axis, AxisValues, EngineError, LaneEngine, Precision, SweepSpec};
+use crate::sweep::{EngineError, LaneEngine, Precision, SweepSpec};
 use serde::{Deserialize, Serialize};
 
 /// What changes at a located point.
@@ -219,6 +219,26 @@ impl Options {
             refine: None,
         }
     }
+
+    /// `sdsweep bifurcations`' options: brackets of `relative` width, the
+    /// coarse sweep classified with `tol`, walked in `continuation` (in
+    /// `runs` walks, default one per 50 of the `values` values) or not.
+    pub fn for_sweep(
+        precision: Precision,
+        relative: f64,
+        tol: PeriodTolerance,
+        continuation: Option<Direction>,
+        runs: Option<usize>,
+        values: usize,
+    ) -> Self {
+        Options {
+            relative,
+            tol,
+            continuation,
+            runs: runs.unwrap_or_else(|| values.div_ceil(50)),
+            ..Options::for_precision(precision)
+        }
+    }
 }
 
 /// One value of the coarse sweep: its lane's result, summary and, where it
@@ -263,6 +283,18 @@ pub struct Problem {
 }
 
 impl Problem {
+    /// The problem of a one-parameter sweep of `param` (`spec`'s first axis,
+    /// its values ascending), from its start with its schedule.
+    pub fn of_sweep(spec: &SweepSpec, param: Param) -> Problem {
+        Problem {
+            base: spec.base,
+            start: spec.start,
+            param,
+            values: spec.axes[0].values.clone(),
+            schedule: spec.schedule,
+        }
+    }
+
     fn params_at(&self, v: f64) -> Params {
         self.base.with(self.param, v)
     }
