@@ -192,7 +192,8 @@ pub fn os_pretty_name(os_release: &str) -> Option<String> {
 /// The adapter the GPU rows ran on.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
 pub struct BenchAdapter {
-    /// The adapter's name (`llvmpipe (LLVM 15.0.6, 256 bits)`).
+    /// The adapter's unique name, as `sdsweep devices` lists it
+    /// (`llvmpipe (LLVM 15.0.6, 256 bits) [vulkan]`).
     pub name: String,
     /// `discrete_gpu`, `integrated_gpu`, `virtual_gpu`, `cpu` or `other`,
     /// as `sdsweep devices` names them.
@@ -212,7 +213,7 @@ impl BenchAdapter {
     pub fn of(ctx: &GpuContext) -> BenchAdapter {
         let info = ctx.adapter_info();
         BenchAdapter {
-            name: info.name.clone(),
+            name: ctx.adapter_name().to_string(),
             device_type: device_type_name(info.device_type),
             driver: info.driver.clone(),
             driver_info: info.driver_info.clone(),
@@ -221,15 +222,15 @@ impl BenchAdapter {
         }
     }
 
-    /// `llvmpipe (...) [cpu, vulkan, driver llvmpipe Mesa 22.3.6]`.
+    /// `llvmpipe (...) [vulkan], cpu, driver llvmpipe Mesa 22.3.6` (the
+    /// backend is in the name).
     pub fn describe(&self) -> String {
         let driver = format!("{} {}", self.driver, self.driver_info);
         let driver = driver.trim();
         format!(
-            "{} [{}, {}, driver {}]",
+            "{}, {}, driver {}",
             self.name,
             self.device_type,
-            self.backend,
             if driver.is_empty() {
                 "not told"
             } else {

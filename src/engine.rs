@@ -3,10 +3,14 @@
 //! line, the example, the benches and the tests choose engines here; what
 //! is said on stderr about the choice is the caller's.
 
-use crate::classify::PeriodTolerance;
+use crate::classify::{LaneSummary, PeriodTolerance};
 use crate::gpu::{GpuContext, GpuEngine, GpuError};
+use crate::sweep::density::DensityGrid;
 use crate::sweep::multi::MultiEngine;
-use crate::sweep::{CpuEngine, LaneEngine, Precision};
+use crate::sweep::{
+    CpuEngine, EngineError, EngineResult, EngineStats, LaneEngine, Precision, SweepSpec,
+};
+use std::ops::Range;
 use std::sync::Arc;
 
 /// Where lanes run (`--backend`).
@@ -48,6 +52,22 @@ pub struct Selected {
 }
 
 impl Selected {
+    /// Where the lanes run and in what, once: `llvmpipe (LLVM 15.0.6, 256
+    /// bits) [vulkan], a software (CPU) adapter; precision auto: f64 on a
+    /// CPU adapter` (the CLI's `running on` line, the figures' index).
+    pub fn describe(&self) -> String {
+        let precision = if self.precision_reason.starts_with("auto: ") {
+            format!("precision {}", self.precision_reason)
+        } else {
+            format!(
+                "precision {} ({})",
+                self.precision.name(),
+                self.precision_reason
+            )
+        };
+        format!("{}; {precision}", self.engine.describe())
+    }
+
     /// The period tolerance that suits the lanes' precision.
     pub fn tolerance(&self, p_max: u32) -> PeriodTolerance {
         PeriodTolerance {
@@ -93,6 +113,51 @@ pub struct Selection {
     pub selected: Selected,
     /// Why `Backend::Auto` runs on the CPU, if it does for want of a GPU.
     pub fell_back: Option<GpuError>,
+    /// What the caller should tell the user about the choice (`--adapter
+    /// all` running f32 because one adapter lacks f64), a sentence each.
+    pub notes: Vec<String>,
+}
+
+/// A GPU engine named by its adapter alone (`llvmpipe ... [vulkan], a
+/// software (CPU) adapter`): the engine's own name says `gpu` first,
+/// which a CPU rasteriser is not. Everything else is the engine's.
+struct OnAdapter(GpuEngine);
+
+impl LaneEngine for OnAdapter {
+    fn describe(&self) -> String {
+        self.0.context().describe()
+    }
+
+    fn run(&self, spec: &SweepSpec, range: Range<usize>, precision: Precision) -> EngineResult {
+        self.0.run(spec, range, precision)
+    }
+
+    fn run_density(
+        &self,
+        spec: &SweepSpec,
+        range: Range<usize>,
+        precision: Precision,
+        grid: &mut DensityGrid,
+        keep_samples: bool,
+    ) -> EngineResult {
+        self.0
+            .run_density(spec, range, precision, grid, keep_samples)
+    }
+
+    fn summarise(
+        &self,
+        spec: &SweepSpec,
+        range: Range<usize>,
+        precision: Precision,
+        tol: &PeriodTolerance,
+        grid: Option<&mut DensityGrid>,
+    ) -> Result<Vec<LaneSummary>, EngineError> {
+        self.0.summarise(spec, range, precision, tol, grid)
+    }
+
+    fn stats(&self) -> EngineStats {
+        self.0.stats()
+    }
 }
 
 /// `--precision auto` on an adapter of type `device`: f32 on discrete, integrated and
@@ -113,8 +178,9 @@ pub fn auto_precision(device: wgpu::DeviceType, supports_f64: bool) -> (Precisio
     }
 }
 
-/// A GPU engine on the first adapter whose name contains `filter`
-/// (case-insensitive), or the default adapter.
+/// A GPU engine on the adapter `filter` picks (a backend such as `vulkan`
+/// or `gl`, a unique adapter name or part of one, case-insensitive:
+/// [`crate::gpu::pick_adapter`]), or the default adapter.
 pub fn gpu_engine(filter: Option<&str>) -> Result<GpuEngine, GpuError> {
     let ctx = GpuContext::new(filter)?;
     Ok(GpuEngine::new(Arc::new(ctx)))
@@ -128,12 +194,18 @@ pub fn select(
     adapter: Option<&str>,
 ) -> Result<Selection, SelectError> {
     if adapter.is_some_and(|a| a.eq_ignore_ascii_case("all")) {
-        return all_adapters(backend, precision).map(|selected| Selection {
+        return all_adapters(backend, precision).map(|(selected, notes)| Selection {
             selected,
             fell_back: None,
+            notes,
         });
     }
     let mut fell_back = None;
+    if backend != Backend::Cpu
+        && let Some(name) = adapter
+    {
+        check_adapter_name(name)?;
+    }
     if backend != Backend::Cpu {
         match gpu_engine(adapter) {
             Ok(gpu) => {
@@ -143,7 +215,7 @@ pub fn select(
                     PrecisionChoice::F64 if !ctx.supports_f64() => {
                         return Err(SelectError::Input(format!(
                             "--precision f64: adapter {} has no SHADER_F64; allowed: f32 or auto here",
-                            gpu.describe()
+                            ctx.describe()
                         )));
                     }
                     PrecisionChoice::F64 => (Precision::F64, "asked"),
@@ -153,12 +225,13 @@ pub fn select(
                 };
                 return Ok(Selection {
                     selected: Selected {
-                        engine: Box::new(gpu),
+                        engine: Box::new(OnAdapter(gpu)),
                         precision,
                         backend: "gpu",
                         precision_reason,
                     },
                     fell_back: None,
+                    notes: Vec::new(),
                 });
             }
             Err(source) if backend == Backend::Gpu || adapter.is_some() => {
@@ -187,12 +260,39 @@ pub fn select(
             precision_reason,
         },
         fell_back,
+        notes: Vec::new(),
     })
 }
 
+/// A name `--adapter` cannot match on a machine that has adapters is bad
+/// input (a typo), not a missing GPU: the message lists what is allowed.
+fn check_adapter_name(name: &str) -> Result<(), SelectError> {
+    let rows = crate::gpu::list_adapters();
+    if rows.is_empty() {
+        return Ok(());
+    }
+    let names: Vec<String> = rows.iter().map(|r| r.name.clone()).collect();
+    let backends: Vec<String> = rows.iter().map(|r| r.backend.clone()).collect();
+    if crate::gpu::pick_adapter(&names, &backends, name).is_some() {
+        return Ok(());
+    }
+    let mut allowed: Vec<String> = backends.clone();
+    allowed.dedup();
+    allowed.extend(names.iter().map(|n| format!("{n:?}")));
+    allowed.push("all".into());
+    Err(SelectError::Input(format!(
+        "--adapter {name}: no adapter has that name or backend; allowed: {} (or part of a name)",
+        allowed.join(", ")
+    )))
+}
+
 /// `--adapter all`: every GPU adapter of the machine, lanes split across
-/// them. f64 only if every adapter has it.
-fn all_adapters(backend: Backend, precision: PrecisionChoice) -> Result<Selected, SelectError> {
+/// them. f64 only if every adapter has it; where auto runs f32 although an
+/// adapter would run f64 alone, a note says so.
+fn all_adapters(
+    backend: Backend,
+    precision: PrecisionChoice,
+) -> Result<(Selected, Vec<String>), SelectError> {
     if backend == Backend::Cpu {
         return Err(SelectError::Input(
             "--adapter all with --backend cpu; allowed: --backend gpu or auto".into(),
@@ -224,19 +324,45 @@ fn all_adapters(backend: Backend, precision: PrecisionChoice) -> Result<Selected
             .find(|(p, _)| *p == Precision::F32)
             .unwrap_or(autos[0]),
     };
+    let mut notes = Vec::new();
+    if precision == Precision::F32 && autos.iter().any(|(p, _)| *p == Precision::F64) {
+        notes.push(all_f32_note(&contexts, &autos));
+    }
     let engines: Vec<(Box<dyn LaneEngine + Send + Sync>, f64)> = contexts
         .into_iter()
         .map(|ctx| {
-            let engine: Box<dyn LaneEngine + Send + Sync> = Box::new(GpuEngine::new(Arc::new(ctx)));
+            let engine: Box<dyn LaneEngine + Send + Sync> =
+                Box::new(OnAdapter(GpuEngine::new(Arc::new(ctx))));
             (engine, 1.0)
         })
         .collect();
-    Ok(Selected {
-        engine: Box::new(MultiEngine::new(engines)),
-        precision,
-        backend: "gpu",
-        precision_reason,
-    })
+    Ok((
+        Selected {
+            engine: Box::new(MultiEngine::new(engines)),
+            precision,
+            backend: "gpu",
+            precision_reason,
+        },
+        notes,
+    ))
+}
+
+/// Why `--adapter all` runs every adapter in f32 although some would run
+/// f64 alone: the adapters that want f64, and those that will not.
+fn all_f32_note(contexts: &[GpuContext], autos: &[(Precision, &'static str)]) -> String {
+    let names = |want: Precision| -> Vec<String> {
+        contexts
+            .iter()
+            .zip(autos)
+            .filter(|(_, (p, _))| *p == want)
+            .map(|(c, (_, why))| format!("{} ({why})", c.adapter_name()))
+            .collect()
+    };
+    format!(
+        "--adapter all runs every adapter in f32, since one precision serves all: {} would run f64 alone,          but not {}; --adapter NAME runs f64 on one adapter",
+        names(Precision::F64).join(", "),
+        names(Precision::F32).join(", ")
+    )
 }
 
 #[cfg(test)]

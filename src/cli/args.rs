@@ -215,8 +215,9 @@ pub struct EngineArgs {
     /// Float width of the lanes.
     #[arg(long, value_enum, default_value_t = PrecisionChoice::Auto)]
     pub precision: PrecisionChoice,
-    /// Use the first adapter whose name contains this (case-insensitive);
-    /// `all` splits the lanes across every adapter.
+    /// The adapter: a backend (`vulkan`, `gl`, `metal`, `dx12`: its best
+    /// adapter), a name as `sdsweep devices` lists it, or part of one
+    /// (case-insensitive); `all` splits the lanes across every adapter.
     #[arg(long)]
     pub adapter: Option<String>,
     /// No progress bar.
@@ -626,7 +627,8 @@ pub struct FiguresArgs {
     /// Where the sweeps run.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     pub backend: BackendChoice,
-    /// Use the first adapter whose name contains this.
+    /// The adapter: a backend (`vulkan`, `gl`, ...), a name as `sdsweep
+    /// devices` lists it, or part of one (case-insensitive).
     #[arg(long)]
     pub adapter: Option<String>,
     #[command(flatten)]
@@ -671,7 +673,8 @@ pub struct BenchArgs {
     /// Skip the GPU.
     #[arg(long = "cpu-only")]
     pub cpu_only: bool,
-    /// Use the first adapter whose name contains this.
+    /// The adapter: a backend (`vulkan`, `gl`, ...), a name as `sdsweep
+    /// devices` lists it, or part of one (case-insensitive).
     #[arg(long)]
     pub adapter: Option<String>,
 }

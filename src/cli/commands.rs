@@ -328,13 +328,11 @@ pub(super) fn select_engine(e: &EngineArgs) -> Result<Selected, CliError> {
     if let Some(err) = &chosen.fell_back {
         eprintln!("sdsweep: no GPU adapter ({err}); falling back to the native CPU path");
     }
+    for note in &chosen.notes {
+        eprintln!("sdsweep: {note}");
+    }
     let sel = chosen.selected;
-    eprintln!(
-        "sdsweep: running on {} ({}; {})",
-        sel.engine.describe(),
-        sel.precision.name(),
-        sel.precision_reason
-    );
+    eprintln!("sdsweep: running on {}", sel.describe());
     Ok(sel)
 }
 

@@ -10,7 +10,9 @@ use std::sync::{Arc, Mutex, OnceLock};
 /// One adapter, as `sdsweep devices` lists it.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct AdapterRow {
-    /// The adapter's name (`llvmpipe (LLVM 15.0.6, 256 bits)`).
+    /// The adapter's unique name: the driver's name and the backend
+    /// (`llvmpipe (LLVM 15.0.6, 256 bits) [vulkan]`), what `--adapter`
+    /// matches ([`unique_names`]).
     pub name: String,
     /// The backend (`vulkan`, `gl`, `metal`, `dx12`).
     pub backend: String,
@@ -26,7 +28,71 @@ pub fn require_gpu() -> bool {
     std::env::var("SDSWEEP_REQUIRE_GPU").is_ok_and(|v| v.trim() == "1")
 }
 
+/// Points `XDG_RUNTIME_DIR` at a private directory (mode 700) when it is
+/// unset or not a directory, before the first wgpu instance: Mesa's
+/// software Vulkan otherwise prints "error: XDG_RUNTIME_DIR is invalid or
+/// not set" on stderr, which reads like a failure of ours. Once per
+/// process; every path to an adapter (the CLI, the examples, the Python
+/// package) comes through [`instance`].
+pub fn ensure_runtime_dir() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let valid = std::env::var_os("XDG_RUNTIME_DIR")
+            .filter(|d| !d.is_empty())
+            .is_some_and(|d| std::path::Path::new(&d).is_dir());
+        if valid {
+            return;
+        }
+        // One directory per user, reused by every process of theirs.
+        let dir = std::env::temp_dir().join(format!("sdsweep-xdg-{}", user_id()));
+        if private_dir(&dir).is_ok() {
+            // SAFETY: called once, before any wgpu instance (whose driver
+            // threads read the environment) exists; the process's other
+            // threads do not write the environment.
+            unsafe { std::env::set_var("XDG_RUNTIME_DIR", &dir) };
+        }
+    });
+}
+
+/// This process's user id where the OS tells it (the owner of
+/// `/proc/self`), else the user's name.
+fn user_id() -> String {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        if let Ok(m) = std::fs::metadata("/proc/self") {
+            return m.uid().to_string();
+        }
+    }
+    std::env::var("USER").unwrap_or_else(|_| "user".into())
+}
+
+/// Creates `dir` (or takes it, where it is a directory of ours) readable
+/// by its owner only (mode 700 on Unix).
+fn private_dir(dir: &std::path::Path) -> std::io::Result<()> {
+    let mut b = std::fs::DirBuilder::new();
+    #[cfg(unix)]
+    std::os::unix::fs::DirBuilderExt::mode(&mut b, 0o700);
+    match b.create(dir) {
+        Err(e) if e.kind() != std::io::ErrorKind::AlreadyExists => return Err(e),
+        _ => {}
+    }
+    // A directory someone else made first is not ours to use: setting its
+    // mode fails, and so does this.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let meta = std::fs::symlink_metadata(dir)?;
+        if !meta.is_dir() {
+            return Err(std::io::Error::other("not a directory"));
+        }
+        std::fs::set_permissions(dir, std::fs::Permissions::from_mode(0o700))?;
+    }
+    Ok(())
+}
+
 fn instance() -> wgpu::Instance {
+    ensure_runtime_dir();
     wgpu::Instance::new(wgpu::InstanceDescriptor {
         backends: wgpu::Backends::all(),
         ..wgpu::InstanceDescriptor::new_without_display_handle()
@@ -62,25 +128,87 @@ fn rank(a: &wgpu::Adapter) -> (u8, u8, u8) {
     (kind, f64, backend)
 }
 
-fn all_adapters() -> Vec<wgpu::Adapter> {
+/// How a device type reads in a sentence: "a discrete GPU", "a software
+/// (CPU) adapter" (a CPU rasteriser such as lavapipe is no GPU).
+pub fn device_type_words(t: wgpu::DeviceType) -> &'static str {
+    match t {
+        wgpu::DeviceType::DiscreteGpu => "a discrete GPU",
+        wgpu::DeviceType::IntegratedGpu => "an integrated GPU",
+        wgpu::DeviceType::VirtualGpu => "a virtual GPU",
+        wgpu::DeviceType::Cpu => "a software (CPU) adapter",
+        wgpu::DeviceType::Other => "an adapter of unknown type",
+    }
+}
+
+/// Every adapter of every backend, best first (the order [`GpuContext::new`]
+/// picks from), each with its unique name.
+fn ranked_adapters() -> Vec<(wgpu::Adapter, String)> {
     let inst = instance();
-    pollster::block_on(inst.enumerate_adapters(wgpu::Backends::all()))
-        .into_iter()
-        .filter(|a| a.get_info().backend != wgpu::Backend::Noop)
+    let mut adapters: Vec<wgpu::Adapter> =
+        pollster::block_on(inst.enumerate_adapters(wgpu::Backends::all()))
+            .into_iter()
+            .filter(|a| a.get_info().backend != wgpu::Backend::Noop)
+            .collect();
+    adapters.sort_by_key(rank);
+    let named: Vec<(String, String)> = adapters
+        .iter()
+        .map(|a| {
+            let info = a.get_info();
+            (info.name, info.backend.to_str().to_string())
+        })
+        .collect();
+    adapters.into_iter().zip(unique_names(&named)).collect()
+}
+
+/// Unique adapter names from `(driver name, backend)` pairs, in order:
+/// `name [backend]`, and `name [backend] #k` for the k-th of identical
+/// ones (two equal cards). Lavapipe (Vulkan) and Mesa's GL llvmpipe share
+/// a driver name; with the backend they differ.
+pub fn unique_names(adapters: &[(String, String)]) -> Vec<String> {
+    let base: Vec<String> = adapters
+        .iter()
+        .map(|(name, backend)| format!("{name} [{backend}]"))
+        .collect();
+    base.iter()
+        .enumerate()
+        .map(|(i, b)| {
+            let same = base.iter().filter(|x| *x == b).count();
+            let k = base[..i].iter().filter(|x| *x == b).count();
+            if same > 1 {
+                format!("{b} #{}", k + 1)
+            } else {
+                b.clone()
+            }
+        })
         .collect()
+}
+
+/// The position in `names` (unique names, best first) of the adapter
+/// `filter` picks, case-insensitive: a backend's name (`vulkan`, `gl`,
+/// `metal`, `dx12`) picks that backend's best adapter; else an exact
+/// unique name; else the first name containing `filter`.
+pub fn pick_adapter(names: &[String], backends: &[String], filter: &str) -> Option<usize> {
+    let needle = filter.trim().to_lowercase();
+    backends
+        .iter()
+        .position(|b| b.to_lowercase() == needle)
+        .or_else(|| names.iter().position(|n| n.to_lowercase() == needle))
+        .or_else(|| {
+            names
+                .iter()
+                .position(|n| n.to_lowercase().contains(&needle))
+        })
 }
 
 /// Every adapter of every backend, best first (the order [`GpuContext::new`]
 /// picks from).
 pub fn list_adapters() -> Vec<AdapterRow> {
-    let mut adapters = all_adapters();
-    adapters.sort_by_key(rank);
-    adapters
-        .iter()
-        .map(|a| {
+    ranked_adapters()
+        .into_iter()
+        .map(|(a, name)| {
             let info = a.get_info();
             AdapterRow {
-                name: info.name.clone(),
+                name,
                 backend: info.backend.to_str().to_string(),
                 device_type: device_type_name(info.device_type).to_string(),
                 f64: a.features().contains(wgpu::Features::SHADER_F64),
@@ -96,6 +224,8 @@ pub struct GpuContext {
     pub(crate) device: wgpu::Device,
     pub(crate) queue: wgpu::Queue,
     info: wgpu::AdapterInfo,
+    /// The unique name ([`unique_names`]).
+    name: String,
     limits: wgpu::Limits,
     f64: bool,
     subgroups: bool,
@@ -107,7 +237,7 @@ pub struct GpuContext {
 impl std::fmt::Debug for GpuContext {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("GpuContext")
-            .field("adapter", &self.info.name)
+            .field("adapter", &self.name)
             .field("backend", &self.info.backend)
             .field("f64", &self.f64)
             .finish()
@@ -115,51 +245,49 @@ impl std::fmt::Debug for GpuContext {
 }
 
 impl GpuContext {
-    /// Opens the best adapter, or the first whose name contains
-    /// `adapter_filter` (case-insensitive). Requests SHADER_F64 when the
-    /// adapter has it, and the adapter's own limits (storage binding size,
-    /// buffer size, workgroups per dimension), which the runner obeys.
+    /// Opens the best adapter, or the one `adapter_filter` picks
+    /// ([`pick_adapter`]: a backend's name such as `vulkan` or `gl`, a
+    /// unique name, or part of one; case-insensitive). Requests SHADER_F64
+    /// when the adapter has it, and the adapter's own limits (storage
+    /// binding size, buffer size, workgroups per dimension), which the
+    /// runner obeys.
     pub fn new(adapter_filter: Option<&str>) -> Result<GpuContext, GpuError> {
-        let mut adapters = all_adapters();
-        adapters.sort_by_key(rank);
-        let adapter = match adapter_filter {
+        let mut adapters = ranked_adapters();
+        let at = match adapter_filter {
             Some(filter) => {
-                let needle = filter.to_lowercase();
-                let names: Vec<String> = adapters.iter().map(|a| a.get_info().name).collect();
-                adapters
-                    .into_iter()
-                    .find(|a| a.get_info().name.to_lowercase().contains(&needle))
-                    .ok_or_else(|| {
-                        GpuError::NoAdapter(format!(
-                            " whose name contains {filter:?}; available: [{}]",
-                            names.join(", ")
-                        ))
-                    })?
+                let names: Vec<String> = adapters.iter().map(|(_, n)| n.clone()).collect();
+                let backends: Vec<String> = adapters
+                    .iter()
+                    .map(|(a, _)| a.get_info().backend.to_str().to_string())
+                    .collect();
+                pick_adapter(&names, &backends, filter).ok_or_else(|| {
+                    GpuError::NoAdapter(format!(
+                        " named or of backend {filter:?}; available: [{}]",
+                        names.join(", ")
+                    ))
+                })?
             }
-            None => adapters
-                .into_iter()
-                .next()
-                .ok_or_else(|| GpuError::NoAdapter(String::new()))?,
+            None if adapters.is_empty() => return Err(GpuError::NoAdapter(String::new())),
+            None => 0,
         };
-        GpuContext::open(adapter)
+        let (adapter, name) = adapters.swap_remove(at);
+        GpuContext::open(adapter, name)
     }
 
     /// One context per adapter found (best first, as [`list_adapters`]
-    /// orders them), told apart by enumeration, not by name: lavapipe
-    /// (Vulkan) and Mesa's GL llvmpipe share a name. Adapters whose device
-    /// request fails are skipped; the result may be empty.
+    /// orders them), told apart by enumeration and by their unique names.
+    /// Adapters whose device request fails are skipped; the result may be
+    /// empty.
     pub fn all() -> Vec<GpuContext> {
-        let mut adapters = all_adapters();
-        adapters.sort_by_key(rank);
-        adapters
+        ranked_adapters()
             .into_iter()
-            .filter_map(|a| GpuContext::open(a).ok())
+            .filter_map(|(a, name)| GpuContext::open(a, name).ok())
             .collect()
     }
 
     /// Device and queue on `adapter`, with SHADER_F64 where it has it and
     /// its own limits.
-    fn open(adapter: wgpu::Adapter) -> Result<GpuContext, GpuError> {
+    fn open(adapter: wgpu::Adapter, name: String) -> Result<GpuContext, GpuError> {
         let info = adapter.get_info();
         let f64 = adapter.features().contains(wgpu::Features::SHADER_F64);
         let subgroups = adapter.features().contains(wgpu::Features::SUBGROUP);
@@ -178,7 +306,7 @@ impl GpuContext {
             trace: wgpu::Trace::Off,
         }))
         .map_err(|e| GpuError::Device {
-            adapter: info.name.clone(),
+            adapter: name.clone(),
             reason: e.to_string(),
         })?;
         let errors = Arc::new(Mutex::new(Vec::new()));
@@ -192,6 +320,7 @@ impl GpuContext {
             device,
             queue,
             info,
+            name,
             limits,
             f64,
             subgroups,
@@ -210,9 +339,10 @@ impl GpuContext {
             .clone()
     }
 
-    /// The adapter's name.
+    /// The adapter's unique name (`llvmpipe (LLVM 15.0.6, 256 bits)
+    /// [vulkan]`, [`unique_names`]).
     pub fn adapter_name(&self) -> &str {
-        &self.info.name
+        &self.name
     }
 
     /// The adapter's full info (backend, device type, driver).
@@ -235,14 +365,14 @@ impl GpuContext {
         self.subgroups
     }
 
-    /// `llvmpipe (...) [vulkan, cpu, f64]` style description.
+    /// The adapter and its type in words: `llvmpipe (LLVM 15.0.6, 256
+    /// bits) [vulkan], a software (CPU) adapter`. The precision lanes run
+    /// in is the engine choice's to say, once.
     pub fn describe(&self) -> String {
         format!(
-            "{} [{}, {}{}]",
-            self.info.name,
-            self.info.backend.to_str(),
-            device_type_name(self.info.device_type),
-            if self.f64 { ", f64" } else { "" }
+            "{}, {}",
+            self.name,
+            device_type_words(self.info.device_type)
         )
     }
 

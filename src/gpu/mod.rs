@@ -28,7 +28,10 @@ pub use classify::{
     RECORD_BYTES, SummaryLane, classify_header, classify_source, classify_uniforms_size,
     record_words, worst_passes,
 };
-pub use context::{AdapterRow, GpuContext, list_adapters, require_gpu};
+pub use context::{
+    AdapterRow, GpuContext, device_type_words, ensure_runtime_dir, list_adapters, pick_adapter,
+    require_gpu, unique_names,
+};
 pub use error::GpuError;
 pub use pipeline::{
     ENTRY_ADVANCE, ENTRY_BIN, ENTRY_INIT, LANE_WGSL, PipelineKey, STATE_REALS, STATE_WORDS,

@@ -143,9 +143,10 @@ pub fn run_chunks(
                 command: command.to_string(),
                 sweep: spec.clone(),
                 plan: plan.clone(),
+                // The adapter and the lanes' precision, each once (the
+                // engine's name already says what runs the lanes).
                 engine: format!(
-                    "{} {} {}",
-                    sel.backend,
+                    "{}; lanes in {}",
                     sel.engine.describe(),
                     sel.precision.name()
                 ),
