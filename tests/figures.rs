@@ -8,6 +8,8 @@ use std::process::Command;
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
+mod common;
+
 /// The size every figure is asked for.
 const WIDTH: u32 = 800;
 const HEIGHT: u32 = 600;
@@ -537,4 +539,31 @@ fn the_library_writes_every_figure_with_the_bytes_the_binary_writes() {
             );
         }
     }
+}
+
+#[test]
+fn index_md_renders_every_table_and_no_verdict_contradicts_its_numbers() {
+    let (out, _) = figures_run();
+    let index = std::fs::read_to_string(out.join("index.md")).unwrap();
+    common::markdown::assert_every_table_renders(&index, "the figures' index.md");
+    // Fig. 13, 10, 10's transitions, 12, 12's points, 13-20, the
+    // continuation's window, the atlas.
+    assert!(
+        common::markdown::tables_rendered(&index).len() >= 8,
+        "{index}"
+    );
+    // The paper's Fig. 14 orbit crosses x' = v0: the verdict says "agrees"
+    // only beside an above fraction > 0.
+    let s = section(&index, "Fig. 14");
+    let above: f64 = s
+        .split("above-belt fraction ")
+        .nth(1)
+        .and_then(|t| t.split(',').next())
+        .and_then(|t| t.trim().parse().ok())
+        .expect("Fig. 14's above-belt fraction");
+    assert_eq!(
+        s.contains("agrees with the paper"),
+        above > 0.0,
+        "Fig. 14's verdict against above fraction {above}: {s}"
+    );
 }

@@ -115,9 +115,10 @@ fn found_sentence(points: &[BifurcationPoint]) -> String {
         said(Kind::CrossingOnset, &|p| {
             format!(
                 "the attractor from the paper's start starts crossing x' = v0 at **f = {:.7}** \
-                 (crossing_onset, {}; the Fig. 14 onset section bisects it on the reference)",
+                 (crossing_onset, {}; the Fig. 14 onset section bisects it on the reference), which {}",
                 p.value,
-                p.mechanism.name()
+                p.mechanism.name(),
+                super::verdict::onset_verdict("the orbit crosses x' = v0", 0.12, p.value)
             )
         }),
         said(Kind::StickEnd, &|p| {

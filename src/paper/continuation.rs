@@ -378,12 +378,22 @@ impl Runs {
             if s.summary.period == 8 && !drawn {
                 drawn = true;
                 out.files.extend(self.draw_period_8(fx, &p, &s)?);
-                let _ = write!(
-                    out.text,
-                    " This period-8 orbit is drawn in `fig17_p8_a/b`; the period-4 orbit the plain scan reaches there has stick \
-                     fraction {:.5}: two coexisting attractors, and which one the paper's start reaches depends on digits.",
-                    self.scan[i].map_or(f64::NAN, |s| s.stick_fraction)
-                );
+                let _ = write!(out.text, " This period-8 orbit is drawn in `fig17_p8_a/b`");
+                match self.scan[i] {
+                    Some(scan) if scan.period != 8 => {
+                        let _ = write!(
+                            out.text,
+                            "; the plain scan from the paper's start reaches {} there, stick fraction {:.5}: two coexisting \
+                             attractors, and which one the paper's start reaches depends on digits.",
+                            period_name(scan.period),
+                            scan.stick_fraction
+                        );
+                    }
+                    Some(_) => out.text.push_str(
+                        "; the plain scan from the paper's start reaches period 8 there too.",
+                    ),
+                    None => out.text.push('.'),
+                }
             }
         }
         if !drawn {
@@ -410,15 +420,55 @@ impl Runs {
         orbit_figures(fx, &view, p, s)
     }
 
-    /// The closing paragraph: where the period-8 branch lies.
+    /// The mean stick fraction of every walked or scanned value in the
+    /// tabulated window that settled on period `p`; NaN where none did.
+    fn window_stick(&self, p: u32) -> f64 {
+        let walked = self
+            .walks()
+            .into_iter()
+            .flat_map(|w| w.out.iter().enumerate())
+            .filter_map(|(i, w)| w.map(|w| (i, w.summary)));
+        let scanned = self
+            .scan
+            .iter()
+            .enumerate()
+            .filter_map(|(i, s)| s.map(|s| (i, s)));
+        let (n, sum) = walked
+            .chain(scanned)
+            .filter(|(i, s)| self.in_window(*i) && s.period == p)
+            .fold((0usize, 0.0), |(n, sum), (_, s)| {
+                (n + 1, sum + s.stick_fraction)
+            });
+        if n == 0 { f64::NAN } else { sum / n as f64 }
+    }
+
+    /// The closing paragraph: where the period-8 branch lies, every number
+    /// in it read from the walks.
     fn in_short(&self, at_paper: &[String]) -> String {
         let p8_near = ranges_of(&self.values, |i| self.in_window(i) && self.any_period_8(i));
+        let i_paper = self.i_paper();
+        let nearest = (0..CONT_VALUES)
+            .filter(|&i| self.in_window(i) && self.any_period_8(i))
+            .map(|i| self.distance_from_paper(i))
+            .min_by(f64::total_cmp);
+        let edge = match nearest {
+            None => "No walk or scan finds period 8 near the paper's f = 0.3734.".to_string(),
+            Some(d) if d < 0.5e-4 => format!(
+                "The paper's period 8 at 0.3734 is on this branch (a walk or the scan finds period 8 at f = {:.4}).",
+                self.values[i_paper]
+            ),
+            Some(d) => format!(
+                "The paper's period 8 at 0.3734 lies {d:.1e} in f beyond the nearest value where a walk or the scan finds \
+                 period 8, at the edge of this branch, where its digits decide which attractor the start reaches."
+            ),
+        };
         format!(
-            "\n\nIn short: near the paper's f the period-8 branch (stick fraction about 0.042, against 0.075 for the period-4 \
-             orbit it coexists with) is found at f = {p8_near} by the walks or the plain scan; at f = {:.4} itself both walks' \
-             final states, settled {RESETTLE} more periods, end on {}. The paper's period 8 at 0.3734 sits at the edge of this \
-             branch, within about 1e-4 in f, where its digits decide which attractor the start reaches.",
-            self.values[self.i_paper()],
+            "\n\nIn short: near the paper's f the period-8 branch (mean stick fraction {:.3}, against {:.3} for the period-4 \
+             orbits of the same window) is found at f = {p8_near} by the walks or the plain scan; at f = {:.4} itself both walks' \
+             final states, settled {RESETTLE} more periods, end on {}. {edge}",
+            self.window_stick(8),
+            self.window_stick(4),
+            self.values[i_paper],
             at_paper.join(" and ")
         )
     }

@@ -80,13 +80,12 @@ fn fig2_panel(fx: &mut Figures, panel: &Fig2Panel) -> Result<(), PaperError> {
     })?;
     let paper_value = panel.paper_value;
     let found = format!(
-        "{star} = {:.6} (x = {:.6}, residual {:.1e}); the paper's {paper_value} is {star} rounded to 4 \
-         digits (difference {:.1e}). Below {star}: three equilibria (two centres solid, the saddle \
-         dashed); above it one centre.",
+        "{star} = {:.6} (x = {:.6}, residual {:.1e}); {}. {}",
         fold.value,
         fold.x,
         fold.residual,
-        (fold.value - paper_value).abs()
+        super::verdict::rounding_verdict(star, fold.value, paper_value, 4),
+        count_sentence(star, fold.value, &curve)
     );
     fx.entry(
         panel.id,
@@ -97,6 +96,40 @@ fn fig2_panel(fx: &mut Figures, panel: &Fig2Panel) -> Result<(), PaperError> {
         found,
     );
     Ok(())
+}
+
+/// How many equilibria the curve has on each side of the fold, in words
+/// from the counts: "Below alpha*: three equilibria (...); above it one".
+fn count_sentence(star: &str, fold: f64, curve: &[(f64, Vec<analysis::Equilibrium>)]) -> String {
+    let counts = |side: &dyn Fn(f64) -> bool| -> Vec<usize> {
+        let mut c: Vec<usize> = curve
+            .iter()
+            .filter(|(v, _)| side(*v))
+            .map(|(_, e)| e.len())
+            .collect();
+        c.sort_unstable();
+        c.dedup();
+        c
+    };
+    let words = |c: &[usize]| -> String {
+        match c {
+            [1] => "one centre".into(),
+            [3] => "three equilibria (two centres solid, the saddle dashed)".into(),
+            [] => "no value drawn".into(),
+            many => format!(
+                "{} equilibria depending on the value",
+                many.iter()
+                    .map(usize::to_string)
+                    .collect::<Vec<_>>()
+                    .join(" or ")
+            ),
+        }
+    };
+    format!(
+        "Below {star}: {}; above it {}.",
+        words(&counts(&|v| v < fold)),
+        words(&counts(&|v| v > fold))
+    )
 }
 
 /// The equilibria along `curve` as CSV rows (the fold last), and as three
@@ -405,9 +438,11 @@ fn fig3_found(eqs: &Fig3Equilibria, fold: &analysis::Fold, h: &dyn Fn(f64) -> f6
     if eqs.centre_saddle.is_some() {
         let _ = write!(
             found,
-            " Drawn at our alpha* = {:.6} (the paper's 0.4955 rounded): the saddle and the left centre merge at x = {:.5}; \
+            " Drawn at our alpha* = {:.6} ({}): the saddle and the left centre merge at x = {:.5}; \
              the level through it (red) is the one homoclinic orbit.",
-            fold.value, fold.x
+            fold.value,
+            super::verdict::rounding_verdict("alpha*", fold.value, 0.4955, 4),
+            fold.x
         );
     }
     if eqs.saddle.is_none() && eqs.centre_saddle.is_none() {

@@ -306,8 +306,9 @@ struct OrbitCase {
     n: u32,
     /// The forcing amplitude.
     f: f64,
-    /// The paper's period; 0 for chaos.
-    paper_period: u32,
+    /// What the paper claims of the orbit: period (0 for chaos), stick,
+    /// crossing x' = v0.
+    claim: OrbitClaim,
     /// What the paper's panel (a) shows.
     paper: &'static str,
 }
@@ -317,56 +318,88 @@ const ORBIT_CASES: [OrbitCase; 8] = [
     OrbitCase {
         n: 13,
         f: 0.06,
-        paper_period: 1,
+        claim: OrbitClaim {
+            period: 1,
+            sticks: true,
+            crosses: Some(false),
+        },
         paper: "a stick-slip period-1 motion whose slip part stays below the stick line (x' < v0)",
     },
     OrbitCase {
         n: 14,
         f: 0.12,
-        paper_period: 1,
+        claim: OrbitClaim {
+            period: 1,
+            sticks: true,
+            crosses: Some(true),
+        },
         paper: "a stick-slip period-1 motion whose slip part crosses the switching surface (a stick phase, a slip phase above x' = v0 and one below)",
     },
     OrbitCase {
         n: 15,
         f: 0.35,
-        paper_period: 2,
+        claim: OrbitClaim {
+            period: 2,
+            sticks: false,
+            crosses: None,
+        },
         paper: "a pure-slip period-2 motion",
     },
     OrbitCase {
         n: 16,
         f: 0.372,
-        paper_period: 4,
+        claim: OrbitClaim {
+            period: 4,
+            sticks: true,
+            crosses: None,
+        },
         paper: "a stick-slip period-4 motion",
     },
     OrbitCase {
         n: 17,
         f: 0.3734,
-        paper_period: 8,
+        claim: OrbitClaim {
+            period: 8,
+            sticks: true,
+            crosses: None,
+        },
         paper: "a stick-slip period-8 motion (period doubling from Fig. 16)",
     },
     OrbitCase {
         n: 18,
         f: 0.42,
-        paper_period: 0,
+        claim: OrbitClaim {
+            period: 0,
+            sticks: true,
+            crosses: None,
+        },
         paper: "stick-slip chaos; (b) the chaotic attractor, (c) part of the orbit in (x, x', t)",
     },
     OrbitCase {
         n: 19,
         f: 0.7,
-        paper_period: 0,
+        claim: OrbitClaim {
+            period: 0,
+            sticks: true,
+            crosses: None,
+        },
         paper: "stick-slip chaos with less stick; (b) the chaotic attractor, (c) the orbit in (x, x', t), the sliding region a curved ribbon",
     },
     OrbitCase {
         n: 20,
         f: 1.3,
-        paper_period: 1,
+        claim: OrbitClaim {
+            period: 1,
+            sticks: false,
+            crosses: None,
+        },
         paper: "a pure-slip period-1 motion of large amplitude, no stick",
     },
 ];
 
 pub(super) fn fig13_20(fx: &mut Figures) -> Result<(), PaperError> {
     let mut summary_table = String::from(
-        "| Fig. | f | paper | period | stick fraction | above fraction | stick episodes / period | Lyapunov |\n|---|---|---|---|---|---|---|---|\n",
+        "| Fig. | f | paper | period | stick fraction | above fraction | stick episodes / period | Lyapunov | against the paper |\n|---|---|---|---|---|---|---|---|---|\n",
     );
     for case in &ORBIT_CASES {
         let s = orbit_case(fx, case)?;
@@ -473,12 +506,20 @@ fn poincare_section(
     ])
 }
 
-/// What the index says we found for one orbit of Fig. 13-20.
+/// Our numbers of a settled orbit, as the verdict reads them.
+fn measured(s: &Settled) -> OrbitMeasured {
+    OrbitMeasured {
+        period: s.summary.period,
+        stick_fraction: s.summary.stick_fraction,
+        above_fraction: s.summary.above_fraction,
+        lyapunov: s.lyapunov,
+    }
+}
+
+/// What the index says we found for one orbit of Fig. 13-20: the numbers,
+/// and the verdict they give against the paper's claim.
 fn orbit_found(case: &OrbitCase, s: &Settled) -> String {
-    let agrees = match (case.paper_period, s.summary.period) {
-        (0, 0) => s.lyapunov.is_some_and(|l| l > 0.0),
-        (a, b) => a == b,
-    };
+    let verdict = orbit_verdict(&case.claim, &measured(s));
     let stick_word = if s.summary.stick_fraction > 0.0 {
         "stick-slip"
     } else {
@@ -486,37 +527,38 @@ fn orbit_found(case: &OrbitCase, s: &Settled) -> String {
     };
     format!(
         "{stick_word}, period {} (classify::period on {PERIOD_SAMPLES} samples after {SETTLE} periods, {ORBIT_STEPS} steps per period), \
-         stick fraction {:.5}, above-belt fraction {:.5}, {:.3} stick episodes per period, largest Lyapunov exponent {}; {}.",
+         stick fraction {:.5}, above-belt fraction {:.5}, {:.3} stick episodes per period, largest Lyapunov exponent {}; {verdict}{}.",
         period_name(s.summary.period),
         s.summary.stick_fraction,
         s.summary.above_fraction,
         s.summary.stick_episodes,
         lyapunov_text(s.lyapunov),
-        if agrees {
-            "agrees with the paper"
+        if verdict.agrees() {
+            ""
         } else {
-            "differs from the paper: see the borderline sections below"
+            " (see the borderline sections below)"
         }
     )
 }
 
 /// One row of the Fig. 13-20 table.
 fn write_orbit_row(table: &mut String, case: &OrbitCase, s: &Settled) {
-    let paper = if case.paper_period == 0 {
+    let paper = if case.claim.period == 0 {
         "chaos".into()
     } else {
-        format!("P{}", case.paper_period)
+        format!("P{}", case.claim.period)
     };
     let _ = writeln!(
         table,
-        "| {} | {} | {paper} | {} | {:.5} | {:.5} | {:.3} | {} |",
+        "| {} | {} | {paper} | {} | {:.5} | {:.5} | {:.3} | {} | {} |",
         case.n,
         case.f,
         period_name(s.summary.period),
         s.summary.stick_fraction,
         s.summary.above_fraction,
         s.summary.stick_episodes,
-        lyapunov_text(s.lyapunov)
+        lyapunov_text(s.lyapunov),
+        orbit_verdict(&case.claim, &measured(s)).cell()
     );
 }
 
@@ -601,22 +643,38 @@ pub(super) fn crossing_onset(fx: &mut Figures) -> Result<(), PaperError> {
         above.summary.stick_fraction
     );
     if let Some((a2, b2, _)) = fine {
+        let moved = (0.5 * (a2 + b2) - f_c).abs();
+        // Ten bisection tolerances: what halving the step may move a
+        // located onset by without the onset being the step's doing.
         let _ = write!(
             found,
-            " With {} steps per period: f_c = {:.6} (difference {:.1e}), so the onset is not a discretisation artefact.",
+            " With {} steps per period: f_c = {:.6} (difference {moved:.1e}), {}.",
             2 * ORBIT_STEPS,
             0.5 * (a2 + b2),
-            (0.5 * (a2 + b2) - f_c).abs()
+            if moved < 1e-5 {
+                "so the onset is not a discretisation artefact"
+            } else {
+                "so the step moves the onset: part of it is discretisation"
+            }
         );
     }
     if above.summary.stick_fraction < below.summary.stick_fraction - 0.01 {
         let _ = write!(
             found,
             " The change is abrupt, not a slow growth: across f_c the stick fraction drops from {:.4} to {:.4} and the above-belt \
-             fraction jumps from 0 to {:.4}, the orbit staying period 1.",
+             fraction jumps from 0 to {:.4}, {}.",
             below.summary.stick_fraction,
             above.summary.stick_fraction,
-            above.summary.above_fraction
+            above.summary.above_fraction,
+            if below.summary.period == above.summary.period {
+                format!("the orbit staying {}", period_name(below.summary.period))
+            } else {
+                format!(
+                    "the period changing from {} to {}",
+                    period_name(below.summary.period),
+                    period_name(above.summary.period)
+                )
+            }
         );
     }
     let _ = write!(
@@ -638,6 +696,14 @@ pub(super) fn crossing_onset(fx: &mut Figures) -> Result<(), PaperError> {
         s.summary.above_fraction,
         s.summary.stick_fraction
     );
+    let fig14 = ORBIT_CASES.iter().find(|c| c.n == 14).map(|c| c.claim);
+    if let Some(claim) = fig14 {
+        let _ = write!(
+            found,
+            " At f = 0.12 our orbit {}.",
+            orbit_verdict(&claim, &measured(&at_paper))
+        );
+    }
     fx.entry(
         "Fig. 14 onset",
         "where the P1 orbit starts to cross x' = v0",

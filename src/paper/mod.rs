@@ -22,6 +22,7 @@ mod equilibria;
 mod forced;
 mod sliding;
 mod unforced;
+pub mod verdict;
 
 use bifurcations::*;
 use continuation::*;
@@ -29,6 +30,7 @@ use equilibria::*;
 use forced::*;
 use sliding::*;
 use unforced::*;
+use verdict::{OrbitClaim, OrbitMeasured, orbit_verdict};
 
 use crate::analysis::{self, Energies, FoldParam, PureSlipRegion, SlidingGrid, StickSlipOrbit};
 use crate::classify::{LaneSummary, PeriodTolerance};
@@ -147,12 +149,7 @@ pub fn write_figures(
         log,
         started: Instant::now(),
         entries: Vec::new(),
-        engine: format!(
-            "{} ({}, {})",
-            sel.engine.describe(),
-            sel.backend,
-            sel.precision.name()
-        ),
+        engine: sel.describe(),
     };
     let (fold_b, _) = fig2(&mut fx)?;
     fig3(&mut fx, &fold_b)?;
@@ -189,19 +186,72 @@ struct Figures<'a> {
 }
 
 /// One section of index.md.
-struct Entry {
+#[derive(Debug, Clone, PartialEq)]
+pub struct Entry {
     /// "Fig. 12" or a name for a figure the paper does not have.
-    id: String,
+    pub id: String,
     /// What it shows.
-    title: String,
+    pub title: String,
     /// File names written for it.
-    files: Vec<String>,
+    pub files: Vec<String>,
     /// Its parameters.
-    params: String,
+    pub params: String,
     /// What the paper says.
-    paper: String,
-    /// What we found (markdown).
-    found: String,
+    pub paper: String,
+    /// What we found (markdown: prose, or opening with a table or a list).
+    pub found: String,
+}
+
+/// Whether markdown `text` opens with a block that must start a line of
+/// its own to render (a table, a list, a heading, a quote, code).
+fn opens_block(text: &str) -> bool {
+    let t = text.trim_start();
+    let ordered = t
+        .split_once(". ")
+        .is_some_and(|(n, _)| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()));
+    ordered
+        || ["|", "- ", "* ", "+ ", "#", ">", "```"]
+            .iter()
+            .any(|m| t.starts_with(m))
+}
+
+/// index.md: a heading, a line on how it was made (`engine`: where the
+/// sweeps ran; `seconds`: the wall time), the contents, and one section per
+/// entry. A section's found text that opens with a table or a list starts
+/// on the line after its label, so that it renders.
+pub fn index_markdown(engine: &str, seconds: f64, entries: &[Entry]) -> String {
+    let mut md = String::new();
+    let _ = writeln!(md, "# Figures of the paper, recomputed by sdsweep\n");
+    let _ = writeln!(
+        md,
+        "Written by `{} figures` on {engine}; {seconds:.1} s wall time. Every PNG is drawn from the CSV \
+         of the same stem beside it (numbers in round-trip precision). Trajectories, \
+         periods and the onset search run on the f64 reference integrator; the Fig. 12 \
+         sweep, its located bifurcation points and the continuation run on the engine \
+         named above.\n",
+        crate::output::manifest::tool_version(),
+    );
+    let _ = writeln!(md, "## Contents\n");
+    for e in entries {
+        if e.files.is_empty() {
+            let _ = writeln!(md, "- {}: {}", e.id, e.title);
+        } else {
+            let _ = writeln!(md, "- {}: {} ({})", e.id, e.title, e.files.join(", "));
+        }
+    }
+    for e in entries {
+        let _ = writeln!(md, "\n## {}: {}\n", e.id, e.title);
+        if !e.files.is_empty() {
+            let files: Vec<String> = e.files.iter().map(|f| format!("`{f}`")).collect();
+            let _ = writeln!(md, "Files: {}\n", files.join(", "));
+        }
+        let _ = writeln!(md, "Parameters: {}\n", e.params);
+        let _ = writeln!(md, "**What the paper says.** {}\n", e.paper);
+        let found = e.found.trim();
+        let gap = if opens_block(found) { "\n\n" } else { " " };
+        let _ = writeln!(md, "**What we found.**{gap}{found}");
+    }
+    md
 }
 
 impl Figures<'_> {
@@ -256,37 +306,11 @@ impl Figures<'_> {
     }
 
     fn write_index(&self) -> Result<PathBuf, PaperError> {
-        let mut md = String::new();
-        let _ = writeln!(md, "# Figures of the paper, recomputed by sdsweep\n");
-        let _ = writeln!(
-            md,
-            "Written by `{} figures` on {}; {:.1} s wall time. Every PNG is drawn from the CSV \
-             of the same stem beside it (numbers in round-trip precision). Trajectories, \
-             periods and the onset search run on the f64 reference integrator; the Fig. 12 \
-             sweep, its located bifurcation points and the continuation run on the engine \
-             named above.\n",
-            crate::output::manifest::tool_version(),
-            self.engine,
-            self.started.elapsed().as_secs_f64()
+        let md = index_markdown(
+            &self.engine,
+            self.started.elapsed().as_secs_f64(),
+            &self.entries,
         );
-        let _ = writeln!(md, "## Contents\n");
-        for e in &self.entries {
-            if e.files.is_empty() {
-                let _ = writeln!(md, "- {}: {}", e.id, e.title);
-            } else {
-                let _ = writeln!(md, "- {}: {} ({})", e.id, e.title, e.files.join(", "));
-            }
-        }
-        for e in &self.entries {
-            let _ = writeln!(md, "\n## {}: {}\n", e.id, e.title);
-            if !e.files.is_empty() {
-                let files: Vec<String> = e.files.iter().map(|f| format!("`{f}`")).collect();
-                let _ = writeln!(md, "Files: {}\n", files.join(", "));
-            }
-            let _ = writeln!(md, "Parameters: {}\n", e.params);
-            let _ = writeln!(md, "**What the paper says.** {}\n", e.paper);
-            let _ = writeln!(md, "**What we found.** {}", e.found.trim_end());
-        }
         let path = self.path("index.md");
         AtomicFile::write_all(&path, md.as_bytes()).map_err(PaperError::runtime)?;
         Ok(path)

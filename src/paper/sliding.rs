@@ -275,6 +275,7 @@ fn fig11(fx: &mut Figures) -> Result<(), PaperError> {
     let mut csv = Csv::new("f,t,boundary,x");
     let mut overlays = Vec::new();
     let mut found = String::new();
+    let mut shapes = Vec::new();
     for (f, colour, name) in [
         (1.0, Rgb::BLACK, "black"),
         (2.0, Rgb::RED, "red"),
@@ -292,6 +293,12 @@ fn fig11(fx: &mut Figures) -> Result<(), PaperError> {
         let topo = analysis::sliding_region_topology(&p, 1200, 720, range11)
             .map_err(PaperError::runtime)?;
         let _ = writeln!(found, "- f = {f} ({name}): {}", topology_text(&topo));
+        shapes.push((
+            f,
+            topo.components,
+            topo.area_fraction,
+            topo.x_max - topo.x_min,
+        ));
     }
     // Grey: the stick region of f = 1, for orientation.
     let panel = RegionPanel {
@@ -303,7 +310,11 @@ fn fig11(fx: &mut Figures) -> Result<(), PaperError> {
     };
     let csv_name = fx.csv("fig11", &csv)?;
     let png_name = region_png(fx, &panel, &Params::fig12(1.0))?;
-    found.push_str("\nThe region stays one winding ribbon that narrows as f grows and sweeps a wider x range (its boundaries are the curves f cos(w t) = L1,2(x)).");
+    let _ = write!(
+        found,
+        "\n{} Its boundaries are the curves f cos(w t) = L1,2(x).",
+        super::verdict::ribbon_sentence(&shapes)
+    );
     fx.entry(
         "Fig. 11",
         "sliding regions for large f",

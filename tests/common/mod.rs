@@ -6,6 +6,7 @@
 #![allow(dead_code)]
 
 pub mod binary;
+pub mod markdown;
 
 use sdsweep::gpu::{self, GpuContext};
 use sdsweep::integrate::{LaneResult, Schedule};
