@@ -337,7 +337,8 @@ pub struct EquilibriaArgs {
 /// Which parameter the fold varies.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum FoldVary {
-    /// alpha* for the given mu_k and g1.
+    /// alpha* for the given mu_k and g1 (0.6765 at the default mu_k 0.05;
+    /// the paper's 0.4955 is at --mu-k 0.1).
     Alpha,
     /// mu_k* for the given alpha and g1.
     #[value(name = "mu-k", alias = "mu_k")]
@@ -423,6 +424,12 @@ pub struct BifurcationArgs {
     pub out: Option<PathBuf>,
     /// Summary, .csv (<param>,lane,period,stick_fraction,above_fraction,stick_episodes,status)
     /// or .npy (status 0 ok, 1 lost_contact, 2 diverged; direction 0 up, 1 down).
+    /// period 0: no period found up to --p-max (chaotic, longer, or the lane
+    /// not ok); stick_fraction, above_fraction: shares of the sampled time
+    /// stuck and with x' > v0; stick_episodes: entries into stick per
+    /// forcing period (0.25: once every 4 periods). With --continuation a
+    /// direction column (up, down) names the walk, rows sorted by the
+    /// parameter within each direction.
     #[arg(long)]
     pub summary: Option<PathBuf>,
     /// Accumulate the samples into a WxH (parameter bin x x bin) count grid
@@ -587,7 +594,10 @@ pub struct RegimeArgs {
     #[arg(long, num_args = 2, value_names = ["PARAM", "A:B:N"], allow_hyphen_values = true, action = clap::ArgAction::Append)]
     pub vary: Vec<String>,
     /// Regime CSV: P1,P2,lane,period,stick_fraction,above_fraction,stick_episodes,status[,lyapunov]
-    /// (the PNG is drawn from it).
+    /// (the PNG is drawn from it; period 0: none found up to --p-max;
+    /// stick_episodes per forcing period). --png r.png draws the period
+    /// map and beside it r-stick_fraction.png, with --lyapunov
+    /// r-lyapunov.png, with --multipliers r-mult_max.png.
     #[arg(long)]
     pub out: PathBuf,
     #[command(flatten)]

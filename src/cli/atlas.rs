@@ -68,7 +68,7 @@ pub fn atlas(a: &AtlasArgs) -> Result<(), CliError> {
     let title = format!(
         "attractor atlas over {}, {}",
         spec.param.name(),
-        describe_params(&spec.params)
+        describe_params(&spec.params, &[spec.param])
     );
     if let Some(p) = &a.sweep.png.png {
         pictures::fractions(p, &plot_opts, &title, &atlas).map_err(CliError::runtime)?;

@@ -71,7 +71,10 @@ pub fn basin(a: &BasinArgs) -> Result<(), CliError> {
             labels: &map.labelling.labels,
             legend: &legend,
         };
-        let title = format!("basins of attraction, {}", describe_params(&spec.params));
+        let title = format!(
+            "basins of attraction, {}",
+            describe_params(&spec.params, &[])
+        );
         plot::basin(png, &plot_opts, &title, &picture).map_err(CliError::runtime)?;
     }
     let run = super::commands::RunInfo {

@@ -1,7 +1,7 @@
 //! `bifurcations`: the flags checked into a [`Problem`], the library's
 //! [`locate`] on the chosen engine, the points written as CSV (and drawn).
 
-use super::commands::{RunInfo, describe_params};
+use super::commands::{RunInfo, describe_params, swept_params};
 use super::sweeps::start;
 use super::{BifurcationsArgs, CliError, WalkChoice};
 use sdsweep::output::{AtomicFile, check_output_path};
@@ -111,7 +111,7 @@ pub fn bifurcations(a: &BifurcationsArgs) -> Result<(), CliError> {
         let title = format!(
             "bifurcation points ({}), {}",
             found.points.len(),
-            describe_params(&spec.base)
+            describe_params(&spec.base, &swept_params(&spec))
         );
         let lo = problem.values[0];
         let hi = problem.values[problem.values.len() - 1];

@@ -124,15 +124,17 @@ fn fold(a: &FoldArgs) -> Result<(), CliError> {
         FoldVary::MuK => ("mu_k_star", analysis::fold_mu_k(&p)),
     };
     let fold = result.map_err(CliError::runtime)?;
+    // The parameters held fixed first: alpha* depends on mu_k (0.6765 at
+    // the default 0.05, the paper's 0.4955 at 0.1), so it is read with it.
     let mut m = serde_json::Map::new();
-    m.insert(key.into(), fold.value.into());
-    m.insert("x".into(), fold.x.into());
-    m.insert("residual".into(), fold.residual.into());
     match a.vary {
         FoldVary::Alpha => m.insert("mu_k".into(), p.mu_k.into()),
         FoldVary::MuK => m.insert("alpha".into(), p.alpha.into()),
     };
     m.insert("g1".into(), p.g1.into());
+    m.insert(key.into(), fold.value.into());
+    m.insert("x".into(), fold.x.into());
+    m.insert("residual".into(), fold.residual.into());
     emit(&m, a.format.format)
 }
 
@@ -193,7 +195,7 @@ fn orbit(a: &OrbitArgs) -> Result<(), CliError> {
     if let (Some(png), Some(tail)) = (&a.png.png, points) {
         let curve = plot::Curve::new(tail.points.iter().map(|&(x, y, _)| (x, y)).collect())
             .with_stuck(tail.points.iter().map(|&(_, _, s)| s).collect());
-        let mut title = format!("orbit, {}", describe_params(&p));
+        let mut title = format!("orbit, {}", describe_params(&p, &[]));
         if tail.dropped > 0 {
             title.push_str(&format!(", last {ORBIT_PLOT_POINTS} points"));
         }
@@ -442,13 +444,36 @@ pub(super) fn write_manifests(
     Ok(())
 }
 
-/// `alpha 0.4, g1 2, ...`: a plot subtitle naming every parameter.
-pub(super) fn describe_params(p: &Params) -> String {
+/// `alpha 0.4, g1 2, ...`: a plot subtitle naming every parameter but the
+/// `swept` ones, whose base values the picture does not show (its axes
+/// do).
+pub(super) fn describe_params(p: &Params, swept: &[sdsweep::model::Param]) -> String {
     sdsweep::model::Param::ALL
         .iter()
+        .filter(|q| !swept.contains(q))
         .map(|&q| format!("{} {}", q.name(), p.get(q)))
         .collect::<Vec<_>>()
         .join(", ")
+}
+
+/// The parameters a sweep's axes vary (start coordinates are no
+/// parameters).
+pub(super) fn swept_params(spec: &SweepSpec) -> Vec<sdsweep::model::Param> {
+    spec.axes
+        .iter()
+        .filter_map(|a| match a.axis {
+            sdsweep::sweep::Axis::Param(q) => Some(q),
+            _ => None,
+        })
+        .collect()
+}
+
+/// A picture's title: `what`, then the parameters the sweep holds fixed.
+pub(super) fn sweep_title(what: &str, spec: &SweepSpec) -> String {
+    format!(
+        "{what}, {}",
+        describe_params(&spec.base, &swept_params(spec))
+    )
 }
 
 fn sliding_region(a: &SlidingRegionArgs) -> Result<(), CliError> {
@@ -517,4 +542,62 @@ fn sliding_region(a: &SlidingRegionArgs) -> Result<(), CliError> {
         plot::sliding_region(png, &plot_opts, &title, &region).map_err(CliError::runtime)?;
     }
     emit(&out, a.format.format)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sdsweep::model::Param;
+    use sdsweep::sweep::{Axis, AxisValues};
+
+    fn sweep_over(axes: &[(Param, &[f64])]) -> SweepSpec {
+        let mut spec = SweepSpec::one_param(
+            Params::fig12(0.0),
+            (0.12, 0.01),
+            axes[0].0,
+            axes[0].1.to_vec(),
+            Schedule::default(),
+        );
+        spec.axes = axes
+            .iter()
+            .map(|(q, v)| AxisValues {
+                axis: Axis::Param(*q),
+                values: v.to_vec(),
+            })
+            .collect();
+        spec
+    }
+
+    #[test]
+    fn a_diagram_over_f_leaves_f_out_of_its_title() {
+        let t = sweep_title(
+            "bifurcation diagram",
+            &sweep_over(&[(Param::F, &[0.0, 1.4])]),
+        );
+        assert!(!t.contains("f 0"), "{t}");
+        assert!(t.starts_with("bifurcation diagram, alpha 0.4"), "{t}");
+        assert!(t.contains("w 1.08"), "{t}");
+    }
+
+    #[test]
+    fn a_regime_map_over_f_and_w_leaves_both_out() {
+        let t = sweep_title(
+            "regime map: period",
+            &sweep_over(&[(Param::F, &[0.0, 1.0]), (Param::W, &[0.5, 1.5])]),
+        );
+        assert!(!t.contains(", f ") && !t.contains("w 1.08"), "{t}");
+        assert!(t.contains("alpha 0.4") && t.contains("mu_k 0.05"), "{t}");
+    }
+
+    #[test]
+    fn an_orbit_names_every_parameter() {
+        let t = describe_params(&Params::fig12(0.3), &[]);
+        for q in Param::ALL {
+            assert!(
+                t.contains(&format!("{} ", q.name())),
+                "{t} lacks {}",
+                q.name()
+            );
+        }
+    }
 }

@@ -7,7 +7,7 @@
 //! picture as an uninterrupted one.
 
 use super::commands::{
-    RunInfo, Selected, check_csv, check_outputs, describe_params, schedule, select_engine,
+    RunInfo, Selected, check_csv, check_outputs, schedule, select_engine, sweep_title,
     write_manifests,
 };
 use super::*;
@@ -425,7 +425,7 @@ fn draw_bifurcation(
     density: Option<&DensityGrid>,
     opts: &plot::PlotOptions,
 ) -> Result<(), CliError> {
-    let title = format!("bifurcation diagram, {}", describe_params(&spec.base));
+    let title = sweep_title("bifurcation diagram", spec);
     let png = a.run.sweep.png.png.as_ref();
     if let Some(d) = density {
         if let Some(path) = &a.density_out {
@@ -618,7 +618,7 @@ fn draw_regime(
                 plot::LayerKind::Continuous
             },
         };
-        let title = format!("regime map: {name}, {}", describe_params(&spec.base));
+        let title = sweep_title(&format!("regime map: {name}"), spec);
         plot::regime(&path, opts, &title, &map).map_err(CliError::runtime)?;
         written.push(path);
     }

@@ -116,20 +116,25 @@ fn run_walk(
         points: Vec::new(),
         csv: Csv::new("f,lane,k,x,y,mode"),
     };
+    // The runs reach the values interleaved; the rows go out in f's order.
+    let mut samples: Vec<Vec<Sample>> = vec![Vec::new(); values.len()];
     c.run(&*sel.engine, sel.precision, |i, r: &LaneResult| {
         walk.out[i] = Some(Walked {
             summary: r.summary(PERIOD_SAMPLES, &tol),
             last: r.final_state,
         });
         if r.status() == Status::Ok {
-            for q in &r.samples {
-                walk.csv.sample(values[i], i, q);
-                all.text(direction.name()).sample(values[i], i, q);
-                walk.points.push(bif_point(values[i], q));
-            }
+            samples[i] = r.samples.clone();
         }
         Ok::<(), PaperError>(())
     })?;
+    for (i, lane) in samples.iter().enumerate() {
+        for q in lane {
+            walk.csv.sample(values[i], i, q);
+            all.text(direction.name()).sample(values[i], i, q);
+            walk.points.push(bif_point(values[i], q));
+        }
+    }
     Ok(walk)
 }
 

@@ -1,19 +1,49 @@
 //! Continuation walks ([`Continuation`]) written as a sweep's rows: each
-//! value's sample and summary rows, with the walk's direction, as the walk
-//! reaches it. A walk runs value by value, so it has no chunks to keep: it
-//! runs without a run directory or shards.
+//! value's sample and summary rows, with the walk's direction, in lane
+//! order (the parameter's order), although the walk's parallel runs reach
+//! the values interleaved. A walk runs value by value, so it has no chunks
+//! to keep: it runs without a run directory or shards.
 
 use super::{RunError, SweepWriter};
 use crate::engine::Selected;
 use crate::integrate::LaneResult;
 use crate::sweep::maps::Continuation;
 
-/// Lanes of a continuation whose rows are buffered before they are written:
-/// memory stays bounded by one batch of lanes, not the whole walk.
+/// Lanes of a continuation written (and, with multipliers, refined) in one
+/// batch once they are next in lane order.
 const FLUSH_LANES: usize = 4096;
 
+/// The lanes of a walk held until every lane before them is in: the walk's
+/// runs advance side by side (run k over its own stretch of values, a down
+/// walk from its top), so a lane waits for the runs below it. Memory holds
+/// the lanes not yet written: at most the walk's, for a down walk.
+struct InOrder {
+    held: Vec<Option<LaneResult>>,
+    next: usize,
+}
+
+impl InOrder {
+    fn new(lanes: usize) -> Self {
+        InOrder {
+            held: vec![None; lanes],
+            next: 0,
+        }
+    }
+
+    /// Holds lane `i`; moves every lane now next in order into `ready`.
+    fn put(&mut self, i: usize, r: &LaneResult, ready: &mut Vec<(usize, LaneResult)>) {
+        if let Some(slot) = self.held.get_mut(i) {
+            *slot = Some(r.clone());
+        }
+        while let Some(r) = self.held.get_mut(self.next).and_then(Option::take) {
+            ready.push((self.next, r));
+            self.next += 1;
+        }
+    }
+}
+
 /// Walks `c` on `sel` into `w`: every value's rows (and its samples into
-/// `w.density`, if any) as they come, written every few thousand lanes;
+/// `w.density`, if any) in lane order, written every few thousand lanes;
 /// `advance(1)` after each value.
 pub fn write_continuation(
     c: &Continuation,
@@ -21,9 +51,8 @@ pub fn write_continuation(
     w: &mut SweepWriter,
     advance: &mut dyn FnMut(u64),
 ) -> Result<(), RunError> {
-    let mut buffered = 0usize;
-    // With multipliers, a batch of lanes is held until its orbits are
-    // refined together (one Floquet round for the batch, not per value).
+    // With multipliers, a batch of lanes is refined together (one Floquet
+    // round for the batch, not per value).
     let refine = match w.multipliers() {
         Some(tol) => Some((
             tol,
@@ -31,48 +60,47 @@ pub fn write_continuation(
         )),
         None => None,
     };
-    let mut held: Vec<(usize, LaneResult)> = Vec::new();
+    let mut order = InOrder::new(c.values.len());
+    let mut ready: Vec<(usize, LaneResult)> = Vec::new();
     c.run(sel.engine.as_ref(), sel.precision, |i, r| {
         if let Some(d) = w.density.as_mut() {
             d.add_lane(c.values[i], r);
         }
-        match refine {
-            Some(_) => held.push((i, r.clone())),
-            None => w.lane(&[c.values[i]], i, r, Some(c.direction), None),
-        }
+        order.put(i, r, &mut ready);
         advance(1);
-        buffered += 1;
-        if buffered >= FLUSH_LANES {
-            buffered = 0;
-            write_held(c, sel, w, refine, &mut held)?;
+        if ready.len() >= FLUSH_LANES {
+            write_ready(c, sel, w, refine, &mut ready)?;
             w.flush()?;
         }
         Ok::<(), RunError>(())
     })?;
-    write_held(c, sel, w, refine, &mut held)?;
+    write_ready(c, sel, w, refine, &mut ready)?;
     w.flush()
 }
 
-/// Writes the held lanes of a walk with their orbits' Floquet data, in the
-/// order the walk reached them, and empties `held`.
-fn write_held(
+/// Writes the ready lanes of a walk (with their orbits' Floquet data when
+/// asked), in lane order, and empties `ready`.
+fn write_ready(
     c: &Continuation,
     sel: &Selected,
     w: &mut SweepWriter,
     refine: Option<(crate::classify::PeriodTolerance, crate::sweep::Precision)>,
-    held: &mut Vec<(usize, LaneResult)>,
+    ready: &mut Vec<(usize, LaneResult)>,
 ) -> Result<(), RunError> {
     let Some((tol, precision)) = refine else {
+        for (i, r) in ready.drain(..) {
+            w.lane(&[c.values[i]], i, &r, Some(c.direction), None);
+        }
         return Ok(());
     };
-    let lanes: Vec<(crate::model::Params, &LaneResult)> = held
+    let lanes: Vec<(crate::model::Params, &LaneResult)> = ready
         .iter()
         .map(|(i, r)| (c.base.with(c.param, c.values[*i]), r))
         .collect();
     let floquet = super::lanes_floquet(sel, &c.schedule, &lanes, &tol, precision)?;
-    for ((i, r), f) in held.iter().zip(&floquet) {
+    for ((i, r), f) in ready.iter().zip(&floquet) {
         w.lane(&[c.values[*i]], *i, r, Some(c.direction), f.as_ref());
     }
-    held.clear();
+    ready.clear();
     Ok(())
 }
