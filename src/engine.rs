@@ -201,11 +201,6 @@ pub fn select(
         });
     }
     let mut fell_back = None;
-    if backend != Backend::Cpu
-        && let Some(name) = adapter
-    {
-        check_adapter_name(name)?;
-    }
     if backend != Backend::Cpu {
         match gpu_engine(adapter) {
             Ok(gpu) => {
@@ -262,28 +257,6 @@ pub fn select(
         fell_back,
         notes: Vec::new(),
     })
-}
-
-/// A name `--adapter` cannot match on a machine that has adapters is bad
-/// input (a typo), not a missing GPU: the message lists what is allowed.
-fn check_adapter_name(name: &str) -> Result<(), SelectError> {
-    let rows = crate::gpu::list_adapters();
-    if rows.is_empty() {
-        return Ok(());
-    }
-    let names: Vec<String> = rows.iter().map(|r| r.name.clone()).collect();
-    let backends: Vec<String> = rows.iter().map(|r| r.backend.clone()).collect();
-    if crate::gpu::pick_adapter(&names, &backends, name).is_some() {
-        return Ok(());
-    }
-    let mut allowed: Vec<String> = backends.clone();
-    allowed.dedup();
-    allowed.extend(names.iter().map(|n| format!("{n:?}")));
-    allowed.push("all".into());
-    Err(SelectError::Input(format!(
-        "--adapter {name}: no adapter has that name or backend; allowed: {} (or part of a name)",
-        allowed.join(", ")
-    )))
 }
 
 /// `--adapter all`: every GPU adapter of the machine, lanes split across

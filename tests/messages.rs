@@ -267,16 +267,16 @@ fn run_json_names_the_engine_once() {
 }
 
 #[test]
-fn an_adapter_no_device_has_is_bad_input() {
-    if devices().is_empty() {
-        eprintln!("SKIPPED an_adapter_no_device_has_is_bad_input: no adapter");
-        return;
-    }
+fn an_adapter_no_device_has_is_refused_in_one_line_that_lists_the_names() {
+    let rows = devices();
     let d = scratch("noadapter");
     let o = tiny_sweep(&d, "no-such-adapter");
-    let err = assert_exit(&o, 2, "--adapter no-such-adapter", "unknown adapter");
+    // A runtime error, as the Python package's tests hold it (exit 1).
+    let err = assert_exit(&o, 1, "--adapter no-such-adapter", "unknown adapter");
     assert_eq!(err.lines().count(), 1, "one line: {err}");
-    assert!(err.contains("allowed: "), "{err}");
+    for r in &rows {
+        assert!(err.contains(r["name"].as_str().unwrap()), "{err}");
+    }
 }
 
 #[test]
