@@ -546,10 +546,10 @@ fn index_md_renders_every_table_and_no_verdict_contradicts_its_numbers() {
     let (out, _) = figures_run();
     let index = std::fs::read_to_string(out.join("index.md")).unwrap();
     common::markdown::assert_every_table_renders(&index, "the figures' index.md");
-    // Fig. 13, 10, 10's transitions, 12, 12's points, 13-20, the
+    // Fig. 10 and its transitions, 12, 12's points, 13-20, the
     // continuation's window, the atlas.
     assert!(
-        common::markdown::tables_rendered(&index).len() >= 8,
+        common::markdown::tables_rendered(&index).len() >= 7,
         "{index}"
     );
     // The paper's Fig. 14 orbit crosses x' = v0: the verdict says "agrees"
