@@ -444,9 +444,21 @@ impl Unforced {
             .map(|x| analysis::stick_energy(p, x))
             .try_fold(f64::INFINITY, |m, r| r.map(|v| m.min(v)))
             .map_err(PaperError::runtime)?;
+        // E_k at the stick segment's ends against E_s: the closed forms'
+        // own check, printed rather than asserted.
+        let end_gap = [e.x_r1, e.x_r2]
+            .into_iter()
+            .map(|x| analysis::stick_energy(p, x).map(|ek| (ek - e.e_s).abs()))
+            .try_fold(0.0f64, |m, r| r.map(|d| m.max(d)))
+            .map_err(PaperError::runtime)?;
+        let meets = if end_gap < 1e-9 {
+            format!("meets E_s at both ends (to {end_gap:.1e})")
+        } else {
+            format!("misses E_s at an end by {end_gap:.1e}")
+        };
         let mut found = format!(
             "V(x) has minima V(x1) = {:.6}, V(x2) = {:.6} and the saddle maximum V(x0) = 0. E_b = {:.6}, E_s = {:.6} \
-             (E_s {} E_b by {:.2e}); E_k = v0^2/2 + V(x) over [x_r1, x_r2] meets E_s at both ends and dips to {:.6} inside.",
+             (E_s {} E_b by {:.2e}); E_k = v0^2/2 + V(x) over [x_r1, x_r2] {meets} and dips to {:.6} inside.",
             self.v(e.x1),
             self.v(e.x2),
             e.e_b,
