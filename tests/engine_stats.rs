@@ -241,7 +241,10 @@ fn the_manifest_states_the_precision_rule_and_the_engine_statistics() {
         m.precision_reason.as_deref(),
         Some("auto: f64 on a CPU adapter")
     );
-    assert!(err.contains("(f64; auto: f64 on a CPU adapter)"), "{err}");
+    assert!(
+        err.contains("; precision auto: f64 on a CPU adapter"),
+        "{err}"
+    );
     let s = m.engine_stats.expect("engine statistics");
     // Three chunks of 100 lanes, each its own engine call; one descriptor.
     assert_eq!((s.calls, s.chunks), (3, 3), "{s:?}");
