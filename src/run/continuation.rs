@@ -16,22 +16,25 @@ const FLUSH_LANES: usize = 4096;
 /// The lanes of a walk held until every lane before them is in: the walk's
 /// runs advance side by side (run k over its own stretch of values, a down
 /// walk from its top), so a lane waits for the runs below it. Memory holds
-/// the lanes not yet written: at most the walk's, for a down walk.
-struct InOrder {
+/// the lanes not yet written: at most the walk's, for a down walk. Every
+/// writer of a walk's rows (this module, the Python package) orders them
+/// through it, so that they agree row for row.
+pub struct InLaneOrder {
     held: Vec<Option<LaneResult>>,
     next: usize,
 }
 
-impl InOrder {
-    fn new(lanes: usize) -> Self {
-        InOrder {
+impl InLaneOrder {
+    /// Nothing held yet, for a walk over `lanes` values.
+    pub fn new(lanes: usize) -> Self {
+        InLaneOrder {
             held: vec![None; lanes],
             next: 0,
         }
     }
 
     /// Holds lane `i`; moves every lane now next in order into `ready`.
-    fn put(&mut self, i: usize, r: &LaneResult, ready: &mut Vec<(usize, LaneResult)>) {
+    pub fn put(&mut self, i: usize, r: &LaneResult, ready: &mut Vec<(usize, LaneResult)>) {
         if let Some(slot) = self.held.get_mut(i) {
             *slot = Some(r.clone());
         }
@@ -60,7 +63,7 @@ pub fn write_continuation(
         )),
         None => None,
     };
-    let mut order = InOrder::new(c.values.len());
+    let mut order = InLaneOrder::new(c.values.len());
     let mut ready: Vec<(usize, LaneResult)> = Vec::new();
     c.run(sel.engine.as_ref(), sel.precision, |i, r| {
         if let Some(d) = w.density.as_mut() {

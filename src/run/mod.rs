@@ -20,7 +20,7 @@ pub use atlas::{
 };
 pub use basin::{run_basin, write_basin_csv, write_basin_metrics};
 pub use chunks::{ChunkEvent, ChunkOptions, ChunksDone, run_chunks};
-pub use continuation::write_continuation;
+pub use continuation::{InLaneOrder, write_continuation};
 pub use dir::{ChunkPlan, ChunkRecord, RunDir, RunState, fnv1a};
 pub use merge::merge;
 pub use rows::{
