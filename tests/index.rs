@@ -3,7 +3,8 @@
 //! number, the verdict changes).
 
 use sdsweep::paper::verdict::{
-    OrbitClaim, OrbitMeasured, onset_verdict, orbit_verdict, ribbon_sentence, rounding_verdict,
+    OrbitClaim, OrbitMeasured, RegionClaim, onset_verdict, orbit_verdict, region_verdict,
+    ribbon_sentence, rounding_verdict,
 };
 use sdsweep::paper::{Entry, index_markdown};
 
@@ -179,4 +180,19 @@ fn the_ribbon_sentence_reads_its_numbers() {
             && s.contains("does not widen"),
         "{s}"
     );
+}
+
+#[test]
+fn a_stick_region_agrees_only_with_the_papers_parts_and_ovals() {
+    // Fig. 10c: one region cut by crossing ovals.
+    let claim = RegionClaim {
+        parts: 1,
+        ovals: Some(true),
+    };
+    assert_eq!(
+        region_verdict(&claim, 1, 2).to_string(),
+        "agrees with the paper (parts, ovals)"
+    );
+    assert_eq!(region_verdict(&claim, 1, 0).cell(), "differs: ovals");
+    assert_eq!(region_verdict(&claim, 3, 2).cell(), "differs: parts");
 }

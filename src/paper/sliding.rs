@@ -191,7 +191,11 @@ fn fig10_panel(
     let png_name = region_png(fx, &panel, &p)?;
     let topo = analysis::sliding_region_topology(&p, grid.nx, grid.nt, (grid.x_min, grid.x_max))
         .map_err(PaperError::runtime)?;
-    let mut found = topology_text(&topo);
+    let mut found = format!(
+        "{}; {}",
+        topology_text(&topo),
+        super::verdict::region_verdict(&fig10_claim(k), topo.components, topo.holes)
+    );
     if let Some(t) = transitions
         .iter()
         .min_by(|a, b| (a.f - f).abs().total_cmp(&(b.f - f).abs()))
@@ -219,6 +223,19 @@ fn fig10_panel(
         found,
     );
     Ok(topology_text(&topo))
+}
+
+/// What the paper claims of Fig. 10's panel `k`, as the verdict reads it:
+/// three separate strips (a, b), one region with crossing ovals (c), one
+/// region (d, e, as the ovals grow and vanish), one ribbon without ovals (f).
+fn fig10_claim(k: usize) -> super::verdict::RegionClaim {
+    let (parts, ovals) = match k {
+        0 | 1 => (3, Some(false)),
+        2 => (1, Some(true)),
+        3 | 4 => (1, None),
+        _ => (1, Some(false)),
+    };
+    super::verdict::RegionClaim { parts, ovals }
 }
 
 /// What the paper says of Fig. 10's panel `k`.

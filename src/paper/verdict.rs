@@ -208,3 +208,40 @@ pub fn ribbon_sentence(regions: &[(f64, usize, f64, f64)]) -> String {
         width.join(", ")
     )
 }
+
+/// What the paper claims of one stick region (Fig. 10): how many parts,
+/// and whether crossing ovals cut it (`None`: the paper does not say).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RegionClaim {
+    /// Connected parts.
+    pub parts: usize,
+    /// Whether it has crossing ovals.
+    pub ovals: Option<bool>,
+}
+
+/// The paper's claim on a stick region against our part and oval counts.
+pub fn region_verdict(claim: &RegionClaim, parts: usize, ovals: usize) -> Verdict {
+    let mut v = Verdict {
+        checked: vec!["parts"],
+        differences: Vec::new(),
+    };
+    if parts != claim.parts {
+        v.differences.push((
+            "parts",
+            format!("the paper's {} part(s) against our {parts}", claim.parts),
+        ));
+    }
+    if let Some(want) = claim.ovals {
+        v.checked.push("ovals");
+        if want != (ovals > 0) {
+            v.differences.push((
+                "ovals",
+                format!(
+                    "the paper's region {} crossing ovals against our {ovals}",
+                    if want { "has" } else { "has no" }
+                ),
+            ));
+        }
+    }
+    v
+}
