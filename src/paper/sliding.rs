@@ -191,7 +191,11 @@ fn fig10_panel(
     let png_name = region_png(fx, &panel, &p)?;
     let topo = analysis::sliding_region_topology(&p, grid.nx, grid.nt, (grid.x_min, grid.x_max))
         .map_err(PaperError::runtime)?;
-    let mut found = topology_text(&topo);
+    let mut found = format!(
+        "{}; {}",
+        topology_text(&topo),
+        super::verdict::region_verdict(&fig10_claim(k), topo.components, topo.holes)
+    );
     if let Some(t) = transitions
         .iter()
         .min_by(|a, b| (a.f - f).abs().total_cmp(&(b.f - f).abs()))
@@ -219,6 +223,19 @@ fn fig10_panel(
         found,
     );
     Ok(topology_text(&topo))
+}
+
+/// What the paper claims of Fig. 10's panel `k`, as the verdict reads it:
+/// three separate strips (a, b), one region with crossing ovals (c), one
+/// region (d, e, as the ovals grow and vanish), one ribbon without ovals (f).
+fn fig10_claim(k: usize) -> super::verdict::RegionClaim {
+    let (parts, ovals) = match k {
+        0 | 1 => (3, Some(false)),
+        2 => (1, Some(true)),
+        3 | 4 => (1, None),
+        _ => (1, Some(false)),
+    };
+    super::verdict::RegionClaim { parts, ovals }
 }
 
 /// What the paper says of Fig. 10's panel `k`.
@@ -275,6 +292,7 @@ fn fig11(fx: &mut Figures) -> Result<(), PaperError> {
     let mut csv = Csv::new("f,t,boundary,x");
     let mut overlays = Vec::new();
     let mut found = String::new();
+    let mut shapes = Vec::new();
     for (f, colour, name) in [
         (1.0, Rgb::BLACK, "black"),
         (2.0, Rgb::RED, "red"),
@@ -292,6 +310,12 @@ fn fig11(fx: &mut Figures) -> Result<(), PaperError> {
         let topo = analysis::sliding_region_topology(&p, 1200, 720, range11)
             .map_err(PaperError::runtime)?;
         let _ = writeln!(found, "- f = {f} ({name}): {}", topology_text(&topo));
+        shapes.push((
+            f,
+            topo.components,
+            topo.area_fraction,
+            topo.x_max - topo.x_min,
+        ));
     }
     // Grey: the stick region of f = 1, for orientation.
     let panel = RegionPanel {
@@ -303,7 +327,11 @@ fn fig11(fx: &mut Figures) -> Result<(), PaperError> {
     };
     let csv_name = fx.csv("fig11", &csv)?;
     let png_name = region_png(fx, &panel, &Params::fig12(1.0))?;
-    found.push_str("\nThe region stays one winding ribbon that narrows as f grows and sweeps a wider x range (its boundaries are the curves f cos(w t) = L1,2(x)).");
+    let _ = write!(
+        found,
+        "\n{} Its boundaries are the curves f cos(w t) = L1,2(x).",
+        super::verdict::ribbon_sentence(&shapes)
+    );
     fx.entry(
         "Fig. 11",
         "sliding regions for large f",
