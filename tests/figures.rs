@@ -156,7 +156,10 @@ struct Image {
 impl Image {
     fn read(path: &Path) -> Image {
         let file = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        let mut reader = png::Decoder::new(file)
+        // Indexed (palette) images come out as RGB.
+        let mut dec = png::Decoder::new(file);
+        dec.set_transformations(png::Transformations::EXPAND);
+        let mut reader = dec
             .read_info()
             .unwrap_or_else(|e| panic!("{}: not a PNG: {e}", path.display()));
         let mut buf = vec![0; reader.output_buffer_size()];

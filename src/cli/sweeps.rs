@@ -539,7 +539,7 @@ pub fn regime(a: &RegimeArgs) -> Result<(), CliError> {
     commit_rows(w, all)?;
     let mut outputs = vec![a.out.clone()];
     if let Some(png) = &a.run.sweep.png.png {
-        outputs.extend(draw_regime(a, &spec, png, &plot_opts)?);
+        outputs.extend(draw_regime(a, &spec, p_max, png, &plot_opts)?);
     }
     let outputs: Vec<&Path> = outputs.iter().map(PathBuf::as_path).collect();
     let run = RunInfo {
@@ -592,6 +592,7 @@ fn regime_spec(a: &RegimeArgs) -> Result<(SweepSpec, u32), CliError> {
 fn draw_regime(
     a: &RegimeArgs,
     spec: &SweepSpec,
+    p_max: u32,
     png: &Path,
     opts: &plot::PlotOptions,
 ) -> Result<Vec<PathBuf>, CliError> {
@@ -612,10 +613,10 @@ fn draw_regime(
             v2: &spec.axes[1].values,
             layer: name,
             values: &layers[k],
-            kind: if k == 0 {
-                plot::LayerKind::Categorical
-            } else {
-                plot::LayerKind::Continuous
+            kind: match *name {
+                "period" => plot::LayerKind::Periods { p_max },
+                "lyapunov" => plot::LayerKind::Diverging,
+                _ => plot::LayerKind::Continuous,
             },
         };
         let title = format!("regime map: {name}, {}", describe_params(&spec.base));

@@ -12,6 +12,21 @@ pub(super) struct Walked {
     pub(super) last: LaneState,
 }
 
+/// A walk as drawn: up in blue rings, down in orange dots (a dot inside a
+/// ring where the walks agree, apart where they differ: the hysteresis).
+fn walk_series(w: &Walk) -> plot::BifSeries<'_> {
+    let (colour, marker, way) = match w.direction {
+        Direction::Up => (Rgb(31, 119, 180), plot::SeriesMarker::Ring, "f increasing"),
+        Direction::Down => (Rgb(230, 100, 0), plot::SeriesMarker::Dot, "f decreasing"),
+    };
+    plot::BifSeries {
+        label: format!("walked {} ({way})", w.direction.name()),
+        colour,
+        marker,
+        points: &w.points,
+    }
+}
+
 /// One continuation direction: its values' results, samples and CSV.
 pub(super) struct Walk {
     pub(super) direction: Direction,
@@ -257,14 +272,10 @@ impl Runs {
     fn write_files(&self, fx: &Figures) -> Result<Vec<String>, PaperError> {
         let mut files = Vec::new();
         let title = "Fig. 17 continuation: x(kT) vs f, walked up and down (both)";
-        let both: Vec<BifPoint> = self
-            .walks()
-            .iter()
-            .flat_map(|w| w.points.iter().copied())
-            .collect();
+        let both: Vec<plot::BifSeries> = self.walks().iter().map(|w| walk_series(w)).collect();
         files.push(fx.csv("fig17_continuation", &self.all)?);
         files.push(fx.png("fig17_continuation", |path, o| {
-            plot::bifurcation(path, o, title, "f", &both, Some(CONT_RANGE))
+            plot::bifurcation_series(path, o, title, "f", &both, Some(CONT_RANGE))
         })?);
         for walk in self.walks() {
             let stem = format!("fig17_continuation_{}", walk.direction.name());
@@ -274,7 +285,14 @@ impl Runs {
             );
             files.push(fx.csv(&stem, &walk.csv)?);
             files.push(fx.png(&stem, |path, o| {
-                plot::bifurcation(path, o, &title, "f", &walk.points, Some(CONT_RANGE))
+                plot::bifurcation_series(
+                    path,
+                    o,
+                    &title,
+                    "f",
+                    &[walk_series(walk)],
+                    Some(CONT_RANGE),
+                )
             })?);
         }
         files.push(fx.csv("fig17_continuation_summary", &self.summary_csv())?);

@@ -241,7 +241,7 @@ pub fn atlas_diagram(
 fn diagram_entries(shown: &[&AtlasPoint], legend: &[(i32, String)]) -> Vec<Entry> {
     let mut entries: Vec<Entry> = legend
         .iter()
-        .map(|(id, name)| Entry::new(Swatch::Dot(atlas_colour(*id)), name.clone()))
+        .map(|(id, name)| Entry::new(Swatch::Square(atlas_colour(*id)), name.clone()))
         .collect();
     let present: BTreeSet<i32> = shown.iter().map(|p| p.id).collect();
     for id in present {
@@ -251,7 +251,7 @@ fn diagram_entries(shown: &[&AtlasPoint], legend: &[(i32, String)]) -> Vec<Entry
                 UNSETTLED => "did not settle".to_string(),
                 k => format!("attractor {k}"),
             };
-            entries.push(Entry::new(Swatch::Dot(atlas_colour(id)), name));
+            entries.push(Entry::new(Swatch::Square(atlas_colour(id)), name));
         }
     }
     entries

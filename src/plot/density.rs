@@ -160,7 +160,10 @@ fn draw(
     (param_range, x_range): ((f64, f64), (f64, f64)),
     markers: &[BifMarker],
 ) -> Result<(), PlotError> {
-    render(path, opts, |root, st| {
+    render(path, opts, |full, st| {
+        let bar_w = st.ipx(150.0);
+        let (root, side) = full.split_horizontally(full.dim_in_pixel().0 as i32 - bar_w);
+        let root = &root;
         let notes = Annotations::layout(root, st, labels.title, param_range, markers)?;
         let x_range = notes.y_range(x_range);
         let mut chart = frame::chart(root, st, labels.title, param_range, x_range)?;
@@ -172,58 +175,147 @@ fn draw(
             Source::Points(points) => bin_points(points, param_range, x_range, w, h),
             Source::Grid(grid) => resample(grid, w, h),
         };
-        let log_max = |v: &[u64]| ((v.iter().copied().max().unwrap_or(0) as f64) + 1.0).ln();
-        let (lmax, smax) = (log_max(&px.counts), log_max(&px.stuck));
+        let shade = Shade::of(&px.counts);
+        let smax = shade_max(&px.stuck);
         frame::raster_pixels(&chart, |col, row| {
-            let k = row * px.w + col;
-            let s = px.stuck[k];
-            if s > 0 {
-                return Some(stuck_colour((s as f64 + 1.0).ln() / smax));
-            }
-            let c = px.counts[k];
-            (c > 0).then(|| density_colour((c as f64 + 1.0).ln() / lmax))
+            let c = px.counts[row * px.w + col];
+            (c > 0).then(|| density_colour(shade.t(c)))
         })?;
+        // Stuck samples over the density, each a plus of five pixels so a
+        // lone one shows.
+        let stuck_at = |col: usize, row: usize| -> u64 {
+            let at = |c: usize, r: usize| px.stuck[r * px.w + c];
+            let mut s = at(col, row);
+            if s == 0 {
+                let near = [(0, 1), (2, 1), (1, 0), (1, 2)];
+                for (dc, dr) in near {
+                    let (c, r) = ((col + dc).wrapping_sub(1), (row + dr).wrapping_sub(1));
+                    if c < w && r < h {
+                        s = s.max(at(c, r));
+                    }
+                }
+            }
+            s
+        };
+        if smax > 0 {
+            let stuck_shade = Shade::of(&px.stuck);
+            frame::raster_pixels(&chart, |col, row| {
+                let s = stuck_at(col, row);
+                (s > 0).then(|| stuck_colour(stuck_shade.t(s)))
+            })?;
+        }
         frame::border(&chart, st)?;
         notes.labels(root, &chart, st)?;
+        density_bar(&side, st, labels.title, shade.max)?;
         let mut entries = vec![Entry::new(
             Swatch::Block(density_colour(0.6)),
-            "samples (log density)",
+            "samples (log density, bar at right)",
         )];
-        if smax > 0.0 {
+        if smax > 0 {
             entries.push(Entry::new(
                 Swatch::Block(stuck_colour(0.6)),
                 "stuck samples (x' = v0)",
             ));
         }
-        if markers.is_empty() {
-            frame::legend_upper_right(root, &chart, st, &entries)?;
-        } else {
-            entries.extend(notes.entries());
-            // In the corner that hides the fewest samples and labels.
-            let (cols, rows) = chart.plotting_area().get_pixel_range();
-            let inked = (0..px.counts.len()).filter(|&k| px.counts[k] > 0).map(|k| {
-                (
-                    cols.start + (k % px.w) as i32,
-                    rows.end - 1 - (k / px.w) as i32,
-                )
-            });
-            let pixels = inked.chain(notes.box_pixels(&chart, st));
-            frame::legend_least_covering(root, &chart, st, &entries, pixels)?;
-        }
+        entries.extend(notes.entries());
+        // In the corner that hides the fewest samples and labels.
+        let (cols, rows) = chart.plotting_area().get_pixel_range();
+        let inked = (0..px.counts.len()).filter(|&k| px.counts[k] > 0).map(|k| {
+            (
+                cols.start + (k % px.w) as i32,
+                rows.end - 1 - (k / px.w) as i32,
+            )
+        });
+        let pixels = inked.chain(notes.box_pixels(&chart, st));
+        frame::legend_least_covering(root, &chart, st, &entries, pixels)?;
         Ok(())
     })
 }
 
-/// Grey-blue to near black: `t` = log(1 + count) / log(1 + max count), so a
-/// lone sample is still visible (luma about 200) and the densest bin is
-/// darkest.
+/// The largest count.
+fn shade_max(counts: &[u64]) -> u64 {
+    counts.iter().copied().max().unwrap_or(0)
+}
+
+/// The log shading of counts: a bin of one sample sits at [`SHADE_FLOOR`]
+/// (clearly visible), the densest at 1.
+struct Shade {
+    max: u64,
+}
+
+/// Where a lone sample sits on the colour ramps (0 lightest, 1 darkest).
+const SHADE_FLOOR: f64 = 0.4;
+
+impl Shade {
+    fn of(counts: &[u64]) -> Self {
+        Shade {
+            max: shade_max(counts),
+        }
+    }
+
+    /// `count` (>= 1) on the ramp: the floor plus log(count) / log(max) of
+    /// the rest.
+    fn t(&self, count: u64) -> f64 {
+        shade_t(count as f64, self.max as f64)
+    }
+}
+
+/// [`Shade::t`] for real counts (the colour bar's rows).
+fn shade_t(count: f64, max: f64) -> f64 {
+    if max <= 1.0 {
+        return 1.0;
+    }
+    SHADE_FLOOR + (1.0 - SHADE_FLOOR) * (count.max(1.0).ln() / max.ln()).clamp(0.0, 1.0)
+}
+
+/// The colour bar of the density: samples per pixel from 1 to `max` on a
+/// log axis, ticks at 1, 10, 100, ... (and `max`).
+fn density_bar(
+    side: &super::Area<'_>,
+    st: &frame::Style,
+    title: &str,
+    max: u64,
+) -> Result<(), PlotError> {
+    let top = (max.max(2) as f64).log10();
+    let mut bar = frame::side_chart(side, st, title, (0.0, top))?;
+    let (_, h) = frame::plot_pixels(&bar);
+    let max_f = max.max(2) as f64;
+    frame::raster_pixels(&bar, |_, row| {
+        let c = 10f64.powf(top * (row as f64 + 0.5) / h as f64);
+        Some(density_colour(shade_t(c, max_f)))
+    })?;
+    let fmt = |v: &f64| {
+        let c = 10f64.powf(*v);
+        if c < 1e5 {
+            format!("{}", c.round())
+        } else {
+            format!("{c:.0e}")
+        }
+    };
+    let decades = top.floor() as usize + 1;
+    let mut mesh = bar.configure_mesh();
+    mesh.y_label_formatter(&fmt)
+        .disable_mesh()
+        .disable_x_axis()
+        .x_desc("samples/pixel")
+        .label_style(st.tick())
+        .axis_desc_style(st.label())
+        .y_labels(decades.max(2))
+        .set_all_tick_mark_size(st.px(6.0));
+    mesh.draw()?;
+    frame::border(&bar, st)?;
+    Ok(())
+}
+
+/// Grey-blue to near black: `t` from [`Shade`], so a lone sample is
+/// mid-grey and the densest bin is darkest.
 pub(crate) fn density_colour(t: f64) -> Rgb {
     frame::lerp(Rgb(196, 202, 214), Rgb(0, 0, 24), t)
 }
 
-/// Light to dark green on the same log scale, for stuck samples.
+/// Bright to dark green on the same log scale, for stuck samples.
 pub(crate) fn stuck_colour(t: f64) -> Rgb {
-    frame::lerp(Rgb(120, 215, 120), Rgb(0, 110, 0), t)
+    frame::lerp(Rgb(40, 230, 40), Rgb(0, 110, 0), t)
 }
 
 /// The bin of `v` among `n` equal bins over `[lo, hi]` (the upper edge

@@ -404,6 +404,10 @@ pub(crate) enum Swatch {
     Block(Rgb),
     /// A dot (for marks).
     Dot(Rgb),
+    /// A small filled square (for square point markers).
+    Square(Rgb),
+    /// A ring (for ring point markers).
+    Ring(Rgb),
 }
 
 impl Swatch {
@@ -535,6 +539,21 @@ pub(crate) fn legend(
                     colour.to_plotters().filled(),
                 ))?;
             }
+            Swatch::Square(colour) => {
+                let half = st.ipx(4.0);
+                let c = (sx + sw / 2, cy);
+                area.draw(&Rectangle::new(
+                    [(c.0 - half, c.1 - half), (c.0 + half, c.1 + half)],
+                    colour.to_plotters().filled(),
+                ))?;
+            }
+            Swatch::Ring(colour) => {
+                area.draw(&Circle::new(
+                    (sx + sw / 2, cy),
+                    st.px(5.0),
+                    colour.to_plotters().stroke_width(st.px(2.0)),
+                ))?;
+            }
         }
         area.draw(&Text::new(
             e.label.clone(),
@@ -655,6 +674,33 @@ pub(crate) fn viridis(t: f64) -> Rgb {
         t.clamp(0.0, 1.0)
     } else {
         0.0
+    };
+    let s = t * (STOPS.len() - 1) as f64;
+    let i = (s.floor() as usize).min(STOPS.len() - 2);
+    lerp(STOPS[i], STOPS[i + 1], s - i as f64)
+}
+
+/// A diverging colour map (ColorBrewer RdBu, reversed), `t` in [0, 1]:
+/// dark blue at 0, near white at 0.5, dark red at 1; for signed values
+/// mapped so that 0.5 is zero.
+pub(crate) fn diverging(t: f64) -> Rgb {
+    const STOPS: [Rgb; 11] = [
+        Rgb(5, 48, 97),
+        Rgb(33, 102, 172),
+        Rgb(67, 147, 195),
+        Rgb(146, 197, 222),
+        Rgb(209, 229, 240),
+        Rgb(247, 247, 247),
+        Rgb(253, 219, 199),
+        Rgb(244, 165, 130),
+        Rgb(214, 96, 77),
+        Rgb(178, 24, 43),
+        Rgb(103, 0, 31),
+    ];
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.5
     };
     let s = t * (STOPS.len() - 1) as f64;
     let i = (s.floor() as usize).min(STOPS.len() - 2);

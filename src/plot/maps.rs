@@ -75,12 +75,23 @@ fn basin_entries(map: &BasinMap<'_>) -> Vec<Entry> {
 /// How a regime layer's values are coloured.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LayerKind {
-    /// Whole-number classes (period, status code): one palette colour per
-    /// value (see [`label_colour`]), named in a legend.
+    /// Whole-number classes (status code, attractor id): a distinct colour
+    /// for every class present (see [`class_colours`]), named in a legend.
     Categorical,
-    /// A continuous quantity (stick fraction, Lyapunov exponent): viridis
+    /// Periods found up to `p_max`: as [`LayerKind::Categorical`], with
+    /// period 0 (none found up to `p_max`: chaotic or longer) in neutral
+    /// grey ([`Rgb::NO_PERIOD`]), named so in the legend.
+    Periods {
+        /// The longest period the detector looked for.
+        p_max: u32,
+    },
+    /// A continuous quantity (stick fraction, multiplier modulus): viridis
     /// from the smallest to the largest finite value, with a colour bar.
     Continuous,
+    /// A signed quantity (Lyapunov exponent): a diverging map, white at 0,
+    /// blue below and red above, over limits symmetric about 0, with a
+    /// colour bar.
+    Diverging,
 }
 
 /// A two-parameter regime map: one layer value per (p1, p2) cell.
@@ -99,12 +110,12 @@ pub struct RegimeMap<'a> {
     /// `values[j * v1.len() + i]` for `(v1[i], v2[j])`, p1 fastest; NaN
     /// (no value: lost contact, diverged) is drawn grey.
     pub values: &'a [f64],
-    /// Categorical classes or a continuous quantity.
+    /// Categorical classes, periods, or a continuous or signed quantity.
     pub kind: LayerKind,
 }
 
-/// Draws a regime map: categorical layers with a legend, continuous layers
-/// with a colour bar; NaN cells grey.
+/// Draws a regime map: categorical layers with a legend, continuous and
+/// signed layers with a colour bar; NaN cells light grey ([`Rgb::NO_VALUE`]).
 pub fn regime(
     path: &Path,
     opts: &PlotOptions,
@@ -134,42 +145,161 @@ pub fn regime(
             Rgb::NO_VALUE
         })
     };
-    match map.kind {
-        LayerKind::Categorical => {
-            let colour = |v: f64| label_colour(category(v));
-            view.render_with_legend(path, opts, &regime_entries(map), |k| cell(&colour, k))
-        }
-        LayerKind::Continuous => {
-            let vr = frame::data_range("regime values", map.values.iter().copied(), 0.0)
-                .unwrap_or((0.0, 1.0));
-            let colour = |v: f64| frame::viridis((v - vr.0) / (vr.1 - vr.0));
-            render(path, opts, |root, st| {
+    let p_max = match map.kind {
+        LayerKind::Categorical => None,
+        LayerKind::Periods { p_max } => Some(p_max),
+        LayerKind::Continuous | LayerKind::Diverging => {
+            let (vr, scale): ((f64, f64), fn(f64) -> Rgb) = if map.kind == LayerKind::Diverging {
+                (symmetric_range(map.values), frame::diverging)
+            } else {
+                let r = frame::data_range("regime values", map.values.iter().copied(), 0.0)
+                    .unwrap_or((0.0, 1.0));
+                (r, frame::viridis)
+            };
+            let colour = |v: f64| scale((v - vr.0) / (vr.1 - vr.0));
+            return render(path, opts, |root, st| {
                 let bar_w = st.ipx(180.0);
                 let (main, side) = root.split_horizontally(root.dim_in_pixel().0 as i32 - bar_w);
                 let chart = view.draw(&main, st, |k| cell(&colour, k))?;
                 frame::border(&chart, st)?;
-                colour_bar(&side, st, title, map.layer, vr)
-            })
+                colour_bar(&side, st, title, map.layer, vr, scale)
+            });
         }
+    };
+    let classes = class_colours(map.values.iter().map(|v| category(*v)), p_max.is_some());
+    let colour = |v: f64| classes.colour(category(v));
+    let entries = classes.entries(map, p_max);
+    view.render_with_legend(path, opts, &entries, |k| cell(&colour, k))
+}
+
+/// Limits symmetric about 0 spanning the finite `values` (-1..1 when none
+/// is non-zero).
+fn symmetric_range(values: &[f64]) -> (f64, f64) {
+    let m = values
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let m = if m > 0.0 { m } else { 1.0 };
+    (-m, m)
+}
+
+/// Distinct colours for the classes of a categorical layer, in order of
+/// value; past [`CLASS_COLOURS`]' length the largest classes share one bin
+/// colour, which the legend names as a range.
+#[derive(Debug, Clone)]
+pub struct ClassColours {
+    /// Each class present and its colour.
+    pub colours: BTreeMap<i32, Rgb>,
+    /// The classes that share the bin colour (empty when all are distinct).
+    pub binned: Vec<i32>,
+    /// Whether class 0 is "no period found" (grey).
+    no_period: bool,
+}
+
+/// The distinct colours of categorical map classes: Tableau 20 without its
+/// two greys (grey means "no period" or "no value"), strong colours first.
+pub const CLASS_COLOURS: [Rgb; 18] = [
+    Rgb(31, 119, 180),
+    Rgb(255, 127, 14),
+    Rgb(44, 160, 44),
+    Rgb(214, 39, 40),
+    Rgb(148, 103, 189),
+    Rgb(140, 86, 75),
+    Rgb(227, 119, 194),
+    Rgb(188, 189, 34),
+    Rgb(23, 190, 207),
+    Rgb(174, 199, 232),
+    Rgb(255, 187, 120),
+    Rgb(152, 223, 138),
+    Rgb(255, 152, 150),
+    Rgb(197, 176, 213),
+    Rgb(196, 156, 148),
+    Rgb(247, 182, 210),
+    Rgb(219, 219, 141),
+    Rgb(158, 218, 229),
+];
+
+/// The colour of the bin of classes past [`CLASS_COLOURS`].
+pub const CLASS_BIN: Rgb = Rgb(60, 40, 20);
+
+/// The colours of the classes in `present` (any order, repeats allowed);
+/// with `no_period`, class 0 is grey ([`Rgb::NO_PERIOD`]) and takes no
+/// palette colour. Negative classes (-1: lost contact) are black or dark
+/// grey as [`label_colour`] gives them.
+pub fn class_colours(present: impl Iterator<Item = i32>, no_period: bool) -> ClassColours {
+    let mut all: Vec<i32> = present.collect();
+    all.sort_unstable();
+    all.dedup();
+    let mut colours = BTreeMap::new();
+    let mut ranked = Vec::new();
+    for k in all {
+        if no_period && k == 0 {
+            colours.insert(0, Rgb::NO_PERIOD);
+        } else if k < 0 {
+            colours.insert(k, label_colour(k));
+        } else {
+            ranked.push(k);
+        }
+    }
+    let n = CLASS_COLOURS.len();
+    let distinct = if ranked.len() <= n {
+        ranked.len()
+    } else {
+        n - 1
+    };
+    for (i, k) in ranked.iter().enumerate() {
+        colours.insert(
+            *k,
+            CLASS_COLOURS
+                .get(i)
+                .copied()
+                .filter(|_| i < distinct)
+                .unwrap_or(CLASS_BIN),
+        );
+    }
+    ClassColours {
+        colours,
+        binned: ranked[distinct..].to_vec(),
+        no_period,
     }
 }
 
-/// The legend of a categorical regime map: one row per class found, then
-/// "no value" if any cell has none.
-fn regime_entries(map: &RegimeMap<'_>) -> Vec<Entry> {
-    let mut classes = BTreeMap::new();
-    for v in map.values.iter().filter(|v| v.is_finite()) {
-        let k = category(*v);
-        classes.entry(k).or_insert(label_colour(k));
+impl ClassColours {
+    /// The colour of class `k` (the bin colour for a class not present).
+    pub fn colour(&self, k: i32) -> Rgb {
+        self.colours.get(&k).copied().unwrap_or(CLASS_BIN)
     }
-    let mut entries: Vec<Entry> = classes
-        .iter()
-        .map(|(k, c)| Entry::new(Swatch::Block(*c), format!("{} = {k}", map.layer)))
-        .collect();
-    if map.values.iter().any(|v| !v.is_finite()) {
-        entries.push(Entry::new(Swatch::Block(Rgb::NO_VALUE), "no value"));
+
+    /// The legend: one row per distinct class, one for the bin, "no
+    /// period" and "no value" where present.
+    fn entries(&self, map: &RegimeMap<'_>, p_max: Option<u32>) -> Vec<Entry> {
+        let mut entries: Vec<Entry> = self
+            .colours
+            .iter()
+            .filter(|(k, _)| !self.binned.contains(k) && !(self.no_period && **k == 0))
+            .map(|(k, c)| Entry::new(Swatch::Block(*c), format!("{} = {k}", map.layer)))
+            .collect();
+        if let (Some(first), Some(last)) = (self.binned.first(), self.binned.last()) {
+            entries.push(Entry::new(
+                Swatch::Block(CLASS_BIN),
+                format!(
+                    "{} = {first}..{last} ({} values, one colour)",
+                    map.layer,
+                    self.binned.len()
+                ),
+            ));
+        }
+        if let (true, Some(p)) = (self.colours.contains_key(&0) && self.no_period, p_max) {
+            entries.push(Entry::new(
+                Swatch::Block(Rgb::NO_PERIOD),
+                format!("no period <= {p} (chaotic or longer)"),
+            ));
+        }
+        if map.values.iter().any(|v| !v.is_finite()) {
+            entries.push(Entry::new(Swatch::Block(Rgb::NO_VALUE), "no value"));
+        }
+        entries
     }
-    entries
 }
 
 /// The class of a categorical value: the nearest whole number.
@@ -177,20 +307,19 @@ fn category(v: f64) -> i32 {
     v.round().clamp(f64::from(i32::MIN), f64::from(i32::MAX)) as i32
 }
 
-/// A vertical viridis bar over `range` on `side`, ticks on its right, the
-/// layer name under it.
+/// A vertical bar of `scale` over `range` on `side`, ticks on its right,
+/// the layer name under it.
 fn colour_bar(
     side: &Area<'_>,
     st: &frame::Style,
     title: &str,
     layer: &str,
     range: (f64, f64),
+    scale: fn(f64) -> Rgb,
 ) -> Result<(), PlotError> {
     let mut bar = frame::side_chart(side, st, title, range)?;
     let (_, h) = frame::plot_pixels(&bar);
-    frame::raster_pixels(&bar, |_, row| {
-        Some(frame::viridis((row as f64 + 0.5) / h as f64))
-    })?;
+    frame::raster_pixels(&bar, |_, row| Some(scale((row as f64 + 0.5) / h as f64)))?;
     let span = range.1 - range.0;
     let fmt = move |v: &f64| frame::tick_label(*v, span);
     let mut mesh = bar.configure_mesh();

@@ -23,6 +23,7 @@ mod atlas;
 pub mod density;
 pub mod lines;
 pub mod maps;
+pub mod series;
 pub mod space;
 
 mod frame;
@@ -41,7 +42,11 @@ pub use density::{BifPoint, DensityGrid, bifurcation, bifurcation_density, bifur
 pub use lines::{
     Branch, Curve, EnergyLevel, Mark, energy_curves, equilibrium_curves, phase_portrait,
 };
-pub use maps::{BasinMap, LayerKind, RegimeMap, SlidingRegion, basin, regime, sliding_region};
+pub use maps::{
+    BasinMap, CLASS_BIN, CLASS_COLOURS, ClassColours, LayerKind, RegimeMap, SlidingRegion, basin,
+    class_colours, regime, sliding_region,
+};
+pub use series::{BifSeries, SeriesMarker, bifurcation_series};
 pub use space::{StatePoint, state_space};
 
 /// The font drawn for every text, embedded so no system font is ever looked up.
@@ -126,8 +131,11 @@ impl Rgb {
     pub const STICK_GREEN: Rgb = Rgb(0, 170, 0);
     /// The grey of the stick (sliding) region in the (x, t) plane.
     pub const STICK_REGION: Rgb = Rgb(170, 170, 170);
-    /// Grey for cells with no value (NaN) in a map.
+    /// Light grey for cells with no value (NaN) in a map.
     pub const NO_VALUE: Rgb = Rgb(200, 200, 200);
+    /// Mid grey for period 0 in a regime map: no period found up to p_max
+    /// (chaotic or longer).
+    pub const NO_PERIOD: Rgb = Rgb(128, 128, 128);
     /// Blue, the paper's colour for the potential V(x).
     pub const BLUE: Rgb = Rgb(0, 60, 220);
     /// Red.
@@ -293,12 +301,29 @@ where
     Ok(())
 }
 
+/// Encodes the RGB buffer as PNG: indexed (a palette of the colours used,
+/// 8, 4, 2 or 1 bits per pixel) when it has at most 256 colours, as most
+/// plots do, else 8-bit RGB; both lossless. Indexed images are a fraction of
+/// the size (a figures directory of dozens of plots stays small).
 fn encode_png(rgb: &[u8], w: u32, h: u32, dpi: f64) -> Result<Vec<u8>, PlotError> {
-    let mut out = Vec::with_capacity(rgb.len() / 4);
+    let mut out = Vec::with_capacity(rgb.len() / 8);
     {
         let mut enc = png::Encoder::new(&mut out, w, h);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
+        let indexed = Indexed::of(rgb, w as usize);
+        match &indexed {
+            Some(ix) => {
+                enc.set_color(png::ColorType::Indexed);
+                enc.set_depth(ix.depth);
+                enc.set_palette(ix.palette.clone());
+                enc.set_filter(png::FilterType::NoFilter);
+            }
+            None => {
+                enc.set_color(png::ColorType::Rgb);
+                enc.set_depth(png::BitDepth::Eight);
+                enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
+            }
+        }
+        enc.set_compression(png::Compression::Best);
         let per_metre = (dpi / 0.0254).round() as u32;
         enc.set_pixel_dims(Some(png::PixelDimensions {
             xppu: per_metre,
@@ -306,8 +331,67 @@ fn encode_png(rgb: &[u8], w: u32, h: u32, dpi: f64) -> Result<Vec<u8>, PlotError
             unit: png::Unit::Meter,
         }));
         let mut writer = enc.write_header()?;
-        writer.write_image_data(rgb)?;
+        match &indexed {
+            Some(ix) => writer.write_image_data(&ix.data)?,
+            None => writer.write_image_data(rgb)?,
+        }
         writer.finish()?;
     }
     Ok(out)
+}
+
+/// An image as palette indices, rows packed at `depth` bits per pixel.
+struct Indexed {
+    palette: Vec<u8>,
+    depth: png::BitDepth,
+    data: Vec<u8>,
+}
+
+impl Indexed {
+    /// The indexed form of `rgb` (rows of `w` pixels), or `None` past 256
+    /// colours. Colours are numbered in order of first appearance, so the
+    /// bytes depend on the image alone.
+    fn of(rgb: &[u8], w: usize) -> Option<Indexed> {
+        let mut index = std::collections::HashMap::<[u8; 3], u8>::new();
+        let mut palette = Vec::new();
+        let mut idx = Vec::with_capacity(rgb.len() / 3);
+        for px in rgb.chunks_exact(3) {
+            let c = [px[0], px[1], px[2]];
+            let i = match index.get(&c) {
+                Some(i) => *i,
+                None => {
+                    let n = index.len();
+                    if n == 256 {
+                        return None;
+                    }
+                    index.insert(c, n as u8);
+                    palette.extend_from_slice(&c);
+                    n as u8
+                }
+            };
+            idx.push(i);
+        }
+        let (depth, bits) = match index.len() {
+            0..=2 => (png::BitDepth::One, 1),
+            3..=4 => (png::BitDepth::Two, 2),
+            5..=16 => (png::BitDepth::Four, 4),
+            _ => (png::BitDepth::Eight, 8),
+        };
+        let per_byte = 8 / bits;
+        let mut data = Vec::with_capacity(idx.len() / per_byte + idx.len() / w.max(1) + 1);
+        for row in idx.chunks(w.max(1)) {
+            for group in row.chunks(per_byte) {
+                let mut b = 0u8;
+                for (k, &i) in group.iter().enumerate() {
+                    b |= i << (8 - bits * (k + 1));
+                }
+                data.push(b);
+            }
+        }
+        Some(Indexed {
+            palette,
+            depth,
+            data,
+        })
+    }
 }
