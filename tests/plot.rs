@@ -596,6 +596,7 @@ fn phase_portrait_draws_stick_segments_green_at_the_top() {
         y: 0.0,
         label: Some("centre".into()),
         colour: Rgb::BLACK,
+        legend: None,
     }];
     plot::phase_portrait(
         &path,
@@ -679,6 +680,7 @@ fn equilibrium_saddles_are_dashed_and_centres_solid() {
         y: 0.5,
         label: Some("centre-saddle".into()),
         colour: Rgb::BLUE,
+        legend: None,
     }];
     let opts = PlotOptions::default();
     let path = dir.join("eq.png");

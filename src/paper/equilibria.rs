@@ -67,6 +67,7 @@ fn fig2_panel(fx: &mut Figures, panel: &Fig2Panel) -> Result<(), PaperError> {
         y: fold.x,
         label: Some(format!("{star} = {:.4}", fold.value)),
         colour: Rgb::BLUE,
+        legend: None,
     }];
     let title = format!(
         "{}: equilibria x vs {} ({})",
@@ -377,6 +378,7 @@ fn equilibrium_marks(csv: &mut Csv, h: &dyn Fn(f64) -> f64, eqs: &Fig3Equilibria
             y: 0.0,
             label: Some(label.into()),
             colour,
+            legend: None,
         });
     }
     marks

@@ -259,6 +259,7 @@ fn cycle_marks(s: &Settled) -> Vec<Mark> {
             y: q.y,
             label: None,
             colour: Rgb::RED,
+            legend: Some("x(kT): the cycle's Poincaré points".into()),
         })
         .collect()
 }

@@ -278,8 +278,13 @@ impl Unforced {
         let mut closed = Vec::new();
         for o in &self.orbits {
             let name = orbit_name(o.well);
+            // Gamma_s black, Gamma'_s dark brown: two orbits, two colours.
+            let colour = match o.well {
+                analysis::Well::Right => Rgb::BLACK,
+                analysis::Well::Left => Rgb(140, 80, 20),
+            };
             let c = orbit_curve(&self.p, &v, o)
-                .with_colour(Rgb::BLACK)
+                .with_colour(colour)
                 .with_label(format!("{name} (closed form)"));
             for (&(x, y), &s) in c.points.iter().zip(&c.stuck) {
                 csv.text(name)
@@ -347,6 +352,7 @@ impl Unforced {
                 y: y0,
                 label: Some(name),
                 colour,
+                legend: None,
             },
             line,
         }

@@ -340,14 +340,70 @@ pub(crate) fn path(
         }
         match dashed {
             Some((dash, gap)) => {
-                chart.draw_series(DashedLineSeries::new(run.iter().copied(), dash, gap, style))?;
+                let run = pixel_steps(chart, run, width);
+                chart.draw_series(DashedLineSeries::new(run, dash, gap, style))?;
             }
-            None => {
-                chart.draw_series(LineSeries::new(run.iter().copied(), style))?;
-            }
+            None => solid_line(chart, run, colour, width)?,
         }
     }
     Ok(())
+}
+
+/// Draws `run` as a solid line `width` pixels wide: one-pixel lines side
+/// by side over a round brush. plotters fills a wide line segment by
+/// segment as a thin polygon, which leaves a dotted trail where a dense
+/// trajectory runs steep or fast; one-pixel lines have no gaps.
+fn solid_line(
+    chart: &Chart2d<'_, '_>,
+    run: &[(f64, f64)],
+    colour: Rgb,
+    width: u32,
+) -> Result<(), PlotError> {
+    let mut px: Vec<(i32, i32)> = Vec::with_capacity(run.len());
+    for p in run {
+        let q = chart.backend_coord(p);
+        if px.last() != Some(&q) {
+            px.push(q);
+        }
+    }
+    let screen = chart.plotting_area().strip_coord_spec().use_screen_coord();
+    let w = width.max(1) as i32;
+    let (lo, hi) = (-(w - 1) / 2, w / 2);
+    let r2 = f64::from(w * w) / 4.0 + 0.5;
+    let style = colour.to_plotters().stroke_width(1);
+    for dx in lo..=hi {
+        for dy in lo..=hi {
+            // Off the round brush: the square's corners.
+            let (cx, cy) = (
+                f64::from(dx) - 0.5 * f64::from(lo + hi),
+                f64::from(dy) - 0.5 * f64::from(lo + hi),
+            );
+            if w > 2 && cx * cx + cy * cy > r2 {
+                continue;
+            }
+            let shifted: Vec<(i32, i32)> = px.iter().map(|&(x, y)| (x + dx, y + dy)).collect();
+            screen.draw(&PathElement::new(shifted, style))?;
+        }
+    }
+    Ok(())
+}
+
+/// The points of `run` a line of `width` pixels is drawn through: each at
+/// least `width` pixels (2 at the least) from the one kept before it, the
+/// last always kept: dashes over sub-pixel segments would not show.
+fn pixel_steps(chart: &Chart2d<'_, '_>, run: &[(f64, f64)], width: u32) -> Vec<(f64, f64)> {
+    let min = f64::from(width.max(2));
+    let mut kept: Vec<(f64, f64)> = Vec::with_capacity(run.len());
+    let mut last_px: Option<(i32, i32)> = None;
+    for (i, p) in run.iter().enumerate() {
+        let px = chart.backend_coord(p);
+        let far = last_px.is_none_or(|q| f64::from(px.0 - q.0).hypot(f64::from(px.1 - q.1)) >= min);
+        if far || i + 1 == run.len() {
+            kept.push(*p);
+            last_px = Some(px);
+        }
+    }
+    kept
 }
 
 /// Draws labelled marks: a filled dot with a black rim, its label beside it.
@@ -565,36 +621,8 @@ pub(crate) fn legend(
     Ok(())
 }
 
-/// Draws the legend inside the upper-right corner of the chart's plot area.
-pub(crate) fn legend_upper_right(
-    root: &Area<'_>,
-    chart: &Chart2d<'_, '_>,
-    st: &Style,
-    entries: &[Entry],
-) -> Result<(), PlotError> {
-    let (w, _) = legend_size(root, st, entries)?;
-    let (xr, yr) = chart.plotting_area().get_pixel_range();
-    let inset = st.ipx(10.0);
-    legend(root, st, entries, (xr.end - w - inset, yr.start + inset))
-}
-
 /// Draws the legend inside the corner of the chart's plot area that covers
-/// the fewest of `points` (upper right on ties, then upper left, lower
-/// right, lower left).
-pub(crate) fn legend_best(
-    root: &Area<'_>,
-    chart: &Chart2d<'_, '_>,
-    st: &Style,
-    entries: &[Entry],
-    points: impl Iterator<Item = (f64, f64)>,
-) -> Result<(), PlotError> {
-    let pixels = points
-        .filter(|p| p.0.is_finite() && p.1.is_finite())
-        .map(|p| chart.backend_coord(&p));
-    legend_least_covering(root, chart, st, entries, pixels)
-}
-
-/// Like [`legend_best`], for points already in pixels of `root`.
+/// the fewest of `pixels` (pixels of `root`).
 pub(crate) fn legend_least_covering(
     root: &Area<'_>,
     chart: &Chart2d<'_, '_>,
@@ -605,8 +633,23 @@ pub(crate) fn legend_least_covering(
     if entries.is_empty() {
         return Ok(());
     }
-    let (w, h) = legend_size(root, st, entries)?;
     let (xr, yr) = chart.plotting_area().get_pixel_range();
+    let (corner, _) = least_covered_corner(root, st, entries, (xr, yr), pixels)?;
+    legend(root, st, entries, corner)
+}
+
+/// The top-left pixel of the legend for `entries` in the corner of the
+/// plot area `(cols, rows)` that covers the fewest of `pixels` (upper
+/// right on ties, then upper left, lower right, lower left), and how many
+/// it covers.
+pub(crate) fn least_covered_corner(
+    root: &Area<'_>,
+    st: &Style,
+    entries: &[Entry],
+    (xr, yr): (std::ops::Range<i32>, std::ops::Range<i32>),
+    pixels: impl Iterator<Item = (i32, i32)>,
+) -> Result<((i32, i32), usize), PlotError> {
+    let (w, h) = legend_size(root, st, entries)?;
     let inset = st.ipx(10.0);
     let corners = [
         (xr.end - w - inset, yr.start + inset),
@@ -624,7 +667,57 @@ pub(crate) fn legend_least_covering(
         }
     }
     let best = (0..4).min_by_key(|&i| hits[i]).unwrap_or(0);
-    legend(root, st, entries, corners[best])
+    Ok((corners[best], hits[best]))
+}
+
+/// The top-left pixel of a corner of the plot area that [`chart`] would
+/// build on `root` with `title` over ranges `x` by `y` where the legend for
+/// `entries` covers none of `points` (nor the lines between them), if there
+/// is one: when there is not, the plot puts its legend beside the plot area.
+pub(crate) fn legend_fits_inside(
+    root: &Area<'_>,
+    st: &Style,
+    title: &str,
+    (x, y): ((f64, f64), (f64, f64)),
+    entries: &[Entry],
+    points: &[&[(f64, f64)]],
+) -> Result<Option<(i32, i32)>, PlotError> {
+    if entries.is_empty() {
+        return Ok(Some((0, 0)));
+    }
+    let (cols, rows) = plot_area(root, st, title)?;
+    let to_px = |p: (f64, f64)| -> (i32, i32) {
+        let fx = (p.0 - x.0) / (x.1 - x.0);
+        let fy = (p.1 - y.0) / (y.1 - y.0);
+        (
+            cols.start + (fx * f64::from(cols.end - cols.start - 1)).round() as i32,
+            rows.end - 1 - (fy * f64::from(rows.end - rows.start - 1)).round() as i32,
+        )
+    };
+    // Each line as pixels, segments filled in at about 2-pixel steps, so
+    // a long straight segment under a corner counts.
+    let mut pixels = Vec::new();
+    for line in points {
+        let finite = |p: &(f64, f64)| p.0.is_finite() && p.1.is_finite();
+        for pair in line.windows(2) {
+            match (finite(&pair[0]), finite(&pair[1])) {
+                (true, true) => {
+                    let (a, b) = (to_px(pair[0]), to_px(pair[1]));
+                    let n = ((b.0 - a.0).abs().max((b.1 - a.1).abs()) / 2).max(1);
+                    for k in 0..=n {
+                        pixels.push((a.0 + (b.0 - a.0) * k / n, a.1 + (b.1 - a.1) * k / n));
+                    }
+                }
+                (true, false) => pixels.push(to_px(pair[0])),
+                _ => {}
+            }
+        }
+        if let Some(p) = line.last().filter(|p| finite(p)) {
+            pixels.push(to_px(*p));
+        }
+    }
+    let (corner, hits) = least_covered_corner(root, st, entries, (cols, rows), pixels.into_iter())?;
+    Ok((hits == 0).then_some(corner))
 }
 
 /// Tick label text for `v` on an axis spanning `span`: enough decimals to

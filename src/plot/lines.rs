@@ -64,6 +64,9 @@ pub struct Mark {
     pub label: Option<String>,
     /// Dot colour.
     pub colour: Rgb,
+    /// Legend text for this kind of mark (marks with the same text share
+    /// one entry, with the first one's colour); `None` for no entry.
+    pub legend: Option<String>,
 }
 
 /// One energy level of Fig. 4b-6b: a named segment such as E_b, E_s, E_k.
@@ -106,6 +109,7 @@ pub fn phase_portrait(
     check_curves(curves)?;
     let belt = belt_speed.filter(|v| v.is_finite());
     let mut entries = curve_entries(curves);
+    entries.extend(mark_entries(marks));
     if let Some(v0) = belt {
         entries.push(Entry::new(
             Swatch::Line {
@@ -163,12 +167,13 @@ pub fn energy_curves(
         .filter(|c| *c != Rgb::BLUE)
         .collect();
     let colour = |i: usize, l: &EnergyLevel| l.colour.unwrap_or(palette[i % palette.len()]);
+    let widths = level_widths(levels);
     let mut entries = vec![Entry::new(Swatch::solid(Rgb::BLUE, LINE_W), "V(x)")];
     entries.extend(
         levels
             .iter()
             .enumerate()
-            .map(|(i, l)| Entry::new(Swatch::solid(colour(i, l), LINE_W), l.label.clone())),
+            .map(|(i, l)| Entry::new(Swatch::solid(colour(i, l), widths[i]), l.label.clone())),
     );
     let plot = LinePlot {
         title,
@@ -182,11 +187,39 @@ pub fn energy_curves(
     let ranges = plot.ranges("energy curves", (0.03, 0.06), None)?;
     plot.draw(path, opts, ranges, |chart, st| {
         frame::path(chart, &potential, Rgb::BLUE, st.px(LINE_W), None)?;
-        for (i, l) in levels.iter().enumerate() {
-            frame::path(chart, &l.points, colour(i, l), st.px(LINE_W), None)?;
+        // Widest first, so levels a pixel or two apart show as stripes;
+        // stick levels last, over them.
+        let stick = |i: usize| levels[i].colour == Some(Rgb::STICK_GREEN);
+        let mut order: Vec<usize> = (0..levels.len()).collect();
+        order.sort_by(|&a, &b| (stick(a).cmp(&stick(b))).then(widths[b].total_cmp(&widths[a])));
+        for i in order {
+            let l = &levels[i];
+            frame::path(chart, &l.points, colour(i, l), st.px(widths[i]), None)?;
         }
         Ok(())
     })
+}
+
+/// Line widths (pixels at 100 dpi) of energy levels: the plain levels
+/// from widest (the first) to [`LINE_W`] (the last), 2.5 pixels apart, so
+/// that levels closer than a line width stay told apart as stripes; the
+/// stick levels (green) at the stick width, drawn over them.
+fn level_widths(levels: &[EnergyLevel]) -> Vec<f64> {
+    let plain = levels
+        .iter()
+        .filter(|l| l.colour != Some(Rgb::STICK_GREEN))
+        .count();
+    let mut rank = 0;
+    levels
+        .iter()
+        .map(|l| {
+            if l.colour == Some(Rgb::STICK_GREEN) {
+                return STICK_W;
+            }
+            rank += 1;
+            LINE_W + 2.5 * (plain - rank) as f64
+        })
+        .collect()
 }
 
 /// Draws equilibrium branches x against `param_name` (Fig. 2b, 2c): saddles
@@ -287,12 +320,26 @@ impl LinePlot<'_> {
         lines: impl FnOnce(&mut Chart2d<'_, '_>, &Style) -> Result<(), PlotError>,
     ) -> Result<(), PlotError> {
         render(path, opts, |root, st| {
-            let mut chart = frame::chart(root, st, self.title, r.x, r.y)?;
+            let mut shown = self.lines.clone();
+            let marks: Vec<(f64, f64)> = self.marks.iter().map(|m| (m.x, m.y)).collect();
+            shown.extend(marks.iter().map(std::slice::from_ref));
+            let corner =
+                frame::legend_fits_inside(root, st, self.title, (r.x, r.y), &self.entries, &shown)?;
+            // Where every corner holds data, the legend goes beside the plot.
+            let main = if corner.is_some() {
+                root.clone()
+            } else {
+                frame::with_side_legend(root, st, &self.entries)?
+            };
+            let mut chart = frame::chart(&main, st, self.title, r.x, r.y)?;
             frame::axes(&mut chart, st, self.names.0, self.names.1, true)?;
             lines(&mut chart, st)?;
             frame::marks(&mut chart, st, self.marks)?;
             frame::border(&chart, st)?;
-            frame::legend_best(root, &chart, st, &self.entries, self.points())
+            match corner {
+                Some(at) => frame::legend(root, st, &self.entries, at),
+                None => frame::side_legend(root, &chart, st, &self.entries),
+            }
         })
     }
 }
@@ -312,6 +359,19 @@ fn check_curves(curves: &[Curve]) -> Result<(), PlotError> {
 
 fn curve_colour(i: usize, c: &Curve) -> Rgb {
     c.colour.unwrap_or(LINE_PALETTE[i % LINE_PALETTE.len()])
+}
+
+/// Legend rows for the marks' legend texts, one per distinct text.
+fn mark_entries(marks: &[Mark]) -> Vec<Entry> {
+    let mut seen: Vec<&str> = Vec::new();
+    let mut entries = Vec::new();
+    for m in marks {
+        if let Some(text) = m.legend.as_deref().filter(|t| !seen.contains(t)) {
+            seen.push(text);
+            entries.push(Entry::new(Swatch::Dot(m.colour), text));
+        }
+    }
+    entries
 }
 
 /// Legend rows for the labelled curves, plus one for stick segments if any.

@@ -357,7 +357,7 @@ pub struct SlidingRegion<'a> {
 }
 
 /// Draws the sliding region (Fig. 10-11): grey where the mass sticks on
-/// reaching x' = v0, white where it crosses, with optional overlay curves;
+/// reaching x' = v0, pale blue where it crosses, with optional overlay curves;
 /// x across, t up.
 pub fn sliding_region(
     path: &Path,
@@ -390,16 +390,28 @@ pub fn sliding_region(
     };
     let mut entries = vec![
         Entry::new(Swatch::Block(Rgb::STICK_REGION), "stick region"),
-        Entry::new(Swatch::Block(Rgb::WHITE), "crossing"),
+        Entry::new(Swatch::Block(CROSSING), "crossing"),
     ];
     entries.extend(super::lines::curve_entries(region.overlays));
     render(path, opts, |root, st| {
-        let mut chart = view.draw(root, st, |k| region.inside[k].then_some(Rgb::STICK_REGION))?;
+        // The legend beside the map: over it, it would hide the region.
+        let main = frame::with_side_legend(root, st, &entries)?;
+        let mut chart = view.draw(&main, st, |k| {
+            Some(if region.inside[k] {
+                Rgb::STICK_REGION
+            } else {
+                CROSSING
+            })
+        })?;
         draw_curves(&mut chart, st, region.overlays)?;
         frame::border(&chart, st)?;
-        frame::legend_upper_right(root, &chart, st, &entries)
+        frame::side_legend(root, &chart, st, &entries)
     })
 }
+
+/// The pale blue of the crossing part of the (x, t) plane: not white, so
+/// its legend swatch and the plot area's extent show.
+const CROSSING: Rgb = Rgb(226, 236, 248);
 
 /// The grid of a map: the samples of its columns and rows (`k = j * nx +
 /// i` for column i, row j) and the axis ranges they are drawn over.
