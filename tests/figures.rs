@@ -261,6 +261,13 @@ fn figures_writes_every_png_beside_its_csv() {
     let row: Vec<&str> = lines.nth(1000).unwrap().split(',').collect();
     assert_eq!(row.len(), 6, "{row:?}");
     assert!(row[3].parse::<f64>().is_ok() && row[3].len() > 8, "{row:?}");
+    // The directory stays lean: thinned tables, indexed PNGs (it was 48 MB
+    // at the default size; the limit is 15 MB there, 10 MB at this size).
+    let total: u64 = std::fs::read_dir(out)
+        .unwrap()
+        .map(|e| e.unwrap().metadata().unwrap().len())
+        .sum();
+    assert!(total < 10_000_000, "figures directory {total} bytes");
     // The whole command stays well inside its budget (10 minutes on 2 cores).
     assert!(wall.as_secs() < 300, "figures took {wall:?}");
 }

@@ -192,8 +192,11 @@ fn bifurcation_band_is_dark_and_single_branch_is_thin() {
 
     let rows = img.h * 25 / 100..img.h * 85 / 100;
     let dark_in = |x: usize| img.count(x..x + 1, rows.clone(), dark);
-    let left: Vec<usize> = (img.w * 20 / 100..img.w * 45 / 100).map(dark_in).collect();
-    let right: Vec<usize> = (img.w * 62 / 100..img.w * 90 / 100).map(dark_in).collect();
+    // Columns by f over the plot area (a colour bar stands right of it).
+    let (l, r, _, _) = plot_frame(&img);
+    let col = |f: f64| l + (f * (r - l) as f64) as usize;
+    let left: Vec<usize> = (col(0.1)..col(0.45)).map(dark_in).collect();
+    let right: Vec<usize> = (col(0.55)..col(0.95)).map(dark_in).collect();
     let left_max = left.iter().copied().max().unwrap_or(0);
     let left_min = left.iter().copied().min().unwrap_or(0);
     let right_min = right.iter().copied().min().unwrap_or(0);
@@ -299,8 +302,15 @@ fn plot_frame(img: &Img) -> (usize, usize, usize, usize) {
     let rows: Vec<usize> = (0..img.h)
         .filter(|&y| img.count(0..img.w, y..y + 1, |p| p == Rgb::BLACK) > img.w / 2)
         .collect();
-    let (l, r) = (cols[0], cols[cols.len() - 1]);
-    let (t, b) = (rows[0], rows[rows.len() - 1]);
+    // The first frame line and the next one well past it (a colour bar's
+    // frame may lie beyond).
+    let far = |v: &[usize]| {
+        *v.iter()
+            .find(|&&c| c > v[0] + 10)
+            .expect("a far frame line")
+    };
+    let (l, r) = (cols[0], far(&cols));
+    let (t, b) = (rows[0], far(&rows));
     (l, r, t, b)
 }
 
@@ -548,8 +558,10 @@ fn regime_categorical_has_one_colour_per_period() {
     };
     plot::regime(&path, &opts, "periods", &map).expect("plots");
     let img = check_png(&path, &opts);
+    // A distinct colour per class present (plain categorical: 0 is a class).
+    let classes = plot::class_colours([0, 1, 2, 4].into_iter(), false);
     for k in [0, 1, 2, 4] {
-        let n = img.count(0..img.w, 0..img.h, |p| p == plot::label_colour(k));
+        let n = img.count(0..img.w, 0..img.h, |p| p == classes.colour(k));
         assert!(n > 1000, "period {k} drawn: {n}");
     }
     assert!(img.count(0..img.w, 0..img.h, |p| p == Rgb::NO_VALUE) > 1000);
@@ -738,7 +750,8 @@ fn sliding_region_is_grey_where_inside() {
         *grey.last().unwrap_or(&img.w) < img.w * 60 / 100,
         "grey only on the left half"
     );
-    let red = img.count(0..img.w, 0..img.h, |p| p == Rgb::RED);
+    // Lines are drawn as anti-aliased one-pixel strokes: red-ish pixels.
+    let red = img.count(0..img.w, 0..img.h, |p| p.0 > 150 && p.1 < 110 && p.2 < 110);
     assert!(red > 500, "overlay drawn: {red}");
 }
 

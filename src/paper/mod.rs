@@ -216,10 +216,12 @@ impl Figures<'_> {
         ));
     }
 
-    /// Writes `csv` as `<stem>.csv`; returns the file name.
+    /// Writes `csv` as `<stem>.csv`, a table of more than [`TABLE_ROWS`]
+    /// rows thinned to every k-th row (the first and last kept); returns
+    /// the file name.
     fn csv(&self, stem: &str, csv: &Csv) -> Result<String, PaperError> {
         let name = format!("{stem}.csv");
-        AtomicFile::write_all(&self.path(&name), csv.text.as_bytes())
+        AtomicFile::write_all(&self.path(&name), thinned(&csv.text, TABLE_ROWS).as_bytes())
             .map_err(PaperError::runtime)?;
         Ok(name)
     }
@@ -291,6 +293,31 @@ impl Figures<'_> {
         AtomicFile::write_all(&path, md.as_bytes()).map_err(PaperError::runtime)?;
         Ok(path)
     }
+}
+
+/// The most data rows a figure's CSV holds: the dense trajectories and
+/// sample sets (up to 140 000 rows) are thinned to every k-th row, so the
+/// figures directory stays some 10 MB (the pictures are drawn from every
+/// row; the sweep commands in each section recompute them whole).
+const TABLE_ROWS: usize = 6000;
+
+/// `text` (a header line, then rows) with at most about `max` rows: every
+/// k-th row from the first, and the last, for the least k that fits.
+fn thinned(text: &str, max: usize) -> std::borrow::Cow<'_, str> {
+    let rows = text.lines().count().saturating_sub(1);
+    if rows <= max {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    let k = rows.div_ceil(max.max(1));
+    let mut out = String::with_capacity(text.len() / k + 256);
+    for (i, line) in text.lines().enumerate() {
+        // Line 0 is the header; data row r is line r + 1.
+        if i == 0 || (i - 1) % k == 0 || i == rows {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    std::borrow::Cow::Owned(out)
 }
 
 /// A CSV built in memory: numbers in round-trip precision, a NaN as an

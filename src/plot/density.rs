@@ -206,7 +206,10 @@ fn draw(
         }
         frame::border(&chart, st)?;
         notes.labels(root, &chart, st)?;
-        density_bar(&side, st, labels.title, shade.max)?;
+        let font = (!labels.title.is_empty())
+            .then(|| frame::title_style(root, st, labels.title))
+            .transpose()?;
+        density_bar(&side, st, font, shade.max)?;
         let mut entries = vec![Entry::new(
             Swatch::Block(density_colour(0.6)),
             "samples (log density, bar at right)",
@@ -273,11 +276,11 @@ fn shade_t(count: f64, max: f64) -> f64 {
 fn density_bar(
     side: &super::Area<'_>,
     st: &frame::Style,
-    title: &str,
+    title_font: Option<plotters::style::TextStyle<'static>>,
     max: u64,
 ) -> Result<(), PlotError> {
     let top = (max.max(2) as f64).log10();
-    let mut bar = frame::side_chart(side, st, title, (0.0, top))?;
+    let mut bar = frame::side_chart(side, st, title_font, (0.0, top))?;
     let (_, h) = frame::plot_pixels(&bar);
     let max_f = max.max(2) as f64;
     frame::raster_pixels(&bar, |_, row| {

@@ -27,19 +27,21 @@ impl Style {
         (base * self.scale).round().max(1.0) as u32
     }
 
-    /// Like [`Style::px`], signed, for coordinates.
+    /// Like [`Style::px`], as a coordinate (>= 1).
     pub(crate) fn ipx(&self, base: f64) -> i32 {
         self.px(base) as i32
+    }
+
+    /// An offset of `base` pixels at 100 dpi, either sign, at this image's
+    /// dpi ([`Style::ipx`] clamps to 1, which turns a leftward offset into
+    /// one pixel rightward).
+    pub(crate) fn offset(&self, base: f64) -> i32 {
+        (base * self.scale).round() as i32
     }
 
     fn font(&self, base: f64) -> TextStyle<'static> {
         let desc = FontDesc::new(FontFamily::Name(FONT), base * self.scale, FontStyle::Normal);
         TextStyle::from(desc).color(&BLACK)
-    }
-
-    /// The plot title.
-    pub(crate) fn title(&self) -> TextStyle<'static> {
-        self.font(26.0)
     }
 
     /// Axis names.
@@ -57,6 +59,9 @@ impl Style {
         self.font(16.0)
     }
 }
+
+/// The title's font size at 100 dpi.
+const TITLE_SIZE: f64 = 26.0;
 
 /// A 2D chart over f64 axes.
 pub(crate) type Chart2d<'a, 'b> =
@@ -81,9 +86,66 @@ pub(crate) fn chart<'a, 'b>(
         .x_label_area_size(st.px(X_LABEL_AREA))
         .y_label_area_size(st.px(Y_LABEL_AREA));
     if !title.is_empty() {
-        b.caption(title, st.title());
+        let (text, font) = fitted_title(area, st, title)?;
+        b.caption(text, font);
     }
+    let (x, y) = (tick_room(x), tick_room(y));
     Ok(b.build_cartesian_2d(x.0..x.1, y.0..y.1)?)
+}
+
+/// The range `r` a billionth of its span wider each side: plotters puts a
+/// tick at k * step only when it is inside the range, and 7 * 0.2 is a
+/// rounding error above 1.4, so an axis over [0, 1.4] would have no 1.4.
+fn tick_room(r: (f64, f64)) -> (f64, f64) {
+    let d = (r.1 - r.0) * 1e-9;
+    (r.0 - d, r.1 + d)
+}
+
+/// The title's text style on `area`: the title size, made smaller (down to
+/// [`TITLE_MIN`] points at 100 dpi) until the title fits the area's width
+/// inside its margins (see [`fitted_title`]).
+pub(crate) fn title_style(
+    area: &Area<'_>,
+    st: &Style,
+    title: &str,
+) -> Result<TextStyle<'static>, PlotError> {
+    Ok(fitted_title(area, st, title)?.1)
+}
+
+/// The smallest title size, points at 100 dpi.
+const TITLE_MIN: f64 = 12.0;
+
+/// The title as drawn on `area` and its style: at the title size, or
+/// smaller until it fits the area's width inside its margins; a title too
+/// long even at [`TITLE_MIN`] is cut at the end with "...", so no title is
+/// ever cut at the image's edges.
+pub(crate) fn fitted_title(
+    area: &Area<'_>,
+    st: &Style,
+    title: &str,
+) -> Result<(String, TextStyle<'static>), PlotError> {
+    let room = i64::from(area.dim_in_pixel().0) - 2 * i64::from(st.px(MARGIN));
+    let fits = |text: &str, font: &TextStyle<'_>| -> Result<bool, PlotError> {
+        Ok(i64::from(area.estimate_text_size(text, font)?.0) <= room)
+    };
+    let mut size = TITLE_SIZE;
+    loop {
+        let font = st.font(size);
+        if fits(title, &font)? {
+            return Ok((title.to_string(), font));
+        }
+        if size <= TITLE_MIN {
+            let chars: Vec<char> = title.chars().collect();
+            for keep in (1..chars.len()).rev() {
+                let cut: String = chars[..keep].iter().collect::<String>() + "...";
+                if fits(&cut, &font)? {
+                    return Ok((cut, font));
+                }
+            }
+            return Ok(("...".to_string(), font));
+        }
+        size -= 1.0;
+    }
 }
 
 /// The pixel ranges (columns, rows) of the plot area that [`chart`] builds
@@ -98,19 +160,21 @@ pub(crate) fn plot_area(
     let bare = chart(area, st, "", (0.0, 1.0), (0.0, 1.0))?;
     let (cols, mut rows) = bare.plotting_area().get_pixel_range();
     if !title.is_empty() {
-        let (_, th) = area.estimate_text_size(title, &st.title())?;
+        let (text, font) = fitted_title(area, st, title)?;
+        let (_, th) = area.estimate_text_size(&text, &font)?;
         rows.start += 2 * (th / 2).min(5) as i32 + th as i32;
     }
     Ok((cols, rows))
 }
 
 /// Builds a frame whose plot area lines up vertically with one made by
-/// [`chart`] with the same `title` on an area of the same height: used for
+/// [`chart`] with a title in `title_font` ([`title_style`] of the main
+/// area; `None` for no title) on an area of the same height: used for
 /// colour bars beside a map. Tick labels go on the right.
 pub(crate) fn side_chart<'a, 'b>(
     area: &'a Area<'b>,
     st: &Style,
-    title: &str,
+    title_font: Option<TextStyle<'static>>,
     y: (f64, f64),
 ) -> Result<Chart2d<'a, 'b>, PlotError> {
     let mut b = ChartBuilder::on(area);
@@ -118,9 +182,9 @@ pub(crate) fn side_chart<'a, 'b>(
         .margin_left(0)
         .x_label_area_size(st.px(X_LABEL_AREA))
         .set_label_area_size(LabelAreaPosition::Right, st.px(Y_LABEL_AREA));
-    if !title.is_empty() {
+    if let Some(font) = title_font {
         // Same height as the main title, so both plot areas start level.
-        b.caption(" ", st.title());
+        b.caption(" ", font);
     }
     Ok(b.build_cartesian_2d(0.0..1.0, y.0..y.1)?)
 }
@@ -807,13 +871,29 @@ pub(crate) fn with_side_legend<'b>(
     st: &Style,
     entries: &[Entry],
 ) -> Result<Area<'b>, PlotError> {
-    let (lw, _) = legend_size(root, st, entries)?;
-    let w = root.dim_in_pixel().0 as i32;
+    let (lw, lh) = legend_size(root, st, entries)?;
+    let (w, h) = root.dim_in_pixel();
+    let (w, h) = (w as i32, h as i32);
+    if legend_below(root, st, entries)? {
+        return Ok(root.split_vertically(h - lh - st.ipx(12.0)).0);
+    }
     let main_w = (w - lw - st.ipx(24.0)).max(w / 2);
     Ok(root.split_horizontally(main_w).0)
 }
 
-/// Draws the legend right of the chart's plot area, level with its top.
+/// Whether the legend for `entries` goes under the plot rather than beside
+/// it: when beside it the plot would keep under 60% of the width and the
+/// legend is short (at most a quarter of the height).
+fn legend_below(root: &Area<'_>, st: &Style, entries: &[Entry]) -> Result<bool, PlotError> {
+    let (lw, lh) = legend_size(root, st, entries)?;
+    let (w, h) = root.dim_in_pixel();
+    let (w, h) = (w as i32, h as i32);
+    Ok(lw + st.ipx(24.0) > w * 2 / 5 && lh <= h / 4 && lw <= w - 2 * st.ipx(MARGIN))
+}
+
+/// Draws the legend right of the chart's plot area, level with its top, or
+/// under the plot, level with its left, where [`with_side_legend`] left
+/// room there.
 pub(crate) fn side_legend(
     root: &Area<'_>,
     chart: &Chart2d<'_, '_>,
@@ -821,6 +901,11 @@ pub(crate) fn side_legend(
     entries: &[Entry],
 ) -> Result<(), PlotError> {
     let (xr, yr) = chart.plotting_area().get_pixel_range();
+    if legend_below(root, st, entries)? {
+        let (_, lh) = legend_size(root, st, entries)?;
+        let h = root.dim_in_pixel().1 as i32;
+        return legend(root, st, entries, (xr.start, h - lh - st.ipx(6.0)));
+    }
     legend(root, st, entries, (xr.end + st.ipx(18.0), yr.start))
 }
 

@@ -162,7 +162,10 @@ pub fn regime(
                 let (main, side) = root.split_horizontally(root.dim_in_pixel().0 as i32 - bar_w);
                 let chart = view.draw(&main, st, |k| cell(&colour, k))?;
                 frame::border(&chart, st)?;
-                colour_bar(&side, st, title, map.layer, vr, scale)
+                let font = (!title.is_empty())
+                    .then(|| frame::title_style(&main, st, title))
+                    .transpose()?;
+                colour_bar(&side, st, font, map.layer, vr, scale)
             });
         }
     };
@@ -276,7 +279,7 @@ impl ClassColours {
         let mut entries: Vec<Entry> = self
             .colours
             .iter()
-            .filter(|(k, _)| !self.binned.contains(k) && !(self.no_period && **k == 0))
+            .filter(|(k, _)| !(self.binned.contains(k) || (self.no_period && **k == 0)))
             .map(|(k, c)| Entry::new(Swatch::Block(*c), format!("{} = {k}", map.layer)))
             .collect();
         if let (Some(first), Some(last)) = (self.binned.first(), self.binned.last()) {
@@ -312,12 +315,12 @@ fn category(v: f64) -> i32 {
 fn colour_bar(
     side: &Area<'_>,
     st: &frame::Style,
-    title: &str,
+    title_font: Option<plotters::style::TextStyle<'static>>,
     layer: &str,
     range: (f64, f64),
     scale: fn(f64) -> Rgb,
 ) -> Result<(), PlotError> {
-    let mut bar = frame::side_chart(side, st, title, range)?;
+    let mut bar = frame::side_chart(side, st, title_font, range)?;
     let (_, h) = frame::plot_pixels(&bar);
     frame::raster_pixels(&bar, |_, row| Some(scale((row as f64 + 0.5) / h as f64)))?;
     let span = range.1 - range.0;

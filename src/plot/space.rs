@@ -111,7 +111,7 @@ fn axes_3d<'a, 'b>(
     let mut b = ChartBuilder::on(root);
     b.margin(st.px(24.0));
     if !title.is_empty() {
-        b.caption(title, st.title());
+        b.caption(title, frame::title_style(root, st, title)?);
     }
     let mut chart = b.build_cartesian_3d(r.x.0..r.x.1, r.y.0..r.y.1, r.t.0..r.t.1)?;
     chart.with_projection(|mut p| {
@@ -120,8 +120,15 @@ fn axes_3d<'a, 'b>(
         p.scale = 0.8;
         p.into_matrix()
     });
+    let spans = (r.x.1 - r.x.0, r.y.1 - r.y.0, r.t.1 - r.t.0);
+    let fx = move |v: &f64| frame::tick_label(*v, spans.0);
+    let fy = move |v: &f64| frame::tick_label(*v, spans.1);
+    let ft = move |v: &f64| frame::tick_label(*v, spans.2);
     chart
         .configure_axes()
+        .x_formatter(&fx)
+        .y_formatter(&fy)
+        .z_formatter(&ft)
         .label_style(st.tick())
         .tick_size(st.px(6.0))
         .x_labels(6)
@@ -202,7 +209,7 @@ fn draw_axis_names(
     let coords = chart.as_coord_spec();
     let at = |x: f64, y: f64, t: f64, dx: f64, dy: f64| {
         let (px, py) = coords.translate(&(x, y, t));
-        (px + st.ipx(dx), py + st.ipx(dy))
+        (px + st.offset(dx), py + st.offset(dy))
     };
     let name_style = st.label().pos(Pos::new(HPos::Center, VPos::Center));
     let mid = |(lo, hi): (f64, f64)| 0.5 * (lo + hi);
