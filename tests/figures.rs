@@ -209,15 +209,12 @@ impl Image {
         let inner = |v: &[usize]| -> Option<(usize, usize)> {
             let (&first, &last) = (v.first()?, v.last()?);
             // The last line of the first run of adjacent lines, and the
-            // first line of the last run.
+            // next line well past it (a colour bar's frame lies beyond).
             let mut lo = first;
             while v.contains(&(lo + 1)) {
                 lo += 1;
             }
-            let mut hi = last;
-            while hi > 0 && v.contains(&(hi - 1)) {
-                hi -= 1;
-            }
+            let hi = v.iter().copied().find(|&c| c > lo + 10).unwrap_or(last);
             (hi > lo + 10).then_some((lo, hi))
         };
         let (l, r) = inner(&cols)?;
@@ -228,6 +225,16 @@ impl Image {
     /// Ink pixels in column `col` strictly inside the frame rows.
     fn ink_in_column(&self, col: usize, top: usize, bottom: usize) -> usize {
         (top + 1..bottom).filter(|&r| self.ink(col, r)).count()
+    }
+
+    /// Anything drawn in column `col` inside the frame rows: ink, or a
+    /// light fill that is not a grid grey (the pale blue of a sliding
+    /// region's crossing part).
+    fn drawn_in_column(&self, col: usize, top: usize, bottom: usize) -> bool {
+        (top + 1..bottom).any(|r| {
+            let [a, b, c] = self.px(col, r);
+            self.ink(col, r) || a.max(b).max(c) - a.min(b).min(c) > 8
+        })
     }
 }
 
@@ -286,7 +293,7 @@ fn every_png_decodes_at_the_asked_size_and_is_not_blank() {
         let (inked, cols) = match img.frame() {
             Some((l, r, t, b)) => (
                 (l + 1..r)
-                    .filter(|&c| img.ink_in_column(c, t, b) > 0)
+                    .filter(|&c| img.drawn_in_column(c, t, b))
                     .count(),
                 r - l - 1,
             ),
@@ -340,7 +347,11 @@ fn fig12_image_is_dense_in_the_chaotic_band_and_thin_on_the_period_1_branch() {
         median >= 40 && sorted[sorted.len() / 10] >= 15,
         "chaotic band f in [0.45, 0.65]: ink pixels per column {sorted:?}"
     );
-    let period_1 = counts(0.07, 0.30);
+    // The branch lies in the upper half (x near 1); the legend may sit in
+    // the lower corner, off the data.
+    let period_1: Vec<usize> = (col(0.07)..=col(0.30))
+        .map(|c| img.ink_in_column(c, t, (t + b) / 2))
+        .collect();
     let max = period_1.iter().copied().max().unwrap_or(0);
     let mean = period_1.iter().sum::<usize>() as f64 / period_1.len() as f64;
     assert!(
