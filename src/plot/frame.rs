@@ -27,19 +27,21 @@ impl Style {
         (base * self.scale).round().max(1.0) as u32
     }
 
-    /// Like [`Style::px`], signed, for coordinates.
+    /// Like [`Style::px`], as a coordinate (>= 1).
     pub(crate) fn ipx(&self, base: f64) -> i32 {
         self.px(base) as i32
+    }
+
+    /// An offset of `base` pixels at 100 dpi, either sign, at this image's
+    /// dpi ([`Style::ipx`] clamps to 1, which turns a leftward offset into
+    /// one pixel rightward).
+    pub(crate) fn offset(&self, base: f64) -> i32 {
+        (base * self.scale).round() as i32
     }
 
     fn font(&self, base: f64) -> TextStyle<'static> {
         let desc = FontDesc::new(FontFamily::Name(FONT), base * self.scale, FontStyle::Normal);
         TextStyle::from(desc).color(&BLACK)
-    }
-
-    /// The plot title.
-    pub(crate) fn title(&self) -> TextStyle<'static> {
-        self.font(26.0)
     }
 
     /// Axis names.
@@ -57,6 +59,9 @@ impl Style {
         self.font(16.0)
     }
 }
+
+/// The title's font size at 100 dpi.
+const TITLE_SIZE: f64 = 26.0;
 
 /// A 2D chart over f64 axes.
 pub(crate) type Chart2d<'a, 'b> =
@@ -81,9 +86,66 @@ pub(crate) fn chart<'a, 'b>(
         .x_label_area_size(st.px(X_LABEL_AREA))
         .y_label_area_size(st.px(Y_LABEL_AREA));
     if !title.is_empty() {
-        b.caption(title, st.title());
+        let (text, font) = fitted_title(area, st, title)?;
+        b.caption(text, font);
     }
+    let (x, y) = (tick_room(x), tick_room(y));
     Ok(b.build_cartesian_2d(x.0..x.1, y.0..y.1)?)
+}
+
+/// The range `r` a billionth of its span wider each side: plotters puts a
+/// tick at k * step only when it is inside the range, and 7 * 0.2 is a
+/// rounding error above 1.4, so an axis over [0, 1.4] would have no 1.4.
+fn tick_room(r: (f64, f64)) -> (f64, f64) {
+    let d = (r.1 - r.0) * 1e-9;
+    (r.0 - d, r.1 + d)
+}
+
+/// The title's text style on `area`: the title size, made smaller (down to
+/// [`TITLE_MIN`] points at 100 dpi) until the title fits the area's width
+/// inside its margins (see [`fitted_title`]).
+pub(crate) fn title_style(
+    area: &Area<'_>,
+    st: &Style,
+    title: &str,
+) -> Result<TextStyle<'static>, PlotError> {
+    Ok(fitted_title(area, st, title)?.1)
+}
+
+/// The smallest title size, points at 100 dpi.
+const TITLE_MIN: f64 = 12.0;
+
+/// The title as drawn on `area` and its style: at the title size, or
+/// smaller until it fits the area's width inside its margins; a title too
+/// long even at [`TITLE_MIN`] is cut at the end with "...", so no title is
+/// ever cut at the image's edges.
+pub(crate) fn fitted_title(
+    area: &Area<'_>,
+    st: &Style,
+    title: &str,
+) -> Result<(String, TextStyle<'static>), PlotError> {
+    let room = i64::from(area.dim_in_pixel().0) - 2 * i64::from(st.px(MARGIN));
+    let fits = |text: &str, font: &TextStyle<'_>| -> Result<bool, PlotError> {
+        Ok(i64::from(area.estimate_text_size(text, font)?.0) <= room)
+    };
+    let mut size = TITLE_SIZE;
+    loop {
+        let font = st.font(size);
+        if fits(title, &font)? {
+            return Ok((title.to_string(), font));
+        }
+        if size <= TITLE_MIN {
+            let chars: Vec<char> = title.chars().collect();
+            for keep in (1..chars.len()).rev() {
+                let cut: String = chars[..keep].iter().collect::<String>() + "...";
+                if fits(&cut, &font)? {
+                    return Ok((cut, font));
+                }
+            }
+            return Ok(("...".to_string(), font));
+        }
+        size -= 1.0;
+    }
 }
 
 /// The pixel ranges (columns, rows) of the plot area that [`chart`] builds
@@ -98,19 +160,21 @@ pub(crate) fn plot_area(
     let bare = chart(area, st, "", (0.0, 1.0), (0.0, 1.0))?;
     let (cols, mut rows) = bare.plotting_area().get_pixel_range();
     if !title.is_empty() {
-        let (_, th) = area.estimate_text_size(title, &st.title())?;
+        let (text, font) = fitted_title(area, st, title)?;
+        let (_, th) = area.estimate_text_size(&text, &font)?;
         rows.start += 2 * (th / 2).min(5) as i32 + th as i32;
     }
     Ok((cols, rows))
 }
 
 /// Builds a frame whose plot area lines up vertically with one made by
-/// [`chart`] with the same `title` on an area of the same height: used for
+/// [`chart`] with a title in `title_font` ([`title_style`] of the main
+/// area; `None` for no title) on an area of the same height: used for
 /// colour bars beside a map. Tick labels go on the right.
 pub(crate) fn side_chart<'a, 'b>(
     area: &'a Area<'b>,
     st: &Style,
-    title: &str,
+    title_font: Option<TextStyle<'static>>,
     y: (f64, f64),
 ) -> Result<Chart2d<'a, 'b>, PlotError> {
     let mut b = ChartBuilder::on(area);
@@ -118,9 +182,9 @@ pub(crate) fn side_chart<'a, 'b>(
         .margin_left(0)
         .x_label_area_size(st.px(X_LABEL_AREA))
         .set_label_area_size(LabelAreaPosition::Right, st.px(Y_LABEL_AREA));
-    if !title.is_empty() {
+    if let Some(font) = title_font {
         // Same height as the main title, so both plot areas start level.
-        b.caption(" ", st.title());
+        b.caption(" ", font);
     }
     Ok(b.build_cartesian_2d(0.0..1.0, y.0..y.1)?)
 }
@@ -340,14 +404,70 @@ pub(crate) fn path(
         }
         match dashed {
             Some((dash, gap)) => {
-                chart.draw_series(DashedLineSeries::new(run.iter().copied(), dash, gap, style))?;
+                let run = pixel_steps(chart, run, width);
+                chart.draw_series(DashedLineSeries::new(run, dash, gap, style))?;
             }
-            None => {
-                chart.draw_series(LineSeries::new(run.iter().copied(), style))?;
-            }
+            None => solid_line(chart, run, colour, width)?,
         }
     }
     Ok(())
+}
+
+/// Draws `run` as a solid line `width` pixels wide: one-pixel lines side
+/// by side over a round brush. plotters fills a wide line segment by
+/// segment as a thin polygon, which leaves a dotted trail where a dense
+/// trajectory runs steep or fast; one-pixel lines have no gaps.
+fn solid_line(
+    chart: &Chart2d<'_, '_>,
+    run: &[(f64, f64)],
+    colour: Rgb,
+    width: u32,
+) -> Result<(), PlotError> {
+    let mut px: Vec<(i32, i32)> = Vec::with_capacity(run.len());
+    for p in run {
+        let q = chart.backend_coord(p);
+        if px.last() != Some(&q) {
+            px.push(q);
+        }
+    }
+    let screen = chart.plotting_area().strip_coord_spec().use_screen_coord();
+    let w = width.max(1) as i32;
+    let (lo, hi) = (-(w - 1) / 2, w / 2);
+    let r2 = f64::from(w * w) / 4.0 + 0.5;
+    let style = colour.to_plotters().stroke_width(1);
+    for dx in lo..=hi {
+        for dy in lo..=hi {
+            // Off the round brush: the square's corners.
+            let (cx, cy) = (
+                f64::from(dx) - 0.5 * f64::from(lo + hi),
+                f64::from(dy) - 0.5 * f64::from(lo + hi),
+            );
+            if w > 2 && cx * cx + cy * cy > r2 {
+                continue;
+            }
+            let shifted: Vec<(i32, i32)> = px.iter().map(|&(x, y)| (x + dx, y + dy)).collect();
+            screen.draw(&PathElement::new(shifted, style))?;
+        }
+    }
+    Ok(())
+}
+
+/// The points of `run` a line of `width` pixels is drawn through: each at
+/// least `width` pixels (2 at the least) from the one kept before it, the
+/// last always kept: dashes over sub-pixel segments would not show.
+fn pixel_steps(chart: &Chart2d<'_, '_>, run: &[(f64, f64)], width: u32) -> Vec<(f64, f64)> {
+    let min = f64::from(width.max(2));
+    let mut kept: Vec<(f64, f64)> = Vec::with_capacity(run.len());
+    let mut last_px: Option<(i32, i32)> = None;
+    for (i, p) in run.iter().enumerate() {
+        let px = chart.backend_coord(p);
+        let far = last_px.is_none_or(|q| f64::from(px.0 - q.0).hypot(f64::from(px.1 - q.1)) >= min);
+        if far || i + 1 == run.len() {
+            kept.push(*p);
+            last_px = Some(px);
+        }
+    }
+    kept
 }
 
 /// Draws labelled marks: a filled dot with a black rim, its label beside it.
@@ -404,6 +524,10 @@ pub(crate) enum Swatch {
     Block(Rgb),
     /// A dot (for marks).
     Dot(Rgb),
+    /// A small filled square (for square point markers).
+    Square(Rgb),
+    /// A ring (for ring point markers).
+    Ring(Rgb),
 }
 
 impl Swatch {
@@ -535,6 +659,21 @@ pub(crate) fn legend(
                     colour.to_plotters().filled(),
                 ))?;
             }
+            Swatch::Square(colour) => {
+                let half = st.ipx(4.0);
+                let c = (sx + sw / 2, cy);
+                area.draw(&Rectangle::new(
+                    [(c.0 - half, c.1 - half), (c.0 + half, c.1 + half)],
+                    colour.to_plotters().filled(),
+                ))?;
+            }
+            Swatch::Ring(colour) => {
+                area.draw(&Circle::new(
+                    (sx + sw / 2, cy),
+                    st.px(5.0),
+                    colour.to_plotters().stroke_width(st.px(2.0)),
+                ))?;
+            }
         }
         area.draw(&Text::new(
             e.label.clone(),
@@ -546,36 +685,8 @@ pub(crate) fn legend(
     Ok(())
 }
 
-/// Draws the legend inside the upper-right corner of the chart's plot area.
-pub(crate) fn legend_upper_right(
-    root: &Area<'_>,
-    chart: &Chart2d<'_, '_>,
-    st: &Style,
-    entries: &[Entry],
-) -> Result<(), PlotError> {
-    let (w, _) = legend_size(root, st, entries)?;
-    let (xr, yr) = chart.plotting_area().get_pixel_range();
-    let inset = st.ipx(10.0);
-    legend(root, st, entries, (xr.end - w - inset, yr.start + inset))
-}
-
 /// Draws the legend inside the corner of the chart's plot area that covers
-/// the fewest of `points` (upper right on ties, then upper left, lower
-/// right, lower left).
-pub(crate) fn legend_best(
-    root: &Area<'_>,
-    chart: &Chart2d<'_, '_>,
-    st: &Style,
-    entries: &[Entry],
-    points: impl Iterator<Item = (f64, f64)>,
-) -> Result<(), PlotError> {
-    let pixels = points
-        .filter(|p| p.0.is_finite() && p.1.is_finite())
-        .map(|p| chart.backend_coord(&p));
-    legend_least_covering(root, chart, st, entries, pixels)
-}
-
-/// Like [`legend_best`], for points already in pixels of `root`.
+/// the fewest of `pixels` (pixels of `root`).
 pub(crate) fn legend_least_covering(
     root: &Area<'_>,
     chart: &Chart2d<'_, '_>,
@@ -586,8 +697,23 @@ pub(crate) fn legend_least_covering(
     if entries.is_empty() {
         return Ok(());
     }
-    let (w, h) = legend_size(root, st, entries)?;
     let (xr, yr) = chart.plotting_area().get_pixel_range();
+    let (corner, _) = least_covered_corner(root, st, entries, (xr, yr), pixels)?;
+    legend(root, st, entries, corner)
+}
+
+/// The top-left pixel of the legend for `entries` in the corner of the
+/// plot area `(cols, rows)` that covers the fewest of `pixels` (upper
+/// right on ties, then upper left, lower right, lower left), and how many
+/// it covers.
+pub(crate) fn least_covered_corner(
+    root: &Area<'_>,
+    st: &Style,
+    entries: &[Entry],
+    (xr, yr): (std::ops::Range<i32>, std::ops::Range<i32>),
+    pixels: impl Iterator<Item = (i32, i32)>,
+) -> Result<((i32, i32), usize), PlotError> {
+    let (w, h) = legend_size(root, st, entries)?;
     let inset = st.ipx(10.0);
     let corners = [
         (xr.end - w - inset, yr.start + inset),
@@ -605,7 +731,57 @@ pub(crate) fn legend_least_covering(
         }
     }
     let best = (0..4).min_by_key(|&i| hits[i]).unwrap_or(0);
-    legend(root, st, entries, corners[best])
+    Ok((corners[best], hits[best]))
+}
+
+/// The top-left pixel of a corner of the plot area that [`chart`] would
+/// build on `root` with `title` over ranges `x` by `y` where the legend for
+/// `entries` covers none of `points` (nor the lines between them), if there
+/// is one: when there is not, the plot puts its legend beside the plot area.
+pub(crate) fn legend_fits_inside(
+    root: &Area<'_>,
+    st: &Style,
+    title: &str,
+    (x, y): ((f64, f64), (f64, f64)),
+    entries: &[Entry],
+    points: &[&[(f64, f64)]],
+) -> Result<Option<(i32, i32)>, PlotError> {
+    if entries.is_empty() {
+        return Ok(Some((0, 0)));
+    }
+    let (cols, rows) = plot_area(root, st, title)?;
+    let to_px = |p: (f64, f64)| -> (i32, i32) {
+        let fx = (p.0 - x.0) / (x.1 - x.0);
+        let fy = (p.1 - y.0) / (y.1 - y.0);
+        (
+            cols.start + (fx * f64::from(cols.end - cols.start - 1)).round() as i32,
+            rows.end - 1 - (fy * f64::from(rows.end - rows.start - 1)).round() as i32,
+        )
+    };
+    // Each line as pixels, segments filled in at about 2-pixel steps, so
+    // a long straight segment under a corner counts.
+    let mut pixels = Vec::new();
+    for line in points {
+        let finite = |p: &(f64, f64)| p.0.is_finite() && p.1.is_finite();
+        for pair in line.windows(2) {
+            match (finite(&pair[0]), finite(&pair[1])) {
+                (true, true) => {
+                    let (a, b) = (to_px(pair[0]), to_px(pair[1]));
+                    let n = ((b.0 - a.0).abs().max((b.1 - a.1).abs()) / 2).max(1);
+                    for k in 0..=n {
+                        pixels.push((a.0 + (b.0 - a.0) * k / n, a.1 + (b.1 - a.1) * k / n));
+                    }
+                }
+                (true, false) => pixels.push(to_px(pair[0])),
+                _ => {}
+            }
+        }
+        if let Some(p) = line.last().filter(|p| finite(p)) {
+            pixels.push(to_px(*p));
+        }
+    }
+    let (corner, hits) = least_covered_corner(root, st, entries, (cols, rows), pixels.into_iter())?;
+    Ok((hits == 0).then_some(corner))
 }
 
 /// Tick label text for `v` on an axis spanning `span`: enough decimals to
@@ -661,6 +837,33 @@ pub(crate) fn viridis(t: f64) -> Rgb {
     lerp(STOPS[i], STOPS[i + 1], s - i as f64)
 }
 
+/// A diverging colour map (ColorBrewer RdBu, reversed), `t` in [0, 1]:
+/// dark blue at 0, near white at 0.5, dark red at 1; for signed values
+/// mapped so that 0.5 is zero.
+pub(crate) fn diverging(t: f64) -> Rgb {
+    const STOPS: [Rgb; 11] = [
+        Rgb(5, 48, 97),
+        Rgb(33, 102, 172),
+        Rgb(67, 147, 195),
+        Rgb(146, 197, 222),
+        Rgb(209, 229, 240),
+        Rgb(247, 247, 247),
+        Rgb(253, 219, 199),
+        Rgb(244, 165, 130),
+        Rgb(214, 96, 77),
+        Rgb(178, 24, 43),
+        Rgb(103, 0, 31),
+    ];
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.5
+    };
+    let s = t * (STOPS.len() - 1) as f64;
+    let i = (s.floor() as usize).min(STOPS.len() - 2);
+    lerp(STOPS[i], STOPS[i + 1], s - i as f64)
+}
+
 /// The part of `root` left of a legend panel for `entries` (the maps and
 /// the atlas plots put their legends beside the plot).
 pub(crate) fn with_side_legend<'b>(
@@ -668,13 +871,29 @@ pub(crate) fn with_side_legend<'b>(
     st: &Style,
     entries: &[Entry],
 ) -> Result<Area<'b>, PlotError> {
-    let (lw, _) = legend_size(root, st, entries)?;
-    let w = root.dim_in_pixel().0 as i32;
+    let (lw, lh) = legend_size(root, st, entries)?;
+    let (w, h) = root.dim_in_pixel();
+    let (w, h) = (w as i32, h as i32);
+    if legend_below(root, st, entries)? {
+        return Ok(root.split_vertically(h - lh - st.ipx(12.0)).0);
+    }
     let main_w = (w - lw - st.ipx(24.0)).max(w / 2);
     Ok(root.split_horizontally(main_w).0)
 }
 
-/// Draws the legend right of the chart's plot area, level with its top.
+/// Whether the legend for `entries` goes under the plot rather than beside
+/// it: when beside it the plot would keep under 60% of the width and the
+/// legend is short (at most a quarter of the height).
+fn legend_below(root: &Area<'_>, st: &Style, entries: &[Entry]) -> Result<bool, PlotError> {
+    let (lw, lh) = legend_size(root, st, entries)?;
+    let (w, h) = root.dim_in_pixel();
+    let (w, h) = (w as i32, h as i32);
+    Ok(lw + st.ipx(24.0) > w * 2 / 5 && lh <= h / 4 && lw <= w - 2 * st.ipx(MARGIN))
+}
+
+/// Draws the legend right of the chart's plot area, level with its top, or
+/// under the plot, level with its left, where [`with_side_legend`] left
+/// room there.
 pub(crate) fn side_legend(
     root: &Area<'_>,
     chart: &Chart2d<'_, '_>,
@@ -682,6 +901,11 @@ pub(crate) fn side_legend(
     entries: &[Entry],
 ) -> Result<(), PlotError> {
     let (xr, yr) = chart.plotting_area().get_pixel_range();
+    if legend_below(root, st, entries)? {
+        let (_, lh) = legend_size(root, st, entries)?;
+        let h = root.dim_in_pixel().1 as i32;
+        return legend(root, st, entries, (xr.start, h - lh - st.ipx(6.0)));
+    }
     legend(root, st, entries, (xr.end + st.ipx(18.0), yr.start))
 }
 
