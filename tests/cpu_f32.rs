@@ -234,7 +234,7 @@ fn bifurcation_on_the_cpu_in_f32_writes_its_csvs_and_says_f32() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
     assert!(
-        err.contains("(f32; asked)"),
+        err.contains("precision f32 (asked)"),
         "stderr names the precision and why: {err}"
     );
     for path in [&samples, &summary] {

@@ -197,16 +197,17 @@ impl Image {
 
     /// The plot area inside the black axis frame: (left, right, top, bottom)
     /// pixel indices of the innermost frame lines, found as the columns and
-    /// rows that are pure black over more than half the image (the axis
-    /// line and the border can lie side by side). None for frameless plots
+    /// rows that are pure black over more than a third of the image (a
+    /// legend beside the plot leaves it under half; the axis line and the
+    /// border can lie side by side). None for frameless plots
     /// (the 3D state-space view).
     fn frame(&self) -> Option<(usize, usize, usize, usize)> {
         let black = |c: usize, r: usize| self.px(c, r) == [0, 0, 0];
         let cols: Vec<usize> = (0..self.width)
-            .filter(|&c| (0..self.height).filter(|&r| black(c, r)).count() > self.height / 2)
+            .filter(|&c| (0..self.height).filter(|&r| black(c, r)).count() > self.height / 3)
             .collect();
         let rows: Vec<usize> = (0..self.height)
-            .filter(|&r| (0..self.width).filter(|&c| black(c, r)).count() > self.width / 2)
+            .filter(|&r| (0..self.width).filter(|&c| black(c, r)).count() > self.width / 3)
             .collect();
         let inner = |v: &[usize]| -> Option<(usize, usize)> {
             let (&first, &last) = (v.first()?, v.last()?);
@@ -270,6 +271,16 @@ fn figures_writes_every_png_beside_its_csv() {
     let row: Vec<&str> = lines.nth(1000).unwrap().split(',').collect();
     assert_eq!(row.len(), 6, "{row:?}");
     assert!(row[3].parse::<f64>().is_ok() && row[3].len() > 8, "{row:?}");
+    // Fig. 12's 140 000 samples are thinned to every 24th row, and the
+    // index says so beside the file and in its opening paragraph.
+    // (rows 0, 24, ..., 139992 and the last, 139999, after the header).
+    assert_eq!(csv.lines().count(), 1 + 140_000_usize.div_ceil(24) + 1);
+    let index = std::fs::read_to_string(out.join("index.md")).unwrap();
+    assert!(
+        index.contains("`fig12.csv` (*thinned*: every 24th of 140000 rows)"),
+        "{index}"
+    );
+    assert!(index.contains("--whole-tables"), "{index}");
     // The directory stays lean: thinned tables, indexed PNGs (it was 48 MB
     // at the default size; the limit is 15 MB there, 10 MB at this size).
     let total: u64 = std::fs::read_dir(out)
@@ -294,9 +305,7 @@ fn every_png_decodes_at_the_asked_size_and_is_not_blank() {
         );
         let (inked, cols) = match img.frame() {
             Some((l, r, t, b)) => (
-                (l + 1..r)
-                    .filter(|&c| img.drawn_in_column(c, t, b))
-                    .count(),
+                (l + 1..r).filter(|&c| img.drawn_in_column(c, t, b)).count(),
                 r - l - 1,
             ),
             // The 3D view: coloured curves in the middle of the image.
@@ -524,7 +533,8 @@ fn the_library_writes_every_figure_with_the_bytes_the_binary_writes() {
         height: 600,
         dpi: 100.0,
     };
-    let written = sdsweep::paper::write_figures(&out, opts, &sel, &|_| {}).unwrap();
+    let tables = sdsweep::paper::Tables::default();
+    let written = sdsweep::paper::write_figures(&out, opts, tables, &sel, &|_| {}).unwrap();
     assert_eq!(written.index, out.join("index.md"));
     let mut names: Vec<_> = std::fs::read_dir(bin_dir)
         .unwrap()

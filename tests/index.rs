@@ -6,7 +6,7 @@ use sdsweep::paper::verdict::{
     OrbitClaim, OrbitMeasured, RegionClaim, onset_verdict, orbit_verdict, region_verdict,
     ribbon_sentence, rounding_verdict,
 };
-use sdsweep::paper::{Entry, index_markdown};
+use sdsweep::paper::{Entry, Thinned, index_markdown};
 
 mod common;
 
@@ -52,7 +52,7 @@ fn entries() -> Vec<Entry> {
 
 #[test]
 fn every_table_of_the_index_renders_including_those_that_open_a_section() {
-    let md = index_markdown("cpu (test)", 1.0, &entries());
+    let md = index_markdown("cpu (test)", 1.0, &entries(), &[]);
     assert_every_table_renders(&md, "index.md");
     let tables = tables_rendered(&md);
     assert_eq!(tables.len(), 4, "{md}");
@@ -195,4 +195,27 @@ fn a_stick_region_agrees_only_with_the_papers_parts_and_ovals() {
     );
     assert_eq!(region_verdict(&claim, 1, 0).cell(), "differs: ovals");
     assert_eq!(region_verdict(&claim, 3, 2).cell(), "differs: parts");
+}
+
+#[test]
+fn a_thinned_table_is_marked_beside_its_file_and_in_the_opening() {
+    let thinned = [Thinned {
+        file: "fig3a.csv".into(),
+        every: 3,
+        rows: 16873,
+    }];
+    let mut es = entries();
+    es[0].files = vec!["fig3a.png".into(), "fig3a.csv".into()];
+    let md = index_markdown("cpu (test)", 1.0, &es, &thinned);
+    assert!(
+        md.contains("Files: `fig3a.png`, `fig3a.csv` (*thinned*: every 3rd of 16873 rows)"),
+        "{md}"
+    );
+    assert!(md.contains("except the big table marked *thinned*"), "{md}");
+    let whole = index_markdown("cpu (test)", 1.0, &es, &[]);
+    assert!(!whole.contains("thinned"), "{whole}");
+    assert!(
+        whole.contains("Files: `fig3a.png`, `fig3a.csv`\n"),
+        "{whole}"
+    );
 }

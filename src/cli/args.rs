@@ -643,6 +643,11 @@ pub struct FiguresArgs {
     pub adapter: Option<String>,
     #[command(flatten)]
     pub style: PngStyleArgs,
+    /// Write every row of every table (about 50 MB in all): by default a
+    /// table of more than 6000 rows (trajectories, sample sets) holds every
+    /// k-th row, marked so in index.md; the pictures use every row either way.
+    #[arg(long)]
+    pub whole_tables: bool,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,

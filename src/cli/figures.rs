@@ -4,7 +4,7 @@
 
 use super::commands::select_engine;
 use super::{CliError, EngineArgs, FiguresArgs, PngArgs, PrecisionChoice};
-use sdsweep::paper::write_figures;
+use sdsweep::paper::{Tables, write_figures};
 
 /// Writes every figure of the paper into `a.out`.
 pub fn figures(a: &FiguresArgs) -> Result<(), CliError> {
@@ -41,7 +41,12 @@ pub fn figures(a: &FiguresArgs) -> Result<(), CliError> {
             eprintln!("sdsweep figures: {line}");
         }
     };
-    let written = write_figures(&a.out, opts, &sel, &log)?;
+    let tables = if a.whole_tables {
+        Tables::Whole
+    } else {
+        Tables::default()
+    };
+    let written = write_figures(&a.out, opts, tables, &sel, &log)?;
     if !a.quiet {
         eprintln!(
             "sdsweep figures: {} PNGs in {:.1} s",

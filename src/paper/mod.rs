@@ -132,13 +132,44 @@ pub struct Written {
     pub seconds: f64,
 }
 
+/// How much of a big table its CSV holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Tables {
+    /// A table of more than this many rows holds every k-th row (the first
+    /// and last kept), for the least k that fits; the index names each one
+    /// so thinned and the pictures are drawn from every row.
+    Thinned(usize),
+    /// Every row of every table (about 50 MB in all; Fig. 12's alone 10 MB).
+    Whole,
+}
+
+impl Default for Tables {
+    /// [`Tables::Thinned`] at [`TABLE_ROWS`].
+    fn default() -> Self {
+        Tables::Thinned(TABLE_ROWS)
+    }
+}
+
+/// A table whose CSV holds every `every`-th of its `rows` rows.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Thinned {
+    /// The CSV's file name.
+    pub file: String,
+    /// k: every k-th row kept, counting from the first (the last kept too).
+    pub every: usize,
+    /// The table's rows, all of which its picture is drawn from.
+    pub rows: usize,
+}
+
 /// Writes every figure of the paper into `dir` (an existing, writable
-/// directory): CSVs, PNGs drawn with `opts`, `index.md`. The sweeps run on
-/// `sel`; `log` receives a line per step (`[  12.3 s] Fig. 12 ...`). Every
-/// file is committed together at the end, or none.
+/// directory): CSVs (big ones as `tables` says), PNGs drawn with `opts`,
+/// `index.md`. The sweeps run on `sel`; `log` receives a line per step
+/// (`[  12.3 s] Fig. 12 ...`). Every file is committed together at the
+/// end, or none.
 pub fn write_figures(
     dir: &Path,
     opts: PlotOptions,
+    tables: Tables,
     sel: &Selected,
     log: &dyn Fn(&str),
 ) -> Result<Written, PaperError> {
@@ -150,6 +181,8 @@ pub fn write_figures(
         started: Instant::now(),
         entries: Vec::new(),
         engine: sel.describe(),
+        tables,
+        thinned: std::cell::RefCell::new(Vec::new()),
     };
     let (fold_b, _) = fig2(&mut fx)?;
     fig3(&mut fx, &fold_b)?;
@@ -183,6 +216,9 @@ struct Figures<'a> {
     started: Instant,
     entries: Vec<Entry>,
     engine: String,
+    tables: Tables,
+    /// The CSVs written thinned, in the order written.
+    thinned: std::cell::RefCell<Vec<Thinned>>,
 }
 
 /// One section of index.md.
@@ -202,6 +238,18 @@ pub struct Entry {
     pub found: String,
 }
 
+/// `n` as an English ordinal: 2nd, 3rd, 11th, 24th.
+fn ordinal(n: usize) -> String {
+    let suffix = match (n % 10, n % 100) {
+        (_, 11..=13) => "th",
+        (1, _) => "st",
+        (2, _) => "nd",
+        (3, _) => "rd",
+        _ => "th",
+    };
+    format!("{n}{suffix}")
+}
+
 /// Whether markdown `text` opens with a block that must start a line of
 /// its own to render (a table, a list, a heading, a quote, code).
 fn opens_block(text: &str) -> bool {
@@ -216,21 +264,49 @@ fn opens_block(text: &str) -> bool {
 }
 
 /// index.md: a heading, a line on how it was made (`engine`: where the
-/// sweeps ran; `seconds`: the wall time), the contents, and one section per
-/// entry. A section's found text that opens with a table or a list starts
-/// on the line after its label, so that it renders.
-pub fn index_markdown(engine: &str, seconds: f64, entries: &[Entry]) -> String {
+/// sweeps ran; `seconds`: the wall time; the CSVs `thinned`), the contents,
+/// and one section per entry, its thinned files marked. A section's found
+/// text that opens with a table or a list starts on the line after its
+/// label, so that it renders.
+pub fn index_markdown(
+    engine: &str,
+    seconds: f64,
+    entries: &[Entry],
+    thinned: &[Thinned],
+) -> String {
     let mut md = String::new();
     let _ = writeln!(md, "# Figures of the paper, recomputed by sdsweep\n");
+    let tables = if thinned.is_empty() {
+        "Every PNG is drawn from the CSV of the same stem beside it".to_string()
+    } else {
+        format!(
+            "Every PNG is drawn from every row of its table; the CSV of the same stem \
+             beside it holds them all, except {} marked *thinned* below, \
+             which hold every k-th row, the first and last kept \
+             (`sdsweep figures --whole-tables` writes every row)",
+            match thinned.len() {
+                1 => "the big table".to_string(),
+                n => format!("the {n} big tables"),
+            }
+        )
+    };
     let _ = writeln!(
         md,
-        "Written by `{} figures` on {engine}; {seconds:.1} s wall time. Every PNG is drawn from the CSV \
-         of the same stem beside it (numbers in round-trip precision). Trajectories, \
+        "Written by `{} figures` on {engine}; {seconds:.1} s wall time. {tables} \
+         (numbers in round-trip precision). Trajectories, \
          periods and the onset search run on the f64 reference integrator; the Fig. 12 \
          sweep, its located bifurcation points and the continuation run on the engine \
          named above.\n",
         crate::output::manifest::tool_version(),
     );
+    let file = |f: &String| match thinned.iter().find(|t| &t.file == f) {
+        Some(t) => format!(
+            "`{f}` (*thinned*: every {} of {} rows)",
+            ordinal(t.every),
+            t.rows
+        ),
+        None => format!("`{f}`"),
+    };
     let _ = writeln!(md, "## Contents\n");
     for e in entries {
         if e.files.is_empty() {
@@ -242,7 +318,7 @@ pub fn index_markdown(engine: &str, seconds: f64, entries: &[Entry]) -> String {
     for e in entries {
         let _ = writeln!(md, "\n## {}: {}\n", e.id, e.title);
         if !e.files.is_empty() {
-            let files: Vec<String> = e.files.iter().map(|f| format!("`{f}`")).collect();
+            let files: Vec<String> = e.files.iter().map(file).collect();
             let _ = writeln!(md, "Files: {}\n", files.join(", "));
         }
         let _ = writeln!(md, "Parameters: {}\n", e.params);
@@ -266,13 +342,25 @@ impl Figures<'_> {
         ));
     }
 
-    /// Writes `csv` as `<stem>.csv`, a table of more than [`TABLE_ROWS`]
-    /// rows thinned to every k-th row (the first and last kept); returns
-    /// the file name.
+    /// Writes `csv` as `<stem>.csv`, thinned as [`Tables`] says (and noted
+    /// for the index); returns the file name.
     fn csv(&self, stem: &str, csv: &Csv) -> Result<String, PaperError> {
         let name = format!("{stem}.csv");
-        AtomicFile::write_all(&self.path(&name), thinned(&csv.text, TABLE_ROWS).as_bytes())
-            .map_err(PaperError::runtime)?;
+        let text = match self.tables {
+            Tables::Thinned(max) => {
+                let (text, every, rows) = thinned(&csv.text, max);
+                if every > 1 {
+                    self.thinned.borrow_mut().push(Thinned {
+                        file: name.clone(),
+                        every,
+                        rows,
+                    });
+                }
+                text
+            }
+            Tables::Whole => std::borrow::Cow::Borrowed(csv.text.as_str()),
+        };
+        AtomicFile::write_all(&self.path(&name), text.as_bytes()).map_err(PaperError::runtime)?;
         Ok(name)
     }
 
@@ -312,6 +400,7 @@ impl Figures<'_> {
             &self.engine,
             self.started.elapsed().as_secs_f64(),
             &self.entries,
+            &self.thinned.borrow(),
         );
         let path = self.path("index.md");
         AtomicFile::write_all(&path, md.as_bytes()).map_err(PaperError::runtime)?;
@@ -319,18 +408,20 @@ impl Figures<'_> {
     }
 }
 
-/// The most data rows a figure's CSV holds: the dense trajectories and
-/// sample sets (up to 140 000 rows) are thinned to every k-th row, so the
-/// figures directory stays some 10 MB (the pictures are drawn from every
-/// row; the sweep commands in each section recompute them whole).
-const TABLE_ROWS: usize = 6000;
+/// The most data rows a figure's CSV holds by default: the dense
+/// trajectories and sample sets (up to 140 000 rows) are thinned to every
+/// k-th row, so the figures directory stays some 10 MB rather than 50 (the
+/// pictures are drawn from every row; `figures --whole-tables` writes
+/// every row).
+pub const TABLE_ROWS: usize = 6000;
 
 /// `text` (a header line, then rows) with at most about `max` rows: every
-/// k-th row from the first, and the last, for the least k that fits.
-fn thinned(text: &str, max: usize) -> std::borrow::Cow<'_, str> {
+/// k-th row from the first, and the last, for the least k that fits; with
+/// k and the rows `text` has.
+fn thinned(text: &str, max: usize) -> (std::borrow::Cow<'_, str>, usize, usize) {
     let rows = text.lines().count().saturating_sub(1);
     if rows <= max {
-        return std::borrow::Cow::Borrowed(text);
+        return (std::borrow::Cow::Borrowed(text), 1, rows);
     }
     let k = rows.div_ceil(max.max(1));
     let mut out = String::with_capacity(text.len() / k + 256);
@@ -341,7 +432,7 @@ fn thinned(text: &str, max: usize) -> std::borrow::Cow<'_, str> {
             out.push('\n');
         }
     }
-    std::borrow::Cow::Owned(out)
+    (std::borrow::Cow::Owned(out), k, rows)
 }
 
 /// A CSV built in memory: numbers in round-trip precision, a NaN as an

@@ -827,14 +827,7 @@ pub(crate) fn viridis(t: f64) -> Rgb {
         Rgb(170, 220, 50),
         Rgb(253, 231, 37),
     ];
-    let t = if t.is_finite() {
-        t.clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let s = t * (STOPS.len() - 1) as f64;
-    let i = (s.floor() as usize).min(STOPS.len() - 2);
-    lerp(STOPS[i], STOPS[i + 1], s - i as f64)
+    ramp(&STOPS, t, 0.0)
 }
 
 /// A diverging colour map (ColorBrewer RdBu, reversed), `t` in [0, 1]:
@@ -854,14 +847,20 @@ pub(crate) fn diverging(t: f64) -> Rgb {
         Rgb(178, 24, 43),
         Rgb(103, 0, 31),
     ];
+    ramp(&STOPS, t, 0.5)
+}
+
+/// The colour at `t` in [0, 1] (clamped; `nan` where not finite) on the
+/// piecewise-linear ramp through `stops`, evenly spaced.
+fn ramp(stops: &[Rgb], t: f64, nan: f64) -> Rgb {
     let t = if t.is_finite() {
         t.clamp(0.0, 1.0)
     } else {
-        0.5
+        nan
     };
-    let s = t * (STOPS.len() - 1) as f64;
-    let i = (s.floor() as usize).min(STOPS.len() - 2);
-    lerp(STOPS[i], STOPS[i + 1], s - i as f64)
+    let s = t * (stops.len() - 1) as f64;
+    let i = (s.floor() as usize).min(stops.len() - 2);
+    lerp(stops[i], stops[i + 1], s - i as f64)
 }
 
 /// The part of `root` left of a legend panel for `entries` (the maps and

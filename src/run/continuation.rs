@@ -102,7 +102,8 @@ fn write_ready<D: RowDestination>(
         .collect();
     let floquet = super::lanes_floquet(sel, &c.schedule, &lanes, &tol, precision)?;
     for ((i, r), f) in ready.iter().zip(&floquet) {
-        w.rows.lane(&[c.values[*i]], *i, r, Some(c.direction), f.as_ref());
+        w.rows
+            .lane(&[c.values[*i]], *i, r, Some(c.direction), f.as_ref());
     }
     ready.clear();
     Ok(())

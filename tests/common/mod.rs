@@ -12,25 +12,16 @@ use sdsweep::gpu::{self, GpuContext};
 use sdsweep::integrate::{LaneResult, Schedule};
 use sdsweep::model::{Mode, Param, Params, normal_force};
 use sdsweep::sweep::{Axis, AxisValues, Precision, SweepSpec};
-use std::sync::{Arc, Once};
+use std::sync::Arc;
 
 /// The paper's start (x, x') = (0.12, 0.01).
 pub const FIG12_START: (f64, f64) = (0.12, 0.01);
 
-/// Points XDG_RUNTIME_DIR at a private directory (lavapipe warns otherwise).
+/// Points XDG_RUNTIME_DIR at a private directory where it is unset
+/// (lavapipe warns otherwise): the library's own per-user directory, so
+/// test processes leave no directory each behind.
 pub fn quiet_lavapipe() {
-    static ONCE: Once = Once::new();
-    ONCE.call_once(|| {
-        let dir = std::env::temp_dir().join(format!("sdsweep-xdg-{}", std::process::id()));
-        let _ = std::fs::create_dir_all(&dir);
-        #[cfg(unix)]
-        {
-            use std::os::unix::fs::PermissionsExt;
-            let _ = std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700));
-        }
-        // SAFETY: set once, before any thread of this process starts wgpu.
-        unsafe { std::env::set_var("XDG_RUNTIME_DIR", &dir) };
-    });
+    sdsweep::gpu::ensure_runtime_dir();
 }
 
 /// The shared context, or `None` (after a loud skip line) without an
