@@ -233,6 +233,11 @@ fn ids_persist_along_a_branch_and_through_its_period_doubling() {
             .unwrap();
         z = a.points[0];
     }
+    // The pictures' legend names the branch by both its periods, in the
+    // order f meets them.
+    let legend = sdsweep::atlas::pictures::legend(&atlas);
+    let name = &legend.iter().find(|(id, _)| *id == p1.id).unwrap().1;
+    assert_eq!(name, &format!("#{} P1 -> P2", p1.id), "{legend:?}");
     // Walked the other way the branches are the same; so are they when
     // the lanes come in chunks of 5.
     let down = run(

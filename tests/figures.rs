@@ -157,25 +157,8 @@ struct Image {
 
 impl Image {
     fn read(path: &Path) -> Image {
-        let file = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        // Indexed (palette) images come out as RGB.
-        let mut dec = png::Decoder::new(file);
-        dec.set_transformations(png::Transformations::EXPAND);
-        let mut reader = dec
-            .read_info()
-            .unwrap_or_else(|e| panic!("{}: not a PNG: {e}", path.display()));
-        let mut buf = vec![0; reader.output_buffer_size()];
-        let info = reader
-            .next_frame(&mut buf)
-            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        assert_eq!(info.color_type, png::ColorType::Rgb, "{}", path.display());
-        assert_eq!(info.bit_depth, png::BitDepth::Eight, "{}", path.display());
-        buf.truncate(info.buffer_size());
-        Image {
-            width: info.width as usize,
-            height: info.height as usize,
-            rgb: buf,
-        }
+        let (width, height, rgb) = common::png::read_rgb(path);
+        Image { width, height, rgb }
     }
 
     fn px(&self, col: usize, row: usize) -> [u8; 3] {

@@ -5,6 +5,8 @@
 //! labels inside the image, colour bars beside density shading, and lean
 //! (indexed) PNGs.
 
+mod common;
+
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
@@ -22,19 +24,8 @@ struct Img {
 
 impl Img {
     fn read(path: &Path) -> Img {
-        let file = std::fs::File::open(path).expect("plot file exists");
-        let mut dec = png::Decoder::new(std::io::BufReader::new(file));
-        dec.set_transformations(png::Transformations::EXPAND);
-        let mut reader = dec.read_info().expect("PNG header decodes");
-        let mut buf = vec![0; reader.output_buffer_size()];
-        let info = reader.next_frame(&mut buf).expect("PNG image decodes");
-        assert_eq!(info.color_type, png::ColorType::Rgb);
-        buf.truncate(info.buffer_size());
-        Img {
-            w: info.width as usize,
-            h: info.height as usize,
-            rgb: buf,
-        }
+        let (w, h, rgb) = common::png::read_rgb(path);
+        Img { w, h, rgb }
     }
 
     fn px(&self, x: usize, y: usize) -> Rgb {
@@ -513,4 +504,46 @@ fn plots_with_few_colours_are_written_as_indexed_pngs() {
     assert!(bytes.len() < 60_000, "{} bytes", bytes.len());
     let img = Img::read(&path);
     assert_eq!((img.w, img.h), (640, 480));
+}
+
+#[test]
+fn a_dense_curve_is_drawn_without_gaps_whichever_way_it_runs() {
+    // The level curves and orbits are dense polylines (a pixel or two per
+    // segment): every column the circle spans has it above and below its
+    // centre, traced either way round (plotters' one-pixel lines dropped
+    // the ends of segments that climb on screen: the lower arcs of Fig. 3a
+    // came out dotted).
+    let dir = out_dir("dense");
+    let o = opts(900, 600);
+    for (name, points) in [
+        ("ccw", circle(1.0, 20_000)),
+        ("cw", circle(1.0, 20_000).into_iter().rev().collect()),
+    ] {
+        let path = dir.join(format!("{name}.png"));
+        let curve = Curve::new(points).with_colour(Rgb::BLUE);
+        plot::phase_portrait(&path, &o, name, &[curve], &[], None).unwrap();
+        let img = Img::read(&path);
+        let blue = |x: usize, y: usize| {
+            let c = img.px(x, y);
+            i32::from(c.2) > i32::from(c.0) + 60
+        };
+        let cols: Vec<usize> = (0..img.w)
+            .filter(|&x| (0..img.h).any(|y| blue(x, y)))
+            .collect();
+        let rows: Vec<usize> = (0..img.h)
+            .filter(|&y| (0..img.w).any(|x| blue(x, y)))
+            .collect();
+        let (left, right) = (cols[0], cols[cols.len() - 1]);
+        let mid = (rows[0] + rows[rows.len() - 1]) / 2;
+        assert!(
+            right - left > 200,
+            "{name}: the circle spans {left}..{right}"
+        );
+        for x in left + 2..right - 1 {
+            assert!(
+                (0..mid).any(|y| blue(x, y)) && (mid..img.h).any(|y| blue(x, y)),
+                "{name}: column {x} misses an arc of the circle"
+            );
+        }
+    }
 }

@@ -2,6 +2,8 @@
 //! is not blank, and draws where its data says; text comes from the
 //! embedded font with no system font lookup.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use sdsweep::plot::{
@@ -57,20 +59,8 @@ fn green(c: Rgb) -> bool {
 }
 
 fn decode(path: &Path) -> Img {
-    let file = std::fs::File::open(path).expect("plot file exists");
-    let mut dec = png::Decoder::new(std::io::BufReader::new(file));
-    dec.set_transformations(png::Transformations::EXPAND);
-    let mut reader = dec.read_info().expect("PNG header decodes");
-    let mut buf = vec![0; reader.output_buffer_size()];
-    let info = reader.next_frame(&mut buf).expect("PNG image decodes");
-    assert_eq!(info.color_type, png::ColorType::Rgb, "{}", path.display());
-    assert_eq!(info.bit_depth, png::BitDepth::Eight);
-    buf.truncate(info.buffer_size());
-    Img {
-        w: info.width as usize,
-        h: info.height as usize,
-        rgb: buf,
-    }
+    let (w, h, rgb) = common::png::read_rgb(path);
+    Img { w, h, rgb }
 }
 
 /// A fresh directory for one test's files, removed when the test ends;

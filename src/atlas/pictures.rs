@@ -17,21 +17,37 @@ pub fn kind_word(k: AttractorKind) -> &'static str {
     }
 }
 
-/// Each id's legend name: its kind and period where it first appears.
+/// Each id's legend name: its kinds and periods in the order the values
+/// meet them (`#4 P8 -> P4`: an id persists through a period doubling or
+/// halving, so one name per id would mislabel part of its band), at most
+/// four, then `...`.
 pub fn legend(atlas: &Atlas) -> Vec<(i32, String)> {
     atlas
         .ids()
         .into_iter()
         .map(|id| {
-            let first = atlas
+            let mut names: Vec<String> = Vec::new();
+            for a in atlas
                 .values
                 .iter()
-                .find_map(|v| v.attractors.iter().find(|a| a.id == id));
-            let name = match first {
-                Some(a) if a.kind == AttractorKind::Periodic => format!("#{id} P{}", a.period),
-                Some(a) => format!("#{id} {}", kind_word(a.kind)),
-                None => format!("#{id}"),
-            };
+                .filter_map(|v| v.attractors.iter().find(|a| a.id == id))
+            {
+                let name = match a.kind {
+                    AttractorKind::Periodic => format!("P{}", a.period),
+                    k => kind_word(k).to_string(),
+                };
+                if names.last() != Some(&name) {
+                    names.push(name);
+                }
+            }
+            let shown = names.len().min(4);
+            let mut name = format!("#{id}");
+            if shown > 0 {
+                name = format!("{name} {}", names[..shown].join(" -> "));
+            }
+            if names.len() > shown {
+                name.push_str(" -> ...");
+            }
             (id, name)
         })
         .collect()

@@ -2,6 +2,9 @@
 
 use super::*;
 
+/// Gamma'_s (the left well's stick-slip orbit) and its slip level E'_s.
+const GAMMA_PRIME_S: Rgb = Rgb(140, 80, 20);
+
 /// x with V(x) = level between `a` (V < level) and `b` (V > level).
 pub(super) fn solve_v(v: &dyn Fn(f64) -> f64, level: f64, a: f64, b: f64) -> f64 {
     bisect(&|x| v(x) - level, a, b)
@@ -281,7 +284,7 @@ impl Unforced {
             // Gamma_s black, Gamma'_s dark brown: two orbits, two colours.
             let colour = match o.well {
                 analysis::Well::Right => Rgb::BLACK,
-                analysis::Well::Left => Rgb(140, 80, 20),
+                analysis::Well::Left => GAMMA_PRIME_S,
             };
             let c = orbit_curve(&self.p, &v, o)
                 .with_colour(colour)
@@ -408,10 +411,17 @@ impl Unforced {
         let (p, e) = (&self.p, &self.e);
         let v = |x: f64| self.v(x);
         let mut levels = Vec::new();
+        // One colour per level name in every panel (4b, 5b, 6b): E_b black,
+        // E'_b purple, E_s red, E'_s brown as Gamma'_s in the portrait.
         let flat = |label: &str, level: f64, (a, b): (f64, f64)| EnergyLevel {
             label: format!("{label} = {level:.4}"),
             points: vec![(a, level), (b, level)],
-            colour: None,
+            colour: Some(match label {
+                "E_b" => Rgb::BLACK,
+                "E'_b" => Rgb(140, 60, 180),
+                "E_s" => Rgb::RED,
+                _ => GAMMA_PRIME_S,
+            }),
         };
         levels.push(flat("E_b", e.e_b, component(&v, e.e_b, e.x2)));
         if e.region == PureSlipRegion::ChiS3 {

@@ -97,6 +97,7 @@ impl<'a> Annotations<'a> {
         let font = st.legend();
         let (gap, pad) = (st.ipx(GAP), st.ipx(BOX_PAD));
         let mut placed = Vec::new();
+        let mut anchors = Vec::new();
         let mut text_h = 0;
         for m in markers {
             if !(m.value >= param_range.0 && m.value <= param_range.1) {
@@ -114,11 +115,14 @@ impl<'a> Annotations<'a> {
             text_h = text_h.max(th as i32);
             let x = bare.backend_coord(&(m.value, 0.0)).0;
             let w = tw as i32 + 2 * pad;
-            // Right of the line, or left of it where the plot ends first.
+            // Right of the line, or against the plot's right edge where it
+            // ends first: labels near the edge then stack in the order of
+            // their values (flipped left of their lines, they would sort by
+            // their shifted left edges and mix with the labels before them).
             let left = if x + gap + w <= cols.end {
                 x + gap
             } else {
-                (x - gap - w).max(cols.start)
+                (cols.end - w).max(cols.start)
             };
             placed.push(Placed {
                 marker: m,
@@ -126,6 +130,7 @@ impl<'a> Annotations<'a> {
                 span: (left, left + w),
                 row: 0,
             });
+            anchors.push(x);
         }
         let row_h = text_h + 2 * pad;
         let step = row_h + st.ipx(ROW_GAP);
@@ -135,7 +140,7 @@ impl<'a> Annotations<'a> {
         .floor()
         .max(1.0) as usize;
         let spans: Vec<(i32, i32)> = placed.iter().map(|p| p.span).collect();
-        let rows_of = stagger(&spans, gap, max_rows);
+        let rows_of = stagger(&spans, &anchors, gap, max_rows);
         for (p, r) in placed.iter_mut().zip(&rows_of) {
             p.row = *r;
         }
@@ -243,12 +248,18 @@ impl<'a> Annotations<'a> {
 }
 
 /// The rows of label boxes spanning `spans` (pixel columns): each box, in
-/// order of its left edge, goes into the first row whose last box it clears
-/// by `gap`, a new row where none does; with `max_rows` rows full, into the
-/// row whose last box ends first.
-pub(crate) fn stagger(spans: &[(i32, i32)], gap: i32, max_rows: usize) -> Vec<usize> {
+/// order of its anchor (`anchors`: the column of the line it labels), goes
+/// into the first row whose last box it clears by `gap`, a new row where
+/// none does; with `max_rows` rows full, into the row whose last box ends
+/// first.
+pub(crate) fn stagger(
+    spans: &[(i32, i32)],
+    anchors: &[i32],
+    gap: i32,
+    max_rows: usize,
+) -> Vec<usize> {
     let mut order: Vec<usize> = (0..spans.len()).collect();
-    order.sort_by_key(|&i| (spans[i].0, i));
+    order.sort_by_key(|&i| (anchors.get(i).copied().unwrap_or(spans[i].0), i));
     let mut ends: Vec<i32> = Vec::new();
     let mut rows = vec![0; spans.len()];
     for i in order {
@@ -275,16 +286,22 @@ mod tests {
     fn stagger_puts_overlapping_labels_in_new_rows_and_reuses_free_ones() {
         // a and b overlap, c clears a but not b, d clears all.
         let spans = [(0, 50), (30, 80), (55, 100), (200, 250)];
-        assert_eq!(stagger(&spans, 4, 10), vec![0, 1, 0, 0]);
-        // Order of the input does not matter, only the left edges.
+        let left = |s: &[(i32, i32)]| s.iter().map(|s| s.0).collect::<Vec<_>>();
+        assert_eq!(stagger(&spans, &left(&spans), 4, 10), vec![0, 1, 0, 0]);
+        // Order of the input does not matter, only the anchors.
         let spans = [(200, 250), (30, 80), (0, 50)];
-        assert_eq!(stagger(&spans, 4, 10), vec![0, 1, 0]);
+        assert_eq!(stagger(&spans, &left(&spans), 4, 10), vec![0, 1, 0]);
+        // Boxes pushed against the plot's edge (one left edge) stack in the
+        // order of their lines.
+        let spans = [(900, 980), (905, 980), (900, 980)];
+        assert_eq!(stagger(&spans, &[950, 930, 940], 4, 10), vec![2, 0, 1]);
     }
 
     #[test]
     fn stagger_never_overlaps_within_a_row_below_the_cap() {
         let spans: Vec<(i32, i32)> = (0..40).map(|i| (i * 7, i * 7 + 60)).collect();
-        let rows = stagger(&spans, 4, 100);
+        let anchors: Vec<i32> = spans.iter().map(|s| s.0).collect();
+        let rows = stagger(&spans, &anchors, 4, 100);
         for (i, a) in spans.iter().enumerate() {
             for (j, b) in spans.iter().enumerate().skip(i + 1) {
                 if rows[i] == rows[j] {
@@ -298,6 +315,6 @@ mod tests {
     fn stagger_shares_the_earliest_ending_row_past_the_cap() {
         let spans = [(0, 100), (10, 20), (15, 200)];
         // Two rows: the third box goes where the row ends first (row 1, at 20).
-        assert_eq!(stagger(&spans, 4, 2), vec![0, 1, 1]);
+        assert_eq!(stagger(&spans, &[0, 10, 15], 4, 2), vec![0, 1, 1]);
     }
 }

@@ -414,9 +414,11 @@ pub(crate) fn path(
 }
 
 /// Draws `run` as a solid line `width` pixels wide: one-pixel lines side
-/// by side over a round brush. plotters fills a wide line segment by
-/// segment as a thin polygon, which leaves a dotted trail where a dense
-/// trajectory runs steep or fast; one-pixel lines have no gaps.
+/// by side over a round brush, each rasterised pixel by pixel
+/// ([`segment_pixels`]). plotters fills a wide line segment by segment as
+/// a thin polygon, which leaves a dotted trail where a dense trajectory
+/// runs steep or fast, and its one-pixel lines lose pixels where they
+/// climb; these have no gaps.
 fn solid_line(
     chart: &Chart2d<'_, '_>,
     run: &[(f64, f64)],
@@ -434,7 +436,7 @@ fn solid_line(
     let w = width.max(1) as i32;
     let (lo, hi) = (-(w - 1) / 2, w / 2);
     let r2 = f64::from(w * w) / 4.0 + 0.5;
-    let style = colour.to_plotters().stroke_width(1);
+    let rgb = colour.to_plotters();
     for dx in lo..=hi {
         for dy in lo..=hi {
             // Off the round brush: the square's corners.
@@ -445,11 +447,34 @@ fn solid_line(
             if w > 2 && cx * cx + cy * cy > r2 {
                 continue;
             }
-            let shifted: Vec<(i32, i32)> = px.iter().map(|&(x, y)| (x + dx, y + dy)).collect();
-            screen.draw(&PathElement::new(shifted, style))?;
+            if let [only] = px[..] {
+                screen.draw_pixel((only.0 + dx, only.1 + dy), &rgb)?;
+            }
+            for seg in px.windows(2) {
+                for (x, y) in segment_pixels(seg[0], seg[1]) {
+                    screen.draw_pixel((x + dx, y + dy), &rgb)?;
+                }
+            }
         }
     }
     Ok(())
+}
+
+/// Every pixel of the segment from `a` to `b`, both ends included: one per
+/// step along its longer side (a DDA). plotters' one-pixel lines (Wu's
+/// algorithm) drop the last pixels of a segment that climbs on screen, so
+/// a dense curve drawn through them breaks into dots where it runs
+/// upwards; these have no gaps.
+fn segment_pixels(a: (i32, i32), b: (i32, i32)) -> impl Iterator<Item = (i32, i32)> {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let n = dx.abs().max(dy.abs()).max(1);
+    (0..=n).map(move |i| {
+        let t = f64::from(i) / f64::from(n);
+        (
+            a.0 + (f64::from(dx) * t).round() as i32,
+            a.1 + (f64::from(dy) * t).round() as i32,
+        )
+    })
 }
 
 /// The points of `run` a line of `width` pixels is drawn through: each at

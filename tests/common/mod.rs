@@ -7,6 +7,7 @@
 
 pub mod binary;
 pub mod markdown;
+pub mod png;
 
 use sdsweep::gpu::{self, GpuContext};
 use sdsweep::integrate::{LaneResult, Schedule};
