@@ -147,7 +147,17 @@ fn found_sentence(points: &[BifurcationPoint]) -> String {
     })
 }
 
-/// Every point as a row of a markdown table.
+/// A period as the table prints it: `P4`, or `none` where none was found
+/// up to p_max (period 0 in the CSV: chaos or a longer orbit).
+fn period_cell(p: u32) -> String {
+    if p == 0 {
+        "none".into()
+    } else {
+        format!("P{p}")
+    }
+}
+
+/// Every point as a row of a markdown table, then what `none` means.
 fn points_table(points: &[BifurcationPoint]) -> String {
     let mut t = String::from(
         "| f | kind | mechanism | period before | period after | multiplier before | multiplier after | bracket |\n\
@@ -160,11 +170,20 @@ fn points_table(points: &[BifurcationPoint]) -> String {
             p.value,
             p.kind.name(),
             p.mechanism.name(),
-            p.period_before,
-            p.period_after,
+            period_cell(p.period_before),
+            period_cell(p.period_after),
             mult_text(p.mult_before),
             mult_text(p.mult_after),
             p.bracket
+        );
+    }
+    if points
+        .iter()
+        .any(|p| p.period_before == 0 || p.period_after == 0)
+    {
+        t.push_str(
+            "\nPeriod `none`: no period up to p_max was found on that side (chaos or a longer \
+             orbit; period 0 in `fig12_bifurcations.csv`); its multiplier is `-`.\n",
         );
     }
     t

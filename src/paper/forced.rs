@@ -634,8 +634,9 @@ pub(super) fn crossing_onset(fx: &mut Figures) -> Result<(), PaperError> {
     };
     let files = orbit_figures(fx, &view, &p, &s)?;
     let mut found = format!(
-        "Bracketed by a scan of f in [0.10, 0.14] (step 0.001) and bisection on the f64 reference ({evals} settled runs, \
-         {ORBIT_STEPS} steps per period, {SETTLE} + {PERIOD_SAMPLES} periods each): **f_c = {f_c:.6}** \
+        "Bracketed by a scan of f up from 0.10 (step 0.001, to the first value whose orbit crosses) and bisection \
+         on the f64 reference ({evals} settled runs in all, \
+         {ORBIT_STEPS} steps per period, {SETTLE} + {PERIOD_SAMPLES} periods each): **f_c = {f_c:.7}** \
          (above_fraction = 0 at f = {a:.7}: period {}, stick {:.5}; above_fraction = {:.3e} at f = {b:.7}: period {}, stick {:.5}).",
         below.summary.period,
         below.summary.stick_fraction,
@@ -649,7 +650,7 @@ pub(super) fn crossing_onset(fx: &mut Figures) -> Result<(), PaperError> {
         // located onset by without the onset being the step's doing.
         let _ = write!(
             found,
-            " With {} steps per period: f_c = {:.6} (difference {moved:.1e}), {}.",
+            " With {} steps per period: f_c = {:.7} (difference {moved:.1e}), {}.",
             2 * ORBIT_STEPS,
             0.5 * (a2 + b2),
             if moved < 1e-5 {

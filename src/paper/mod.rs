@@ -280,8 +280,9 @@ pub fn index_markdown(
         "Every PNG is drawn from the CSV of the same stem beside it".to_string()
     } else {
         format!(
-            "Every PNG is drawn from every row of its table; the CSV of the same stem \
-             beside it holds them all, except {} marked *thinned* below, \
+            "Every PNG is drawn from every row of its table (where it shows part of them, \
+             its section says which); the CSV of the same stem beside it holds them all, \
+             except {} marked *thinned* below, \
              which hold every k-th row, the first and last kept \
              (`sdsweep figures --whole-tables` writes every row)",
             match thinned.len() {

@@ -302,7 +302,9 @@ fn density_bar(
         .disable_x_axis()
         .x_desc("samples/pixel")
         .label_style(st.tick())
-        .axis_desc_style(st.label())
+        // The bar's caption in the ticks' size, not the axis names': level
+        // with the x axis's name, it would read as a second one.
+        .axis_desc_style(st.tick())
         .y_labels(decades.max(2))
         .set_all_tick_mark_size(st.px(6.0));
     mesh.draw()?;

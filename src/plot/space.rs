@@ -187,7 +187,7 @@ fn draw_trajectory(
     }
     let stick = Rgb::STICK_GREEN.to_plotters().stroke_width(st.px(4.0));
     for pair in points.windows(2) {
-        if pair.iter().all(|p| p.stuck && p.is_finite()) {
+        if stick_segment(pair) {
             chart.draw_series(std::iter::once(PathElement::new(
                 pair.iter().map(StatePoint::coords).collect::<Vec<_>>(),
                 stick,
@@ -224,11 +224,17 @@ fn draw_axis_names(
     Ok(())
 }
 
-/// Slip, stick (when any point sticks) and the switching surface (when
-/// drawn).
+/// Whether `pair` is a stick segment [`draw_trajectory`] draws green:
+/// both ends stuck and finite.
+fn stick_segment(pair: &[StatePoint]) -> bool {
+    pair.iter().all(|p| p.stuck && p.is_finite())
+}
+
+/// Slip, stick (when a stick segment is drawn: a lone stuck point draws
+/// none) and the switching surface (when drawn).
 fn legend_entries(points: &[StatePoint], belt: bool) -> Vec<Entry> {
     let mut entries = vec![Entry::new(Swatch::solid(Rgb::BLUE, 1.5), "slip")];
-    if points.iter().any(|p| p.stuck) {
+    if points.windows(2).any(stick_segment) {
         entries.push(Entry::new(
             Swatch::solid(Rgb::STICK_GREEN, 4.0),
             "stick (x' = v0)",
