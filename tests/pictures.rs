@@ -547,3 +547,37 @@ fn a_dense_curve_is_drawn_without_gaps_whichever_way_it_runs() {
         }
     }
 }
+
+#[test]
+fn a_curve_of_lone_points_has_a_dot_in_the_legend_and_a_line_a_line() {
+    // A Poincaré section is a curve of single points between breaks: its
+    // legend swatch is a dot (as wide as it is tall), a line's a stroke.
+    let dir = out_dir("dots");
+    let mut section = Vec::new();
+    for p in circle(1.0, 40) {
+        section.push(p);
+        section.push((f64::NAN, f64::NAN));
+    }
+    let curves = [
+        Curve::new(section)
+            .with_colour(Rgb::RED)
+            .with_label("x(kT), x'(kT)"),
+        Curve::new(circle(0.5, 400))
+            .with_colour(Rgb::BLUE)
+            .with_label("an orbit"),
+    ];
+    let (img, _) = portraits(&dir, &curves);
+    let (x0, x1, y0, y1) = legend_box(&img).expect("a legend");
+    let extent = |c: Rgb| {
+        let xs: Vec<usize> = (x0..=x1)
+            .filter(|&x| (y0..=y1).any(|y| img.px(x, y) == c))
+            .collect();
+        xs.last().unwrap() - xs[0] + 1
+    };
+    let (dot, line) = (extent(Rgb::RED), extent(Rgb::BLUE));
+    assert!(dot <= 12, "the section's swatch is a dot: {dot} px wide");
+    assert!(
+        line >= 2 * dot,
+        "the orbit's swatch is a line: {line} px wide"
+    );
+}

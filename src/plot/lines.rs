@@ -374,14 +374,29 @@ fn mark_entries(marks: &[Mark]) -> Vec<Entry> {
     entries
 }
 
-/// Legend rows for the labelled curves, plus one for stick segments if any.
+/// Whether `c` is drawn as dots alone: every run between its non-finite
+/// breaks is a single point (a Poincaré section), so no line shows.
+fn dots_only(c: &Curve) -> bool {
+    c.points
+        .split(|p| !(p.0.is_finite() && p.1.is_finite()))
+        .all(|run| run.len() <= 1)
+}
+
+/// Legend rows for the labelled curves (a dot for a curve of lone points,
+/// else a line), plus one for stick segments if any.
 pub(crate) fn curve_entries(curves: &[Curve]) -> Vec<Entry> {
     let mut entries: Vec<Entry> = curves
         .iter()
         .enumerate()
         .filter_map(|(i, c)| {
             let label = c.label.clone()?;
-            Some(Entry::new(Swatch::solid(curve_colour(i, c), LINE_W), label))
+            let colour = curve_colour(i, c);
+            let swatch = if dots_only(c) {
+                Swatch::Dot(colour)
+            } else {
+                Swatch::solid(colour, LINE_W)
+            };
+            Some(Entry::new(swatch, label))
         })
         .collect();
     if curves.iter().any(|c| c.stuck.iter().any(|s| *s)) {
