@@ -332,7 +332,7 @@ fn all_f32_note(contexts: &[GpuContext], autos: &[(Precision, &'static str)]) ->
             .collect()
     };
     format!(
-        "--adapter all runs every adapter in f32, since one precision serves all: {} would run f64 alone,          but not {}; --adapter NAME runs f64 on one adapter",
+        "--adapter all runs every adapter in f32, since one precision serves all: {} would run f64 alone, but not {}; --adapter NAME runs f64 on one adapter",
         names(Precision::F64).join(", "),
         names(Precision::F32).join(", ")
     )

@@ -271,6 +271,23 @@ fn figures_writes_every_png_beside_its_csv() {
         .map(|e| e.unwrap().metadata().unwrap().len())
         .sum();
     assert!(total < 10_000_000, "figures directory {total} bytes");
+    // At the default size (1200x800) it stays under 15 MB: the CSVs do not
+    // depend on the size, and a PNG grows at most with its pixel count
+    // (1.6 MB here, 2.2 MB there, seen).
+    let bytes_of = |ext: &str| -> u64 {
+        std::fs::read_dir(out)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == ext))
+            .map(|p| p.metadata().unwrap().len())
+            .sum()
+    };
+    let scale = (1200 * 800) as f64 / f64::from(WIDTH * HEIGHT);
+    let at_default = total as f64 + (scale - 1.0) * bytes_of("png") as f64;
+    assert!(
+        at_default < 15e6,
+        "figures at 1200x800: at most {at_default:.0} bytes"
+    );
     // The whole command stays well inside its budget (10 minutes on 2 cores).
     assert!(wall.as_secs() < 300, "figures took {wall:?}");
 }

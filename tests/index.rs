@@ -117,6 +117,25 @@ fn fig14_with_above_fraction_0_differs_from_the_paper_and_agrees_once_it_crosses
         ..crossing
     };
     assert_eq!(orbit_verdict(&claim, &slip).cell(), "differs: stick");
+    // A fraction not measured (NaN) agrees with no claim, either way.
+    let unmeasured = OrbitMeasured {
+        stick_fraction: f64::NAN,
+        above_fraction: f64::NAN,
+        ..crossing
+    };
+    assert_eq!(
+        orbit_verdict(&claim, &unmeasured).cell(),
+        "differs: stick, crossing"
+    );
+    let never = OrbitClaim {
+        sticks: false,
+        crosses: Some(false),
+        ..claim
+    };
+    assert_eq!(
+        orbit_verdict(&never, &unmeasured).cell(),
+        "differs: stick, crossing"
+    );
 }
 
 #[test]

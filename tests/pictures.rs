@@ -581,3 +581,43 @@ fn a_curve_of_lone_points_has_a_dot_in_the_legend_and_a_line_a_line() {
         "the orbit's swatch is a line: {line} px wide"
     );
 }
+
+#[test]
+fn cells_without_a_value_add_no_class_to_a_period_map() {
+    // NaN cells (lanes that lost contact) are light grey and not in the
+    // legend: no "no period" class appears where every finite cell has one.
+    let dir = out_dir("nan-cells");
+    let v1: Vec<f64> = (0..4).map(f64::from).collect();
+    let v2 = [0.0, 1.0];
+    let values = [1.0, 2.0, f64::NAN, 1.0, 2.0, 1.0, f64::NAN, 2.0];
+    let path = dir.join("r.png");
+    let map = RegimeMap {
+        p1: "f",
+        v1: &v1,
+        p2: "w",
+        v2: &v2,
+        layer: "period",
+        values: &values,
+        kind: LayerKind::Periods { p_max: 50 },
+    };
+    plot::regime(&path, &opts(900, 600), "regime map: period", &map).unwrap();
+    let img = Img::read(&path);
+    let (_, r, _, _) = img.frame();
+    let count = |c: Rgb, xs: std::ops::Range<usize>| {
+        xs.flat_map(|x| (0..img.h).map(move |y| (x, y)))
+            .filter(|&(x, y)| img.px(x, y) == c)
+            .count()
+    };
+    assert!(
+        count(Rgb::NO_VALUE, 0..r) > 100,
+        "the NaN cells are light grey"
+    );
+    // A swatch is a filled block; the legend's rims are one-pixel lines.
+    let block = |c: Rgb| {
+        (r + 2..img.w - 5).any(|x| {
+            (0..img.h - 5).any(|y| (0..5).all(|i| (0..5).all(|j| img.px(x + i, y + j) == c)))
+        })
+    };
+    assert!(block(Rgb::NO_VALUE), "a 'no value' swatch");
+    assert!(!block(Rgb::NO_PERIOD), "no 'no period' swatch");
+}

@@ -77,14 +77,18 @@ fn private_dir(dir: &std::path::Path) -> std::io::Result<()> {
         Err(e) if e.kind() != std::io::ErrorKind::AlreadyExists => return Err(e),
         _ => {}
     }
-    // A directory someone else made first is not ours to use: setting its
-    // mode fails, and so does this.
+    // A directory someone else made first is not ours to use (root could
+    // set its mode, so its owner is checked), nor is a link.
     #[cfg(unix)]
     {
-        use std::os::unix::fs::PermissionsExt;
+        use std::os::unix::fs::{MetadataExt, PermissionsExt};
         let meta = std::fs::symlink_metadata(dir)?;
         if !meta.is_dir() {
             return Err(std::io::Error::other("not a directory"));
+        }
+        let me = std::fs::metadata("/proc/self")?.uid();
+        if meta.uid() != me {
+            return Err(std::io::Error::other("owned by another user"));
         }
         std::fs::set_permissions(dir, std::fs::Permissions::from_mode(0o700))?;
     }

@@ -135,9 +135,10 @@ pub struct Written {
 /// How much of a big table its CSV holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Tables {
-    /// A table of more than this many rows holds every k-th row (the first
-    /// and last kept), for the least k that fits; the index names each one
-    /// so thinned and the pictures are drawn from every row.
+    /// A table of more than this many rows (max) holds every k-th row, the
+    /// first and last kept, k = ceil(rows / max): at most max + 1 rows.
+    /// The index names each one so thinned; the pictures are drawn from
+    /// every row.
     Thinned(usize),
     /// Every row of every table (about 50 MB in all; Fig. 12's alone 10 MB).
     Whole,
@@ -416,9 +417,9 @@ impl Figures<'_> {
 /// every row).
 pub const TABLE_ROWS: usize = 6000;
 
-/// `text` (a header line, then rows) with at most about `max` rows: every
-/// k-th row from the first, and the last, for the least k that fits; with
-/// k and the rows `text` has.
+/// `text` (a header line, then rows) with at most `max` + 1 rows: every
+/// k-th row from the first, and the last, k = ceil(rows / max); with k and
+/// the rows `text` has.
 fn thinned(text: &str, max: usize) -> (std::borrow::Cow<'_, str>, usize, usize) {
     let rows = text.lines().count().saturating_sub(1);
     if rows <= max {

@@ -92,10 +92,15 @@ pub fn orbit_verdict(claim: &OrbitClaim, m: &OrbitMeasured) -> Verdict {
         (0, 0) if m.lyapunov.is_some_and(|l| l > 0.0) => {}
         (0, 0) => v.differences.push((
             "period",
-            format!(
-                "the paper's chaos against no period found but a Lyapunov exponent of {}",
-                m.lyapunov.map_or("-".into(), |l| format!("{l:.4}"))
-            ),
+            match m.lyapunov {
+                Some(l) => format!(
+                    "the paper's chaos against no period found but a Lyapunov exponent of {l:.4}"
+                ),
+                None => {
+                    "the paper's chaos against no period found and no Lyapunov exponent computed"
+                        .to_string()
+                }
+            },
         )),
         (a, b) if a == b => {}
         (a, b) => v.differences.push((
@@ -107,8 +112,9 @@ pub fn orbit_verdict(claim: &OrbitClaim, m: &OrbitMeasured) -> Verdict {
             ),
         )),
     }
+    // A fraction that was not measured (NaN) agrees with no claim.
     let sticks = m.stick_fraction > 0.0;
-    if sticks != claim.sticks {
+    if !m.stick_fraction.is_finite() || sticks != claim.sticks {
         v.differences.push((
             "stick",
             format!(
@@ -124,7 +130,7 @@ pub fn orbit_verdict(claim: &OrbitClaim, m: &OrbitMeasured) -> Verdict {
     }
     if let Some(crosses) = claim.crosses {
         v.checked.push("crossing");
-        if crosses != (m.above_fraction > 0.0) {
+        if !m.above_fraction.is_finite() || crosses != (m.above_fraction > 0.0) {
             v.differences.push((
                 "crossing",
                 format!(

@@ -169,7 +169,15 @@ pub fn regime(
             });
         }
     };
-    let classes = class_colours(map.values.iter().map(|v| category(*v)), p_max.is_some());
+    // Classes of the finite cells only: a NaN cell is grey (no value), not
+    // a class of its own.
+    let classes = class_colours(
+        map.values
+            .iter()
+            .filter(|v| v.is_finite())
+            .map(|v| category(*v)),
+        p_max.is_some(),
+    );
     let colour = |v: f64| classes.colour(category(v));
     let entries = classes.entries(map, p_max);
     view.render_with_legend(path, opts, &entries, |k| cell(&colour, k))

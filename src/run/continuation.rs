@@ -16,7 +16,9 @@ const FLUSH_LANES: usize = 4096;
 /// The lanes of a walk held until every lane before them is in: the walk's
 /// runs advance side by side (run k over its own stretch of values, a down
 /// walk from its top), so a lane waits for the runs below it. Memory holds
-/// the lanes not yet written: at most the walk's, for a down walk. The
+/// the lanes not yet written: with R runs, up to (R - 1) / R of an up
+/// walk's lanes, and all of a down walk's ([`write_continuation`] checks
+/// the host has the memory for them before it starts). The
 /// binary and the Python package both write walks through
 /// [`write_continuation`], so their rows agree row for row.
 pub struct InLaneOrder {
@@ -63,6 +65,17 @@ pub fn write_continuation<D: RowDestination>(
         )),
         None => None,
     };
+    // Lanes wait for the runs below them, so a walk may hold all of its
+    // lanes at once (a down walk does): refused before it starts where
+    // the host has not the memory for them.
+    crate::sweep::limits::check_host_bytes_held(
+        &format!("a continuation over {} values", c.values.len()),
+        c.values.len() as u64,
+        crate::sweep::limits::result_bytes(c.schedule.samples),
+        "lanes",
+        "held until the lanes before them are in",
+    )
+    .map_err(|e| RunError::Refused(Box::new(e)))?;
     let mut order = InLaneOrder::new(c.values.len());
     let mut ready: Vec<(usize, LaneResult)> = Vec::new();
     c.run(sel.engine.as_ref(), sel.precision, |i, r| {
@@ -78,6 +91,7 @@ pub fn write_continuation<D: RowDestination>(
         Ok::<(), RunError>(())
     })?;
     write_ready(c, sel, w, refine, &mut ready)?;
+    debug_assert_eq!(order.next, c.values.len(), "every lane of the walk came in");
     w.flush()
 }
 
@@ -96,14 +110,18 @@ fn write_ready<D: RowDestination>(
         }
         return Ok(());
     };
-    let lanes: Vec<(crate::model::Params, &LaneResult)> = ready
-        .iter()
-        .map(|(i, r)| (c.base.with(c.param, c.values[*i]), r))
-        .collect();
-    let floquet = super::lanes_floquet(sel, &c.schedule, &lanes, &tol, precision)?;
-    for ((i, r), f) in ready.iter().zip(&floquet) {
-        w.rows
-            .lane(&[c.values[*i]], *i, r, Some(c.direction), f.as_ref());
+    // At most FLUSH_LANES orbits per Floquet round, however many lanes a
+    // finished run released at once.
+    for batch in ready.chunks(FLUSH_LANES) {
+        let lanes: Vec<(crate::model::Params, &LaneResult)> = batch
+            .iter()
+            .map(|(i, r)| (c.base.with(c.param, c.values[*i]), r))
+            .collect();
+        let floquet = super::lanes_floquet(sel, &c.schedule, &lanes, &tol, precision)?;
+        for ((i, r), f) in batch.iter().zip(&floquet) {
+            w.rows
+                .lane(&[c.values[*i]], *i, r, Some(c.direction), f.as_ref());
+        }
     }
     ready.clear();
     Ok(())
