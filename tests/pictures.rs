@@ -99,6 +99,23 @@ fn assert_nothing_cut(img: &Img, what: &str) {
     );
 }
 
+/// A period map (p_max 50) of `values` over f `v1` by w `v2`, `width` x 600
+/// pixels, written into `dir` and read back.
+fn period_map(dir: &Path, v1: &[f64], v2: &[f64], values: &[f64], width: u32) -> Img {
+    let path = dir.join("r.png");
+    let map = RegimeMap {
+        p1: "f",
+        v1,
+        p2: "w",
+        v2,
+        layer: "period",
+        values,
+        kind: LayerKind::Periods { p_max: 50 },
+    };
+    plot::regime(&path, &opts(width, 600), "regime map: period", &map).unwrap();
+    Img::read(&path)
+}
+
 #[test]
 fn regime_periods_each_get_their_own_colour_and_period_0_is_grey() {
     let dir = out_dir("periods");
@@ -107,19 +124,7 @@ fn regime_periods_each_get_their_own_colour_and_period_0_is_grey() {
     let v1: Vec<f64> = (0..periods.len()).map(|i| i as f64).collect();
     let v2 = [0.0, 1.0];
     let values: Vec<f64> = v2.iter().flat_map(|_| periods).collect();
-    let o = opts(1000, 600);
-    let path = dir.join("r.png");
-    let map = RegimeMap {
-        p1: "f",
-        v1: &v1,
-        p2: "w",
-        v2: &v2,
-        layer: "period",
-        values: &values,
-        kind: LayerKind::Periods { p_max: 50 },
-    };
-    plot::regime(&path, &o, "regime map: period", &map).unwrap();
-    let img = Img::read(&path);
+    let img = period_map(&dir, &v1, &v2, &values, 1000);
     let (l, r, t, b) = img.frame();
     let y = (t + b) / 2;
     let cell = |i: usize| {
@@ -590,18 +595,7 @@ fn cells_without_a_value_add_no_class_to_a_period_map() {
     let v1: Vec<f64> = (0..4).map(f64::from).collect();
     let v2 = [0.0, 1.0];
     let values = [1.0, 2.0, f64::NAN, 1.0, 2.0, 1.0, f64::NAN, 2.0];
-    let path = dir.join("r.png");
-    let map = RegimeMap {
-        p1: "f",
-        v1: &v1,
-        p2: "w",
-        v2: &v2,
-        layer: "period",
-        values: &values,
-        kind: LayerKind::Periods { p_max: 50 },
-    };
-    plot::regime(&path, &opts(900, 600), "regime map: period", &map).unwrap();
-    let img = Img::read(&path);
+    let img = period_map(&dir, &v1, &v2, &values, 900);
     let (_, r, _, _) = img.frame();
     let count = |c: Rgb, xs: std::ops::Range<usize>| {
         xs.flat_map(|x| (0..img.h).map(move |y| (x, y)))
