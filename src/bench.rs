@@ -480,7 +480,7 @@ fn gpu_rows(
             let t = Stopwatch::start();
             gpu.run_with(&spec, 0..spec.lanes(), precision, opts)?;
             let row = Measured {
-                backend: gpu.describe(),
+                backend: format!("gpu {}", gpu.describe()),
                 precision,
                 events,
                 spec: &spec,

@@ -3,14 +3,10 @@
 //! line, the example, the benches and the tests choose engines here; what
 //! is said on stderr about the choice is the caller's.
 
-use crate::classify::{LaneSummary, PeriodTolerance};
+use crate::classify::PeriodTolerance;
 use crate::gpu::{GpuContext, GpuEngine, GpuError};
-use crate::sweep::density::DensityGrid;
 use crate::sweep::multi::MultiEngine;
-use crate::sweep::{
-    CpuEngine, EngineError, EngineResult, EngineStats, LaneEngine, Precision, SweepSpec,
-};
-use std::ops::Range;
+use crate::sweep::{CpuEngine, LaneEngine, Precision};
 use std::sync::Arc;
 
 /// Where lanes run (`--backend`).
@@ -118,48 +114,6 @@ pub struct Selection {
     pub notes: Vec<String>,
 }
 
-/// A GPU engine named by its adapter alone (`llvmpipe ... [vulkan], a
-/// software (CPU) adapter`): the engine's own name says `gpu` first,
-/// which a CPU rasteriser is not. Everything else is the engine's.
-struct OnAdapter(GpuEngine);
-
-impl LaneEngine for OnAdapter {
-    fn describe(&self) -> String {
-        self.0.context().describe()
-    }
-
-    fn run(&self, spec: &SweepSpec, range: Range<usize>, precision: Precision) -> EngineResult {
-        self.0.run(spec, range, precision)
-    }
-
-    fn run_density(
-        &self,
-        spec: &SweepSpec,
-        range: Range<usize>,
-        precision: Precision,
-        grid: &mut DensityGrid,
-        keep_samples: bool,
-    ) -> EngineResult {
-        self.0
-            .run_density(spec, range, precision, grid, keep_samples)
-    }
-
-    fn summarise(
-        &self,
-        spec: &SweepSpec,
-        range: Range<usize>,
-        precision: Precision,
-        tol: &PeriodTolerance,
-        grid: Option<&mut DensityGrid>,
-    ) -> Result<Vec<LaneSummary>, EngineError> {
-        self.0.summarise(spec, range, precision, tol, grid)
-    }
-
-    fn stats(&self) -> EngineStats {
-        self.0.stats()
-    }
-}
-
 /// `--precision auto` on an adapter of type `device`: f32 on discrete, integrated and
 /// virtual GPUs, whose f64 units run at a fraction of the f32 rate (1/64 on
 /// consumer NVIDIA cards; on data-centre parts f64 sqrt and division are
@@ -220,7 +174,7 @@ pub fn select(
                 };
                 return Ok(Selection {
                     selected: Selected {
-                        engine: Box::new(OnAdapter(gpu)),
+                        engine: Box::new(gpu),
                         precision,
                         backend: "gpu",
                         precision_reason,
@@ -304,8 +258,7 @@ fn all_adapters(
     let engines: Vec<(Box<dyn LaneEngine + Send + Sync>, f64)> = contexts
         .into_iter()
         .map(|ctx| {
-            let engine: Box<dyn LaneEngine + Send + Sync> =
-                Box::new(OnAdapter(GpuEngine::new(Arc::new(ctx))));
+            let engine: Box<dyn LaneEngine + Send + Sync> = Box::new(GpuEngine::new(Arc::new(ctx)));
             (engine, 1.0)
         })
         .collect();

@@ -9,10 +9,12 @@
 use crate::errors::Failure;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use sdsweep::classify::PeriodTolerance;
 use sdsweep::engine::{Backend, PrecisionChoice, Selected};
 use sdsweep::sweep::density::DensityGrid;
-use sdsweep::sweep::{EngineError, EngineResult, EngineStats, LaneEngine, Precision, SweepSpec};
-use std::ops::Range;
+use sdsweep::sweep::{
+    EngineError, EngineResult, EngineStats, GridRef, LaneEngine, Lanes, Summaries,
+};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -207,37 +209,19 @@ impl LaneEngine for Stoppable {
         self.inner.engine.describe()
     }
 
-    fn run(&self, spec: &SweepSpec, range: Range<usize>, precision: Precision) -> EngineResult {
+    fn run_lanes(&self, lanes: Lanes) -> EngineResult {
         self.check()?;
-        self.inner.engine.run(spec, range, precision)
+        self.inner.engine.run_lanes(lanes)
     }
 
-    fn run_density(
-        &self,
-        spec: &SweepSpec,
-        range: Range<usize>,
-        precision: Precision,
-        grid: &mut DensityGrid,
-        keep_samples: bool,
-    ) -> EngineResult {
+    fn density_lanes(&self, lanes: Lanes, grid: &mut DensityGrid, keep: bool) -> EngineResult {
         self.check()?;
-        self.inner
-            .engine
-            .run_density(spec, range, precision, grid, keep_samples)
+        self.inner.engine.density_lanes(lanes, grid, keep)
     }
 
-    fn summarise(
-        &self,
-        spec: &SweepSpec,
-        range: Range<usize>,
-        precision: Precision,
-        tol: &sdsweep::classify::PeriodTolerance,
-        grid: Option<&mut DensityGrid>,
-    ) -> Result<Vec<sdsweep::classify::LaneSummary>, EngineError> {
+    fn summarise_lanes(&self, lanes: Lanes, tol: &PeriodTolerance, grid: GridRef) -> Summaries {
         self.check()?;
-        self.inner
-            .engine
-            .summarise(spec, range, precision, tol, grid)
+        self.inner.engine.summarise_lanes(lanes, tol, grid)
     }
 
     fn stats(&self) -> EngineStats {

@@ -11,10 +11,13 @@ use super::dispatch::{DispatchLimits, DispatchPlan};
 use super::error::GpuError;
 use super::layout::{DENSITY_FAILED, DENSITY_STORE, DENSITY_STREAM, STATE_REALS, STATE_WORDS};
 use super::pipeline::{PipelineKey, Pipelines, WORKGROUP_SIZE, forcing_table_for};
-use crate::classify::{LaneSummary, PeriodTolerance};
+use crate::classify::PeriodTolerance;
 use crate::integrate::{LaneResult, Status};
 use crate::sweep::density::DensityGrid;
-use crate::sweep::{EngineError, EngineResult, EngineStats, LaneEngine, Precision, SweepSpec};
+use crate::sweep::{
+    EngineError, EngineResult, EngineStats, GridRef, LaneEngine, Lanes, Precision, Summaries,
+    SweepSpec,
+};
 use std::ops::Range;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -704,38 +707,39 @@ impl CutRetry {
 }
 
 impl LaneEngine for GpuEngine {
+    /// The adapter's name, backend and type ([`GpuContext::describe`]).
     fn describe(&self) -> String {
-        format!("gpu {}", self.ctx.describe())
+        self.ctx.describe()
     }
 
-    fn run(&self, spec: &SweepSpec, range: Range<usize>, precision: Precision) -> EngineResult {
-        self.run_with(spec, range, precision, RunOptions::default())
+    fn run_lanes(&self, lanes: Lanes) -> EngineResult {
+        self.run_with(
+            lanes.spec,
+            lanes.range,
+            lanes.precision,
+            RunOptions::default(),
+        )
     }
 
-    fn run_density(
-        &self,
-        spec: &SweepSpec,
-        range: Range<usize>,
-        precision: Precision,
-        grid: &mut DensityGrid,
-        keep_samples: bool,
-    ) -> EngineResult {
-        if !keep_samples && spec.tangents.is_none() {
-            return self.run_density_streamed(spec, range, precision, grid);
+    fn density_lanes(&self, lanes: Lanes, grid: &mut DensityGrid, keep: bool) -> EngineResult {
+        if !keep && lanes.spec.tangents.is_none() {
+            return self.run_density_streamed(lanes.spec, lanes.range, lanes.precision, grid);
         }
         // A Floquet pass's log growth is a sum over its samples' growth on
         // the host: its samples are stored and read back, then dropped when
         // not asked for.
         let mut reader = LaneReader { keep_samples: true };
+        let opts = RunOptions::default();
+        let store = Some((grid, DENSITY_STORE));
         let mut results = self.run_inner(
-            spec,
-            range,
-            precision,
-            RunOptions::default(),
-            Some((grid, DENSITY_STORE)),
+            lanes.spec,
+            lanes.range,
+            lanes.precision,
+            opts,
+            store,
             &mut reader,
         )?;
-        if !keep_samples {
+        if !keep {
             results.iter_mut().for_each(|r| r.samples = Vec::new());
         }
         Ok(results)
@@ -745,22 +749,12 @@ impl LaneEngine for GpuEngine {
     /// grid binned from the stored samples before they are classified;
     /// lanes with Lyapunov exponents or Floquet tangents are summarised on
     /// the host.
-    fn summarise(
-        &self,
-        spec: &SweepSpec,
-        range: Range<usize>,
-        precision: Precision,
-        tol: &PeriodTolerance,
-        grid: Option<&mut DensityGrid>,
-    ) -> Result<Vec<LaneSummary>, EngineError> {
-        if carries_tangent(spec) {
-            return crate::sweep::summarise_on_host(self, spec, range, precision, tol, grid);
+    fn summarise_lanes(&self, lanes: Lanes, tol: &PeriodTolerance, grid: GridRef) -> Summaries {
+        if carries_tangent(lanes.spec) {
+            return crate::sweep::summarise_on_host(self, lanes, tol, grid);
         }
-        Ok(self
-            .summaries_into(spec, range, precision, tol, grid)?
-            .into_iter()
-            .map(|l| l.summary)
-            .collect())
+        let summaries = self.summaries_into(lanes.spec, lanes.range, lanes.precision, tol, grid)?;
+        Ok(summaries.into_iter().map(|s| s.summary).collect())
     }
 
     /// What every engine on this engine's context did so far.

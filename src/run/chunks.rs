@@ -510,7 +510,7 @@ fn fail_hook(chunk: usize) -> Option<crate::sweep::EngineError> {
 mod tests {
     use super::*;
     use crate::integrate::LaneResult;
-    use crate::sweep::{CpuEngine, EngineResult, LaneEngine, Precision};
+    use crate::sweep::{CpuEngine, EngineResult, LaneEngine, Lanes, Precision};
     use std::sync::{Arc, Mutex};
     use std::time::Duration;
 
@@ -524,14 +524,12 @@ mod tests {
             "logged cpu".into()
         }
 
-        fn run(
-            &self,
-            spec: &SweepSpec,
-            range: std::ops::Range<usize>,
-            p: Precision,
-        ) -> EngineResult {
-            self.0.lock().unwrap().push(format!("run {}", range.start));
-            CpuEngine.run(spec, range, p)
+        fn run_lanes(&self, lanes: Lanes) -> EngineResult {
+            self.0
+                .lock()
+                .unwrap()
+                .push(format!("run {}", lanes.range.start));
+            CpuEngine.run_lanes(lanes)
         }
     }
 

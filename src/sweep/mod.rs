@@ -12,10 +12,12 @@ pub mod progress;
 pub mod shard;
 pub use shard::Shard;
 
+use crate::classify::PeriodTolerance;
 use crate::integrate::{
     LaneOptions, LaneResult, LaneState, Schedule, ScheduleError, run_lanes_in, run_tangent_lanes_in,
 };
 use crate::model::{Param, ParamError, Params};
+use density::DensityGrid;
 use serde::{Deserialize, Serialize};
 use std::ops::Range;
 
@@ -449,40 +451,71 @@ impl SweepSpec {
     }
 }
 
-/// Something that runs lanes of a sweep: the GPU or the CPU.
+/// Which lanes an engine call runs: lanes `range` of `spec`, in
+/// `precision`. What every [`LaneEngine`] method takes first.
+#[derive(Clone, Debug)]
+pub struct Lanes<'a> {
+    /// The sweep the lanes belong to.
+    pub spec: &'a SweepSpec,
+    /// The lanes to run, in order.
+    pub range: Range<usize>,
+    /// The arithmetic they run in.
+    pub precision: Precision,
+}
+
+impl<'a> Lanes<'a> {
+    /// Lanes `range` of `spec`, in `precision`.
+    pub fn new(spec: &'a SweepSpec, range: Range<usize>, precision: Precision) -> Self {
+        Lanes {
+            spec,
+            range,
+            precision,
+        }
+    }
+
+    /// The same request for lanes `range` (a part of this one).
+    pub fn part(&self, range: Range<usize>) -> Lanes<'a> {
+        Lanes::new(self.spec, range, self.precision)
+    }
+}
+
+/// What [`LaneEngine::summarise_lanes`] returns: a summary per lane of
+/// the range, in order, or why none.
+pub type Summaries = Result<Vec<crate::classify::LaneSummary>, EngineError>;
+
+/// Something that runs lanes of a sweep: the GPU or the CPU. An engine
+/// implements the methods that take [`Lanes`]; callers may use either
+/// those or the provided [`LaneEngine::run`], [`LaneEngine::run_density`]
+/// and [`LaneEngine::summarise`], which take the request's parts.
 pub trait LaneEngine {
     /// What runs the lanes (`cpu (rayon, 2 threads)`, an adapter's name).
     fn describe(&self) -> String;
 
-    /// Runs lanes `range` of `spec` to the end of the schedule, in order.
-    fn run(&self, spec: &SweepSpec, range: Range<usize>, precision: Precision) -> EngineResult;
+    /// Runs `lanes` to the end of the schedule, in order.
+    fn run_lanes(&self, lanes: Lanes) -> EngineResult;
 
-    /// [`LaneEngine::run`], also counting every sample of the lanes that end
-    /// `ok` into `grid` (column: the lane's axis-0 value; row: x). Without
-    /// `keep_samples` the results come back without samples (a density-only
-    /// sweep). This default bins on the host, running the lanes in parts
-    /// whose samples fit the default chunk memory when they are not kept;
-    /// the GPU bins on the device and then reads back no samples it is not
-    /// asked for.
-    fn run_density(
-        &self,
-        spec: &SweepSpec,
-        range: Range<usize>,
-        precision: Precision,
-        grid: &mut density::DensityGrid,
-        keep_samples: bool,
-    ) -> EngineResult {
-        let part = if keep_samples {
-            range.len()
+    /// [`LaneEngine::run_lanes`], also counting every sample of the lanes
+    /// that end `ok` into `grid` (column: the lane's axis-0 value; row: x).
+    /// Without `keep` the results come back without samples (a
+    /// density-only sweep). This default bins on the host, running the
+    /// lanes in parts whose samples fit the default chunk memory when they
+    /// are not kept; the GPU bins on the device and then reads back no
+    /// samples it is not asked for.
+    fn density_lanes(&self, lanes: Lanes, grid: &mut DensityGrid, keep: bool) -> EngineResult {
+        let part = if keep {
+            lanes.range.len()
         } else {
-            limits::chunk_lanes_in(limits::DEFAULT_CHUNK_MEMORY_MIB, spec.schedule.samples)
+            limits::chunk_lanes_in(
+                limits::DEFAULT_CHUNK_MEMORY_MIB,
+                lanes.spec.schedule.samples,
+            )
         };
-        in_parts(range, part, |range| {
-            let mut results = self.run(spec, range.clone(), precision)?;
+        in_parts(lanes.range.clone(), part, |range| {
+            let mut results = self.run_lanes(lanes.part(range.clone()))?;
             for (lane, r) in range.zip(results.iter_mut()) {
-                let param = spec.lane_coords(lane).first().copied();
+                let param = lanes.spec.lane_coords(lane).first().copied();
                 grid.add_lane(param.unwrap_or(f64::NAN), r);
-                if !keep_samples {
+                if !keep {
                     r.samples = Vec::new();
                 }
             }
@@ -490,25 +523,17 @@ pub trait LaneEngine {
         })
     }
 
-    /// Runs lanes `range` of `spec` and returns only each lane's summary
-    /// (its period found with `tol` over the schedule's samples, time
-    /// shares, episodes, status: [`LaneSummary::new`]), counting the
-    /// samples into `grid` as [`LaneEngine::run_density`] does. For
-    /// sweeps whose lanes are written as summaries alone. This default
-    /// summarises on the host, in parts whose samples fit the default chunk
-    /// memory; the GPU classifies on the device and reads back a record per
-    /// lane.
+    /// Runs `lanes` and returns only each lane's summary (its period found
+    /// with `tol` over the schedule's samples, time shares, episodes,
+    /// status: [`LaneSummary::new`]), counting the samples into `grid` as
+    /// [`LaneEngine::density_lanes`] does. For sweeps whose lanes are
+    /// written as summaries alone. This default summarises on the host
+    /// ([`summarise_on_host`]); the GPU classifies on the device and reads
+    /// back a record per lane.
     ///
     /// [`LaneSummary::new`]: crate::classify::LaneSummary::new
-    fn summarise(
-        &self,
-        spec: &SweepSpec,
-        range: Range<usize>,
-        precision: Precision,
-        tol: &crate::classify::PeriodTolerance,
-        grid: Option<&mut density::DensityGrid>,
-    ) -> Result<Vec<crate::classify::LaneSummary>, EngineError> {
-        summarise_on_host(self, spec, range, precision, tol, grid)
+    fn summarise_lanes(&self, lanes: Lanes, tol: &PeriodTolerance, grid: GridRef) -> Summaries {
+        summarise_on_host(self, lanes, tol, grid)
     }
 
     /// What the engine did so far (over its lifetime; zero where it does
@@ -516,7 +541,39 @@ pub trait LaneEngine {
     fn stats(&self) -> EngineStats {
         EngineStats::default()
     }
+
+    /// Runs lanes `range` of `spec` in `precision`: [`LaneEngine::run_lanes`].
+    fn run(&self, spec: &SweepSpec, range: Range<usize>, precision: Precision) -> EngineResult {
+        self.run_lanes(Lanes::new(spec, range, precision))
+    }
+
+    /// [`LaneEngine::density_lanes`] of lanes `range` of `spec` in `precision`.
+    fn run_density(
+        &self,
+        spec: &SweepSpec,
+        range: Range<usize>,
+        precision: Precision,
+        grid: &mut DensityGrid,
+        keep_samples: bool,
+    ) -> EngineResult {
+        self.density_lanes(Lanes::new(spec, range, precision), grid, keep_samples)
+    }
+
+    /// [`LaneEngine::summarise_lanes`] of lanes `range` of `spec` in `precision`.
+    fn summarise(
+        &self,
+        spec: &SweepSpec,
+        range: Range<usize>,
+        precision: Precision,
+        tol: &PeriodTolerance,
+        grid: GridRef<'_>,
+    ) -> Summaries {
+        self.summarise_lanes(Lanes::new(spec, range, precision), tol, grid)
+    }
 }
+
+/// The density grid a summary run counts samples into, if any.
+pub type GridRef<'a> = Option<&'a mut DensityGrid>;
 
 /// `f` over `range` in consecutive parts of at most `part` lanes (one
 /// call for an empty range), the results joined in order.
@@ -543,21 +600,21 @@ pub fn in_parts<T>(
 /// each lane is summarised by [`host_summary`].
 pub fn summarise_on_host<E: LaneEngine + ?Sized>(
     engine: &E,
-    spec: &SweepSpec,
-    range: Range<usize>,
-    precision: Precision,
-    tol: &crate::classify::PeriodTolerance,
-    mut grid: Option<&mut density::DensityGrid>,
-) -> Result<Vec<crate::classify::LaneSummary>, EngineError> {
-    let part = limits::chunk_lanes_in(limits::DEFAULT_CHUNK_MEMORY_MIB, spec.schedule.samples);
-    in_parts(range, part, |range| {
+    lanes: Lanes<'_>,
+    tol: &PeriodTolerance,
+    mut grid: GridRef<'_>,
+) -> Summaries {
+    let samples = lanes.spec.schedule.samples;
+    let part = limits::chunk_lanes_in(limits::DEFAULT_CHUNK_MEMORY_MIB, samples);
+    in_parts(lanes.range.clone(), part, |range| {
+        let part = lanes.part(range);
         let results = match grid.as_deref_mut() {
-            Some(g) => engine.run_density(spec, range, precision, g, true)?,
-            None => engine.run(spec, range, precision)?,
+            Some(g) => engine.density_lanes(part, g, true)?,
+            None => engine.run_lanes(part)?,
         };
         Ok(results
             .iter()
-            .map(|r| host_summary(r, spec.schedule.samples, tol))
+            .map(|r| host_summary(r, samples, tol))
             .collect())
     })
 }
@@ -671,8 +728,13 @@ impl LaneEngine for CpuEngine {
         )
     }
 
-    fn run(&self, spec: &SweepSpec, range: Range<usize>, precision: Precision) -> EngineResult {
+    fn run_lanes(&self, lanes: Lanes) -> EngineResult {
         use rayon::prelude::*;
+        let Lanes {
+            spec,
+            range,
+            precision,
+        } = lanes;
         spec.check_runnable(&range)?;
         let tangents = spec.tangents.as_ref().map(|t| &t[range.clone()]);
         let lanes: Vec<(Params, LaneState)> = range

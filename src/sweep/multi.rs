@@ -3,8 +3,8 @@
 //! (`--adapter all`: every GPU adapter of the machine).
 
 use super::density::DensityGrid;
-use super::{EngineError, EngineResult, EngineStats, LaneEngine, Precision, SweepSpec};
-use crate::classify::{LaneSummary, PeriodTolerance};
+use super::{EngineError, EngineResult, EngineStats, GridRef, LaneEngine, Lanes, Summaries};
+use crate::classify::PeriodTolerance;
 use std::ops::Range;
 
 /// Engines sharing every run, each taking a share of the lanes in
@@ -42,21 +42,23 @@ impl MultiEngine {
 }
 
 impl MultiEngine {
-    /// `f` on every engine with its part of `range` (not on an empty part),
+    /// `f` on every engine with its part of `lanes` (not on an empty part),
     /// concurrently; the parts' results in lane order, or the first error.
     fn scatter<T: Send>(
         &self,
-        range: Range<usize>,
-        f: impl Fn(&(dyn LaneEngine + Send + Sync), Range<usize>) -> Result<T, EngineError> + Sync,
+        lanes: &Lanes<'_>,
+        f: impl Fn(&(dyn LaneEngine + Send + Sync), Lanes<'_>) -> Result<T, EngineError> + Sync,
     ) -> Result<Vec<T>, EngineError> {
-        let parts = self.split(range);
+        let parts: Vec<Lanes<'_>> = (self.split(lanes.range.clone()).into_iter())
+            .map(|part| lanes.part(part))
+            .collect();
         let f = &f;
         std::thread::scope(|s| {
             let handles: Vec<_> = self
                 .engines
                 .iter()
                 .zip(parts)
-                .filter(|(_, part)| !part.is_empty())
+                .filter(|(_, part)| !part.range.is_empty())
                 .map(|((engine, _), part)| s.spawn(move || f(engine.as_ref(), part)))
                 .collect();
             handles
@@ -76,56 +78,28 @@ impl LaneEngine for MultiEngine {
         format!("{} engines: {}", names.len(), names.join(" + "))
     }
 
-    fn run(&self, spec: &SweepSpec, range: Range<usize>, precision: Precision) -> EngineResult {
-        let parts = self.scatter(range, |e, part| e.run(spec, part, precision))?;
+    fn run_lanes(&self, lanes: Lanes) -> EngineResult {
+        let parts = self.scatter(&lanes, |e, part| e.run_lanes(part))?;
         Ok(parts.into_iter().flatten().collect())
     }
 
     /// Each engine bins its own lanes into a grid of its own; the grids add up.
-    fn run_density(
-        &self,
-        spec: &SweepSpec,
-        range: Range<usize>,
-        precision: Precision,
-        grid: &mut DensityGrid,
-        keep_samples: bool,
-    ) -> EngineResult {
+    fn density_lanes(&self, lanes: Lanes, grid: &mut DensityGrid, keep: bool) -> EngineResult {
         let empty = grid.empty_like();
-        let parts = self.scatter(range, |e, part| {
+        let parts = self.scatter(&lanes, |e, part| {
             let mut g = empty.clone();
-            let lanes = e.run_density(spec, part, precision, &mut g, keep_samples)?;
-            Ok((lanes, g))
+            Ok((e.density_lanes(part, &mut g, keep)?, Some(g)))
         })?;
-        let mut out = Vec::new();
-        for (lanes, g) in parts {
-            grid.add_counts(&g.counts, &g.stuck);
-            out.extend(lanes);
-        }
-        Ok(out)
+        Ok(gather(parts, Some(grid)))
     }
 
-    fn summarise(
-        &self,
-        spec: &SweepSpec,
-        range: Range<usize>,
-        precision: Precision,
-        tol: &PeriodTolerance,
-        mut grid: Option<&mut DensityGrid>,
-    ) -> Result<Vec<LaneSummary>, EngineError> {
+    fn summarise_lanes(&self, lanes: Lanes, tol: &PeriodTolerance, grid: GridRef) -> Summaries {
         let empty = grid.as_deref().map(DensityGrid::empty_like);
-        let parts = self.scatter(range, |e, part| {
+        let parts = self.scatter(&lanes, |e, part| {
             let mut g = empty.clone();
-            let lanes = e.summarise(spec, part, precision, tol, g.as_mut())?;
-            Ok((lanes, g))
+            Ok((e.summarise_lanes(part, tol, g.as_mut())?, g))
         })?;
-        let mut out = Vec::new();
-        for (lanes, g) in parts {
-            if let (Some(grid), Some(g)) = (grid.as_deref_mut(), g) {
-                grid.add_counts(&g.counts, &g.stuck);
-            }
-            out.extend(lanes);
-        }
-        Ok(out)
+        Ok(gather(parts, grid))
     }
 
     fn stats(&self) -> EngineStats {
@@ -135,12 +109,24 @@ impl LaneEngine for MultiEngine {
     }
 }
 
+/// The parts' lanes joined in order, their grids added into `grid`.
+fn gather<T>(parts: Vec<(Vec<T>, Option<DensityGrid>)>, mut grid: GridRef<'_>) -> Vec<T> {
+    let mut out = Vec::new();
+    for (lanes, g) in parts {
+        if let (Some(grid), Some(g)) = (grid.as_deref_mut(), g) {
+            grid.add_counts(&g.counts, &g.stuck);
+        }
+        out.extend(lanes);
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::integrate::Schedule;
     use crate::model::{Param, Params};
-    use crate::sweep::CpuEngine;
+    use crate::sweep::{CpuEngine, Precision, SweepSpec};
 
     #[test]
     fn split_covers_the_range_in_order_by_weight() {
