@@ -5,11 +5,11 @@
 //
 // The host prepends two generated headers (src/gpu/pipeline.rs
 // `shader_header`, the same as the lane kernel's: `Real`, REAL_MAX,
-// REAL_MIN_POSITIVE, REAL_EPS, WORKGROUP_SIZE, ...; and src/gpu/classify.rs
-// `classify_header`: the lane-state constants it reads (SU_*, STATE_*,
-// STATUS_OK) taken from gpu::layout, the record's size and flag bits, and
-// `copy_record` / `omitted_nonzero`, the record's state fields written out
-// one line each from the host's list of them).
+// REAL_MIN_POSITIVE, REAL_EPS, WORKGROUP_SIZE, ..., and the lane-state
+// layout of gpu::layout, SU_*, STATE_*, STATUS_OK among it; and
+// src/gpu/classify.rs `classify_header`: the record's size and flag bits,
+// and `copy_record` / `omitted_nonzero`, the record's state fields written
+// out one line each from the host's list of them).
 //
 // Exactness. The host classifies in f64; this kernel compares in `Real`
 // (f32 on most GPUs). The scale (largest |x|, |x'|, at least 1) is exact in

@@ -40,22 +40,21 @@
 // and a Taylor series (step_forcing), and a Taylor rotation gives it at
 // sub-step offsets.
 
-// Mode flags (mirror of model::Mode).
-const MODE_SLIP_PLUS: u32 = 0u;     // x' > v0
-const MODE_SLIP_MINUS: u32 = 1u;    // x' < v0
-const MODE_STICK: u32 = 2u;         // x' = v0, held by static friction
+// The constants the host shares with this kernel are not written here: the
+// header defines each from its one definition in Rust
+// (gpu::layout::SHADER_CONSTANTS and REAL_CONSTANTS, where each is
+// documented): the mode flags MODE_SLIP_PLUS (x' > v0), MODE_SLIP_MINUS
+// (x' < v0) and MODE_STICK (x' = v0, held by static friction) of
+// model::Mode; the status flags STATUS_OK, STATUS_LOST_CONTACT (fn(x) <= 0)
+// and STATUS_DIVERGED (a NaN, or beyond DIVERGENCE_BOUND) of
+// integrate::Status; DIVERGENCE_BOUND and MAX_EVENTS_PER_STEP of
+// integrate; WORST_STEP_ITERATIONS, the loop passes one aligned step may
+// take; the descriptor's indices DESC_*; AXIS_NONE; the lane word's NO_BIN
+// and LANE_MODE_SHIFT; BIN_BLOCK; the density modes DENSITY_*; the lane
+// state's reals SR_* and words SU_*, STATE_REALS and STATE_WORDS;
+// SEQ_KEPT and SEQ_PER_WORD; FIXED_UNITS_PER_STEP; MAX_ITERATIONS of
+// integrate::events.
 
-// Status flags (mirror of integrate::Status).
-const STATUS_OK: u32 = 0u;
-const STATUS_LOST_CONTACT: u32 = 1u;    // fn(x) <= 0: the mass left the belt
-const STATUS_DIVERGED: u32 = 2u;        // a NaN, or beyond DIVERGENCE_BOUND
-
-// mirror of integrate::DIVERGENCE_BOUND
-const DIVERGENCE_BOUND: Real = 1.0e6;
-// mirror of integrate::MAX_EVENTS_PER_STEP
-const MAX_EVENTS_PER_STEP: u32 = 8u;
-// mirror of integrate::events::MAX_ITERATIONS
-const MAX_ITERATIONS: u32 = 80u;
 // Halvings of the lower end of a slip event's bracket (mirror of the
 // `for _ in 0..60` of integrate::Stepper::slip_substep).
 const MAX_HALVINGS: u32 = 60u;
@@ -63,85 +62,8 @@ const TAU: Real = 6.283185307179586476925286766559;
 const PI: Real = 3.1415926535897932384626433832795;
 const SQRT_HALF: Real = 0.70710678118654752440084436210485;
 
-// Loop passes one aligned step may take: a sub-step per event plus one
-// (MAX_EVENTS_PER_STEP + 1), per event one margin, up to 60 halvings and
-// MAX_ITERATIONS root evaluations; and the passes of the enclosing loops
-// (the fast loop's batch, its outer loops) that may run before the lane's
-// next budget test.
-const WORST_STEP_ITERATIONS: u32 = 1137u + 8u;
-
-// Layout of the descriptor buffer `desc` (mirror of gpu::runner::DESC_*).
-const DESC_START_X: u32 = 8u;        // x0 (the base parameters at [0, 8))
-const DESC_START_Y: u32 = 9u;        // x'0
-const DESC_USER_PERIOD: u32 = 10u;   // the sampling period where w = 0
-// Axis code meaning "no axis".
-const AXIS_NONE: u32 = 0xffffffffu;
-// Samples one bin_samples invocation counts (mirror of gpu::runner::BIN_BLOCK).
-const BIN_BLOCK: u32 = 16384u;
-// A lane word (lane_word): the lane's density column in its low bits
-// (NO_BIN: outside the grid, or no grid), its start mode above
-// LANE_MODE_SHIFT (mirror of gpu::layout).
-const NO_BIN: u32 = 0x3fffffffu;
-const LANE_MODE_SHIFT: u32 = 30u;
-// How a density run counts samples (mirror of gpu::layout::DENSITY_*):
-// stored, then binned by bin_samples for the lanes that ended ok; binned
-// as they are taken (write_sample), none stored; or stored, then binned by
-// bin_samples for the lanes that did not end ok (the host subtracts them
-// from a streamed grid).
-const DENSITY_STORE: u32 = 0u;
-const DENSITY_STREAM: u32 = 1u;
-const DENSITY_FAILED: u32 = 2u;
-
-// Per-lane state words (mirror of gpu::runner::STATE_*).
-const SR_X: u32 = 0u;
-const SR_Y: u32 = 1u;
-const SR_STICK_FRAC: u32 = 2u;      // partial-step stick time, folded periods
-const SR_ABOVE_FRAC: u32 = 3u;
-const SR_STICK_PERIOD: u32 = 4u;    // partial-step stick time, current period
-const SR_ABOVE_PERIOD: u32 = 5u;
-const SR_STUCK_AT: u32 = 6u;        // x where the current stick began
-const SR_LAST_STUCK: u32 = 7u;      // last completed stick segment: from
-const SR_LAST_BROKE: u32 = 8u;      //   ... to (x at break-away)
-const SR_DX: u32 = 9u;              // tangent vector (LYAPUNOV)
-const SR_DY: u32 = 10u;
-const STATE_REALS: u32 = 11u;
-
 // mirror of integrate::TANGENT_START
 const TANGENT_START: Real = 0.70710678118654752440084436210485;
-
-const SU_MODE: u32 = 0u;
-const SU_STATUS: u32 = 1u;
-const SU_PERIOD: u32 = 2u;
-const SU_STEP: u32 = 3u;
-const SU_STICK_STEPS: u32 = 4u;     // whole steps stuck, sampled window
-const SU_ABOVE_STEPS: u32 = 5u;     // whole steps in slip+, sampled window
-const SU_SAMPLED_STEPS: u32 = 6u;
-const SU_EPISODES: u32 = 7u;
-const SU_SAMPLES: u32 = 8u;         // samples written
-const SU_STUCK: u32 = 9u;           // 1: SR_STUCK_AT holds a stick start
-const SU_HAS_LAST: u32 = 10u;       // 1: SR_LAST_* hold a segment
-// 1: a pass of `advance` ended without its clean exit (a driver's loop
-// limit, TEST_CUT_AT): the lane's state may be inside a step, so the host
-// recomputes the chunk. Sticky: only init_lanes clears it.
-const SU_CUT: u32 = 11u;
-// f32 lanes: the folded partial stick and above times as 64-bit fixed-point
-// counts (low, high words) of 2^-20 dt; f32 sums of 1e5 periods would lose
-// increments, and a compensated sum is undone by compilers that
-// reassociate (lavapipe's does). f64 lanes sum in SR_*_FRAC.
-const SU_STICK_Q: u32 = 12u;
-const SU_ABOVE_Q: u32 = 14u;
-// LYAPUNOV lanes: the modes of the sampled window (mirror of
-// integrate::ModeSequence): how many the lane went through, and the first
-// SEQ_KEPT of them, 2 bits each, SEQ_PER_WORD to a word from the low bits.
-const SU_SEQ_LEN: u32 = 16u;
-const SU_SEQ0: u32 = 17u;
-const SU_SEQ1: u32 = 18u;
-const STATE_WORDS: u32 = 19u;
-// mirror of integrate::MAX_SEQUENCE
-const SEQ_KEPT: u32 = 32u;
-const SEQ_PER_WORD: u32 = 16u;
-// 2^20: fixed-point units per step of the f32 folded times.
-const FIXED_UNITS_PER_STEP: Real = 1048576.0;
 
 // mirror of gpu::pipeline::Uniforms (all u32; 96 bytes)
 struct Uniforms {

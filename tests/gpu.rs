@@ -104,30 +104,43 @@ fn shader_parses_and_validates_for_f32_and_f64_and_layout_matches() {
             }
         }
     }
-    // The layout constants are the same on both sides: every host constant
-    // of gpu::layout is the kernel's, and every lane-state or descriptor
-    // constant of the kernel has its host mirror.
-    let kernel = kernel_u32_constants(gpu::LANE_WGSL);
+    // The layout has one definition: the kernel file declares none of the
+    // host's constants, the generated header declares each once with the
+    // host's value, and the kernel uses each lane-state and descriptor index.
+    let own = kernel_u32_constants(gpu::LANE_WGSL);
+    let header = gpu::shader_header(key(Precision::F32));
+    let declared = kernel_u32_constants(&header);
     for &(name, v) in gpu::layout::SHADER_CONSTANTS {
-        assert_eq!(
-            kernel.get(name),
-            Some(&v),
-            "{name}: host {v}, kernel {:?}",
-            kernel.get(name)
+        assert!(
+            !own.contains_key(name),
+            "{name} declared in lane.wgsl itself"
         );
+        assert_eq!(declared.get(name), Some(&v), "{name}: host {v}");
+        assert_eq!(
+            header.matches(&format!("const {name}: ")).count(),
+            1,
+            "{name} declared once"
+        );
+        if ["SR_", "SU_", "DESC_"].iter().any(|p| name.starts_with(p)) {
+            assert!(uses(gpu::LANE_WGSL, name), "{name} unused by the kernel");
+        }
     }
-    for name in kernel.keys() {
+    for &(name, v) in gpu::layout::REAL_CONSTANTS {
+        assert!(header.contains(&format!("const {name}: Real = {v:?};")));
+        assert!(uses(gpu::LANE_WGSL, name), "{name} unused by the kernel");
+    }
+    // Every lane-state or descriptor constant the kernel names is the host's.
+    for name in code_words(gpu::LANE_WGSL) {
         if ["SR_", "SU_", "DESC_", "STATE_"]
             .iter()
             .any(|p| name.starts_with(p))
         {
             assert!(
                 gpu::layout::SHADER_CONSTANTS.iter().any(|c| c.0 == name),
-                "kernel constant {name} has no host mirror in gpu::layout"
+                "kernel name {name} is no constant of gpu::layout"
             );
         }
     }
-    assert!(kernel.len() >= gpu::layout::SHADER_CONSTANTS.len());
     // No transcendental function in any variant (lavapipe's f64 cos, sin and exp are silently wrong).
     for name in ["cos(", "sin(", "exp(", "log(", "pow(", "tan("] {
         let hits: Vec<_> = gpu::LANE_WGSL
@@ -142,7 +155,32 @@ fn shader_parses_and_validates_for_f32_and_f64_and_layout_matches() {
     }
 }
 
-/// The kernel's `const NAME: u32 = ...;` definitions whose value is a
+/// The words of `src` outside its comments.
+fn code_words(src: &str) -> impl Iterator<Item = &str> {
+    src.lines()
+        .map(|l| l.split("//").next().unwrap_or(""))
+        .flat_map(|l| l.split(|c: char| !c.is_alphanumeric() && c != '_'))
+}
+
+/// Whether `src` names `name` outside its comments (as a whole word).
+fn uses(src: &str, name: &str) -> bool {
+    code_words(src).any(|w| w == name)
+}
+
+/// A variant of the lane kernel with events, in `precision`.
+fn key(precision: Precision) -> gpu::PipelineKey {
+    gpu::PipelineKey {
+        precision,
+        events: true,
+        lyapunov: false,
+        subgroups: true,
+        test_cut_at: 0,
+        forcing_table: false,
+        stream_density: false,
+    }
+}
+
+/// The `const NAME: u32 = ...;` definitions of `src` whose value is a
 /// literal or a sum of literals (`1137u + 8u`, `0xffffffffu`).
 fn kernel_u32_constants(src: &str) -> std::collections::BTreeMap<String, u64> {
     src.lines()

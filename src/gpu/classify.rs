@@ -158,21 +158,14 @@ pub fn worst_passes(samples: u32, p_max: u32) -> u64 {
     n + 2 + top * n - top * (top + 1) / 2
 }
 
-/// The header the classify kernel needs beyond [`shader_header`]: the
-/// lane-state constants it reads (from [`super::layout`], so they follow
-/// the lane kernel's layout), the record's size and flag bits, and the two
+/// The header the classify kernel needs beyond [`shader_header`] (which
+/// declares the lane-state layout of [`super::layout`] for both kernels):
+/// the record's size and flag bits, and the two
 /// functions that copy the record's state fields and test the omitted
 /// ones, one line per field from this file's lists.
 pub fn classify_header(p: Precision) -> String {
     let mut h = String::new();
     for (name, v) in [
-        ("STATE_WORDS", STATE_WORDS as u32),
-        ("STATE_REALS", STATE_REALS as u32),
-        ("SU_MODE", SU_MODE as u32),
-        ("SU_STATUS", SU_STATUS as u32),
-        ("SU_SAMPLES", SU_SAMPLES as u32),
-        ("SU_CUT", SU_CUT as u32),
-        ("STATUS_OK", Status::Ok as u32),
         ("RECORD_WORDS", record_words(p) as u32),
         ("RECORD_REALS", RECORD_STATE_REALS.len() as u32),
         ("FLAG_CUT", FLAG_CUT),

@@ -1,7 +1,8 @@
 //! The layout the host and the kernel share: lane-state words and reals,
-//! the sweep descriptor, flags and limits. Every constant here mirrors a
-//! `const` of `shaders/lane.wgsl` with the same name; [`SHADER_CONSTANTS`]
-//! lists them for the test that checks both sides agree.
+//! the sweep descriptor, flags and limits. They are defined here once: the
+//! kernels' generated header declares each under the same name
+//! ([`SHADER_CONSTANTS`], [`REAL_CONSTANTS`], [`wgsl_constants`]), and
+//! `shaders/lane.wgsl` declares none of them itself.
 
 /// Lane-state reals: x, y.
 pub const SR_X: usize = 0;
@@ -51,10 +52,14 @@ pub const SU_STUCK: usize = 9;
 /// Lane-state word: 1 once `SR_LAST_*` hold a segment.
 pub const SU_HAS_LAST: usize = 10;
 /// Lane-state word: the cut mark (a pass of `advance` ended without its
-/// clean exit).
+/// clean exit, at a driver's loop limit or `TEST_CUT_AT`: the lane's state
+/// may be inside a step, so the host recomputes the chunk). Sticky: only
+/// `init_lanes` clears it.
 pub const SU_CUT: usize = 11;
 /// Lane-state words: the f32 lanes' folded stick time, a 64-bit count of
-/// 2^-20 steps (low, high).
+/// 2^-20 steps (low, high). f32 sums over 1e5 periods would lose
+/// increments, and a compensated sum is undone by compilers that
+/// reassociate (lavapipe's does); f64 lanes sum in `SR_STICK_FRAC`.
 pub const SU_STICK_Q: usize = 12;
 /// Lane-state words: the f32 lanes' folded time above the belt speed, in
 /// the same units.
@@ -162,4 +167,29 @@ pub const SHADER_CONSTANTS: &[(&str, u64)] = &[
         crate::integrate::Status::LostContact as u64,
     ),
     ("STATUS_DIVERGED", crate::integrate::Status::Diverged as u64),
+    (
+        "MAX_EVENTS_PER_STEP",
+        crate::integrate::MAX_EVENTS_PER_STEP as u64,
+    ),
+    ("MAX_ITERATIONS", crate::integrate::MAX_ITERATIONS as u64),
 ];
+
+/// Every real constant the kernel shares with the host, by its kernel
+/// name; the header declares them in the lanes' `Real`.
+pub const REAL_CONSTANTS: &[(&str, f64)] = &[
+    ("DIVERGENCE_BOUND", crate::integrate::DIVERGENCE_BOUND),
+    ("FIXED_UNITS_PER_STEP", FIXED_UNITS_PER_STEP),
+];
+
+/// The WGSL declarations of [`SHADER_CONSTANTS`] (as `u32`) and
+/// [`REAL_CONSTANTS`] (as `Real`), a line each: the only place the
+/// kernels get them from (part of the generated header).
+pub fn wgsl_constants() -> String {
+    let words = SHADER_CONSTANTS
+        .iter()
+        .map(|(name, v)| format!("const {name}: u32 = {v}u;\n"));
+    let reals = REAL_CONSTANTS
+        .iter()
+        .map(|(name, v)| format!("const {name}: Real = {v:?};\n"));
+    words.chain(reals).collect()
+}

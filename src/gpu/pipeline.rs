@@ -178,7 +178,9 @@ pub fn shader_header(key: PipelineKey) -> String {
          const STREAM_DENSITY: bool = {stream_density};\n\
          fn any_lane(b: bool) -> bool {{ return {any_lane}; }}\n\
          fn lanes_max(v: u32) -> u32 {{ return {lanes_max}; }}\n\
-         fn lanes_first(id: u32) -> bool {{ return {lanes_first}; }}\n"
+         fn lanes_first(id: u32) -> bool {{ return {lanes_first}; }}\n\
+         {layout}",
+        layout = super::layout::wgsl_constants(),
     )
 }
 

@@ -16,8 +16,9 @@ pub struct RootBracket<R: Real = f64> {
     pub f_hi: R,
 }
 
-/// Most function evaluations one event may take.
-const MAX_ITERATIONS: u32 = 80;
+/// Most function evaluations one event may take (the kernel's
+/// `MAX_ITERATIONS`, the same constant).
+pub const MAX_ITERATIONS: u32 = 80;
 
 /// The Illinois variant of regula falsi: superlinear like the secant, never
 /// leaves the bracket. Returns an exact zero of f if it meets one, else the

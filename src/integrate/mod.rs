@@ -18,7 +18,7 @@ mod lanes;
 mod orbit;
 
 pub use crate::model::Real;
-pub use events::{RootBracket, find_root};
+pub use events::{MAX_ITERATIONS, RootBracket, find_root};
 pub use lanes::{INTERLEAVE, run_lane, run_lanes, run_lanes_in, run_tangent_lanes_in};
 pub use orbit::dense_orbit;
 
