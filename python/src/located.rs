@@ -12,6 +12,7 @@ use crate::{Shared, checks};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use sdsweep::run::Job;
 use sdsweep::stability::bifurcations::{Options, Problem, locate, points_csv};
 use sdsweep::sweep::SweepSpec;
 use sdsweep::sweep::limits;
@@ -202,9 +203,9 @@ pub fn atlas<'py>(
     let sel = control.engine(&chosen);
     let (csv, metrics, points) = engines::run(py, &control, progress, || {
         let all = 0..spec.values.len();
-        let ran = sdsweep::run::run_atlas(&spec, &sel, all, chunk, &options, &[], &mut |e| {
-            control.event(e)
-        })?;
+        let events = &mut |e| control.event(e);
+        let job = Job::new(&sel, chunk, &options).telling(events);
+        let ran = sdsweep::run::run_atlas(&spec, all, job)?;
         let (atlas, _) = ran.ok_or_else(|| Failure::Runtime("the atlas did not run".into()))?;
         let mut points = Vec::new();
         for v in &atlas.values {

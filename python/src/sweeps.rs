@@ -10,7 +10,7 @@ use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use sdsweep::engine::Selected;
-use sdsweep::run::{ChunkOptions, MemoryRows, RowSpec, SummaryExtras};
+use sdsweep::run::{ChunkOptions, Job, MemoryRows, RowSpec, SummaryExtras};
 use sdsweep::sweep::density::DensityGrid;
 use sdsweep::sweep::limits;
 use sdsweep::sweep::maps::{BasinSpec, Continuation, Direction, continuation_runs};
@@ -195,17 +195,9 @@ impl Walks<'_> {
     /// Every lane of `spec` into `sink`.
     fn rows(&self, spec: &SweepSpec, sink: &mut MemoryRows) -> Result<(), Failure> {
         let Some(dirs) = self.directions else {
-            sdsweep::run::run_chunks(
-                "bifurcation",
-                self.sel,
-                spec,
-                0..spec.lanes(),
-                self.chunk,
-                self.options,
-                sink,
-                &[],
-                &mut |e| self.control.event(e),
-            )?;
+            let events = &mut |e| self.control.event(e);
+            let job = Job::new(self.sel, self.chunk, self.options).telling(events);
+            sdsweep::run::run_chunks("bifurcation", spec, 0..spec.lanes(), sink, job)?;
             return Ok(());
         };
         let total = (spec.lanes() * dirs.len()) as u64;
@@ -321,18 +313,9 @@ pub fn regime<'py>(
     };
     let mut sink = MemoryRows::new(&rows, false, true);
     let sink = engines::run(py, &control, progress, || {
-        let lanes = 0..spec.lanes();
-        sdsweep::run::run_chunks(
-            "regime",
-            &sel,
-            &spec,
-            lanes,
-            chunk,
-            &options,
-            &mut sink,
-            &[],
-            &mut |e| control.event(e),
-        )?;
+        let events = &mut |e| control.event(e);
+        let job = Job::new(&sel, chunk, &options).telling(events);
+        sdsweep::run::run_chunks("regime", &spec, 0..spec.lanes(), &mut sink, job)?;
         Ok(sink)
     })?;
     let out = PyDict::new(py);
@@ -432,8 +415,9 @@ pub fn basin<'py>(
     let control = Control::default();
     let sel = control.engine(&chosen);
     let (map, metrics, table) = engines::run(py, &control, progress, || {
-        let ran =
-            sdsweep::run::run_basin(&spec, &sel, chunk, &options, &[], &mut |e| control.event(e))?;
+        let events = &mut |e| control.event(e);
+        let job = Job::new(&sel, chunk, &options).telling(events);
+        let ran = sdsweep::run::run_basin(&spec, job)?;
         let (map, _) = ran.ok_or_else(|| Failure::Runtime("the basin did not run".into()))?;
         let metrics = sdsweep::atlas::ValueMetrics::of(&map.labelling.labels, nx, ny);
         let table =

@@ -48,13 +48,9 @@ pub fn atlas(a: &AtlasArgs) -> Result<(), CliError> {
     ];
     let running = start(&named, &a.sweep.engine)?;
     let outputs: Vec<&Path> = named.iter().filter_map(|n| n.1).collect();
-    let ran = running.chunks(
-        &a.sweep.scale,
-        a.sweep.engine.quiet,
-        |sel, options, events| {
-            sdsweep::run::run_atlas(&spec, sel, values.clone(), chunk, options, &outputs, events)
-        },
-    )?;
+    let ran = running.chunks(&a.sweep, chunk, &outputs, |job| {
+        sdsweep::run::run_atlas(&spec, values.clone(), job)
+    })?;
     let Some((atlas, done)) = ran else {
         return Ok(());
     };

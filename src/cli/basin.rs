@@ -41,13 +41,9 @@ pub fn basin(a: &BasinArgs) -> Result<(), CliError> {
     ];
     let running = start(&named, &a.sweep.engine)?;
     let outputs: Vec<&std::path::Path> = named.iter().filter_map(|n| n.1).collect();
-    let ran = running.chunks(
-        &a.sweep.scale,
-        a.sweep.engine.quiet,
-        |sel, options, events| {
-            sdsweep::run::run_basin(&spec, sel, chunk, options, &outputs, events)
-        },
-    )?;
+    let ran = running.chunks(&a.sweep, chunk, &outputs, |job| {
+        sdsweep::run::run_basin(&spec, job)
+    })?;
     let Some((map, done)) = ran else {
         return Ok(());
     };

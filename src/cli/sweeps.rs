@@ -17,7 +17,8 @@ use sdsweep::output::rows::CsvRows;
 use sdsweep::output::{OutputSet, check_output_path};
 use sdsweep::plot;
 use sdsweep::run::{
-    ChunkEvent, ChunkOptions, ChunksDone, RowSpec, RunError, SummaryExtras, SweepWriter, is_npy,
+    ChunkEvent, ChunkOptions, ChunksDone, Job, RowSpec, RunError, SummaryExtras, SweepWriter,
+    is_npy,
 };
 use sdsweep::sweep::SweepSpec;
 use sdsweep::sweep::density::DensityGrid;
@@ -113,15 +114,19 @@ impl Running {
         Ok(())
     }
 
-    /// The library's chunk loop (`run`: [`sdsweep::run::run_chunks`] or
-    /// [`sdsweep::run::run_basin`]) with the choices of `scale`, the
-    /// progress bar (unless `quiet`) and its notices on stderr.
+    /// The library's chunk loop (`run`: [`sdsweep::run::run_chunks`],
+    /// [`sdsweep::run::run_basin`] or [`sdsweep::run::run_atlas`]) as a
+    /// [`Job`] in chunks of `chunk` lanes writing `outputs`, with the scale
+    /// choices of `a`, the progress bar (unless quiet) and its notices on
+    /// stderr.
     pub(super) fn chunks<T>(
         &self,
-        scale: &ScaleArgs,
-        quiet: bool,
-        run: impl FnOnce(&Selected, &ChunkOptions, &mut dyn FnMut(ChunkEvent)) -> Result<T, RunError>,
+        a: &SweepArgs,
+        chunk: usize,
+        outputs: &[&Path],
+        run: impl FnOnce(Job) -> Result<T, RunError>,
     ) -> Result<T, CliError> {
+        let quiet = a.engine.quiet;
         let mut progress = None;
         let mut events = |e: ChunkEvent| match e {
             ChunkEvent::Start {
@@ -140,7 +145,9 @@ impl Running {
             }
             ChunkEvent::Notice(line) => eprintln!("sdsweep: {line}"),
         };
-        Ok(run(&self.sel, &scale.options(), &mut events)?)
+        let options = a.scale.options();
+        let job = Job::new(&self.sel, chunk, &options).writing(outputs);
+        Ok(run(job.telling(&mut events))?)
     }
 
     /// The rows of `spec`'s lanes (this shard's) into `w`, chunk by chunk.
@@ -155,10 +162,8 @@ impl Running {
         outputs: &[&Path],
     ) -> Result<Option<ChunksDone>, CliError> {
         let lanes = a.scale.lanes(spec.lanes());
-        self.chunks(&a.scale, a.engine.quiet, |sel, options, events| {
-            sdsweep::run::run_chunks(
-                command, sel, spec, lanes, chunk, options, w, outputs, events,
-            )
+        self.chunks(a, chunk, outputs, |job| {
+            sdsweep::run::run_chunks(command, spec, lanes, w, job)
         })
     }
 }

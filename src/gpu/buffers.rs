@@ -509,6 +509,15 @@ pub(super) fn sample_reals(_lyapunov: bool) -> u32 {
     4
 }
 
+/// A finished chunk: lanes `start..start + count` of the sweep, in the
+/// buffers of slot `slot`.
+pub(super) struct ChunkAt<'a> {
+    pub(super) buffers: &'a ChunkBuffers,
+    pub(super) slot: usize,
+    pub(super) start: usize,
+    pub(super) count: usize,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

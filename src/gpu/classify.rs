@@ -22,13 +22,13 @@
 //! [`super::decode`].
 
 use super::buffers::{
-    ChunkBuffers, MapAnswer, bind_group, bytes_to_reals, carries_tangent, map_and_read,
+    ChunkAt, ChunkBuffers, MapAnswer, bind_group, bytes_to_reals, carries_tangent, map_and_read,
     map_for_reading, real_size, sample_reals, wait_mapped,
 };
 use super::context::GpuContext;
 use super::decode::{checked_status, decode_samples, lane_stats, mode_of};
 use super::dispatch::workgroups;
-use super::error::GpuError;
+use super::error::{Decoded, GpuError};
 use super::layout::*;
 use super::pipeline::{
     KernelDesc, PipelineKey, Pipelines, WORKGROUP_SIZE, compute_pipelines, shader_header,
@@ -435,15 +435,9 @@ impl ChunkReader for SummaryReader {
         false
     }
 
-    fn begin(
-        &mut self,
-        ctx: &GpuContext,
-        run: &ChunkRun,
-        b: &ChunkBuffers,
-        slot: usize,
-        start: usize,
-        count: usize,
-    ) -> Result<SummaryPending, GpuError> {
+    fn begin(&mut self, run: &ChunkRun, at: ChunkAt) -> Result<SummaryPending, GpuError> {
+        let (ctx, b) = (run.ctx, at.buffers);
+        let (slot, start, count) = (at.slot, at.start, at.count);
         let pipe = classify_pipeline(ctx, run.pipelines)?;
         if self.slots[slot].as_ref().is_none_or(|s| s.lanes < count) {
             self.slots[slot] = Some(SummaryBuffers::new(ctx, count, run.precision)?);
@@ -522,13 +516,8 @@ impl ChunkReader for SummaryReader {
         p.slot
     }
 
-    fn finish(
-        &self,
-        ctx: &GpuContext,
-        run: &ChunkRun,
-        b: &ChunkBuffers,
-        p: SummaryPending,
-    ) -> Result<Vec<SummaryLane>, GpuError> {
+    fn finish(&self, run: &ChunkRun, b: &ChunkBuffers, p: SummaryPending) -> Decoded<SummaryLane> {
+        let ctx = run.ctx;
         let sb = self.slots[p.slot]
             .as_ref()
             .ok_or_else(|| GpuError::Runtime("no summary buffers".into()))?;

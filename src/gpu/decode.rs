@@ -17,12 +17,15 @@ use crate::sweep::{Precision, SweepSpec};
 pub(super) fn begin_readback(
     ctx: &GpuContext,
     spec: &SweepSpec,
-    b: &ChunkBuffers,
-    slot: usize,
-    start: usize,
-    count: usize,
+    at: ChunkAt,
     samples: bool,
 ) -> Readback {
+    let ChunkAt {
+        buffers: b,
+        slot,
+        start,
+        count,
+    } = at;
     let rs = real_size(b.precision);
     let sample_bytes =
         count * spec.schedule.samples as usize * sample_reals(carries_tangent(spec)) as usize * rs;

@@ -46,3 +46,6 @@ impl From<GpuError> for crate::sweep::EngineError {
         crate::sweep::EngineError::Gpu(Box::new(e))
     }
 }
+
+/// A chunk's lanes decoded, or why the chunk is refused.
+pub(super) type Decoded<L> = Result<Vec<L>, GpuError>;

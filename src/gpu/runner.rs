@@ -8,7 +8,7 @@ use super::classify::{SummaryLane, SummaryReader};
 use super::context::GpuContext;
 use super::decode::{begin_readback, finish_readback};
 use super::dispatch::{DispatchLimits, DispatchPlan};
-use super::error::GpuError;
+use super::error::{Decoded, GpuError};
 use super::layout::{DENSITY_FAILED, DENSITY_STORE, DENSITY_STREAM, STATE_REALS, STATE_WORDS};
 use super::pipeline::{PipelineKey, Pipelines, WORKGROUP_SIZE, forcing_table_for};
 use crate::classify::PeriodTolerance;
@@ -279,6 +279,7 @@ impl GpuEngine {
             &self.descriptor,
         )?;
         let run = ChunkRun {
+            ctx: &self.ctx,
             spec,
             shared: &shared,
             pipelines: &pipelines,
@@ -410,7 +411,7 @@ impl GpuEngine {
         loop {
             if start >= range.end {
                 let Some(rb) = pending.take() else { break };
-                match finish(&self.ctx, run, reader, &slots, rb) {
+                match finish(run, reader, &slots, rb) {
                     Ok(lanes) => {
                         out.extend(lanes);
                         break;
@@ -436,7 +437,7 @@ impl GpuEngine {
             let previous = pending.take();
             let ran = self.run_chunk(run, b, start - range.start, count, retry.cap_shift, || {
                 if let Some(rb) = previous {
-                    out.extend(finish(&self.ctx, run, reader, &slots, rb)?);
+                    out.extend(finish(run, reader, &slots, rb)?);
                     retry.tries = 0;
                 }
                 Ok(())
@@ -448,7 +449,13 @@ impl GpuEngine {
                 start = retry.after(e, &self.retried)?;
                 continue;
             }
-            pending = Some(reader.begin(&self.ctx, run, b, slot, start, count)?);
+            let at = ChunkAt {
+                buffers: b,
+                slot,
+                start,
+                count,
+            };
+            pending = Some(reader.begin(run, at)?);
             let errors = self.ctx.take_errors();
             if !errors.is_empty() {
                 return Err(EngineError::gpu(errors.join("; ")));
@@ -530,6 +537,7 @@ fn chunk_lanes_within(limits: &wgpu::Limits, per_lane: [u64; 3]) -> usize {
 
 /// What every chunk of one run shares.
 pub(super) struct ChunkRun<'a> {
+    pub(super) ctx: &'a GpuContext,
     pub(super) spec: &'a SweepSpec,
     pub(super) shared: &'a SharedBuffers,
     pub(super) pipelines: &'a Pipelines,
@@ -586,29 +594,14 @@ pub(super) trait ChunkReader {
     /// Whether the chunk buffers need a readback buffer for their state and
     /// samples.
     fn full_readback(&self) -> bool;
-    /// Queues what the finished chunk `start..start + count` (lanes of the
-    /// sweep) in slot `slot` needs (passes, copies) and the map; does not
-    /// wait.
-    fn begin(
-        &mut self,
-        ctx: &GpuContext,
-        run: &ChunkRun,
-        b: &ChunkBuffers,
-        slot: usize,
-        start: usize,
-        count: usize,
-    ) -> Result<Self::Pending, GpuError>;
+    /// Queues what the finished chunk `at` needs (passes, copies) and the
+    /// map; does not wait.
+    fn begin(&mut self, run: &ChunkRun, at: ChunkAt) -> Result<Self::Pending, GpuError>;
     /// The slot a pending chunk was read from.
     fn slot(p: &Self::Pending) -> usize;
     /// Waits for a pending chunk and decodes its lanes; a cut chunk is
     /// refused whole ([`GpuError::Cut`]).
-    fn finish(
-        &self,
-        ctx: &GpuContext,
-        run: &ChunkRun,
-        b: &ChunkBuffers,
-        p: Self::Pending,
-    ) -> Result<Vec<Self::Lane>, GpuError>;
+    fn finish(&self, run: &ChunkRun, b: &ChunkBuffers, p: Self::Pending) -> Decoded<Self::Lane>;
 }
 
 /// Every lane's [`LaneResult`], its samples only with `keep_samples` (not in
@@ -625,51 +618,28 @@ impl ChunkReader for LaneReader {
         true
     }
 
-    fn begin(
-        &mut self,
-        ctx: &GpuContext,
-        run: &ChunkRun,
-        b: &ChunkBuffers,
-        slot: usize,
-        start: usize,
-        count: usize,
-    ) -> Result<Readback, GpuError> {
-        Ok(begin_readback(
-            ctx,
-            run.spec,
-            b,
-            slot,
-            start,
-            count,
-            self.keep_samples,
-        ))
+    fn begin(&mut self, run: &ChunkRun, at: ChunkAt) -> Result<Readback, GpuError> {
+        Ok(begin_readback(run.ctx, run.spec, at, self.keep_samples))
     }
 
     fn slot(p: &Readback) -> usize {
         p.slot
     }
 
-    fn finish(
-        &self,
-        ctx: &GpuContext,
-        run: &ChunkRun,
-        b: &ChunkBuffers,
-        rb: Readback,
-    ) -> Result<Vec<LaneResult>, GpuError> {
-        finish_readback(ctx, run.spec, b, rb, run.precision)
+    fn finish(&self, run: &ChunkRun, b: &ChunkBuffers, rb: Readback) -> Decoded<LaneResult> {
+        finish_readback(run.ctx, run.spec, b, rb, run.precision)
     }
 }
 
 /// Waits for a chunk's readback and decodes its lanes.
 fn finish<R: ChunkReader>(
-    ctx: &GpuContext,
     run: &ChunkRun,
     reader: &R,
     slots: &[Option<ChunkBuffers>; 2],
     p: R::Pending,
-) -> Result<Vec<R::Lane>, GpuError> {
+) -> Decoded<R::Lane> {
     let b = slot_buffers(slots, R::slot(&p))?;
-    reader.finish(ctx, run, b, p)
+    reader.finish(run, b, p)
 }
 
 fn slot_buffers(slots: &[Option<ChunkBuffers>; 2], slot: usize) -> Result<&ChunkBuffers, GpuError> {

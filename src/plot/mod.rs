@@ -148,19 +148,23 @@ impl Rgb {
 
 /// The qualitative palette of categorical maps (Tableau 10, green moved back
 /// so the first labels never look like stick green); label `k >= 0` gets
-/// `PALETTE[k % 10]`.
-pub const PALETTE: [Rgb; 10] = [
-    Rgb(31, 119, 180),
-    Rgb(255, 127, 14),
-    Rgb(214, 39, 40),
-    Rgb(148, 103, 189),
-    Rgb(23, 190, 207),
-    Rgb(140, 86, 75),
-    Rgb(227, 119, 194),
-    Rgb(188, 189, 34),
-    Rgb(44, 160, 44),
-    Rgb(127, 127, 127),
-];
+/// `PALETTE[k % 10]`. Tableau 10 is the strong half of Tableau 20
+/// ([`maps::CLASS_COLOURS`]) and its grey.
+pub const PALETTE: [Rgb; 10] = {
+    let c = maps::CLASS_COLOURS;
+    [
+        c[0],
+        c[1],
+        c[3],
+        c[4],
+        c[8],
+        c[5],
+        c[6],
+        c[7],
+        c[2],
+        Rgb(127, 127, 127),
+    ]
+};
 
 /// Line colours for curves without their own colour: no green, which marks
 /// stick segments.

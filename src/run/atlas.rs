@@ -9,7 +9,7 @@
 //! ([`read_atlas_csv`]) into the bytes one run writes.
 
 use super::basin::{Observed, ObservedSink, Observes};
-use super::{ChunkEvent, ChunkOptions, ChunksDone, RunError, run_chunks};
+use super::{ChunkOptions, ChunksDone, Job, RunError, run_chunks};
 use crate::atlas::{
     Atlas, AtlasAttractor, AtlasSpec, AtlasValue, Stability, ValueLanes, describe_value, matching,
 };
@@ -29,36 +29,23 @@ use std::path::Path;
 /// Last points kept of a lane without a period (its aperiodic box).
 const TAIL_POINTS: usize = 16;
 
-/// Runs the lanes of `values` (indices into `spec.values`) in chunks of
-/// `chunk` through [`run_chunks`], labels each value, refines each
-/// periodic attractor's orbit and its multipliers on `sel`'s engine, and
-/// matches the values. `None`: a `--resume` of an atlas that finished.
+/// Runs the lanes of `values` (indices into `spec.values`) as `job` says
+/// through [`run_chunks`], labels each value, refines each periodic
+/// attractor's orbit and its multipliers on the job's engine, and matches
+/// the values. `None`: a `--resume` of an atlas that finished.
 pub fn run_atlas(
     spec: &AtlasSpec,
-    sel: &Selected,
     values: Range<usize>,
-    chunk: usize,
-    options: &ChunkOptions,
-    outputs: &[&Path],
-    events: &mut dyn FnMut(ChunkEvent),
+    job: Job,
 ) -> Result<Option<(Atlas, ChunksDone)>, RunError> {
+    let sel = job.sel;
     let sweep = spec.sweep();
     let mut sink = ObservedSink::new(AtlasSink::new(
         spec,
         sel.tolerance(spec.p_max),
         values.start,
     ));
-    let done = run_chunks(
-        "atlas",
-        sel,
-        &sweep,
-        spec.lanes_of(values),
-        chunk,
-        options,
-        &mut sink,
-        outputs,
-        events,
-    )?;
+    let done = run_chunks("atlas", &sweep, spec.lanes_of(values), &mut sink, job)?;
     let Some(done) = done else {
         return Ok(None);
     };
@@ -75,15 +62,7 @@ pub fn run_atlas(
 /// in memory (no run directory): [`run_atlas`] for a library caller.
 pub fn atlas(spec: &AtlasSpec, sel: &Selected, chunk: usize) -> Result<Atlas, RunError> {
     let all = 0..spec.values.len();
-    let ran = run_atlas(
-        spec,
-        sel,
-        all,
-        chunk,
-        &ChunkOptions::default(),
-        &[],
-        &mut |_| {},
-    )?;
+    let ran = run_atlas(spec, all, Job::new(sel, chunk, &ChunkOptions::default()))?;
     Ok(ran.expect("a run without a run directory always runs").0)
 }
 

@@ -5,10 +5,9 @@
 //! precision); the labeller reads the chunks in lane order at the end, the
 //! same whether they were computed now or by a killed run.
 
-use super::{ChunkEvent, ChunkOptions, ChunksDone, LaneSink, RunError, run_chunks};
+use super::{ChunksDone, Job, LaneSink, RunError, run_chunks};
 use crate::classify::labels::{Labeller, LaneObservation};
 use crate::classify::{LaneSummary, PeriodTolerance};
-use crate::engine::Selected;
 use crate::integrate::{LaneResult, LaneStats, Sample, Status};
 use crate::model::Mode;
 use crate::output::{AtomicFile, push_f64};
@@ -19,18 +18,11 @@ use std::path::Path;
 /// The run-directory file kind of a basin chunk.
 const KIND: &str = "observations";
 
-/// Runs `spec`'s lanes in chunks of `chunk` through [`run_chunks`] (with
-/// `options`: a run directory, a resume) and labels them. `None`: a
-/// `--resume` of a basin that finished already. `outputs` are the files the
-/// run will write (a finished run directory refuses others).
-pub fn run_basin(
-    spec: &BasinSpec,
-    sel: &Selected,
-    chunk: usize,
-    options: &ChunkOptions,
-    outputs: &[&Path],
-    events: &mut dyn FnMut(ChunkEvent),
-) -> Result<Option<(BasinMap, ChunksDone)>, RunError> {
+/// Runs `spec`'s lanes as `job` says (in chunks, perhaps through a run
+/// directory, a resume) through [`run_chunks`] and labels them. `None`: a
+/// `--resume` of a basin that finished already.
+pub fn run_basin(spec: &BasinSpec, job: Job) -> Result<Option<(BasinMap, ChunksDone)>, RunError> {
+    let sel = job.sel;
     let sweep = spec.sweep();
     let lanes = sweep.lanes();
     let mut sink = ObservedSink::new(BasinSink {
@@ -41,17 +33,7 @@ pub fn run_basin(
         autonomous: spec.params.f == 0.0,
         saddle: saddle_x(&spec.params),
     });
-    let done = run_chunks(
-        "basin",
-        sel,
-        &sweep,
-        0..lanes,
-        chunk,
-        options,
-        &mut sink,
-        outputs,
-        events,
-    )?;
+    let done = run_chunks("basin", &sweep, 0..lanes, &mut sink, job)?;
     Ok(done.map(|done| {
         let map = BasinMap {
             x: spec.x.clone(),

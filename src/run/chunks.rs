@@ -26,6 +26,51 @@ pub struct ChunkOptions {
     pub max_memory_given: bool,
 }
 
+/// How a run goes, whatever it computes: on which engine, in chunks of how
+/// many lanes, cut and kept how (`options`), which output files a finished
+/// run directory must have written (`outputs`, checked on `--resume`), and
+/// who hears of its progress (`events`).
+pub struct Job<'a> {
+    /// The engine and the precision its lanes run in.
+    pub sel: &'a Selected,
+    /// Lanes per chunk (a run directory without `--chunk-lanes` or
+    /// `--max-memory` plans its own).
+    pub chunk: usize,
+    /// The run directory, resume and chunk choices.
+    pub options: &'a ChunkOptions,
+    /// The files the run writes (none: it writes only to memory).
+    pub outputs: &'a [&'a Path],
+    /// Called with every [`ChunkEvent`] (none: nobody listens).
+    pub events: Option<&'a mut dyn FnMut(ChunkEvent)>,
+}
+
+impl<'a> Job<'a> {
+    /// A run on `sel` in chunks of `chunk` lanes as `options` say, writing
+    /// no files and telling nobody.
+    pub fn new(sel: &'a Selected, chunk: usize, options: &'a ChunkOptions) -> Self {
+        Job {
+            sel,
+            chunk,
+            options,
+            outputs: &[],
+            events: None,
+        }
+    }
+
+    /// The same job, writing `outputs`.
+    pub fn writing(self, outputs: &'a [&'a Path]) -> Self {
+        Job { outputs, ..self }
+    }
+
+    /// The same job, telling `events` of its progress.
+    pub fn telling(self, events: &'a mut dyn FnMut(ChunkEvent)) -> Self {
+        Job {
+            events: Some(events),
+            ..self
+        }
+    }
+}
+
 /// What the chunk loop tells its caller as it goes (the binary draws a
 /// progress bar and prints notices).
 #[derive(Debug, Clone, PartialEq)]
@@ -108,22 +153,30 @@ fn time_chunk(sel: &Selected, spec: &SweepSpec, cap: usize) -> usize {
     ((CHUNK_SECONDS * rate / per_lane) as usize).clamp(1, cap.max(1))
 }
 
-/// Runs `lanes` of `spec` chunk by chunk into `w`: straight into the files,
-/// or through a run directory (`--run-dir`) whose finished chunks are kept,
-/// skipped on `--resume`, and joined into the files at the end. `None`: a
-/// `--resume` of a run that finished already (said on stderr).
-#[allow(clippy::too_many_arguments)]
+/// Runs `lanes` of `spec` chunk by chunk into `w` as `job` says: straight
+/// into the files, or through a run directory (`--run-dir`) whose finished
+/// chunks are kept, skipped on `--resume`, and joined into the files at
+/// the end. `None`: a `--resume` of a run that finished already (said
+/// through the job's events).
 pub fn run_chunks(
     command: &str,
-    sel: &Selected,
     spec: &SweepSpec,
     lanes: std::ops::Range<usize>,
-    chunk: usize,
-    scale: &ChunkOptions,
     w: &mut dyn LaneSink,
-    outputs: &[&Path],
-    events: &mut dyn FnMut(ChunkEvent),
+    job: Job,
 ) -> Result<Option<ChunksDone>, RunError> {
+    let Job {
+        sel,
+        chunk,
+        options: scale,
+        outputs,
+        events,
+    } = job;
+    let mut nobody = |_| {};
+    let events: &mut dyn FnMut(ChunkEvent) = match events {
+        Some(events) => events,
+        None => &mut nobody,
+    };
     let chunk = if scale.run_dir.is_some() && scale.chunk_lanes.is_none() && !scale.max_memory_given
     {
         time_chunk(sel, spec, chunk)
@@ -570,19 +623,10 @@ mod tests {
         };
         let spec = crate::bench::workload(12, 16, 1, 2);
         let mut sink = Slow(log.clone(), 0);
-        let done = run_chunks(
-            "test",
-            &sel,
-            &spec,
-            0..12,
-            4,
-            &ChunkOptions::default(),
-            &mut sink,
-            &[],
-            &mut |_| {},
-        )
-        .unwrap()
-        .unwrap();
+        let options = ChunkOptions::default();
+        let done = run_chunks("test", &spec, 0..12, &mut sink, Job::new(&sel, 4, &options))
+            .unwrap()
+            .unwrap();
         assert_eq!((done.computed, sink.1), (12, 12));
         // Chunk k + 1 starts before chunk k is written, every time.
         let log = log.lock().unwrap().clone();

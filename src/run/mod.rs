@@ -19,7 +19,7 @@ pub use atlas::{
     read_atlas_csv, run_atlas, write_atlas_csv, write_atlas_metrics, write_atlas_points,
 };
 pub use basin::{run_basin, write_basin_csv, write_basin_metrics};
-pub use chunks::{ChunkEvent, ChunkOptions, ChunksDone, run_chunks};
+pub use chunks::{ChunkEvent, ChunkOptions, ChunksDone, Job, run_chunks};
 pub use continuation::{InLaneOrder, write_continuation};
 pub use dir::{ChunkPlan, ChunkRecord, RunDir, RunState, fnv1a};
 pub use merge::merge;
