@@ -52,18 +52,13 @@
 // take; the descriptor's indices DESC_*; AXIS_NONE; the lane word's NO_BIN
 // and LANE_MODE_SHIFT; BIN_BLOCK; the density modes DENSITY_*; the lane
 // state's reals SR_* and words SU_*, STATE_REALS and STATE_WORDS;
-// SEQ_KEPT and SEQ_PER_WORD; FIXED_UNITS_PER_STEP; MAX_ITERATIONS of
-// integrate::events.
+// SEQ_KEPT and SEQ_PER_WORD; FIXED_UNITS_PER_STEP; MAX_ITERATIONS,
+// MAX_HALVINGS (of a slip event's lower bracket end) and TANGENT_START (both
+// components of a Lyapunov lane's first tangent) of integrate.
 
-// Halvings of the lower end of a slip event's bracket (mirror of the
-// `for _ in 0..60` of integrate::Stepper::slip_substep).
-const MAX_HALVINGS: u32 = 60u;
 const TAU: Real = 6.283185307179586476925286766559;
 const PI: Real = 3.1415926535897932384626433832795;
 const SQRT_HALF: Real = 0.70710678118654752440084436210485;
-
-// mirror of integrate::TANGENT_START
-const TANGENT_START: Real = 0.70710678118654752440084436210485;
 
 // mirror of gpu::pipeline::Uniforms (all u32; 96 bytes)
 struct Uniforms {

@@ -126,7 +126,11 @@ fn shader_parses_and_validates_for_f32_and_f64_and_layout_matches() {
         }
     }
     for &(name, v) in gpu::layout::REAL_CONSTANTS {
-        assert!(header.contains(&format!("const {name}: Real = {v:?};")));
+        let line = header
+            .lines()
+            .find_map(|l| l.strip_prefix(&format!("const {name}: Real = ")));
+        let value = line.and_then(|l| l.strip_suffix(';')?.parse::<f64>().ok());
+        assert_eq!(value, Some(v), "{name}: host {v}, header {line:?}");
         assert!(uses(gpu::LANE_WGSL, name), "{name} unused by the kernel");
     }
     // Every lane-state or descriptor constant the kernel names is the host's.
@@ -631,7 +635,8 @@ fn per_lane_starts_override_the_common_start() {
 
 /// Kernel A/B benchmark (kernel work, not a test): each file of
 /// `SDSWEEP_BENCH_KERNELS` (comma-separated WGSL bodies, read through
-/// `SDSWEEP_KERNEL_FILE` at pipeline creation) gets its own context; the
+/// `SDSWEEP_KERNEL_FILE` at pipeline creation, without the layout constants
+/// the header declares) gets its own context; the
 /// variants of `SDSWEEP_BENCH_VARIANTS` (`f32on,f32off,f64on,f64off`) run
 /// `SDSWEEP_BENCH_ROUNDS` times, the kernels alternating, so that a change
 /// and its baseline share the machine's load.

@@ -62,7 +62,7 @@ def bifurcations(
     """
     v = _array(values)
     out = _sdsweep.bifurcations(
-        vary, v, o.binding(), continuation, runs, float(rel_tol),
+        (vary, v), o.binding(), continuation, runs, float(rel_tol),
     )
     return BifurcationPoints(_param_name(vary), out)
 
@@ -132,6 +132,6 @@ def atlas(
         gy = None if y is None else _array(y)
     out = _call(
         _sdsweep.atlas, o.progress, f"atlas {vary}",
-        vary, v, o.binding(), gx, gy, random, float(match_tol), float(match_distance), direction,
+        (vary, v), o.binding(), gx, gy, random, float(match_tol), float(match_distance), direction,
     )
     return AtlasResult(_param_name(vary), out)

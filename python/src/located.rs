@@ -6,6 +6,7 @@
 //! `atlas_metrics_csv`: the CLI's files, byte for byte), which the Python
 //! side reads into columns, and the atlas's points as an array.
 
+use crate::checks::Vary;
 use crate::engines::{self, Control};
 use crate::errors::{Failure, input};
 use crate::{Shared, checks};
@@ -31,20 +32,17 @@ fn direction(name: Option<&str>, flag: &str) -> Result<Option<Direction>, Failur
 /// sweep's lanes as (value, x, mode) sample rows for a diagram.
 #[pyfunction]
 #[pyo3(signature = (
-    vary, values, o, continuation, runs, rel_tol
+    axis, o, continuation, runs, rel_tol
 ))]
-#[allow(clippy::too_many_arguments)]
 pub fn bifurcations<'py>(
     py: Python<'py>,
-    vary: &str,
-    values: PyReadonlyArray1<'py, f64>,
+    axis: Vary<'py>,
     o: Shared,
     continuation: Option<&str>,
     runs: Option<usize>,
     rel_tol: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let param = checks::param(vary)?;
-    let mut values = checks::values(values.as_slice()?.to_vec())?;
+    let (param, mut values) = checks::vary(&axis)?;
     values.sort_by(f64::total_cmp);
     values.dedup();
     if values.len() < 2 {
@@ -123,8 +121,8 @@ fn starts(
             Starts::Random { count, x, y, seed }
         }
         (None, Some(x), Some(y)) => Starts::Grid {
-            x: checks::values(x.as_slice()?.to_vec())?,
-            y: checks::values(y.as_slice()?.to_vec())?,
+            x: checks::values(&x)?,
+            y: checks::values(&y)?,
         },
         _ => {
             return Err(Failure::Input(
@@ -141,13 +139,12 @@ fn starts(
 /// attractor, label, k, x, y).
 #[pyfunction]
 #[pyo3(signature = (
-    vary, values, o, grid_x, grid_y, random, match_tol, match_distance, walk, progress
+    axis, o, grid_x, grid_y, random, match_tol, match_distance, walk, progress
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn atlas<'py>(
     py: Python<'py>,
-    vary: &str,
-    values: PyReadonlyArray1<'py, f64>,
+    axis: Vary<'py>,
     o: Shared,
     grid_x: Option<PyReadonlyArray1<'py, f64>>,
     grid_y: Option<PyReadonlyArray1<'py, f64>>,
@@ -158,8 +155,7 @@ pub fn atlas<'py>(
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     use sdsweep::atlas::AtlasSpec;
-    let param = checks::param(vary)?;
-    let values = checks::values(values.as_slice()?.to_vec())?;
+    let (param, values) = checks::vary(&axis)?;
     let starts = starts(random, grid_x, grid_y)?;
     let k = starts.len();
     limits::check_lanes(

@@ -3,6 +3,7 @@
 //! through the library's chunk loop (`run::run_chunks`, `run::run_basin`)
 //! or continuation walk, and returned as numpy arrays.
 
+use crate::checks::Vary;
 use crate::engines::{self, Control};
 use crate::errors::{Failure, input};
 use crate::{Shared, checks, dict};
@@ -87,14 +88,13 @@ pub(crate) fn chunk_plan(
 /// --density WxH --density-out Z.npy` writes them.
 #[pyfunction]
 #[pyo3(signature = (
-    vary, values, o, multipliers, lyapunov, continuation, runs,
+    axis, o, multipliers, lyapunov, continuation, runs,
     keep_samples, keep_summary, density, x_range, progress
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn bifurcation<'py>(
     py: Python<'py>,
-    vary: &str,
-    values: PyReadonlyArray1<'py, f64>,
+    axis: Vary<'py>,
     o: Shared,
     multipliers: bool,
     lyapunov: bool,
@@ -107,8 +107,7 @@ pub fn bifurcation<'py>(
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     // The checks of `cli::sweeps::bifurcation_plan`, in its order.
-    let param = checks::param(vary)?;
-    let mut values = checks::values(values.as_slice()?.to_vec())?;
+    let (param, mut values) = checks::vary(&axis)?;
     let p_max = o.p_max()?;
     let directions: Option<&[Direction]> = match continuation {
         None => None,
@@ -261,23 +260,21 @@ fn density_grid(
 /// X.csv` writes them (lane = i1 + n1 i2).
 #[pyfunction]
 #[pyo3(signature = (
-    vary1, values1, vary2, values2, o, multipliers, lyapunov, progress
+    axis1, axis2, o, multipliers, lyapunov, progress
 ))]
-#[allow(clippy::too_many_arguments)]
 pub fn regime<'py>(
     py: Python<'py>,
-    vary1: &str,
-    values1: PyReadonlyArray1<'py, f64>,
-    vary2: &str,
-    values2: PyReadonlyArray1<'py, f64>,
+    axis1: Vary<'py>,
+    axis2: Vary<'py>,
     o: Shared,
     multipliers: bool,
     lyapunov: bool,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    // Both names before either's values, as the CLI checks them.
+    let (vary1, vary2) = (axis1.0.as_str(), axis2.0.as_str());
     let (p1, p2) = (checks::param(vary1)?, checks::param(vary2)?);
-    let v1 = checks::values(values1.as_slice()?.to_vec())?;
-    let v2 = checks::values(values2.as_slice()?.to_vec())?;
+    let (v1, v2) = (checks::values(&axis1.1)?, checks::values(&axis2.1)?);
     limits::check_lanes(
         &format!(
             "--vary {vary1} x --vary {vary2} ({} x {})",
@@ -378,8 +375,7 @@ pub fn basin<'py>(
     match_tol: f64,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let x = checks::values(x.as_slice()?.to_vec())?;
-    let y = checks::values(y.as_slice()?.to_vec())?;
+    let (x, y) = (checks::values(&x)?, checks::values(&y)?);
     let (nx, ny) = (x.len(), y.len());
     let cells = limits::check_lanes(
         &format!("basin --x by --y ({nx} x {ny})"),

@@ -107,13 +107,18 @@ pub const DENSITY_STREAM: u32 = 1;
 /// lanes that did not end ok (what a streamed grid counted too many).
 pub const DENSITY_FAILED: u32 = 2;
 /// Loop passes one aligned step may take: a sub-step per event plus one,
-/// per event a margin, 60 halvings and 80 root evaluations, and 8 passes
-/// of the enclosing loops.
-pub const WORST_STEP_ITERATIONS: u32 = 1137 + 8;
+/// per event a margin, its halvings and its root evaluations (1137 in
+/// all), and 8 passes of the enclosing loops.
+pub const WORST_STEP_ITERATIONS: u32 = {
+    use crate::integrate::{MAX_EVENTS_PER_STEP as E, MAX_HALVINGS, MAX_ITERATIONS};
+    (E + 1) + E * (1 + MAX_HALVINGS + MAX_ITERATIONS) + 8
+};
 /// Fixed-point units per step of the f32 lanes' folded times.
 pub const FIXED_UNITS_PER_STEP: f64 = 1048576.0;
 
-/// Every u32 constant above that the kernel defines, by its kernel name.
+/// Every u32 constant the generated header declares for the kernels, by
+/// its kernel name: this module's, the mode and status flags, and the
+/// integrator's event limits.
 pub const SHADER_CONSTANTS: &[(&str, u64)] = &[
     ("SR_X", SR_X as u64),
     ("SR_Y", SR_Y as u64),
@@ -172,6 +177,7 @@ pub const SHADER_CONSTANTS: &[(&str, u64)] = &[
         crate::integrate::MAX_EVENTS_PER_STEP as u64,
     ),
     ("MAX_ITERATIONS", crate::integrate::MAX_ITERATIONS as u64),
+    ("MAX_HALVINGS", crate::integrate::MAX_HALVINGS as u64),
 ];
 
 /// Every real constant the kernel shares with the host, by its kernel
@@ -179,6 +185,8 @@ pub const SHADER_CONSTANTS: &[(&str, u64)] = &[
 pub const REAL_CONSTANTS: &[(&str, f64)] = &[
     ("DIVERGENCE_BOUND", crate::integrate::DIVERGENCE_BOUND),
     ("FIXED_UNITS_PER_STEP", FIXED_UNITS_PER_STEP),
+    // Both components are 1/sqrt(2).
+    ("TANGENT_START", crate::integrate::TANGENT_START[0]),
 ];
 
 /// The WGSL declarations of [`SHADER_CONSTANTS`] (as `u32`) and

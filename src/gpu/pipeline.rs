@@ -342,7 +342,10 @@ impl Pipelines {
 
 /// The WGSL a pipeline compiles: [`shader_source`], or, for kernel work,
 /// the header plus the file named by `SDSWEEP_KERNEL_FILE` (read at
-/// pipeline creation, so a kernel edit needs no rebuild).
+/// pipeline creation, so a kernel edit needs no rebuild). The file must not
+/// declare the layout constants the header declares
+/// ([`super::layout::wgsl_constants`]): a kernel from before they moved
+/// there needs its own declarations of them deleted.
 /// The override is loud: results then come from another kernel than the
 /// one built in, and a manifest would not say so otherwise.
 fn kernel_source(key: PipelineKey) -> String {

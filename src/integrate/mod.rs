@@ -692,7 +692,7 @@ impl<R: Real> Stepper<R> {
         let mut g_lo = g(R::ZERO);
         if g_lo <= R::ZERO {
             let mut trial = h;
-            for _ in 0..60 {
+            for _ in 0..MAX_HALVINGS {
                 trial *= half;
                 let gt = g(trial);
                 if gt > R::ZERO {
@@ -900,6 +900,10 @@ pub struct LaneOptions {
     /// Record the modes of the sampled window, and the final tangent.
     pub sequence: bool,
 }
+
+/// Halvings of the lower end of a slip event's bracket, moved off the
+/// surface before the root search (the kernel's `MAX_HALVINGS`).
+pub const MAX_HALVINGS: u32 = 60;
 
 /// The tangent vector every Lyapunov lane starts with.
 pub const TANGENT_START: [f64; 2] = [

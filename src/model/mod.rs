@@ -306,7 +306,8 @@ pub fn cli_flag(p: Param) -> &'static str {
 }
 
 /// Which vector field a lane follows. The discriminants are the lane-state
-/// flag the GPU kernel stores (`MODE_*` in `shaders/lane.wgsl`).
+/// flag the GPU kernel stores (`MODE_*`, declared for the kernels from
+/// `gpu::layout::SHADER_CONSTANTS`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[repr(u32)]
 pub enum Mode {

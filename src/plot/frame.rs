@@ -841,17 +841,9 @@ pub(crate) fn lerp(a: Rgb, b: Rgb, t: f64) -> Rgb {
 /// The viridis colour map (perceptually uniform, readable in grey), `t` in
 /// [0, 1], from nine control points.
 pub(crate) fn viridis(t: f64) -> Rgb {
-    const STOPS: [Rgb; 9] = [
-        Rgb(68, 1, 84),
-        Rgb(71, 44, 122),
-        Rgb(59, 81, 139),
-        Rgb(44, 113, 142),
-        Rgb(33, 144, 141),
-        Rgb(39, 173, 129),
-        Rgb(92, 200, 99),
-        Rgb(170, 220, 50),
-        Rgb(253, 231, 37),
-    ];
+    const STOPS: [Rgb; 9] = Rgb::table([
+        0x440154, 0x472c7a, 0x3b518b, 0x2c718e, 0x21908d, 0x27ad81, 0x5cc863, 0xaadc32, 0xfde725,
+    ]);
     ramp(&STOPS, t, 0.0)
 }
 
@@ -859,19 +851,10 @@ pub(crate) fn viridis(t: f64) -> Rgb {
 /// dark blue at 0, near white at 0.5, dark red at 1; for signed values
 /// mapped so that 0.5 is zero.
 pub(crate) fn diverging(t: f64) -> Rgb {
-    const STOPS: [Rgb; 11] = [
-        Rgb(5, 48, 97),
-        Rgb(33, 102, 172),
-        Rgb(67, 147, 195),
-        Rgb(146, 197, 222),
-        Rgb(209, 229, 240),
-        Rgb(247, 247, 247),
-        Rgb(253, 219, 199),
-        Rgb(244, 165, 130),
-        Rgb(214, 96, 77),
-        Rgb(178, 24, 43),
-        Rgb(103, 0, 31),
-    ];
+    const STOPS: [Rgb; 11] = Rgb::table([
+        0x053061, 0x2166ac, 0x4393c3, 0x92c5de, 0xd1e5f0, 0xf7f7f7, 0xfddbc7, 0xf4a582, 0xd6604d,
+        0xb2182b, 0x67001f,
+    ]);
     ramp(&STOPS, t, 0.5)
 }
 

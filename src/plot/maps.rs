@@ -209,26 +209,10 @@ pub struct ClassColours {
 
 /// The distinct colours of categorical map classes: Tableau 20 without its
 /// two greys (grey means "no period" or "no value"), strong colours first.
-pub const CLASS_COLOURS: [Rgb; 18] = [
-    Rgb(31, 119, 180),
-    Rgb(255, 127, 14),
-    Rgb(44, 160, 44),
-    Rgb(214, 39, 40),
-    Rgb(148, 103, 189),
-    Rgb(140, 86, 75),
-    Rgb(227, 119, 194),
-    Rgb(188, 189, 34),
-    Rgb(23, 190, 207),
-    Rgb(174, 199, 232),
-    Rgb(255, 187, 120),
-    Rgb(152, 223, 138),
-    Rgb(255, 152, 150),
-    Rgb(197, 176, 213),
-    Rgb(196, 156, 148),
-    Rgb(247, 182, 210),
-    Rgb(219, 219, 141),
-    Rgb(158, 218, 229),
-];
+pub const CLASS_COLOURS: [Rgb; 18] = Rgb::table([
+    0x1f77b4, 0xff7f0e, 0x2ca02c, 0xd62728, 0x9467bd, 0x8c564b, 0xe377c2, 0xbcbd22, 0x17becf,
+    0xaec7e8, 0xffbb78, 0x98df8a, 0xff9896, 0xc5b0d5, 0xc49c94, 0xf7b6d2, 0xdbdb8d, 0x9edae5,
+]);
 
 /// The colour of the bin of classes past [`CLASS_COLOURS`].
 pub const CLASS_BIN: Rgb = Rgb(60, 40, 20);

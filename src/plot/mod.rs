@@ -123,6 +123,22 @@ impl PlotOptions {
 pub struct Rgb(pub u8, pub u8, pub u8);
 
 impl Rgb {
+    /// The colour `0xRRGGBB`, as colour maps are published.
+    pub const fn hex(v: u32) -> Rgb {
+        Rgb((v >> 16) as u8, (v >> 8) as u8, v as u8)
+    }
+
+    /// The colours `0xRRGGBB` of a published table, in order.
+    pub const fn table<const N: usize>(hex: [u32; N]) -> [Rgb; N] {
+        let mut out = [Rgb(0, 0, 0); N];
+        let mut i = 0;
+        while i < N {
+            out[i] = Rgb::hex(hex[i]);
+            i += 1;
+        }
+        out
+    }
+
     /// Black: also the colour of label -1 (lost contact / diverged).
     pub const BLACK: Rgb = Rgb(0, 0, 0);
     /// White: the background.
@@ -397,5 +413,22 @@ impl Indexed {
             depth,
             data,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hex_colours_are_red_green_blue_from_the_high_byte() {
+        assert_eq!(Rgb::hex(0x1f77b4), Rgb(31, 119, 180));
+        assert_eq!(
+            Rgb::table([0xff0000, 0x00ff00, 0x0000ff]),
+            [Rgb(255, 0, 0), Rgb(0, 255, 0), Rgb(0, 0, 255)]
+        );
+        // Tableau 10 is Tableau 20's strong half, in its own order.
+        assert_eq!(PALETTE[2], Rgb(214, 39, 40));
+        assert_eq!(PALETTE[8], Rgb(44, 160, 44));
     }
 }

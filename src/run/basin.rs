@@ -11,6 +11,7 @@ use crate::classify::{LaneSummary, PeriodTolerance};
 use crate::integrate::{LaneResult, LaneStats, Sample, Status};
 use crate::model::Mode;
 use crate::output::{AtomicFile, push_f64};
+use crate::stability::Floquet;
 use crate::sweep::maps::{BasinMap, BasinSpec, saddle_x};
 use std::io::Write;
 use std::path::Path;
@@ -131,7 +132,7 @@ impl<T: Observes> LaneSink for ObservedSink<T> {
         true
     }
 
-    fn lane(&mut self, _coords: &[f64], _lane: usize, r: &LaneResult) {
+    fn lane(&mut self, _coords: &[f64], _lane: usize, r: &LaneResult, _: Option<&Floquet>) {
         Observed::render(r, &mut self.text);
     }
 

@@ -501,18 +501,12 @@ fn write_chunk(
                 w.summary(&spec.lane_coords(lane), lane, s);
             }
         }
-        ChunkLanes::Results(results) => match &done.floquet {
-            Some(fl) => {
-                for ((lane, r), f) in range.zip(results).zip(fl) {
-                    w.lane_with_floquet(&spec.lane_coords(lane), lane, r, f.as_ref());
-                }
+        ChunkLanes::Results(results) => {
+            for (i, (lane, r)) in range.zip(results).enumerate() {
+                let floquet = done.floquet.as_ref().and_then(|f| f.get(i)?.as_ref());
+                w.lane(&spec.lane_coords(lane), lane, r, floquet);
             }
-            None => {
-                for (lane, r) in range.zip(results) {
-                    w.lane(&spec.lane_coords(lane), lane, r);
-                }
-            }
-        },
+        }
     }
     match rundir {
         Some(rd) => {
@@ -596,7 +590,13 @@ mod tests {
         fn keeps_samples(&self) -> bool {
             false
         }
-        fn lane(&mut self, _: &[f64], _: usize, _: &LaneResult) {
+        fn lane(
+            &mut self,
+            _: &[f64],
+            _: usize,
+            _: &LaneResult,
+            _: Option<&crate::stability::Floquet>,
+        ) {
             self.1 += 1;
         }
         fn take(&mut self) -> Vec<Vec<u8>> {

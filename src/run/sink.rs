@@ -22,28 +22,18 @@ pub trait LaneSink {
     /// Whether the engine must read the lanes' samples back.
     fn keeps_samples(&self) -> bool;
 
-    /// Renders one finished lane (`coords`: its axis values).
-    fn lane(&mut self, coords: &[f64], lane: usize, r: &LaneResult);
+    /// Renders one finished lane (`coords`: its axis values), with its
+    /// orbit's stability where the sink asks for it
+    /// ([`LaneSink::multipliers`]; None otherwise, and for a lane without a
+    /// period).
+    fn lane(&mut self, coords: &[f64], lane: usize, r: &LaneResult, floquet: Option<&Floquet>);
 
     /// The tolerance to find periods with when the sink renders each
     /// periodic lane's Floquet multipliers: the chunk loop then refines
     /// their orbits ([`crate::stability::floquet`]) and hands them to
-    /// [`LaneSink::lane_with_floquet`].
+    /// [`LaneSink::lane`].
     fn multipliers(&self) -> Option<PeriodTolerance> {
         None
-    }
-
-    /// Renders one finished lane with its orbit's stability (a
-    /// [`LaneSink::multipliers`] sink; None for a lane without a period).
-    fn lane_with_floquet(
-        &mut self,
-        coords: &[f64],
-        lane: usize,
-        r: &LaneResult,
-        floquet: Option<&Floquet>,
-    ) {
-        let _ = floquet;
-        self.lane(coords, lane, r);
     }
 
     /// The tolerance to classify with when a lane's summary is all the
@@ -89,22 +79,12 @@ impl<D: RowDestination> LaneSink for RowSink<D> {
         self.rows.sample_table().is_some() || self.rows.summary_table().is_some()
     }
 
-    fn lane(&mut self, coords: &[f64], lane: usize, r: &LaneResult) {
-        self.rows.lane(coords, lane, r, None, None);
+    fn lane(&mut self, coords: &[f64], lane: usize, r: &LaneResult, floquet: Option<&Floquet>) {
+        self.rows.lane(coords, lane, r, None, floquet);
     }
 
     fn multipliers(&self) -> Option<PeriodTolerance> {
         self.rows.multipliers()
-    }
-
-    fn lane_with_floquet(
-        &mut self,
-        coords: &[f64],
-        lane: usize,
-        r: &LaneResult,
-        floquet: Option<&Floquet>,
-    ) {
-        self.rows.lane(coords, lane, r, None, floquet);
     }
 
     fn summary_only(&self) -> Option<PeriodTolerance> {
