@@ -30,7 +30,9 @@ def engine(backend: str = "auto", precision: str = "auto", adapter: Optional[str
     The engine a sweep with these choices runs on (made once per process
     and reused): ``backend`` ("gpu"/"cpu"), ``adapter`` (what runs the
     lanes), ``precision``, ``precision_reason`` (the rule that chose it),
-    ``fell_back`` (why "auto" runs on the CPU, or None).
+    ``fell_back`` (why "auto" runs on the CPU, or None), ``notes`` (what
+    the CLI says of the choice on stderr, a sentence each: ``adapter="all"``
+    running f32 because one adapter lacks f64; usually empty).
 
     See also: :func:`devices`.
     """

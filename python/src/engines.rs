@@ -19,12 +19,20 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-/// An engine chosen once: the library's choice and, for `auto` without a
-/// GPU, the reason it fell back to the CPU.
+/// An engine chosen once: the library's choice and what it says of it.
 struct Chosen {
     key: (String, String, Option<String>),
     selected: Arc<Selected>,
+    said: Said,
+}
+
+/// What the library says of a choice: for `auto` without a GPU, the reason
+/// it fell back to the CPU; and its notes for the user (`adapter="all"`
+/// running f32 because one adapter lacks f64), a sentence each.
+#[derive(Clone, Debug, Default)]
+pub struct Said {
     fell_back: Option<String>,
+    notes: Vec<String>,
 }
 
 static CHOSEN: Mutex<Vec<Chosen>> = Mutex::new(Vec::new());
@@ -52,26 +60,29 @@ fn precision(name: &str) -> Result<PrecisionChoice, Failure> {
 }
 
 /// The engine `backend`, `precision` and `adapter` ask for (made on first
-/// use, with the GIL released), and why `auto` fell back, if it did.
+/// use, with the GIL released), and what the library says of the choice.
 pub fn select(
     py: Python<'_>,
     choice: &(String, String, Option<String>),
-) -> Result<(Arc<Selected>, Option<String>), Failure> {
+) -> Result<(Arc<Selected>, Said), Failure> {
     let key = choice.clone();
     let (bk, pk) = (backend(&choice.0)?, precision(&choice.1)?);
     let adapter = choice.2.as_deref();
     py.detach(|| {
         let mut chosen = CHOSEN.lock().unwrap_or_else(|e| e.into_inner());
         if let Some(c) = chosen.iter().find(|c| c.key == key) {
-            return Ok((c.selected.clone(), c.fell_back.clone()));
+            return Ok((c.selected.clone(), c.said.clone()));
         }
         let s = sdsweep::engine::select(bk, pk, adapter)?;
         let c = Chosen {
             key,
             selected: Arc::new(s.selected),
-            fell_back: s.fell_back.map(|e| e.to_string()),
+            said: Said {
+                fell_back: s.fell_back.map(|e| e.to_string()),
+                notes: s.notes,
+            },
         };
-        let out = (c.selected.clone(), c.fell_back.clone());
+        let out = (c.selected.clone(), c.said.clone());
         chosen.push(c);
         Ok(out)
     })
@@ -82,25 +93,23 @@ pub fn with_engine<'py>(
     py: Python<'py>,
     out: Bound<'py, PyDict>,
     sel: &Selected,
-    fell_back: Option<String>,
+    said: Said,
 ) -> PyResult<Bound<'py, PyDict>> {
-    out.set_item("engine", describe(py, sel, fell_back.as_deref())?)?;
+    out.set_item("engine", describe(py, sel, &said)?)?;
     Ok(out)
 }
 
 /// What a result says of its engine: `backend` (gpu/cpu), `adapter`
-/// (what ran the lanes), `precision`, `precision_reason`, `fell_back`.
-pub fn describe<'py>(
-    py: Python<'py>,
-    sel: &Selected,
-    fell_back: Option<&str>,
-) -> PyResult<Bound<'py, PyDict>> {
+/// (what ran the lanes), `precision`, `precision_reason`, `fell_back`,
+/// `notes` (a list of sentences, empty but where the choice needs one).
+pub fn describe<'py>(py: Python<'py>, sel: &Selected, said: &Said) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("backend", sel.backend)?;
     d.set_item("adapter", sel.engine.describe())?;
     d.set_item("precision", sel.precision.name())?;
     d.set_item("precision_reason", sel.precision_reason)?;
-    d.set_item("fell_back", fell_back)?;
+    d.set_item("fell_back", said.fell_back.as_deref())?;
+    d.set_item("notes", &said.notes)?;
     Ok(d)
 }
 
@@ -119,8 +128,8 @@ pub fn engine_info<'py>(
         precision.into(),
         adapter.map(str::to_string),
     );
-    let (sel, fell) = select(py, &choice)?;
-    describe(py, &sel, fell.as_deref())
+    let (sel, said) = select(py, &choice)?;
+    describe(py, &sel, &said)
 }
 
 /// A call's stop flag, the exception that asked for it, and its progress.

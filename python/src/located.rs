@@ -65,7 +65,7 @@ pub fn bifurcations<'py>(
     checks::spec(&spec, o.period())?;
     let runs = continuation_runs(runs, spec.lanes()).map_err(|e| input(&e))?;
     let walk = direction(continuation, "--continuation")?;
-    let (chosen, fell_back) = engines::select(py, &o.engine)?;
+    let (chosen, said) = engines::select(py, &o.engine)?;
     let control = Control::default();
     let sel = control.engine(&chosen);
     let (csv, coarse, refined) = engines::run(py, &control, None, || {
@@ -92,7 +92,7 @@ pub fn bifurcations<'py>(
     let n = coarse.len() / 3;
     out.set_item("coarse", PyArray1::from_vec(py, coarse).reshape([n, 3])?)?;
     out.set_item("refined_in", refined)?;
-    engines::with_engine(py, out, &chosen, fell_back)
+    engines::with_engine(py, out, &chosen, said)
 }
 
 /// `--starts K --x A:B --y A:B --seed S` as Python passes it.
@@ -194,7 +194,7 @@ pub fn atlas<'py>(
     let sweep = spec.sweep();
     checks::spec(&sweep, o.period())?;
     let (chunk, options) = crate::sweeps::chunk_plan(o.chunks, &sweep, true)?;
-    let (chosen, fell_back) = engines::select(py, &o.engine)?;
+    let (chosen, said) = engines::select(py, &o.engine)?;
     let control = Control::default();
     let sel = control.engine(&chosen);
     let (csv, metrics, points) = engines::run(py, &control, progress, || {
@@ -221,5 +221,5 @@ pub fn atlas<'py>(
     out.set_item("metrics_csv", metrics)?;
     let n = points.len() / 6;
     out.set_item("points", PyArray1::from_vec(py, points).reshape([n, 6])?)?;
-    engines::with_engine(py, out, &chosen, fell_back)
+    engines::with_engine(py, out, &chosen, said)
 }

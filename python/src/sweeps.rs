@@ -147,7 +147,7 @@ pub fn bifurcation<'py>(
     }
     let host_samples = keep_samples || (keep_summary && lyapunov);
     let (chunk, options) = chunk_plan(o.chunks, &spec, host_samples)?;
-    let (chosen, fell_back) = engines::select(py, &o.engine)?;
+    let (chosen, said) = engines::select(py, &o.engine)?;
     let control = Control::default();
     let sel = control.engine(&chosen);
     let rows = RowSpec {
@@ -176,7 +176,7 @@ pub fn bifurcation<'py>(
     })?;
     let out = PyDict::new(py);
     sink_items(py, sink, &out)?;
-    engines::with_engine(py, out, &chosen, fell_back)
+    engines::with_engine(py, out, &chosen, said)
 }
 
 /// How a bifurcation's lanes run: through the chunk loop, or as
@@ -295,7 +295,7 @@ pub fn regime<'py>(
     spec.lyapunov = lyapunov;
     checks::spec(&spec, o.period())?;
     let (chunk, options) = chunk_plan(o.chunks, &spec, lyapunov)?;
-    let (chosen, fell_back) = engines::select(py, &o.engine)?;
+    let (chosen, said) = engines::select(py, &o.engine)?;
     let control = Control::default();
     let sel = control.engine(&chosen);
     let rows = RowSpec {
@@ -317,7 +317,7 @@ pub fn regime<'py>(
     })?;
     let out = PyDict::new(py);
     sink_items(py, sink, &out)?;
-    engines::with_engine(py, out, &chosen, fell_back)
+    engines::with_engine(py, out, &chosen, said)
 }
 
 /// Each basin cell's label, and its period, stick fraction (NaN off the
@@ -407,7 +407,7 @@ pub fn basin<'py>(
     let sweep = spec.sweep();
     checks::spec(&sweep, o.period())?;
     let (chunk, options) = chunk_plan(o.chunks, &sweep, true)?;
-    let (chosen, fell_back) = engines::select(py, &o.engine)?;
+    let (chosen, said) = engines::select(py, &o.engine)?;
     let control = Control::default();
     let sel = control.engine(&chosen);
     let (map, metrics, table) = engines::run(py, &control, progress, || {
@@ -442,5 +442,5 @@ pub fn basin<'py>(
             ("metric_values", metric_values.into_pyarray(py).into_any()),
         ],
     )?;
-    engines::with_engine(py, out, &chosen, fell_back)
+    engines::with_engine(py, out, &chosen, said)
 }

@@ -212,3 +212,22 @@ def test_a_million_lane_density_sweep_returns_its_grid_without_holding_samples(t
     # per lane, 96 MiB of rows). What remains is the chunk loop's lane
     # results (3 chunks of 2^20 lanes, two held at once), as the CLI's.
     assert peak_mb < 280, f"peak RSS {peak_mb} MB"
+
+
+def test_adapter_all_says_what_the_cli_says_of_its_drop_to_f32(cli, tmp_path):
+    devices = sdsweep.devices()
+    if not ({d["f64"] for d in devices} >= {True, False}):
+        pytest.skip("not a mix of f64 and f32-only adapters")
+    p = cli(
+        "bifurcation", "--vary", "f", "0:1:2", "--adapter", "all", "--transient", "2",
+        "--samples", "2", "--summary", tmp_path / "s.csv",
+    )
+    said = [
+        line.removeprefix("sdsweep: ") for line in p.stderr.splitlines()
+        if "--adapter all runs every adapter in f32" in line
+    ]
+    info = sdsweep.engine(adapter="all")
+    assert len(said) == 1 and info["notes"] == said, (p.stderr, info)
+    assert info["precision"] == "f32"
+    # A single adapter's choice needs no note.
+    assert sdsweep.engine(backend="cpu")["notes"] == []
