@@ -10,7 +10,14 @@
 //! their Poincaré points (max norm in (x, x')), so that a period-doubled
 //! orbit, whose points split off its parent's, continues its branch;
 //! otherwise it is the largest difference of their bounding boxes' edges.
-//! The cost is symmetric, so the pairs are the same whichever way the
+//! A pair of different kinds (a periodic attractor and an aperiodic one)
+//! costs its distance plus the match distance: the two measures are not
+//! comparable, and a transient lingering by an orbit has nearly the orbit's
+//! box, so without it a periodic branch could swap ids with an aperiodic
+//! neighbour that happens to be closer by box than the orbit is by points.
+//! Such a pair is still made where neither has a partner of its own kind
+//! (a band born of a cascade continues its orbit's branch), since it costs
+//! less than leaving both unpaired. The cost is symmetric, so the pairs are the same whichever way the
 //! parameter is walked; only the numbering of new ids follows the
 //! direction.
 
@@ -107,7 +114,8 @@ pub fn assignment(cost: &[Vec<f64>]) -> Vec<usize> {
 
 /// Pairs `a`'s attractors with `b`'s: for each of `a`'s, the index of its
 /// partner in `b`, or None. Pairs at most `max_distance` apart, with the
-/// least total distance, each unpaired attractor costing `max_distance`.
+/// least total cost: a pair's distance, plus `max_distance` when its kinds
+/// differ; each unpaired attractor costing `max_distance`.
 pub fn pair(a: &[AtlasAttractor], b: &[AtlasAttractor], max_distance: f64) -> Vec<Option<usize>> {
     let (na, nb) = (a.len(), b.len());
     let n = na + nb;
@@ -119,7 +127,12 @@ pub fn pair(a: &[AtlasAttractor], b: &[AtlasAttractor], max_distance: f64) -> Ve
             *c = match (i < na, j < nb) {
                 (true, true) => {
                     let d = distance(&a[i], &b[j]);
-                    if d <= max_distance { d } else { never }
+                    let change = if a[i].kind == b[j].kind {
+                        0.0
+                    } else {
+                        max_distance
+                    };
+                    if d <= max_distance { d + change } else { never }
                 }
                 // a[i] unpaired (its own dummy column only).
                 (true, false) => {
@@ -255,6 +268,51 @@ mod tests {
         assert_eq!(values[0].attractors[0].id, values[1].attractors[1].id);
         assert_eq!(values[0].attractors[1].id, values[1].attractors[0].id);
         assert!((hausdorff(&[(0.5, 0.2)], &[(0.48, 0.2), (0.52, 0.21)]) - 0.02).abs() < 1e-12);
+    }
+
+    /// An aperiodic attractor with `bbox` (x_min, x_max, y_min, y_max).
+    fn aperiodic(label: i32, bbox: [f64; 4]) -> AtlasAttractor {
+        AtlasAttractor {
+            kind: AttractorKind::Aperiodic,
+            period: 0,
+            points: vec![(bbox[0], bbox[2]), (bbox[1], bbox[3])],
+            bbox,
+            ..periodic(label, &[])
+        }
+    }
+
+    #[test]
+    fn a_periodic_branch_keeps_its_id_beside_an_aperiodic_neighbour() {
+        // The atlas of Fig. 12 at f = 0.374 and 0.375: the P4 orbit moves by
+        // 0.02 in its points; a one-lane transient lingering by it at 0.374
+        // has nearly its box, the chaotic set at 0.375 a box 0.2 wider. By
+        // distance alone swapping the two (0.01 + 0.2) beats keeping them
+        // (0.02 + 0.2): the P4 would take the aperiodic set's id.
+        let p4 = [(-1.0, 0.5), (1.0, -0.3), (-0.5, 0.6), (0.9, -0.2)];
+        let a_p4 = periodic(0, &p4);
+        let moved: Vec<(f64, f64)> = p4.iter().map(|&(x, y)| (x + 0.02, y)).collect();
+        let b_p4 = periodic(0, &moved);
+        let box_of = |a: &AtlasAttractor| a.bbox;
+        let mut near = box_of(&b_p4);
+        near[1] -= 0.005;
+        let a_ap = aperiodic(1, near);
+        let mut wide = box_of(&a_p4);
+        wide[0] -= 0.2;
+        wide[3] += 0.2;
+        let b_ap = aperiodic(1, wide);
+        let cross = distance(&a_p4, &b_ap) + distance(&a_ap, &b_p4);
+        let straight = distance(&a_p4, &b_p4) + distance(&a_ap, &b_ap);
+        assert!(
+            cross < straight,
+            "{cross} vs {straight}: the case needs the swap to be nearer"
+        );
+        assert_eq!(
+            pair(&[a_p4, a_ap], &[b_p4, b_ap], 0.3),
+            vec![Some(0), Some(1)]
+        );
+        // With no periodic partner, the orbit continues as the band.
+        let band = aperiodic(0, wide);
+        assert_eq!(pair(&[periodic(0, &p4)], &[band], 0.3), vec![Some(0)]);
     }
 
     #[test]

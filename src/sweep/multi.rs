@@ -49,7 +49,9 @@ impl MultiEngine {
         lanes: &Lanes<'_>,
         f: impl Fn(&(dyn LaneEngine + Send + Sync), Lanes<'_>) -> Result<T, EngineError> + Sync,
     ) -> Result<Vec<T>, EngineError> {
-        let parts: Vec<Lanes<'_>> = (self.split(lanes.range.clone()).into_iter())
+        let parts: Vec<Lanes<'_>> = self
+            .split(lanes.range.clone())
+            .into_iter()
             .map(|part| lanes.part(part))
             .collect();
         let f = &f;
