@@ -283,11 +283,12 @@ mod tests {
 
     #[test]
     fn a_periodic_branch_keeps_its_id_beside_an_aperiodic_neighbour() {
-        // The atlas of Fig. 12 at f = 0.374 and 0.375: the P4 orbit moves by
-        // 0.02 in its points; a one-lane transient lingering by it at 0.374
-        // has nearly its box, the chaotic set at 0.375 a box 0.2 wider. By
-        // distance alone swapping the two (0.01 + 0.2) beats keeping them
-        // (0.02 + 0.2): the P4 would take the aperiodic set's id.
+        // As in the Fig. 12 atlas from f = 0.374 to 0.375: the P4 orbit's
+        // points move a little; a one-lane transient lingering by it has
+        // nearly its box, the chaotic set at the next value a box 0.2
+        // wider. By distance alone swapping the two beats keeping them
+        // (there 0.0041 + 0.2023 against 0.0081 + 0.2013): the P4 would
+        // take the aperiodic set's id.
         let p4 = [(-1.0, 0.5), (1.0, -0.3), (-0.5, 0.6), (0.9, -0.2)];
         let a_p4 = periodic(0, &p4);
         let moved: Vec<(f64, f64)> = p4.iter().map(|&(x, y)| (x + 0.02, y)).collect();
