@@ -258,8 +258,9 @@ pub(crate) fn stagger(
     gap: i32,
     max_rows: usize,
 ) -> Vec<usize> {
+    assert_eq!(anchors.len(), spans.len(), "an anchor per box");
     let mut order: Vec<usize> = (0..spans.len()).collect();
-    order.sort_by_key(|&i| (anchors.get(i).copied().unwrap_or(spans[i].0), i));
+    order.sort_by_key(|&i| (anchors[i], i));
     let mut ends: Vec<i32> = Vec::new();
     let mut rows = vec![0; spans.len()];
     for i in order {
